@@ -1,0 +1,62 @@
+cmake_minimum_required(VERSION 3.16)
+project(microtiles CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+# Tests build with CGAL's own checks on (Release -DNDEBUG switches its preconditions off).
+option(MICROTILES_CHECKED "Build with CGAL_DEBUG and assertions" OFF)
+
+find_package(CGAL REQUIRED)
+find_package(Threads REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(CLI11 CONFIG QUIET)
+enable_testing()  # find_package(CGAL) switches BUILD_TESTING off
+
+find_path(GMPXX_INCLUDE gmpxx.h REQUIRED)
+find_library(GMPXX_LIB gmpxx REQUIRED)
+find_library(GMP_LIB gmp REQUIRED)
+
+add_library(microtiles STATIC
+  src/rational.cpp
+  src/motion.cpp
+  src/scene.cpp
+  src/features.cpp
+  src/candidates.cpp
+  src/chart.cpp
+  src/conic_regions.cpp
+  src/polygon_sets.cpp
+  src/decompose.cpp
+  src/export.cpp
+)
+target_include_directories(microtiles PUBLIC include PRIVATE src)
+target_link_libraries(microtiles PUBLIC ${GMPXX_LIB} ${GMP_LIB} PRIVATE CGAL::CGAL Threads::Threads nlohmann_json::nlohmann_json)
+if(MICROTILES_CHECKED)
+  target_compile_definitions(microtiles PRIVATE CGAL_DEBUG)
+  target_compile_options(microtiles PRIVATE -UNDEBUG)
+endif()
+
+add_executable(microtiles_cli apps/microtiles.cpp)
+set_target_properties(microtiles_cli PROPERTIES OUTPUT_NAME microtiles)
+target_link_libraries(microtiles_cli PRIVATE microtiles nlohmann_json::nlohmann_json)
+if(TARGET CLI11::CLI11)
+  target_link_libraries(microtiles_cli PRIVATE CLI11::CLI11)
+endif()
+
+find_package(Catch2 2 QUIET)
+if(Catch2_FOUND)
+  include(Catch)
+  file(GLOB TEST_SOURCES CONFIGURE_DEPENDS tests/test_*.cpp)
+  foreach(src ${TEST_SOURCES})
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${name} ${src})
+    target_link_libraries(${name} PRIVATE microtiles Catch2::Catch2WithMain nlohmann_json::nlohmann_json)
+    target_compile_definitions(${name} PRIVATE
+      MICROTILES_TEST_DATA="${CMAKE_SOURCE_DIR}/tests/data"
+      MICROTILES_DATA="${CMAKE_SOURCE_DIR}/data"
+      MICROTILES_CLI="$<TARGET_FILE:microtiles_cli>")
+    catch_discover_tests(${name})
+  endforeach()
+endif()

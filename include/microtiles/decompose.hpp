@@ -1,0 +1,82 @@
+// The exact microtile decomposition of a scene (SPEC §1-§2): motions, instances, classes.
+#pragma once
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "microtiles/motion.hpp"
+#include "microtiles/scene.hpp"
+
+namespace microtiles {
+
+struct Options {
+  Rational r2;                 // r squared, exact; must be > 0
+  std::string r_text;          // r as the user gave it (for the JSON)
+  bool oriented = false;       // neighbourhoods carry the outward side (--oriented)
+  bool reflections = false;    // admit improper motions (--reflections)
+  double tolerance = 0;        // polyline tolerance for exported curves; 0 means r/100
+  bool exact_boundaries = false;
+  int threads = 1;
+};
+
+enum class TileKind { Planar, Extrusion, Discrete };
+const char* to_string(TileKind k);
+
+// One connected plane piece of an instance: a polygon with holes in 3D, borders approximated by
+// polylines (display and export only; every decision was made exactly before).
+struct TilePiece {
+  int plane = -1;
+  std::vector<std::vector<std::array<double, 3>>> loops;  // loops[0] outer, then holes
+};
+
+struct TileInstance {
+  int id = 0;
+  int cls = -1;
+  TileKind kind = TileKind::Discrete;
+  std::vector<int> motions;        // F_o as indices into Decomposition::motions (discrete only)
+  std::optional<Vec3> direction;   // extrusion only
+  double area = 0;
+  std::vector<TilePiece> pieces;
+};
+
+struct TileClass {
+  int id = 0;
+  TileKind kind = TileKind::Discrete;
+  std::vector<int> instances;
+};
+
+struct StageSeconds {
+  double read = 0, features = 0, candidates = 0, slippage = 0, regions = 0, overlay = 0,
+         classes = 0, total = 0;
+};
+
+struct Stats {
+  int triangles = 0, vertices = 0, planes = 0, feature_edges = 0, feature_lines = 0;
+  long long frames = 0, candidates = 0;
+  int motions = 0;
+  StageSeconds seconds;
+};
+
+struct Decomposition {
+  std::string input;
+  Options options;
+  bool complete = true;
+  long long irrational_alignments = 0;
+  int dropped_degenerate = 0;
+  std::vector<RigidMotion> motions;  // motions[0] is the identity
+  std::vector<TileInstance> instances;
+  std::vector<TileClass> classes;
+  Stats stats;
+  std::string boundaries_json;       // filled when options.exact_boundaries
+};
+
+// Throws InputError for r <= 0 and for inconsistently oriented input under `oriented`.
+Decomposition decompose(const Scene& scene, const Options& options);
+
+// r given as text: "0.25", "1/4" (absolute) or relative to the bounding-box diagonal.
+// Returns r^2 exactly; throws InputError when r is not a positive rational.
+Rational radius_squared(const std::string& r_text);
+Rational radius_squared_relative(const std::string& factor_text, const Rational& diag2);
+
+}  // namespace microtiles

@@ -1,0 +1,33 @@
+// Exact rigid motions x -> R x + t with rational orthogonal R (SPEC §1 "Motions", §3).
+#pragma once
+#include <array>
+#include <string>
+
+#include "microtiles/rational.hpp"
+
+namespace microtiles {
+
+struct RigidMotion {
+  std::array<Rational, 9> R;  // row-major
+  Vec3 t;
+
+  static RigidMotion identity();
+  Vec3 apply(const Vec3& p) const { return rotate(p) + t; }
+  Vec3 rotate(const Vec3& v) const {
+    return {R[0] * v.x + R[1] * v.y + R[2] * v.z, R[3] * v.x + R[4] * v.y + R[5] * v.z,
+            R[6] * v.x + R[7] * v.y + R[8] * v.z};
+  }
+  RigidMotion inverse() const;
+  bool is_identity() const;
+  bool is_orthogonal() const;  // R^T R = I, exactly
+  Rational det() const;
+};
+
+// (a * b)(x) = a(b(x)).
+RigidMotion operator*(const RigidMotion& a, const RigidMotion& b);
+bool operator==(const RigidMotion& a, const RigidMotion& b);
+inline bool operator!=(const RigidMotion& a, const RigidMotion& b) { return !(a == b); }
+// A total order (lexicographic on R then t) for exact deduplication.
+bool operator<(const RigidMotion& a, const RigidMotion& b);
+
+}  // namespace microtiles

@@ -1,0 +1,41 @@
+// The input scene: exact rational vertices and non-degenerate triangles (SPEC §1, §2.1).
+#pragma once
+#include <array>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "microtiles/rational.hpp"
+
+namespace microtiles {
+
+// Bad input (unreadable, truncated, NaN, bad index, empty...). The CLI prints what() on one line
+// and exits with code 2.
+struct InputError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+class Scene {
+ public:
+  // Reads OFF, OBJ, PLY (ASCII and binary little/big endian) or STL (ASCII and binary), chosen by
+  // the file's content/extension. Polygons are triangulated; exactly equal vertices are merged;
+  // zero-area triangles are dropped and counted. Throws InputError.
+  static Scene load(const std::string& path);
+
+  // Builds a scene from raw data with the same cleaning as load(). Throws InputError when nothing
+  // is left or an index is out of range.
+  static Scene from_triangles(std::vector<Vec3> vertices, std::vector<std::array<int, 3>> triangles);
+
+  const std::vector<Vec3>& vertices() const { return vertices_; }
+  const std::vector<std::array<int, 3>>& triangles() const { return triangles_; }
+  int dropped_degenerate() const { return dropped_degenerate_; }
+  const std::string& path() const { return path_; }
+
+ private:
+  std::vector<Vec3> vertices_;
+  std::vector<std::array<int, 3>> triangles_;
+  int dropped_degenerate_ = 0;
+  std::string path_;
+};
+
+}  // namespace microtiles
