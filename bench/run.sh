@@ -160,11 +160,13 @@ for i in range(0, len(args), 3):
         continue
     try:
         with open(out, encoding="utf-8", errors="replace") as f:
-            d = parse(f.read())
+            text = f.read()
     except OSError:
-        d = None
+        text = ""
+    d = parse(text)
     if not isinstance(d, dict):
-        rows.append([name, "bad json"] + ["-"] * (len(COLS) - 2))
+        status = "no output" if not text.strip() else "bad json"
+        rows.append([name, status] + ["-"] * (len(COLS) - 2))
         bad = True
         continue
     rows.append([name] + [cell(lookup(d, key), isinstance(key, tuple)) for _, key in COLS[1:]])
