@@ -1,1 +1,460 @@
-// placeholder
+// The interchange outputs of SPEC §4: decomposition.json, tiles.ply and the summaries.
+// Everything here is deterministic: the same Decomposition gives byte-identical text.
+#include "microtiles/export.hpp"
+
+#include <CGAL/Constrained_Delaunay_triangulation_2.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Triangulation_face_base_with_info_2.h>
+#include <CGAL/Triangulation_vertex_base_with_info_2.h>
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <deque>
+#include <map>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace microtiles {
+
+const char* to_string(TileKind k) {
+  switch (k) {
+    case TileKind::Planar: return "planar";
+    case TileKind::Extrusion: return "extrusion";
+    case TileKind::Discrete: return "discrete";
+  }
+  return "discrete";
+}
+
+namespace {
+
+using ojson = nlohmann::ordered_json;
+
+ojson exact_vec(const Vec3& v) { return ojson::array({to_string(v.x), to_string(v.y), to_string(v.z)}); }
+
+ojson seconds_json(const StageSeconds& s) {
+  ojson j;
+  j["read"] = s.read;
+  j["features"] = s.features;
+  j["candidates"] = s.candidates;
+  j["slippage"] = s.slippage;
+  j["regions"] = s.regions;
+  j["overlay"] = s.overlay;
+  j["classes"] = s.classes;
+  j["total"] = s.total;
+  return j;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Tessellation of one tile piece (display only: doubles are fine here).
+
+using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+struct FaceInfo {
+  int nesting_level = -1;
+  bool in_domain() const { return nesting_level % 2 == 1; }
+};
+using Vb = CGAL::Triangulation_vertex_base_with_info_2<int, K>;  // index into the piece's 3D points
+using Fbb = CGAL::Triangulation_face_base_with_info_2<FaceInfo, K>;
+using Fb = CGAL::Constrained_triangulation_face_base_2<K, Fbb>;
+using Tds = CGAL::Triangulation_data_structure_2<Vb, Fb>;
+using Cdt = CGAL::Constrained_Delaunay_triangulation_2<K, Tds, CGAL::Exact_predicates_tag>;
+using P2 = K::Point_2;
+using D3 = std::array<double, 3>;
+
+// CGAL's "polygon_triangulation" example: flood fill, incrementing the level across constraints.
+void mark_domains(Cdt& ct, Cdt::Face_handle start, int index, std::deque<Cdt::Edge>& border) {
+  if (start->info().nesting_level != -1) return;
+  std::deque<Cdt::Face_handle> queue{start};
+  while (!queue.empty()) {
+    Cdt::Face_handle fh = queue.front();
+    queue.pop_front();
+    if (fh->info().nesting_level != -1) continue;
+    fh->info().nesting_level = index;
+    for (int i = 0; i < 3; ++i) {
+      Cdt::Edge e(fh, i);
+      Cdt::Face_handle n = fh->neighbor(i);
+      if (n->info().nesting_level == -1) {
+        if (ct.is_constrained(e))
+          border.push_back(e);
+        else
+          queue.push_back(n);
+      }
+    }
+  }
+}
+
+void mark_domains(Cdt& cdt) {
+  for (Cdt::Face_handle f : cdt.all_face_handles()) f->info().nesting_level = -1;
+  std::deque<Cdt::Edge> border;
+  mark_domains(cdt, cdt.infinite_face(), 0, border);
+  while (!border.empty()) {
+    Cdt::Edge e = border.front();
+    border.pop_front();
+    Cdt::Face_handle n = e.first->neighbor(e.second);
+    if (n->info().nesting_level == -1) mark_domains(cdt, n, e.first->info().nesting_level + 1, border);
+  }
+}
+
+struct Mesh {
+  std::vector<D3> vertices;
+  std::vector<std::array<int, 3>> faces;
+};
+
+bool finite(const D3& p) { return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]); }
+
+// Appends the triangles of `piece` to `mesh`; returns the number of faces added (0 if degenerate).
+size_t tessellate(const TilePiece& piece, Mesh& mesh) {
+  if (piece.loops.empty() || piece.loops[0].size() < 3) return 0;
+  for (const auto& loop : piece.loops)
+    for (const auto& p : loop)
+      if (!finite(p)) return 0;
+
+  // Newell's normal of the outer loop.
+  // Drop repeated consecutive points (and a repeated closing point); loops with fewer than three
+  // distinct points carry no area: a degenerate outer loop drops the piece, a degenerate hole is
+  // ignored.
+  std::vector<std::vector<D3>> loops;
+  for (const auto& loop : piece.loops) {
+    std::vector<D3> l;
+    for (const auto& p : loop)
+      if (l.empty() || l.back() != p) l.push_back(p);
+    while (l.size() > 1 && l.back() == l.front()) l.pop_back();
+    if (l.size() < 3) {
+      if (loops.empty()) return 0;
+      continue;
+    }
+    loops.push_back(std::move(l));
+  }
+  if (loops.empty()) return 0;
+
+  const auto& outer = loops[0];
+  D3 n{0, 0, 0};
+  for (size_t i = 0; i < outer.size(); ++i) {
+    const D3& a = outer[i];
+    const D3& b = outer[(i + 1) % outer.size()];
+    n[0] += (a[1] - b[1]) * (a[2] + b[2]);
+    n[1] += (a[2] - b[2]) * (a[0] + b[0]);
+    n[2] += (a[0] - b[0]) * (a[1] + b[1]);
+  }
+  int k = 0;
+  for (int i = 1; i < 3; ++i)
+    if (std::abs(n[i]) > std::abs(n[k])) k = i;
+  if (!(std::abs(n[k]) > 0)) return 0;
+  const int u = (k + 1) % 3, v = (k + 2) % 3;  // cyclic: keeps orientation when n[k] > 0
+  // Plane n . x = c through the outer loop's centroid (to lift intersection points).
+  double c = 0;
+  for (const auto& p : outer) c += n[0] * p[0] + n[1] * p[1] + n[2] * p[2];
+  c /= double(outer.size());
+
+  // Collect the loop segments; a segment present an even number of times cancels (even-odd
+  // rule), so the parity flood fill stays right where loops share an edge.
+  std::vector<D3> pts;
+  std::map<std::pair<double, double>, int> index2d;
+  auto point_id = [&](const D3& p) {
+    auto key = std::make_pair(p[u], p[v]);
+    auto it = index2d.find(key);
+    if (it != index2d.end()) return it->second;
+    int id = int(pts.size());
+    pts.push_back(p);
+    index2d.emplace(key, id);
+    return id;
+  };
+  std::map<std::pair<int, int>, int> segments;
+  for (const auto& loop : loops) {
+    for (size_t i = 0; i < loop.size(); ++i) {
+      int a = point_id(loop[i]), b = point_id(loop[(i + 1) % loop.size()]);
+      if (a == b) continue;
+      ++segments[std::minmax(a, b)];
+    }
+  }
+
+  Cdt cdt;
+  std::vector<Cdt::Vertex_handle> vh(pts.size());
+  std::vector<bool> used(pts.size(), false);
+  for (const auto& [s, count] : segments)
+    if (count % 2 == 1) used[s.first] = used[s.second] = true;
+  for (size_t i = 0; i < pts.size(); ++i) {
+    if (!used[i]) continue;
+    const size_t before = cdt.number_of_vertices();
+    vh[i] = cdt.insert(P2(pts[i][u], pts[i][v]));
+    if (cdt.number_of_vertices() != before) vh[i]->info() = int(i);
+  }
+  for (const auto& [s, count] : segments)
+    if (count % 2 == 1 && vh[s.first] != vh[s.second]) cdt.insert_constraint(vh[s.first], vh[s.second]);
+  if (cdt.dimension() < 2) return 0;
+  // Vertices created where constraints cross carry no input point.
+  std::set<Cdt::Vertex_handle> inserted;
+  for (size_t i = 0; i < pts.size(); ++i)
+    if (used[i]) inserted.insert(vh[i]);
+  for (Cdt::Vertex_handle w : cdt.finite_vertex_handles())
+    if (!inserted.count(w)) w->info() = -1;
+  mark_domains(cdt);
+
+  // Emit vertices lazily (only those used by inside faces), in CDT iteration order.
+  std::map<Cdt::Vertex_handle, int> out_index;
+  auto out_vertex = [&](Cdt::Vertex_handle w) {
+    auto it = out_index.find(w);
+    if (it != out_index.end()) return it->second;
+    D3 p;
+    int info = w->info();
+    if (info >= 0 && info < int(pts.size()) && pts[info][u] == w->point().x() &&
+        pts[info][v] == w->point().y()) {
+      p = pts[info];
+    } else {  // a point created at a constraint intersection: lift it onto the plane
+      p[u] = w->point().x();
+      p[v] = w->point().y();
+      p[k] = (c - n[u] * p[u] - n[v] * p[v]) / n[k];
+    }
+    int id = int(mesh.vertices.size());
+    mesh.vertices.push_back(p);
+    out_index.emplace(w, id);
+    return id;
+  };
+  size_t added = 0;
+  for (Cdt::Face_handle f : cdt.finite_face_handles()) {
+    if (!f->info().in_domain()) continue;
+    int a = out_vertex(f->vertex(0)), b = out_vertex(f->vertex(1)), cc = out_vertex(f->vertex(2));
+    if (n[k] > 0)
+      mesh.faces.push_back({a, b, cc});
+    else
+      mesh.faces.push_back({a, cc, b});
+    ++added;
+  }
+  return added;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Colours.
+
+using RGB = std::array<int, 3>;
+const RGB kPlanarGrey{160, 160, 160};
+const RGB kExtrusionYellow{230, 200, 40};
+// Okabe-Ito, without its yellow, grey and black.
+const RGB kPalette[] = {{230, 159, 0},  {86, 180, 233},  {0, 158, 115},
+                        {0, 114, 178},  {213, 94, 0},    {204, 121, 167}};
+
+uint64_t splitmix64(uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+RGB discrete_colour(int cls) {
+  const size_t np = sizeof(kPalette) / sizeof(kPalette[0]);
+  if (cls >= 0 && size_t(cls) < np) return kPalette[cls];
+  // Deterministic extension: hash the class id; reject greyish and yellowish colours.
+  uint64_t h = splitmix64(uint64_t(int64_t(cls)));
+  for (;;) {
+    RGB c{int(h & 0xff), int((h >> 8) & 0xff), int((h >> 16) & 0xff)};
+    int mx = std::max({c[0], c[1], c[2]}), mn = std::min({c[0], c[1], c[2]});
+    bool greyish = mx - mn < 70;
+    bool yellowish = c[0] > 170 && c[1] > 150 && c[2] < 110;
+    bool too_dark = mx < 60;
+    if (!greyish && !yellowish && !too_dark) return c;
+    h = splitmix64(h);
+  }
+}
+
+RGB colour_of(const TileInstance& inst) {
+  switch (inst.kind) {
+    case TileKind::Planar: return kPlanarGrey;
+    case TileKind::Extrusion: return kExtrusionYellow;
+    case TileKind::Discrete: return discrete_colour(inst.cls);
+  }
+  return kPlanarGrey;
+}
+
+void append_double(std::string& s, double x) {
+  char buf[64];
+  auto r = std::to_chars(buf, buf + sizeof buf, x);  // shortest round-trip form, locale-free
+  s.append(buf, r.ptr);
+}
+
+struct KindCounts {
+  int planar = 0, extrusion = 0, discrete = 0;
+  void add(TileKind k) {
+    if (k == TileKind::Planar) ++planar;
+    else if (k == TileKind::Extrusion) ++extrusion;
+    else ++discrete;
+  }
+};
+
+}  // namespace
+
+// -----------------------------------------------------------------------------------------------
+
+void write_json(const Decomposition& d, std::ostream& out) {
+  ojson j;
+  j["format"] = "microtiles/1";
+  j["input"] = d.input;
+  j["r"] = d.options.r_text;
+  j["r2"] = to_string(d.options.r2);
+  j["oriented"] = d.options.oriented;
+  j["reflections"] = d.options.reflections;
+  j["complete"] = d.complete;
+  j["irrational_alignments"] = d.irrational_alignments;
+  j["dropped_degenerate"] = d.dropped_degenerate;
+  j["method"] = "exact";
+
+  ojson transforms = ojson::array();
+  for (size_t i = 0; i < d.motions.size(); ++i) {
+    const RigidMotion& m = d.motions[i];
+    ojson t;
+    t["id"] = i;
+    ojson rot = ojson::array();
+    for (int r = 0; r < 3; ++r)
+      rot.push_back(ojson::array({to_string(m.R[3 * r]), to_string(m.R[3 * r + 1]), to_string(m.R[3 * r + 2])}));
+    t["rotation"] = std::move(rot);
+    t["translation"] = exact_vec(m.t);
+    transforms.push_back(std::move(t));
+  }
+  j["transforms"] = std::move(transforms);
+
+  ojson instances = ojson::array();
+  for (const TileInstance& inst : d.instances) {
+    ojson i;
+    i["id"] = inst.id;
+    i["class"] = inst.cls;
+    i["kind"] = to_string(inst.kind);
+    if (inst.kind == TileKind::Discrete) i["transforms"] = inst.motions;
+    if (inst.kind == TileKind::Extrusion && inst.direction) i["direction"] = exact_vec(*inst.direction);
+    i["area"] = inst.area;
+    instances.push_back(std::move(i));
+  }
+  j["instances"] = std::move(instances);
+
+  ojson classes = ojson::array();
+  for (const TileClass& c : d.classes) {
+    ojson o;
+    o["id"] = c.id;
+    o["kind"] = to_string(c.kind);
+    o["instances"] = c.instances;
+    classes.push_back(std::move(o));
+  }
+  j["classes"] = std::move(classes);
+
+  const Stats& s = d.stats;
+  ojson st;
+  st["triangles"] = s.triangles;
+  st["vertices"] = s.vertices;
+  st["planes"] = s.planes;
+  st["feature_edges"] = s.feature_edges;
+  st["feature_lines"] = s.feature_lines;
+  st["frames"] = s.frames;
+  st["candidates"] = s.candidates;
+  st["motions"] = s.motions;
+  st["tiles"] = d.instances.size();
+  st["classes"] = d.classes.size();
+  st["seconds"] = seconds_json(s.seconds);
+  j["stats"] = std::move(st);
+
+  out << j.dump(1) << '\n';
+}
+
+void write_ply(const Decomposition& d, std::ostream& out) {
+  Mesh mesh;
+  struct FaceTag {
+    int instance, cls;
+    RGB rgb;
+  };
+  std::vector<FaceTag> tags;
+  for (const TileInstance& inst : d.instances) {
+    const RGB rgb = colour_of(inst);
+    for (const TilePiece& piece : inst.pieces) {
+      size_t added = 0;
+      try {
+        added = tessellate(piece, mesh);
+      } catch (const std::exception&) {
+        added = 0;  // a piece CGAL refuses (should not happen) is skipped, never fatal
+      }
+      tags.insert(tags.end(), added, FaceTag{inst.id, inst.cls, rgb});
+    }
+  }
+  // A piece that threw may have left vertices behind; they are harmless (unreferenced).
+  std::string s;
+  s += "ply\nformat ascii 1.0\ncomment microtiles/1 tiles\n";
+  s += "element vertex " + std::to_string(mesh.vertices.size()) + "\n";
+  s += "property double x\nproperty double y\nproperty double z\n";
+  s += "element face " + std::to_string(mesh.faces.size()) + "\n";
+  s += "property list uchar int vertex_indices\n";
+  s += "property int instance\nproperty int class\n";
+  s += "property uchar red\nproperty uchar green\nproperty uchar blue\n";
+  s += "end_header\n";
+  for (const D3& p : mesh.vertices) {
+    append_double(s, p[0]);
+    s += ' ';
+    append_double(s, p[1]);
+    s += ' ';
+    append_double(s, p[2]);
+    s += '\n';
+  }
+  for (size_t f = 0; f < mesh.faces.size(); ++f) {
+    const auto& t = mesh.faces[f];
+    const FaceTag& g = tags[f];
+    s += "3 " + std::to_string(t[0]) + ' ' + std::to_string(t[1]) + ' ' + std::to_string(t[2]) + ' ' +
+         std::to_string(g.instance) + ' ' + std::to_string(g.cls) + ' ' + std::to_string(g.rgb[0]) + ' ' +
+         std::to_string(g.rgb[1]) + ' ' + std::to_string(g.rgb[2]) + '\n';
+  }
+  out << s;
+}
+
+void write_summary(const Decomposition& d, std::ostream& out) {
+  KindCounts ci, cc;
+  for (const auto& i : d.instances) ci.add(i.kind);
+  for (const auto& c : d.classes) cc.add(c.kind);
+  std::string s;
+  s += "input:       " + d.input + "\n";
+  s += "r:           " + d.options.r_text + "  (r^2 = " + to_string(d.options.r2) + ")\n";
+  s += std::string("convention:  ") + (d.options.oriented ? "oriented" : "unoriented (paper)") +
+       (d.options.reflections ? ", reflections admitted" : ", proper motions only") + "\n";
+  s += "motions:     " + std::to_string(d.motions.size()) + "\n";
+  s += "classes:     " + std::to_string(d.classes.size()) + "  (planar " + std::to_string(cc.planar) +
+       ", extrusion " + std::to_string(cc.extrusion) + ", discrete " + std::to_string(cc.discrete) + ")\n";
+  s += "instances:   " + std::to_string(d.instances.size()) + "  (planar " + std::to_string(ci.planar) +
+       ", extrusion " + std::to_string(ci.extrusion) + ", discrete " + std::to_string(ci.discrete) + ")\n";
+  s += std::string("complete:    ") + (d.complete ? "yes" : "no") + "\n";
+  if (!d.complete) s += "INCOMPLETE: " + std::to_string(d.irrational_alignments) + " irrational alignments\n";
+  if (d.dropped_degenerate > 0)
+    s += "dropped:     " + std::to_string(d.dropped_degenerate) + " degenerate triangles\n";
+  else
+    s += "dropped:     0 degenerate triangles\n";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.3f", d.stats.seconds.total);
+  s += std::string("time:        ") + buf + " s\n";
+  out << s;
+}
+
+void write_summary_json(const Decomposition& d, std::ostream& out) {
+  KindCounts ci, cc;
+  for (const auto& i : d.instances) ci.add(i.kind);
+  for (const auto& c : d.classes) cc.add(c.kind);
+  ojson j;
+  j["input"] = d.input;
+  j["r"] = d.options.r_text;
+  j["oriented"] = d.options.oriented;
+  j["reflections"] = d.options.reflections;
+  j["complete"] = d.complete;
+  j["irrational_alignments"] = d.irrational_alignments;
+  j["dropped_degenerate"] = d.dropped_degenerate;
+  j["triangles"] = d.stats.triangles;
+  j["feature_edges"] = d.stats.feature_edges;
+  j["frames"] = d.stats.frames;
+  j["candidates"] = d.stats.candidates;
+  j["motions"] = d.motions.size();
+  j["tiles"] = d.instances.size();
+  j["classes"] = d.classes.size();
+  j["classes_by_kind"] = ojson{{"planar", cc.planar}, {"extrusion", cc.extrusion}, {"discrete", cc.discrete}};
+  j["instances_by_kind"] = ojson{{"planar", ci.planar}, {"extrusion", ci.extrusion}, {"discrete", ci.discrete}};
+  j["seconds"] = seconds_json(d.stats.seconds);
+  out << j.dump() << '\n';
+}
+
+}  // namespace microtiles
