@@ -1,1 +1,419 @@
-// placeholder
+#include "microtiles/candidates.hpp"
+
+#include <algorithm>
+#include <functional>
+#include <map>
+#include <numeric>
+#include <set>
+
+namespace microtiles {
+
+bool operator==(const Box3& a, const Box3& b) { return a.lo == b.lo && a.hi == b.hi; }
+bool operator<(const Box3& a, const Box3& b) {
+  if (a.lo != b.lo) return a.lo < b.lo;
+  return a.hi < b.hi;
+}
+
+Rational sqrt_upper(const Rational& q) {
+  if (sgn(q) <= 0) return 0;
+  // floor(sqrt(num * den * 2^40)) / (den * 2^20), rounded up.
+  mpz_class scale = mpz_class(1) << 40;
+  mpz_class n = q.get_num() * q.get_den() * scale;
+  mpz_class s;
+  mpz_sqrt(s.get_mpz_t(), n.get_mpz_t());
+  Rational r(s + 1, q.get_den() * (mpz_class(1) << 20));
+  r.canonicalize();
+  return r;
+}
+
+namespace {
+
+Box3 inflate(const Box3& b, const Rational& e) {
+  return {b.lo - Vec3(e, e, e), b.hi + Vec3(e, e, e)};
+}
+bool intersect(const Box3& a, const Box3& b, Box3* out) {
+  Box3 c;
+  for (int k = 0; k < 3; ++k) {
+    c.lo[k] = a.lo[k] > b.lo[k] ? a.lo[k] : b.lo[k];
+    c.hi[k] = a.hi[k] < b.hi[k] ? a.hi[k] : b.hi[k];
+    if (c.lo[k] > c.hi[k]) return false;
+  }
+  if (out) *out = c;
+  return true;
+}
+Box3 segment_box(const Vec3& p, const Vec3& q) {
+  Box3 b{p, p};
+  for (int k = 0; k < 3; ++k) {
+    if (q[k] < b.lo[k]) b.lo[k] = q[k];
+    if (q[k] > b.hi[k]) b.hi[k] = q[k];
+  }
+  return b;
+}
+
+Rational clamp01(const Rational& x) { return x < 0 ? Rational(0) : (x > 1 ? Rational(1) : x); }
+
+// Exact squared distance between segments [p0,p1] and [q0,q1] (closest points are rational).
+Rational segment_distance2(const Vec3& p0, const Vec3& p1, const Vec3& q0, const Vec3& q1) {
+  Vec3 u = p1 - p0, v = q1 - q0, w = p0 - q0;
+  Rational a = dot(u, u), b = dot(u, v), c = dot(v, v), d = dot(u, w), e = dot(v, w);
+  Rational den = a * c - b * b;
+  auto at = [&](const Rational& s, const Rational& t) { return norm2((p0 + s * u) - (q0 + t * v)); };
+  Rational best = -1;
+  auto consider = [&](const Rational& s, const Rational& t) {
+    Rational dd = at(clamp01(s), clamp01(t));
+    if (best < 0 || dd < best) best = dd;
+  };
+  if (sgn(den) != 0) {
+    Rational s = (b * e - c * d) / den, t = (a * e - b * d) / den;
+    if (s >= 0 && s <= 1 && t >= 0 && t <= 1) return at(s, t);
+  }
+  // Otherwise the minimum lies on the border of the parameter square.
+  for (int k = 0; k < 2; ++k) {
+    Rational s(k);
+    consider(s, (b * s + e) / c);
+    Rational t(k);
+    consider((b * t - d) / a, t);
+  }
+  return best;
+}
+
+// A frame: anchor point plus ordered directions. kind 0: line-line (u0, u1 lines, foot = vector
+// between the feet of the common perpendicular); kind 1: line-plane (u0 line, u1 normal);
+// kind 2: plane-plane-plane (u0, u1, u2 normals).
+struct Frame {
+  int kind = 0;
+  Vec3 anchor;
+  Vec3 u[3];
+  bool oriented_normal[3] = {false, false, false};  // normal sign is fixed (oriented planes)
+  Vec3 foot;
+  Box3 window;
+  std::vector<Rational> key;  // exact invariants
+  // The elements themselves: feature lines (index into Features::lines) and patches, in the
+  // order of u[]: a motion must map each element onto its partner with positive overlap.
+  int line[2] = {-1, -1};
+  int patch[3] = {-1, -1, -1};
+};
+
+Rational cos2(const Vec3& a, const Vec3& b) {
+  Rational d = dot(a, b);
+  return d * d / (norm2(a) * norm2(b));
+}
+
+struct Builder {
+  const CandidateOptions& opt;
+  const Scene& scene;
+  const Features& f;
+  const std::vector<PlanePatch>& patches;
+  // Per feature line: the in-face directions (perpendicular to the line) of its adjacent faces,
+  // when they are the same along the whole line; empty otherwise.
+  std::vector<std::vector<Vec3>> halfplanes;
+  long long irrational = 0, alignments = 0;
+  std::map<RigidMotion, std::set<Box3>> found;
+
+  // Rotation with R u0 = s0 l0 v0 and R u1 = s1 l1 v1; det = +1 (proper) or -1.
+  bool rotation(const Vec3& u0, const Vec3& u1, const Vec3& v0, const Vec3& v1, int s0, int s1,
+                bool proper, RigidMotion* out) {
+    auto l0 = exact_sqrt(norm2(u0) / norm2(v0));
+    auto l1 = exact_sqrt(norm2(u1) / norm2(v1));
+    if (!l0 || !l1) {
+      ++irrational;
+      return false;
+    }
+    Vec3 a = Rational(s0) * *l0 * v0, b = Rational(s1) * *l1 * v1;
+    if (dot(a, b) != dot(u0, u1)) return false;  // the angle does not match under these signs
+    Vec3 c = cross(a, b);
+    if (!proper) c = -c;
+    Vec3 w = cross(u0, u1);
+    // R = [a b c] [u0 u1 w]^-1; the inverse of M = [u0 u1 w] is adj(M)/det(M).
+    Vec3 r0 = cross(u1, w), r1 = cross(w, u0), r2 = cross(u0, u1);
+    Rational det = dot(u0, r0);
+    RigidMotion m;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        m.R[3 * i + j] = (a[i] * r0[j] + b[i] * r1[j] + c[i] * r2[j]) / det;
+    if (!m.is_orthogonal()) return false;
+    *out = m;
+    return true;
+  }
+
+  // T(line) and its partner share a piece of positive length (both lie on one line by then).
+  bool lines_overlap(int la, int lb, const RigidMotion& m) const {
+    const FeatureLine &A = f.lines[la], &B = f.lines[lb];
+    const Vec3& d = B.dir;
+    Rational a0 = dot(m.apply(A.p), d), a1 = dot(m.apply(A.q), d);
+    if (a1 < a0) std::swap(a0, a1);
+    Rational b0 = dot(B.p, d), b1 = dot(B.q, d);
+    if (b1 < b0) std::swap(b0, b1);
+    return (a0 > b0 ? a0 : b0) < (a1 < b1 ? a1 : b1);
+  }
+  // The boxes of T(patch) and its partner overlap in two dimensions (necessary for a 2D overlap).
+  bool patches_overlap(int pa, int pb, const RigidMotion& m) const {
+    const auto& V = scene.vertices();
+    const auto& T = scene.triangles();
+    Box3 b;
+    bool first = true;
+    for (int face : patches[pa].faces)
+      for (int k = 0; k < 3; ++k) {
+        Vec3 x = m.apply(V[T[face][k]]);
+        if (first) b = {x, x};
+        first = false;
+        for (int c = 0; c < 3; ++c) {
+          if (x[c] < b.lo[c]) b.lo[c] = x[c];
+          if (x[c] > b.hi[c]) b.hi[c] = x[c];
+        }
+      }
+    const Box3& o = patches[pb].box;
+    int positive = 0;
+    for (int c = 0; c < 3; ++c) {
+      Rational lo = b.lo[c] > o.lo[c] ? b.lo[c] : o.lo[c];
+      Rational hi = b.hi[c] < o.hi[c] ? b.hi[c] : o.hi[c];
+      if (lo > hi) return false;
+      if (lo < hi) ++positive;
+    }
+    return positive >= 2;
+  }
+  bool elements_overlap(const Frame& A, const Frame& B, const RigidMotion& m) const {
+    for (int i = 0; i < 2; ++i) {
+      if (A.line[i] < 0) continue;
+      if (!lines_overlap(A.line[i], B.line[i], m)) return false;
+      const auto &ha = halfplanes[A.line[i]], &hb = halfplanes[B.line[i]];
+      if (ha.empty() || hb.empty()) continue;
+      if (ha.size() != hb.size()) return false;
+      for (const Vec3& h : ha) {
+        Vec3 img = m.rotate(h);
+        bool found = false;
+        for (const Vec3& g : hb)
+          if (parallel(img, g) && sgn(dot(img, g)) > 0) found = true;
+        if (!found) return false;
+      }
+    }
+    for (int i = 0; i < 3; ++i)
+      if (A.patch[i] >= 0 && !patches_overlap(A.patch[i], B.patch[i], m)) return false;
+    return true;
+  }
+
+  void align(const Frame& A, const Frame& B) {
+    for (int proper = 1; proper >= (opt.reflections ? 0 : 1); --proper)
+      for (int s0 : {1, -1})
+        for (int s1 : {1, -1}) {
+          if (s0 < 0 && (A.oriented_normal[0] || B.oriented_normal[0])) continue;
+          if (s1 < 0 && (A.oriented_normal[1] || B.oriented_normal[1])) continue;
+          RigidMotion m;
+          if (!rotation(A.u[0], A.u[1], B.u[0], B.u[1], s0, s1, proper == 1, &m)) continue;
+          if (A.kind == 0 && m.rotate(A.foot) != B.foot) continue;
+          if (A.kind == 2) {
+            Vec3 img = m.rotate(A.u[2]);
+            if (!parallel(img, B.u[2])) continue;
+            if ((A.oriented_normal[2] || B.oriented_normal[2]) && sgn(dot(img, B.u[2])) < 0) continue;
+          }
+          m.t = B.anchor - m.rotate(A.anchor);
+          if (!elements_overlap(A, B, m)) continue;
+          ++alignments;
+          found[m].insert(A.window);
+        }
+  }
+};
+
+// Edge-connected components of coplanar faces (split by orientation under `oriented`).
+std::vector<PlanePatch> plane_patches(const Scene& scene, const Features& f, bool oriented) {
+  const auto& T = scene.triangles();
+  const auto& V = scene.vertices();
+  std::vector<int> parent(T.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  std::function<int(int)> find = [&](int x) { return parent[x] == x ? x : parent[x] = find(parent[x]); };
+  std::map<std::pair<int, int>, std::vector<int>> edge_faces;
+  for (int i = 0; i < static_cast<int>(T.size()); ++i)
+    for (int k = 0; k < 3; ++k) {
+      int a = T[i][k], b = T[i][(k + 1) % 3];
+      edge_faces[{std::min(a, b), std::max(a, b)}].push_back(i);
+    }
+  for (auto& [e, faces] : edge_faces)
+    for (size_t i = 0; i < faces.size(); ++i)
+      for (size_t j = i + 1; j < faces.size(); ++j) {
+        int a = faces[i], b = faces[j];
+        if (f.face_plane[a] != f.face_plane[b]) continue;
+        if (oriented && f.face_side[a] != f.face_side[b]) continue;
+        parent[find(a)] = find(b);
+      }
+  std::map<int, int> index;
+  std::vector<PlanePatch> patches;
+  for (int i = 0; i < static_cast<int>(T.size()); ++i) {
+    int root = find(i);
+    auto it = index.emplace(root, static_cast<int>(patches.size()));
+    if (it.second) {
+      PlanePatch p;
+      p.plane = f.face_plane[i];
+      p.side = oriented ? f.face_side[i] : 0;
+      p.box = {V[T[i][0]], V[T[i][0]]};
+      patches.push_back(p);
+    }
+    PlanePatch& p = patches[it.first->second];
+    p.faces.push_back(i);
+    for (int k = 0; k < 3; ++k) p.box = [&] {
+        Box3 b = p.box;
+        const Vec3& q = V[T[i][k]];
+        for (int c = 0; c < 3; ++c) {
+          if (q[c] < b.lo[c]) b.lo[c] = q[c];
+          if (q[c] > b.hi[c]) b.hi[c] = q[c];
+        }
+        return b;
+      }();
+  }
+  return patches;
+}
+
+// Point of the plane n.x = d nearest to... intersection of line p + s u with plane n.x = d.
+Vec3 line_plane(const Vec3& p, const Vec3& u, const Vec3& n, const Rational& d) {
+  Rational s = (d - dot(n, p)) / dot(n, u);
+  return p + s * u;
+}
+
+// The half-plane signature of each feature line (see Builder::halfplanes). A motion that maps
+// N_r(x) onto N_r(Tx) maps the faces along a line within r of x onto the faces along its image.
+std::vector<std::vector<Vec3>> line_halfplanes(const Scene& scene, const Features& f) {
+  const auto& V = scene.vertices();
+  const auto& T = scene.triangles();
+  std::vector<std::vector<Vec3>> out(f.lines.size());
+  for (size_t l = 0; l < f.lines.size(); ++l) {
+    const Vec3& d = f.lines[l].dir;
+    std::set<Vec3> first;
+    bool uniform = true;
+    for (size_t k = 0; k < f.lines[l].edges.size(); ++k) {
+      const FeatureEdge& e = f.edges[f.lines[l].edges[k]];
+      std::set<Vec3> sig;
+      for (int face : e.faces) {
+        int c = -1;
+        for (int q = 0; q < 3; ++q)
+          if (T[face][q] != e.a && T[face][q] != e.b) c = T[face][q];
+        Vec3 w = V[c] - V[e.a];
+        Vec3 h = w - (dot(w, d) / norm2(d)) * d;
+        Vec3 hc = canonical_direction(h);
+        if (sgn(dot(hc, h)) < 0) hc = -hc;
+        sig.insert(hc);
+      }
+      if (k == 0)
+        first = sig;
+      else if (sig != first)
+        uniform = false;
+    }
+    if (uniform) out[l].assign(first.begin(), first.end());
+  }
+  return out;
+}
+
+}  // namespace
+
+CandidateSet generate_candidates(const Scene& scene, const Features& f, const CandidateOptions& opt) {
+  CandidateSet out;
+  out.patches = plane_patches(scene, f, opt.oriented);
+  const Rational r_up = sqrt_upper(opt.r2);
+  const Rational four_r2 = 4 * opt.r2;
+
+  std::vector<Frame> frames;
+  const auto& L = f.lines;
+  std::vector<Box3> line_box(L.size());
+  for (size_t i = 0; i < L.size(); ++i) line_box[i] = segment_box(L[i].p, L[i].q);
+
+  // Line-line frames.
+  for (size_t i = 0; i < L.size(); ++i)
+    for (size_t j = 0; j < L.size(); ++j) {
+      if (i == j || parallel(L[i].dir, L[j].dir)) continue;
+      if (!intersect(inflate(line_box[i], 2 * r_up), line_box[j], nullptr)) continue;
+      if (segment_distance2(L[i].p, L[i].q, L[j].p, L[j].q) > four_r2) continue;
+      Frame fr;
+      fr.kind = 0;
+      const Vec3 &u = L[i].dir, &v = L[j].dir;
+      Vec3 w = L[i].p - L[j].p;
+      Rational a = dot(u, u), b = dot(u, v), c = dot(v, v), d = dot(u, w), e = dot(v, w);
+      Rational den = a * c - b * b;
+      Rational s = (b * e - c * d) / den, t = (a * e - b * d) / den;
+      Vec3 f0 = L[i].p + s * u, f1 = L[j].p + t * v;
+      fr.anchor = Rational(1, 2) * (f0 + f1);
+      fr.foot = f1 - f0;
+      fr.u[0] = u;
+      fr.u[1] = v;
+      if (!intersect(inflate(line_box[i], r_up), inflate(line_box[j], r_up), &fr.window)) continue;
+      fr.key = {0, cos2(u, v), norm2(fr.foot)};
+      fr.line[0] = static_cast<int>(i);
+      fr.line[1] = static_cast<int>(j);
+      frames.push_back(fr);
+    }
+
+  // Line-plane frames.
+  const auto& P = out.patches;
+  for (size_t i = 0; i < L.size(); ++i)
+    for (size_t k = 0; k < P.size(); ++k) {
+      const Plane& pl = f.planes[P[k].plane];
+      // Parallel (no anchor) or perpendicular (rotation about the line left free) pairs do not
+      // pin a motion down.
+      if (sgn(dot(L[i].dir, pl.n)) == 0 || parallel(L[i].dir, pl.n)) continue;
+      if (!intersect(inflate(line_box[i], 2 * r_up), P[k].box, nullptr)) continue;
+      Frame fr;
+      fr.kind = 1;
+      fr.u[0] = L[i].dir;
+      fr.u[1] = P[k].side < 0 ? -pl.n : pl.n;
+      fr.oriented_normal[1] = opt.oriented;
+      fr.anchor = line_plane(L[i].p, L[i].dir, pl.n, pl.d);
+      if (!intersect(inflate(line_box[i], r_up), inflate(P[k].box, r_up), &fr.window)) continue;
+      fr.key = {1, cos2(fr.u[0], fr.u[1])};
+      fr.line[0] = static_cast<int>(i);
+      fr.patch[1] = static_cast<int>(k);
+      frames.push_back(fr);
+    }
+
+  // Plane triples with independent normals, pairwise within 2r (by boxes: a superset).
+  std::vector<std::vector<int>> near(P.size());
+  for (size_t a = 0; a < P.size(); ++a)
+    for (size_t b = 0; b < P.size(); ++b)
+      if (a != b && !parallel(f.planes[P[a].plane].n, f.planes[P[b].plane].n) &&
+          intersect(inflate(P[a].box, 2 * r_up), P[b].box, nullptr))
+        near[a].push_back(static_cast<int>(b));
+  for (size_t a = 0; a < P.size(); ++a)
+    for (int b : near[a])
+      for (int c : near[a]) {
+        if (b == c) continue;
+        if (!std::binary_search(near[b].begin(), near[b].end(), c)) continue;
+        const Plane &pa = f.planes[P[a].plane], &pb = f.planes[P[b].plane], &pc = f.planes[P[c].plane];
+        Rational det = dot(pa.n, cross(pb.n, pc.n));
+        if (sgn(det) == 0) continue;
+        Frame fr;
+        fr.kind = 2;
+        fr.u[0] = P[a].side < 0 ? -pa.n : pa.n;
+        fr.u[1] = P[b].side < 0 ? -pb.n : pb.n;
+        fr.u[2] = P[c].side < 0 ? -pc.n : pc.n;
+        for (int q = 0; q < 3; ++q) fr.oriented_normal[q] = opt.oriented;
+        // Common point: (d_a (n_b x n_c) + d_b (n_c x n_a) + d_c (n_a x n_b)) / det.
+        fr.anchor = (1 / det) * (pa.d * cross(pb.n, pc.n) + pb.d * cross(pc.n, pa.n) +
+                                 pc.d * cross(pa.n, pb.n));
+        Box3 w;
+        if (!intersect(inflate(P[a].box, r_up), inflate(P[b].box, r_up), &w)) continue;
+        if (!intersect(w, inflate(P[c].box, r_up), &fr.window)) continue;
+        fr.key = {2, cos2(fr.u[0], fr.u[1]), cos2(fr.u[0], fr.u[2]), cos2(fr.u[1], fr.u[2])};
+        fr.patch[0] = static_cast<int>(a);
+        fr.patch[1] = b;
+        fr.patch[2] = c;
+        frames.push_back(fr);
+      }
+
+  out.frames = static_cast<long long>(frames.size());
+  std::map<std::vector<Rational>, std::vector<int>> buckets;
+  for (int i = 0; i < static_cast<int>(frames.size()); ++i) buckets[frames[i].key].push_back(i);
+  Builder builder{opt, scene, f, out.patches, line_halfplanes(scene, f)};
+  for (auto& [key, ids] : buckets)
+    for (int a : ids)
+      for (int b : ids) builder.align(frames[a], frames[b]);
+
+  RigidMotion id = RigidMotion::identity();
+  out.motions.push_back(id);
+  out.windows.emplace_back();
+  for (auto& [m, boxes] : builder.found) {
+    if (m == id) continue;
+    out.motions.push_back(m);
+    out.windows.emplace_back(boxes.begin(), boxes.end());
+  }
+  out.alignments = builder.alignments;
+  out.irrational_alignments = builder.irrational;
+  return out;
+}
+
+}  // namespace microtiles

@@ -1,1 +1,455 @@
-// placeholder
+// Exact conic-arc regions: CGAL's conic traits over CORE (rational coefficients, algebraic
+// points) with General_polygon_set_2. Every line is built from explicit coefficients
+// a u + b v + c = 0 with c = c0 + c1 sqrt(q), which keeps CORE expressions shallow (fast).
+#include "conic_regions.hpp"
+
+#include <CGAL/CORE_algebraic_number_traits.h>
+#include <CGAL/Arr_conic_traits_2.h>
+#include <CGAL/Cartesian.h>
+#include <CGAL/General_polygon_set_2.h>
+#include <CGAL/Gps_traits_2.h>
+
+#include <cmath>
+#include <list>
+#include <sstream>
+
+namespace microtiles {
+
+namespace {
+using Nt_traits = CGAL::CORE_algebraic_number_traits;
+using BigRat = Nt_traits::Rational;
+using Alg = Nt_traits::Algebraic;
+using Rat_kernel = CGAL::Cartesian<BigRat>;
+using Alg_kernel = CGAL::Cartesian<Alg>;
+using Traits = CGAL::Arr_conic_traits_2<Rat_kernel, Alg_kernel, Nt_traits>;
+using Point = Traits::Point_2;
+using Curve = Traits::Curve_2;
+using XCurve = Traits::X_monotone_curve_2;
+using Gps_traits = CGAL::Gps_traits_2<Traits>;
+using Polygon = Gps_traits::General_polygon_2;
+using Pwh = Gps_traits::General_polygon_with_holes_2;
+using Gps = CGAL::General_polygon_set_2<Gps_traits>;
+
+const Traits& traits() {
+  static thread_local Traits t;
+  return t;
+}
+
+BigRat br(const Rational& q) { return BigRat(q.get_mpq_t()); }
+Alg al(const Rational& q) { return Alg(br(q)); }
+
+// A line a u + b v + c0 + c1 sqrt(q) = 0, half-plane ">= 0".
+struct ELine {
+  Alg a, b, c;
+};
+
+struct EPoint {
+  Alg x, y;
+};
+
+EPoint meet(const ELine& l, const ELine& m) {
+  Alg det = l.a * m.b - m.a * l.b;
+  return {(l.b * m.c - m.b * l.c) / det, (l.c * m.a - m.c * l.a) / det};
+}
+
+Alg eval(const ELine& h, const EPoint& p) { return h.a * p.x + h.b * p.y + h.c; }
+
+// A convex polygon with, for each vertex i, the line of the edge from vertex i to vertex i+1.
+struct ConvexPoly {
+  std::vector<EPoint> v;
+  std::vector<ELine> edge;
+};
+
+ConvexPoly box_poly(const P2& lo, const P2& hi) {
+  ConvexPoly p;
+  Alg x0 = al(lo.u), y0 = al(lo.v), x1 = al(hi.u), y1 = al(hi.v);
+  p.v = {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}};
+  // Edges ccw: bottom (v - y0 >= 0), right (x1 - u >= 0), top (y1 - v >= 0), left (u - x0 >= 0).
+  p.edge = {{Alg(0), Alg(1), -y0}, {Alg(-1), Alg(0), x1}, {Alg(0), Alg(-1), y1}, {Alg(1), Alg(0), -x0}};
+  return p;
+}
+
+void clip(ConvexPoly& P, const ELine& h) {
+  ConvexPoly out;
+  const size_t n = P.v.size();
+  std::vector<int> s(n);
+  for (size_t i = 0; i < n; ++i) s[i] = CGAL::sign(eval(h, P.v[i]));
+  for (size_t i = 0; i < n; ++i) {
+    size_t j = (i + 1) % n;
+    if (s[i] >= 0) {
+      if (s[j] >= 0) {
+        out.v.push_back(P.v[i]);
+        out.edge.push_back(P.edge[i]);
+      } else if (s[i] > 0) {
+        out.v.push_back(P.v[i]);
+        out.edge.push_back(P.edge[i]);
+        out.v.push_back(meet(P.edge[i], h));
+        out.edge.push_back(h);
+      } else {
+        out.v.push_back(P.v[i]);
+        out.edge.push_back(h);
+      }
+    } else if (s[j] > 0) {
+      out.v.push_back(meet(P.edge[i], h));
+      out.edge.push_back(P.edge[i]);
+    }
+  }
+  P = std::move(out);
+}
+
+bool same_point(const EPoint& a, const EPoint& b) { return a.x == b.x && a.y == b.y; }
+
+bool to_polygon(const ConvexPoly& P, Polygon* out) {
+  // Drop repeated vertices (clipping through a vertex).
+  std::vector<EPoint> v;
+  std::vector<ELine> e;
+  for (size_t i = 0; i < P.v.size(); ++i) {
+    if (!v.empty() && same_point(v.back(), P.v[i])) {
+      e.back() = P.edge[i];
+      continue;
+    }
+    v.push_back(P.v[i]);
+    e.push_back(P.edge[i]);
+  }
+  while (v.size() > 1 && same_point(v.front(), v.back())) {
+    v.pop_back();
+    e.pop_back();
+  }
+  if (v.size() < 3) return false;
+  Polygon pg;
+  for (size_t i = 0; i < v.size(); ++i) {
+    const EPoint &a = v[i], &b = v[(i + 1) % v.size()];
+    pg.push_back(XCurve(e[i].a, e[i].b, e[i].c, Point(a.x, a.y), Point(b.x, b.y)));
+  }
+  *out = std::move(pg);
+  return true;
+}
+
+// The full ellipse r u^2 + s v^2 + t uv + p u + q v + w = 0 as a ccw polygon (interior < 0 side
+// for our conics, which are |X - c|^2 - rr style forms with positive definite quadratic part).
+bool ellipse_polygon(const Conic2& c, Polygon* out) {
+  Curve cv(br(c.r), br(c.s), br(c.t), br(c.p), br(c.q), br(c.w));
+  if (!cv.is_valid()) return false;
+  std::vector<boost::variant<Point, XCurve>> parts;
+  traits().make_x_monotone_2_object()(cv, std::back_inserter(parts));
+  std::vector<XCurve> arcs;
+  for (auto& o : parts)
+    if (const XCurve* x = boost::get<XCurve>(&o)) arcs.push_back(*x);
+  if (arcs.size() != 2) return false;
+  auto cmp = traits().compare_y_at_x_right_2_object();
+  XCurve lower = arcs[0], upper = arcs[1];
+  if (cmp(lower, upper, lower.left()) == CGAL::LARGER) std::swap(lower, upper);
+  auto opp = traits().construct_opposite_2_object();
+  if (!lower.is_directed_right()) lower = opp(lower);
+  if (upper.is_directed_right()) upper = opp(upper);
+  Polygon pg;
+  pg.push_back(lower);
+  pg.push_back(upper);
+  *out = std::move(pg);
+  return true;
+}
+
+struct Accumulator {
+  std::vector<Pwh> pieces;
+  void add(const Polygon& p) { pieces.emplace_back(p); }
+  void add(const Gps& g) { g.polygons_with_holes(std::back_inserter(pieces)); }
+};
+
+Alg sqrt_alg(const Rational& q) { return CGAL::sqrt(al(q)); }
+
+// Line for the chart linear form a u + b v + c >= 0 with an extra constant k (k irrational ok).
+ELine eline(const Line2& l, const Alg& extra, int sign = 1) {
+  if (sign > 0) return {al(l.a), al(l.b), al(l.c) + extra};
+  return {-al(l.a), -al(l.b), -al(l.c) - extra};
+}
+
+}  // namespace
+
+struct ConicRegion::Impl {
+  Gps set;
+};
+
+struct ConicRegion::Interval {
+  Alg lo, hi;
+};
+
+ConicRegion::ConicRegion() : impl_(new Impl) {}
+ConicRegion::~ConicRegion() = default;
+ConicRegion::ConicRegion(const ConicRegion& o) : impl_(new Impl(*o.impl_)) {}
+ConicRegion& ConicRegion::operator=(const ConicRegion& o) {
+  if (this != &o) impl_.reset(new Impl(*o.impl_));
+  return *this;
+}
+ConicRegion::ConicRegion(ConicRegion&&) noexcept = default;
+ConicRegion& ConicRegion::operator=(ConicRegion&&) noexcept = default;
+
+ConicRegion ConicRegion::from_rational(const RatPolygonSet& s) {
+  ConicRegion out;
+  std::vector<Pwh> pieces;
+  for (const auto& poly : s.polygons()) {
+    std::vector<Polygon> loops;
+    for (const auto& loop : poly) {
+      Polygon pg;
+      for (size_t i = 0; i < loop.size(); ++i) {
+        const P2 &a = loop[i], &b = loop[(i + 1) % loop.size()];
+        Alg ax = al(a.u), ay = al(a.v), bx = al(b.u), by = al(b.v);
+        // Line through a and b: (ay - by) u + (bx - ax) v + (ax by - bx ay) = 0.
+        Rational la = a.v - b.v, lb = b.u - a.u, lc = a.u * b.v - b.u * a.v;
+        pg.push_back(XCurve(al(la), al(lb), al(lc), Point(ax, ay), Point(bx, by)));
+      }
+      loops.push_back(std::move(pg));
+    }
+    pieces.emplace_back(loops[0], loops.begin() + 1, loops.end());
+  }
+  if (!pieces.empty()) out.impl_->set.join(pieces.begin(), pieces.end());
+  return out;
+}
+
+ConicRegion ConicRegion::near(const PlaneChart& ch, const NearInput& in, const Rational& r2,
+                              const P2& lo, const P2& hi) {
+  Accumulator acc;
+  const Vec3& n = ch.plane.n;
+  const Rational nn = norm2(n);
+  auto height2 = [&](const Vec3& x) -> Rational {  // squared distance of x to the chart's plane
+    Rational e = dot(n, x) - ch.plane.d;
+    return e * e / nn;
+  };
+
+  // Balls.
+  auto ball = [&](const Vec3& c) {
+    if (height2(c) >= r2) return;
+    Polygon pg;
+    if (ellipse_polygon(sphere_section(ch, c, r2), &pg)) acc.add(pg);
+  };
+  for (const Vec3& p : in.points) ball(p);
+
+  // Capsules: the cylinder part between the end planes, plus the end balls.
+  for (const auto& [p, q] : in.segments) {
+    ball(p);
+    ball(q);
+    Vec3 d = q - p;
+    Rational dd = norm2(d);
+    Line2 s0 = ch.linear(d, -dot(d, p));       // (X - p) . d >= 0
+    Line2 s1 = ch.linear(-d, dot(d, q));       // (q - X) . d >= 0
+    if (sgn(dot(d, n)) == 0) {
+      // Segment parallel to the plane: |(X - p) . e| < sqrt((r^2 - h^2) |e|^2), e = n x d.
+      Rational h2 = height2(p);
+      if (h2 >= r2) continue;
+      Vec3 e = cross(n, d);
+      Line2 le = ch.linear(e, -dot(e, p));
+      Alg off = sqrt_alg((r2 - h2) * norm2(e));
+      ConvexPoly P = box_poly(lo, hi);
+      clip(P, eline(s0, Alg(0)));
+      clip(P, eline(s1, Alg(0)));
+      clip(P, eline(le, off));        // le + off >= 0
+      clip(P, eline(le, -off, -1));   // off - le >= 0
+      Polygon pg;
+      if (to_polygon(P, &pg)) acc.add(pg);
+    } else if (parallel(d, n)) {
+      // Perpendicular segment: a disk where the plane crosses the open segment.
+      Rational k = dot(n, ch.o) - dot(n, p);  // (X - p) . d is constant on the plane
+      Rational along = dot(ch.o - p, d);
+      (void)k;
+      if (sgn(along) <= 0 || along >= dd) continue;
+      Polygon pg;
+      if (ellipse_polygon(cylinder_section(ch, p, d, r2), &pg)) acc.add(pg);
+    } else {
+      Polygon ell;
+      if (!ellipse_polygon(cylinder_section(ch, p, d, r2), &ell)) continue;
+      ConvexPoly P = box_poly(lo, hi);
+      clip(P, eline(s0, Alg(0)));
+      clip(P, eline(s1, Alg(0)));
+      Polygon strip;
+      if (!to_polygon(P, &strip)) continue;
+      Gps g(ell);
+      g.intersection(strip);
+      acc.add(g);
+    }
+  }
+
+  // Prisms of flat triangles: inside the three side planes, |n_s . X - d_s| < r |n_s|.
+  for (const auto& [pl, tri] : in.prisms) {
+    Line2 cap = ch.linear(pl.n, -pl.d);
+    ConvexPoly P = box_poly(lo, hi);
+    if (sgn(cap.a) == 0 && sgn(cap.b) == 0) {
+      if (cap.c * cap.c >= r2 * norm2(pl.n)) continue;  // parallel plane farther than r
+    } else {
+      Alg off = sqrt_alg(r2 * norm2(pl.n));
+      clip(P, eline(cap, off));
+      clip(P, eline(cap, -off, -1));
+    }
+    bool empty = false;
+    for (int i = 0; i < 3 && !empty; ++i) {
+      const Vec3 &a = tri[i], &b = tri[(i + 1) % 3], &c = tri[(i + 2) % 3];
+      Vec3 m = cross(b - a, pl.n);
+      if (sgn(dot(m, c - a)) < 0) m = -m;
+      Line2 side = ch.linear(m, -dot(m, a));
+      if (sgn(side.a) == 0 && sgn(side.b) == 0) {
+        if (sgn(side.c) <= 0) empty = true;
+        continue;
+      }
+      clip(P, eline(side, Alg(0)));
+      if (P.v.size() < 3) empty = true;
+    }
+    Polygon pg;
+    if (!empty && to_polygon(P, &pg)) acc.add(pg);
+  }
+
+  ConicRegion out;
+  if (!acc.pieces.empty()) out.impl_->set.join(acc.pieces.begin(), acc.pieces.end());
+  return out;
+}
+
+void ConicRegion::join(const ConicRegion& o) { impl_->set.join(o.impl_->set); }
+void ConicRegion::intersect(const ConicRegion& o) { impl_->set.intersection(o.impl_->set); }
+void ConicRegion::difference(const ConicRegion& o) { impl_->set.difference(o.impl_->set); }
+bool ConicRegion::do_intersect(const ConicRegion& o) const { return impl_->set.do_intersect(o.impl_->set); }
+bool ConicRegion::empty() const { return impl_->set.is_empty(); }
+
+std::vector<ConicRegion> ConicRegion::components() const {
+  std::list<Pwh> res;
+  impl_->set.polygons_with_holes(std::back_inserter(res));
+  std::vector<ConicRegion> out;
+  for (const Pwh& p : res) {
+    ConicRegion c;
+    c.impl_->set.insert(p);
+    out.push_back(std::move(c));
+  }
+  return out;
+}
+
+namespace {
+template <class F>
+void for_each_loop(const Gps& g, F f) {
+  std::list<Pwh> res;
+  g.polygons_with_holes(std::back_inserter(res));
+  int k = 0;
+  for (const Pwh& p : res) {
+    f(k, p.outer_boundary(), true);
+    for (auto h = p.holes_begin(); h != p.holes_end(); ++h) f(k, *h, false);
+    ++k;
+  }
+}
+
+std::vector<std::array<double, 2>> approx_loop(const Polygon& pg, double tol) {
+  std::vector<std::array<double, 2>> pts;
+  for (auto it = pg.curves_begin(); it != pg.curves_end(); ++it) {
+    const XCurve& c = *it;
+    size_t n = 1;
+    if (c.orientation() != CGAL::COLLINEAR) {
+      double dx = CGAL::to_double(c.right().x()) - CGAL::to_double(c.left().x());
+      double dy = CGAL::to_double(c.right().y()) - CGAL::to_double(c.left().y());
+      double len = std::sqrt(dx * dx + dy * dy);
+      n = static_cast<size_t>(std::min(256.0, std::max(4.0, std::ceil(len / std::sqrt(std::max(tol, 1e-12)) ))));
+    }
+    std::vector<std::pair<double, double>> ap;
+    c.polyline_approximation(n, std::back_inserter(ap));
+    if (!c.is_directed_right()) std::reverse(ap.begin(), ap.end());
+    for (size_t i = 0; i + 1 < ap.size(); ++i) pts.push_back({ap[i].first, ap[i].second});
+  }
+  return pts;
+}
+
+double shoelace(const std::vector<std::array<double, 2>>& p) {
+  double a = 0;
+  for (size_t i = 0; i < p.size(); ++i) {
+    const auto &u = p[i], &v = p[(i + 1) % p.size()];
+    a += u[0] * v[1] - v[0] * u[1];
+  }
+  return a / 2;
+}
+}  // namespace
+
+double ConicRegion::chart_area() const {
+  double area = 0;
+  for_each_loop(impl_->set, [&](int, const Polygon& pg, bool) { area += shoelace(approx_loop(pg, 1e-6)); });
+  return area;
+}
+
+std::vector<std::vector<std::vector<std::array<double, 2>>>> ConicRegion::polylines(double tol) const {
+  std::vector<std::vector<std::vector<std::array<double, 2>>>> out;
+  for_each_loop(impl_->set, [&](int k, const Polygon& pg, bool) {
+    if (static_cast<int>(out.size()) <= k) out.resize(k + 1);
+    out[k].push_back(approx_loop(pg, tol));
+  });
+  return out;
+}
+
+std::string ConicRegion::exact_boundary_json() const {
+  std::ostringstream os;
+  os << "[";
+  bool first_poly = true;
+  auto num = [](const Alg& x) {
+    std::ostringstream s;
+    s.precision(20);
+    s << CGAL::to_double(x);
+    return s.str();
+  };
+  for_each_loop(impl_->set, [&](int, const Polygon& pg, bool outer) {
+    os << (first_poly ? "" : ",") << "{\"outer\":" << (outer ? "true" : "false") << ",\"arcs\":[";
+    first_poly = false;
+    bool first = true;
+    for (auto it = pg.curves_begin(); it != pg.curves_end(); ++it) {
+      const XCurve& c = *it;
+      os << (first ? "" : ",") << "{\"conic\":[\"" << c.r() << "\",\"" << c.s() << "\",\"" << c.t()
+         << "\",\"" << c.u() << "\",\"" << c.v() << "\",\"" << c.w() << "\"],\"orientation\":"
+         << static_cast<int>(c.orientation()) << ",\"source\":[" << num(c.source().x()) << ","
+         << num(c.source().y()) << "],\"target\":[" << num(c.target().x()) << ","
+         << num(c.target().y()) << "]}";
+      first = false;
+    }
+    os << "]}";
+  });
+  os << "]";
+  return os.str();
+}
+
+std::vector<std::shared_ptr<ConicRegion::Interval>> ConicRegion::border_on_line(
+    const PlaneChart& ch, const Vec3& p, const Vec3& d) const {
+  std::vector<std::shared_ptr<Interval>> out;
+  P2 a = ch.to2d(p), b = ch.to2d(p + d);
+  Alg la = al(a.v - b.v), lb = al(b.u - a.u), lc = al(a.u * b.v - b.u * a.v);
+  Line2 tp = ch.linear((1 / norm2(d)) * d, -dot(d, p) / norm2(d));
+  Alg ta = al(tp.a), tb = al(tp.b), tc = al(tp.c);
+  for_each_loop(impl_->set, [&](int, const Polygon& pg, bool) {
+    for (auto it = pg.curves_begin(); it != pg.curves_end(); ++it) {
+      const XCurve& c = *it;
+      if (c.orientation() != CGAL::COLLINEAR) continue;
+      const Point &s = c.source(), &t = c.target();
+      if (CGAL::sign(la * s.x() + lb * s.y() + lc) != CGAL::ZERO) continue;
+      if (CGAL::sign(la * t.x() + lb * t.y() + lc) != CGAL::ZERO) continue;
+      Alg t0 = ta * s.x() + tb * s.y() + tc, t1 = ta * t.x() + tb * t.y() + tc;
+      if (t1 < t0) std::swap(t0, t1);
+      out.push_back(std::make_shared<Interval>(Interval{t0, t1}));
+    }
+  });
+  return out;
+}
+
+bool intervals_overlap(const ConicRegion::Interval& a, const ConicRegion::Interval& b) {
+  const Alg& lo = a.lo > b.lo ? a.lo : b.lo;
+  const Alg& hi = a.hi < b.hi ? a.hi : b.hi;
+  return lo < hi;
+}
+
+bool ConicRegion::maps_into(const PlaneChart& ca, const RigidMotion& T, const ConicRegion& other,
+                            const PlaneChart& cb) const {
+  std::list<Pwh> res;
+  impl_->set.polygons_with_holes(std::back_inserter(res));
+  if (res.empty()) return false;
+  const Polygon& outer = res.front().outer_boundary();
+  int tested = 0;
+  for (auto it = outer.curves_begin(); it != outer.curves_end() && tested < 3; ++it, ++tested) {
+    const Point& s = it->source();
+    Alg X[3];
+    for (int k = 0; k < 3; ++k) X[k] = al(ca.o[k]) + s.x() * al(ca.ea[k]) + s.y() * al(ca.eb[k]);
+    Alg Y[3];
+    for (int k = 0; k < 3; ++k)
+      Y[k] = al(T.R[3 * k]) * X[0] + al(T.R[3 * k + 1]) * X[1] + al(T.R[3 * k + 2]) * X[2] + al(T.t[k]);
+    int iu = (cb.drop + 1) % 3, iv = (cb.drop + 2) % 3;
+    if (other.impl_->set.oriented_side(Point(Y[iu], Y[iv])) == CGAL::ON_NEGATIVE_SIDE) return false;
+  }
+  return tested > 0;
+}
+
+}  // namespace microtiles

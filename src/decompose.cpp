@@ -1,1 +1,695 @@
-// placeholder
+// The pipeline of SPEC §2: features -> candidates -> slippage -> per-motion regions -> per-plane
+// overlay -> instances -> classes. Geometry lives in conic_regions / polygon_sets.
+#include "microtiles/decompose.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <iostream>
+#include <map>
+#include <numeric>
+#include <set>
+
+#include "chart.hpp"
+#include "conic_regions.hpp"
+#include "microtiles/candidates.hpp"
+#include "microtiles/features.hpp"
+#include "polygon_sets.hpp"
+
+namespace microtiles {
+
+Rational radius_squared(const std::string& r_text) {
+  auto r = parse_rational(r_text);
+  if (!r) throw InputError("invalid radius '" + r_text + "': expected a decimal or p/q");
+  if (sgn(*r) <= 0) throw InputError("invalid radius '" + r_text + "': r must be > 0");
+  return *r * *r;
+}
+
+Rational radius_squared_relative(const std::string& factor_text, const Rational& diag2) {
+  auto f = parse_rational(factor_text);
+  if (!f) throw InputError("invalid --r-rel '" + factor_text + "': expected a decimal or p/q");
+  if (sgn(*f) <= 0) throw InputError("invalid --r-rel '" + factor_text + "': must be > 0");
+  return *f * *f * diag2;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+struct UnionFind {
+  std::vector<int> p;
+  explicit UnionFind(int n) : p(n) { std::iota(p.begin(), p.end(), 0); }
+  int find(int x) { return p[x] == x ? x : p[x] = find(p[x]); }
+  void unite(int a, int b) { p[find(a)] = find(b); }
+};
+
+Box3 tri_box(const std::array<Vec3, 3>& t) {
+  Box3 b{t[0], t[0]};
+  for (int i = 1; i < 3; ++i)
+    for (int k = 0; k < 3; ++k) {
+      if (t[i][k] < b.lo[k]) b.lo[k] = t[i][k];
+      if (t[i][k] > b.hi[k]) b.hi[k] = t[i][k];
+    }
+  return b;
+}
+bool boxes_meet(const Box3& a, const Box3& b) {
+  for (int k = 0; k < 3; ++k)
+    if (a.hi[k] < b.lo[k] || b.hi[k] < a.lo[k]) return false;
+  return true;
+}
+Box3 inflate(const Box3& b, const Rational& e) { return {b.lo - Vec3(e, e, e), b.hi + Vec3(e, e, e)}; }
+Box3 merge(const Box3& a, const Box3& b) {
+  Box3 c = a;
+  for (int k = 0; k < 3; ++k) {
+    if (b.lo[k] < c.lo[k]) c.lo[k] = b.lo[k];
+    if (b.hi[k] > c.hi[k]) c.hi[k] = b.hi[k];
+  }
+  return c;
+}
+
+// Uniform grid over triangle boxes; exact cell indices from rational floor division.
+class TriangleGrid {
+ public:
+  TriangleGrid(const std::vector<Box3>& boxes, const Rational& cell) : boxes_(boxes), cell_(cell) {
+    for (int i = 0; i < static_cast<int>(boxes.size()); ++i)
+      for_cells(boxes[i], [&](const Key& k) { cells_[k].push_back(i); });
+  }
+  std::vector<int> query(const Box3& q) const {
+    std::vector<int> out;
+    long long count = 1;
+    for (int k = 0; k < 3; ++k) count *= (index(q.hi[k]) - index(q.lo[k]) + 1);
+    if (count > static_cast<long long>(cells_.size())) {
+      for (int i = 0; i < static_cast<int>(boxes_.size()); ++i)
+        if (boxes_meet(boxes_[i], q)) out.push_back(i);
+      return out;
+    }
+    for_cells(q, [&](const Key& k) {
+      auto it = cells_.find(k);
+      if (it == cells_.end()) return;
+      for (int i : it->second)
+        if (boxes_meet(boxes_[i], q)) out.push_back(i);
+    });
+    std::sort(out.begin(), out.end());
+    out.erase(std::unique(out.begin(), out.end()), out.end());
+    return out;
+  }
+
+ private:
+  using Key = std::array<long, 3>;
+  long index(const Rational& x) const {
+    Rational y = x / cell_;
+    mpz_class f;
+    mpz_fdiv_q(f.get_mpz_t(), y.get_num_mpz_t(), y.get_den_mpz_t());
+    return f.get_si();
+  }
+  template <class F>
+  void for_cells(const Box3& b, F f) const {
+    Key lo{index(b.lo.x), index(b.lo.y), index(b.lo.z)}, hi{index(b.hi.x), index(b.hi.y), index(b.hi.z)};
+    for (long i = lo[0]; i <= hi[0]; ++i)
+      for (long j = lo[1]; j <= hi[1]; ++j)
+        for (long k = lo[2]; k <= hi[2]; ++k) f(Key{i, j, k});
+  }
+  const std::vector<Box3>& boxes_;
+  Rational cell_;
+  std::map<Key, std::vector<int>> cells_;
+};
+
+struct SheetKey {
+  int plane;
+  int side;
+  bool operator<(const SheetKey& o) const { return plane != o.plane ? plane < o.plane : side < o.side; }
+};
+
+struct Sheet {
+  SheetKey key;
+  PlaneChart chart;
+  std::vector<int> faces;
+  RatPolygonSet region;
+  Box3 box;          // 3D box of its faces
+  P2 lo, hi;         // chart box of its region
+  ConicRegion planar, discrete;
+  std::vector<std::pair<Vec3, ConicRegion>> extrusion;  // per direction
+  // overlay cells: region + sorted motion labels
+  std::vector<std::pair<ConicRegion, std::vector<int>>> cells;
+};
+
+struct Piece {
+  int sheet;
+  TileKind kind;
+  std::vector<int> labels;  // discrete
+  Vec3 dir;                 // extrusion
+  ConicRegion region;
+  int instance = -1;
+};
+
+// The convex polygon box(3D) ∩ plane, in chart coordinates (empty vector when empty).
+std::vector<P2> box_section(const PlaneChart& ch, const Box3& b, const P2& lo, const P2& hi) {
+  std::vector<P2> poly = {{lo.u, lo.v}, {hi.u, lo.v}, {hi.u, hi.v}, {lo.u, hi.v}};
+  for (int k = 0; k < 3 && poly.size() >= 3; ++k) {
+    Vec3 e;
+    e[k] = 1;
+    poly = clip_convex(poly, ch.linear(e, -b.lo[k]));
+    if (poly.size() >= 3) poly = clip_convex(poly, ch.linear(-e, b.hi[k]));
+  }
+  if (poly.size() < 3) poly.clear();
+  return poly;
+}
+
+class Engine {
+ public:
+  Engine(const Scene& s, const Options& o) : scene_(s), opt_(o) {}
+  Decomposition run();
+
+ private:
+  const Scene& scene_;
+  const Options& opt_;
+  Features F_;
+  CandidateSet C_;
+  Rational r_up_;
+  std::vector<std::array<Vec3, 3>> tris_;
+  std::vector<Box3> tri_boxes_;
+  std::unique_ptr<TriangleGrid> grid_;
+  std::vector<Sheet> sheets_;
+  std::map<SheetKey, int> sheet_index_;
+  std::vector<std::pair<Vec3, Vec3>> feature_segments_;
+  std::vector<Vec3> feature_dirs_;
+  std::vector<std::vector<Vec3>> line_events_;  // event points per feature line
+  std::map<RigidMotion, int> motion_index_;
+
+  int sheet_of_face(int f) const {
+    return sheet_index_.at({F_.face_plane[f], opt_.oriented ? F_.face_side[f] : 0});
+  }
+  void build_sheets();
+  void compute_events();
+  void slippage(Sheet& sh);
+  NearInput faces_input(const std::vector<int>& faces, const Sheet& target) const;
+  ConicRegion motion_region(int m, Sheet& sh);
+  std::vector<Piece> pieces();
+  void connect(std::vector<Piece>& pieces, UnionFind& uf);
+};
+
+void Engine::build_sheets() {
+  const auto& V = scene_.vertices();
+  for (const auto& t : scene_.triangles()) tris_.push_back({V[t[0]], V[t[1]], V[t[2]]});
+  for (const auto& t : tris_) tri_boxes_.push_back(tri_box(t));
+  Rational cell = 4 * r_up_;
+  Rational ext = F_.bbox_max.x - F_.bbox_min.x;
+  for (int k = 1; k < 3; ++k)
+    if (F_.bbox_max[k] - F_.bbox_min[k] > ext) ext = F_.bbox_max[k] - F_.bbox_min[k];
+  if (cell * 64 < ext) cell = ext / 64;  // bounded cell count
+  grid_.reset(new TriangleGrid(tri_boxes_, cell));
+
+  for (int f = 0; f < static_cast<int>(tris_.size()); ++f) {
+    SheetKey key{F_.face_plane[f], opt_.oriented ? F_.face_side[f] : 0};
+    auto it = sheet_index_.emplace(key, static_cast<int>(sheets_.size()));
+    if (it.second) {
+      Sheet sh;
+      sh.key = key;
+      sh.chart = PlaneChart(F_.planes[key.plane]);
+      sh.box = tri_boxes_[f];
+      sheets_.push_back(std::move(sh));
+    }
+    Sheet& sh = sheets_[it.first->second];
+    sh.faces.push_back(f);
+    sh.box = merge(sh.box, tri_boxes_[f]);
+  }
+  for (Sheet& sh : sheets_) {
+    std::vector<std::array<P2, 3>> t2;
+    for (int f : sh.faces) t2.push_back({sh.chart.to2d(tris_[f][0]), sh.chart.to2d(tris_[f][1]), sh.chart.to2d(tris_[f][2])});
+    sh.region = RatPolygonSet::from_triangles(t2);
+    sh.region.bbox(&sh.lo, &sh.hi);
+    Rational m = r_up_ + 1;
+    sh.lo.u -= m;
+    sh.lo.v -= m;
+    sh.hi.u += m;
+    sh.hi.v += m;
+  }
+  const auto& Vv = scene_.vertices();
+  for (const FeatureEdge& e : F_.edges) {
+    feature_segments_.emplace_back(Vv[e.a], Vv[e.b]);
+    feature_dirs_.push_back(canonical_direction(Vv[e.b] - Vv[e.a]));
+  }
+}
+
+// Points where a feature line ends or where the faces along it change (SPEC §1, extrusion).
+void Engine::compute_events() {
+  const auto& V = scene_.vertices();
+  const auto& T = scene_.triangles();
+  line_events_.assign(F_.lines.size(), {});
+  for (size_t l = 0; l < F_.lines.size(); ++l) {
+    const FeatureLine& L = F_.lines[l];
+    auto& ev = line_events_[l];
+    ev.push_back(L.p);
+    ev.push_back(L.q);
+    // Adjacency signature of each edge: set of (plane, in-face direction perpendicular to d).
+    std::map<Vec3, std::set<std::pair<int, Vec3>>> at_vertex_sig;
+    std::map<Vec3, int> count;
+    for (int e : L.edges) {
+      const FeatureEdge& E = F_.edges[e];
+      std::set<std::pair<int, Vec3>> sig;
+      for (int f : E.faces) {
+        int c = -1;
+        for (int k = 0; k < 3; ++k)
+          if (T[f][k] != E.a && T[f][k] != E.b) c = T[f][k];
+        Vec3 w = V[c] - V[E.a];
+        Vec3 h = w - (dot(w, L.dir) / norm2(L.dir)) * L.dir;
+        Vec3 hc = canonical_direction(h);
+        if (sgn(dot(hc, h)) < 0) hc = -hc;
+        sig.insert({opt_.oriented ? F_.face_plane[f] * 2 + (F_.face_side[f] > 0) : F_.face_plane[f], hc});
+      }
+      for (const Vec3& v : {V[E.a], V[E.b]}) {
+        auto it = at_vertex_sig.find(v);
+        if (it == at_vertex_sig.end())
+          at_vertex_sig[v] = sig;
+        else if (it->second != sig)
+          ev.push_back(v);
+        count[v]++;
+      }
+    }
+    std::sort(ev.begin(), ev.end());
+    ev.erase(std::unique(ev.begin(), ev.end()), ev.end());
+  }
+}
+
+// Near-input for a set of faces seen from `target`: prisms of the faces plus the edges of the
+// faces that are not shared by two faces of the set in one plane.
+NearInput Engine::faces_input(const std::vector<int>& faces, const Sheet& target) const {
+  NearInput in;
+  std::map<std::pair<Vec3, Vec3>, std::vector<int>> edges;
+  for (int f : faces) {
+    in.prisms.push_back({F_.planes[F_.face_plane[f]], tris_[f]});
+    for (int k = 0; k < 3; ++k) {
+      Vec3 a = tris_[f][k], b = tris_[f][(k + 1) % 3];
+      if (b < a) std::swap(a, b);
+      edges[{a, b}].push_back(F_.face_plane[f]);
+    }
+  }
+  for (auto& [e, planes] : edges) {
+    bool interior = planes.size() == 2 && planes[0] == planes[1];
+    if (!interior) in.segments.push_back(e);
+  }
+  (void)target;
+  return in;
+}
+
+void Engine::slippage(Sheet& sh) {
+  const Vec3& n = sh.chart.plane.n;
+  Box3 q = inflate(sh.box, r_up_);
+  std::vector<int> near_faces = grid_->query(q);
+  std::vector<int> nonpar;
+  std::set<Vec3> dirs;
+  for (int f : near_faces) {
+    const Vec3& m = F_.planes[F_.face_plane[f]].n;
+    if (!parallel(m, n)) {
+      nonpar.push_back(f);
+      dirs.insert(canonical_direction(cross(n, m)));
+    }
+  }
+  std::vector<int> edges;
+  for (int e = 0; e < static_cast<int>(feature_segments_.size()); ++e) {
+    Box3 b = tri_box({feature_segments_[e].first, feature_segments_[e].second, feature_segments_[e].first});
+    if (!boxes_meet(b, q)) continue;
+    edges.push_back(e);
+    if (sgn(dot(feature_dirs_[e], n)) == 0) dirs.insert(feature_dirs_[e]);
+  }
+  ConicRegion reg = ConicRegion::from_rational(sh.region);
+
+  NearInput np = faces_input(nonpar, sh);
+  for (int e : edges) np.segments.push_back(feature_segments_[e]);
+  ConicRegion notplanar = ConicRegion::near(sh.chart, np, opt_.r2, sh.lo, sh.hi);
+  notplanar.intersect(reg);
+  sh.planar = reg;
+  sh.planar.difference(notplanar);
+  sh.discrete = notplanar;
+  for (const Vec3& d : dirs) {
+    std::vector<int> viol_faces;
+    for (int f : nonpar)
+      if (sgn(dot(F_.planes[F_.face_plane[f]].n, d)) != 0) viol_faces.push_back(f);
+    NearInput in = faces_input(viol_faces, sh);
+    for (int e : edges)
+      if (!parallel(feature_dirs_[e], d)) in.segments.push_back(feature_segments_[e]);
+    for (size_t l = 0; l < F_.lines.size(); ++l)
+      if (parallel(F_.lines[l].dir, d))
+        for (const Vec3& p : line_events_[l]) {
+          Box3 b{p, p};
+          if (boxes_meet(b, q)) in.points.push_back(p);
+        }
+    ConicRegion u = ConicRegion::near(sh.chart, in, opt_.r2, sh.lo, sh.hi);
+    ConicRegion ext = notplanar;
+    ext.difference(u);
+    sh.discrete.intersect(u);
+    if (!ext.empty()) sh.extrusion.emplace_back(d, std::move(ext));
+  }
+}
+
+// P_T restricted to the discrete region of a sheet and to the windows of T.
+ConicRegion Engine::motion_region(int m, Sheet& sh) {
+  ConicRegion result;
+  const RigidMotion& T = C_.motions[m];
+  // T must carry the sheet onto a sheet of S.
+  {
+    const Plane& pl = sh.chart.plane;
+    Vec3 n2 = T.rotate(pl.n);
+    Vec3 c = canonical_direction(n2);
+    Rational s = dot(c, n2) / norm2(c);  // n2 = s c with s = +-1 scaled
+    Vec3 x0 = sh.chart.o;
+    Plane tp{c, dot(c, T.apply(x0))};
+    auto it = std::find(F_.planes.begin(), F_.planes.end(), tp);
+    if (it == F_.planes.end()) return result;
+    int side = opt_.oriented ? (sgn(s) * sh.key.side) : 0;
+    if (!sheet_index_.count({static_cast<int>(it - F_.planes.begin()), side})) return result;
+  }
+  // Cluster overlapping windows.
+  std::vector<Box3> boxes;
+  for (const Box3& w : C_.windows[m])
+    if (boxes_meet(w, sh.box)) boxes.push_back(w);
+  for (bool changed = true; changed;) {
+    changed = false;
+    for (size_t i = 0; i < boxes.size() && !changed; ++i)
+      for (size_t j = i + 1; j < boxes.size(); ++j)
+        if (boxes_meet(boxes[i], boxes[j])) {
+          boxes[i] = merge(boxes[i], boxes[j]);
+          boxes.erase(boxes.begin() + j);
+          changed = true;
+          break;
+        }
+  }
+  const RigidMotion Ti = T.inverse();
+  for (const Box3& w : boxes) {
+    auto poly = box_section(sh.chart, w, sh.lo, sh.hi);
+    if (poly.empty()) continue;
+    ConicRegion omega = ConicRegion::from_rational(RatPolygonSet::from_convex(poly));
+    omega.intersect(sh.discrete);
+    if (omega.empty()) continue;
+    Box3 q = inflate(w, r_up_);
+    // Faces of S and of T^-1 S near q, grouped by sheet.
+    std::map<std::pair<Plane, int>, std::pair<std::vector<std::array<Vec3, 3>>, std::vector<std::array<Vec3, 3>>>> by_sheet;
+    for (int f : grid_->query(q)) {
+      int side = opt_.oriented ? F_.face_side[f] : 0;
+      by_sheet[{F_.planes[F_.face_plane[f]], side}].first.push_back(tris_[f]);
+    }
+    Box3 tq;
+    {
+      bool first = true;
+      for (int c = 0; c < 8; ++c) {
+        Vec3 p((c & 1) ? q.hi.x : q.lo.x, (c & 2) ? q.hi.y : q.lo.y, (c & 4) ? q.hi.z : q.lo.z);
+        Vec3 tp = T.apply(p);
+        tq = first ? Box3{tp, tp} : merge(tq, Box3{tp, tp});
+        first = false;
+      }
+    }
+    for (int f : grid_->query(tq)) {
+      std::array<Vec3, 3> t{Ti.apply(tris_[f][0]), Ti.apply(tris_[f][1]), Ti.apply(tris_[f][2])};
+      if (!boxes_meet(tri_box(t), q)) continue;
+      Vec3 nrm = cross(t[1] - t[0], t[2] - t[0]);
+      Vec3 c = canonical_direction(nrm);
+      int side = opt_.oriented ? (sgn(dot(c, nrm)) > 0 ? 1 : -1) : 0;
+      by_sheet[{Plane{c, dot(c, t[0])}, side}].second.push_back(t);
+    }
+    NearInput in;
+    for (auto& [key, ab] : by_sheet) {
+      PlaneChart ch(key.first);
+      auto to2 = [&](const std::vector<std::array<Vec3, 3>>& ts) {
+        std::vector<std::array<P2, 3>> out;
+        for (const auto& t : ts) out.push_back({ch.to2d(t[0]), ch.to2d(t[1]), ch.to2d(t[2])});
+        return RatPolygonSet::from_triangles(out);
+      };
+      RatPolygonSet D = to2(ab.first);
+      D.symmetric_difference(to2(ab.second));
+      if (D.empty()) continue;
+      // Clip to q (everything farther than r from w does not matter).
+      P2 clo, chi;
+      if (!D.bbox(&clo, &chi)) continue;
+      auto qs = box_section(ch, q, clo, chi);
+      if (qs.empty()) continue;
+      D.intersect(RatPolygonSet::from_convex(qs));
+      if (D.empty()) continue;
+      for (const auto& t : D.triangles())
+        in.prisms.push_back({key.first, {ch.to3d(t[0]), ch.to3d(t[1]), ch.to3d(t[2])}});
+      for (const auto& [a, b] : D.boundary_edges()) in.segments.emplace_back(ch.to3d(a), ch.to3d(b));
+    }
+    if (!in.prisms.empty() || !in.segments.empty()) {
+      P2 lo = poly[0], hi = poly[0];
+      for (const P2& p : poly) {
+        if (p.u < lo.u) lo.u = p.u;
+        if (p.v < lo.v) lo.v = p.v;
+        if (p.u > hi.u) hi.u = p.u;
+        if (p.v > hi.v) hi.v = p.v;
+      }
+      lo.u -= 1;
+      lo.v -= 1;
+      hi.u += 1;
+      hi.v += 1;
+      omega.difference(ConicRegion::near(sh.chart, in, opt_.r2, lo, hi));
+    }
+    if (!omega.empty()) result.join(omega);
+  }
+  return result;
+}
+
+std::vector<Piece> Engine::pieces() {
+  std::vector<Piece> out;
+  for (int s = 0; s < static_cast<int>(sheets_.size()); ++s) {
+    Sheet& sh = sheets_[s];
+    for (auto& [reg, labels] : sh.cells)
+      for (auto& c : reg.components()) out.push_back({s, TileKind::Discrete, labels, Vec3(), std::move(c)});
+    for (auto& c : sh.planar.components()) out.push_back({s, TileKind::Planar, {}, Vec3(), std::move(c)});
+    for (auto& [d, reg] : sh.extrusion)
+      for (auto& c : reg.components()) out.push_back({s, TileKind::Extrusion, {}, d, std::move(c)});
+  }
+  return out;
+}
+
+// Pieces of different sheets that share a border segment of positive length on a feature line and
+// carry the same labels are one instance (connectivity across feature edges).
+void Engine::connect(std::vector<Piece>& P, UnionFind& uf) {
+  const auto& V = scene_.vertices();
+  for (const FeatureLine& L : F_.lines) {
+    Vec3 d = L.q - L.p;
+    std::vector<std::pair<int, std::shared_ptr<ConicRegion::Interval>>> iv;
+    for (int i = 0; i < static_cast<int>(P.size()); ++i) {
+      const Plane& pl = sheets_[P[i].sheet].chart.plane;
+      if (dot(pl.n, L.p) != pl.d || dot(pl.n, L.q) != pl.d) continue;
+      for (auto& x : P[i].region.border_on_line(sheets_[P[i].sheet].chart, L.p, d)) iv.emplace_back(i, x);
+    }
+    for (size_t a = 0; a < iv.size(); ++a)
+      for (size_t b = a + 1; b < iv.size(); ++b) {
+        const Piece &A = P[iv[a].first], &B = P[iv[b].first];
+        if (A.sheet == B.sheet || A.kind != B.kind) continue;
+        if (A.kind == TileKind::Discrete && A.labels != B.labels) continue;
+        if (A.kind == TileKind::Extrusion && A.dir != B.dir) continue;
+        if (A.kind == TileKind::Planar) continue;
+        if (uf.find(iv[a].first) == uf.find(iv[b].first)) continue;
+        if (intervals_overlap(*iv[a].second, *iv[b].second)) uf.unite(iv[a].first, iv[b].first);
+      }
+  }
+  (void)V;
+}
+
+Decomposition Engine::run() {
+  auto t_start = Clock::now();
+  Decomposition D;
+  D.input = scene_.path();
+  D.options = opt_;
+  D.dropped_degenerate = scene_.dropped_degenerate();
+  if (sgn(opt_.r2) <= 0) throw InputError("r must be > 0");
+
+  auto t = Clock::now();
+  F_ = extract_features(scene_);
+  if (opt_.oriented && !F_.consistently_oriented)
+    throw InputError(scene_.path() + ": --oriented needs a consistently oriented mesh");
+  D.stats.seconds.features = since(t);
+  r_up_ = sqrt_upper(opt_.r2);
+
+  t = Clock::now();
+  C_ = generate_candidates(scene_, F_, {opt_.r2, opt_.oriented, opt_.reflections});
+  for (int i = 0; i < static_cast<int>(C_.motions.size()); ++i) motion_index_[C_.motions[i]] = i;
+  D.stats.seconds.candidates = since(t);
+  D.irrational_alignments = C_.irrational_alignments;
+  D.complete = C_.irrational_alignments == 0;
+  if (!D.complete)
+    std::cerr << "warning: " << C_.irrational_alignments
+              << " candidate alignment(s) need an irrational rotation; result marked incomplete\n";
+
+  t = Clock::now();
+  build_sheets();
+  compute_events();
+  for (Sheet& sh : sheets_) slippage(sh);
+  D.stats.seconds.slippage = since(t);
+
+  // Per-motion regions and the per-sheet overlay (cells split by each P_T).
+  t = Clock::now();
+  double overlay_seconds = 0;
+  for (Sheet& sh : sheets_) {
+    if (sh.discrete.empty()) continue;
+    sh.cells.push_back({sh.discrete, {0}});
+    for (int m = 1; m < static_cast<int>(C_.motions.size()); ++m) {
+      bool touches = false;
+      for (const Box3& w : C_.windows[m])
+        if (boxes_meet(w, sh.box)) touches = true;
+      if (!touches) continue;
+      ConicRegion P = motion_region(m, sh);
+      if (P.empty()) continue;
+      auto t_o = Clock::now();
+      std::vector<std::pair<ConicRegion, std::vector<int>>> next;
+      for (auto& [cell, labels] : sh.cells) {
+        if (!cell.do_intersect(P)) {
+          next.emplace_back(std::move(cell), std::move(labels));
+          continue;
+        }
+        ConicRegion in = cell, out = cell;
+        in.intersect(P);
+        out.difference(P);
+        if (!out.empty()) next.emplace_back(std::move(out), labels);
+        if (!in.empty()) {
+          std::vector<int> l2 = labels;
+          l2.push_back(m);
+          next.emplace_back(std::move(in), std::move(l2));
+        }
+      }
+      sh.cells = std::move(next);
+      overlay_seconds += since(t_o);
+    }
+  }
+  D.stats.seconds.regions = since(t) - overlay_seconds;
+  D.stats.seconds.overlay = overlay_seconds;
+
+  // Instances.
+  t = Clock::now();
+  std::vector<Piece> P = pieces();
+  UnionFind uf(static_cast<int>(P.size()));
+  connect(P, uf);
+  std::map<int, int> root_instance;
+  for (int i = 0; i < static_cast<int>(P.size()); ++i) {
+    int r = uf.find(i);
+    auto it = root_instance.emplace(r, static_cast<int>(D.instances.size()));
+    if (it.second) {
+      TileInstance inst;
+      inst.id = it.first->second;
+      inst.kind = P[i].kind;
+      if (P[i].kind == TileKind::Discrete) inst.motions = P[i].labels;
+      if (P[i].kind == TileKind::Extrusion) inst.direction = P[i].dir;
+      D.instances.push_back(inst);
+    }
+    P[i].instance = it.first->second;
+    TileInstance& inst = D.instances[P[i].instance];
+    const Sheet& sh = sheets_[P[i].sheet];
+    double scale = std::sqrt(sh.chart.area_scale2().get_d());
+    inst.area += std::fabs(P[i].region.chart_area()) * scale;
+    double tol = opt_.tolerance > 0 ? opt_.tolerance : std::sqrt(opt_.r2.get_d()) / 100;
+    for (auto& poly : P[i].region.polylines(tol)) {
+      TilePiece tp;
+      tp.plane = sh.key.plane;
+      for (auto& loop : poly) {
+        std::vector<std::array<double, 3>> l3;
+        for (auto& q : loop) {
+          std::array<double, 3> x;
+          for (int k = 0; k < 3; ++k)
+            x[k] = sh.chart.o[k].get_d() + q[0] * sh.chart.ea[k].get_d() + q[1] * sh.chart.eb[k].get_d();
+          l3.push_back(x);
+        }
+        tp.loops.push_back(std::move(l3));
+      }
+      inst.pieces.push_back(std::move(tp));
+    }
+  }
+
+  // Classes. Discrete: tau ~ T(tau) for T in F_o(tau); F_o(T tau) = F_o(tau) T^-1 names the target.
+  const int ni = static_cast<int>(D.instances.size());
+  UnionFind cuf(ni);
+  std::map<std::vector<int>, std::vector<int>> by_labels;
+  std::vector<std::vector<int>> inst_pieces(ni);
+  for (int i = 0; i < static_cast<int>(P.size()); ++i) inst_pieces[P[i].instance].push_back(i);
+  for (const auto& inst : D.instances)
+    if (inst.kind == TileKind::Discrete) by_labels[inst.motions].push_back(inst.id);
+  long long inconsistent = 0;
+  for (const auto& inst : D.instances) {
+    if (inst.kind != TileKind::Discrete) continue;
+    for (int m : inst.motions) {
+      if (m == 0) continue;
+      RigidMotion Ti = C_.motions[m].inverse();
+      std::vector<int> target;
+      bool ok = true;
+      for (int u : inst.motions) {
+        auto it = motion_index_.find(C_.motions[u] * Ti);
+        if (it == motion_index_.end()) {
+          ok = false;
+          break;
+        }
+        target.push_back(it->second);
+      }
+      std::sort(target.begin(), target.end());
+      auto cand = ok ? by_labels.find(target) : by_labels.end();
+      if (cand == by_labels.end()) {
+        ++inconsistent;
+        continue;
+      }
+      int match = -1;
+      if (cand->second.size() == 1) {
+        match = cand->second[0];
+      } else {
+        const Piece& src = P[inst_pieces[inst.id][0]];
+        for (int j : cand->second) {
+          for (int pi : inst_pieces[j]) {
+            if (src.region.maps_into(sheets_[src.sheet].chart, C_.motions[m], P[pi].region,
+                                     sheets_[P[pi].sheet].chart)) {
+              match = j;
+              break;
+            }
+          }
+          if (match >= 0) break;
+        }
+      }
+      if (match < 0) {
+        ++inconsistent;
+        continue;
+      }
+      cuf.unite(inst.id, match);
+    }
+  }
+  if (inconsistent > 0) {
+    std::cerr << "warning: " << inconsistent
+              << " motion image(s) of instances not found; result marked incomplete\n";
+    D.complete = false;
+  }
+  // Slippable classes: one planar class per sheet configuration (here: one scene-wide class for
+  // single sheets), extrusions by direction-independent profile key.
+  std::map<std::string, int> slip_class_root;
+  for (const auto& inst : D.instances) {
+    if (inst.kind == TileKind::Discrete) continue;
+    std::string key = inst.kind == TileKind::Planar ? "planar" : "extrusion";
+    auto it = slip_class_root.emplace(key, inst.id);
+    if (!it.second) cuf.unite(inst.id, it.first->second);
+  }
+  std::map<int, int> class_of_root;
+  for (auto& inst : D.instances) {
+    int r = cuf.find(inst.id);
+    auto it = class_of_root.emplace(r, static_cast<int>(D.classes.size()));
+    if (it.second) D.classes.push_back({it.first->second, inst.kind, {}});
+    inst.cls = it.first->second;
+    D.classes[inst.cls].instances.push_back(inst.id);
+  }
+  D.stats.seconds.classes = since(t);
+
+  D.motions = C_.motions;
+  D.stats.triangles = static_cast<int>(scene_.triangles().size());
+  D.stats.vertices = static_cast<int>(scene_.vertices().size());
+  D.stats.planes = static_cast<int>(F_.planes.size());
+  D.stats.feature_edges = static_cast<int>(F_.edges.size());
+  D.stats.feature_lines = static_cast<int>(F_.lines.size());
+  D.stats.frames = C_.frames;
+  D.stats.candidates = C_.alignments;
+  D.stats.motions = static_cast<int>(C_.motions.size());
+  D.stats.seconds.total = since(t_start);
+  return D;
+}
+
+}  // namespace
+
+Decomposition decompose(const Scene& scene, const Options& options) {
+  Engine e(scene, options);
+  return e.run();
+}
+
+}  // namespace microtiles

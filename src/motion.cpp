@@ -1,1 +1,55 @@
-// placeholder
+#include "microtiles/motion.hpp"
+
+namespace microtiles {
+
+RigidMotion RigidMotion::identity() {
+  RigidMotion m;
+  for (int i = 0; i < 9; ++i) m.R[i] = (i % 4 == 0) ? 1 : 0;
+  return m;
+}
+
+RigidMotion RigidMotion::inverse() const {
+  // R orthogonal: R^-1 = R^T, t' = -R^T t.
+  RigidMotion m;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) m.R[3 * i + j] = R[3 * j + i];
+  m.t = -m.rotate(t);
+  return m;
+}
+
+bool RigidMotion::is_identity() const { return *this == identity(); }
+
+bool RigidMotion::is_orthogonal() const {
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      Rational s = R[i] * R[j] + R[3 + i] * R[3 + j] + R[6 + i] * R[6 + j];
+      if (s != (i == j ? 1 : 0)) return false;
+    }
+  return true;
+}
+
+Rational RigidMotion::det() const {
+  return R[0] * (R[4] * R[8] - R[5] * R[7]) - R[1] * (R[3] * R[8] - R[5] * R[6]) +
+         R[2] * (R[3] * R[7] - R[4] * R[6]);
+}
+
+RigidMotion operator*(const RigidMotion& a, const RigidMotion& b) {
+  RigidMotion m;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      m.R[3 * i + j] = a.R[3 * i] * b.R[j] + a.R[3 * i + 1] * b.R[3 + j] + a.R[3 * i + 2] * b.R[6 + j];
+  m.t = a.rotate(b.t) + a.t;
+  return m;
+}
+
+bool operator==(const RigidMotion& a, const RigidMotion& b) {
+  return a.R == b.R && a.t == b.t;
+}
+
+bool operator<(const RigidMotion& a, const RigidMotion& b) {
+  for (int i = 0; i < 9; ++i)
+    if (a.R[i] != b.R[i]) return a.R[i] < b.R[i];
+  return a.t < b.t;
+}
+
+}  // namespace microtiles

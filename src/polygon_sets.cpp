@@ -1,1 +1,189 @@
-// placeholder
+#include "polygon_sets.hpp"
+
+#include <CGAL/Cartesian.h>
+#include <CGAL/Constrained_Delaunay_triangulation_2.h>
+#include <CGAL/Gmpq.h>
+#include <CGAL/Polygon_set_2.h>
+#include <CGAL/Triangulation_face_base_with_info_2.h>
+
+#include <list>
+
+namespace microtiles {
+
+namespace {
+using K = CGAL::Cartesian<CGAL::Gmpq>;
+using Point = K::Point_2;
+using Polygon = CGAL::Polygon_2<K>;
+using Pwh = CGAL::Polygon_with_holes_2<K>;
+using PSet = CGAL::Polygon_set_2<K>;
+
+CGAL::Gmpq gq(const Rational& q) { return CGAL::Gmpq(q.get_mpq_t()); }
+Rational rq(const CGAL::Gmpq& q) { return Rational(q.mpq()); }
+Point pt(const P2& p) { return Point(gq(p.u), gq(p.v)); }
+P2 p2(const Point& p) { return {rq(p.x()), rq(p.y())}; }
+
+std::vector<P2> loop_of(const Polygon& poly) {
+  std::vector<P2> out;
+  for (auto it = poly.vertices_begin(); it != poly.vertices_end(); ++it) out.push_back(p2(*it));
+  return out;
+}
+}  // namespace
+
+struct RatPolygonSet::Impl {
+  PSet set;
+};
+
+RatPolygonSet::RatPolygonSet() : impl_(new Impl) {}
+RatPolygonSet::~RatPolygonSet() = default;
+RatPolygonSet::RatPolygonSet(const RatPolygonSet& o) : impl_(new Impl(*o.impl_)) {}
+RatPolygonSet& RatPolygonSet::operator=(const RatPolygonSet& o) {
+  if (this != &o) impl_.reset(new Impl(*o.impl_));
+  return *this;
+}
+RatPolygonSet::RatPolygonSet(RatPolygonSet&&) noexcept = default;
+RatPolygonSet& RatPolygonSet::operator=(RatPolygonSet&&) noexcept = default;
+
+RatPolygonSet RatPolygonSet::from_triangles(const std::vector<std::array<P2, 3>>& tris) {
+  RatPolygonSet s;
+  std::vector<Polygon> polys;
+  for (const auto& t : tris) {
+    Polygon p;
+    for (const P2& q : t) p.push_back(pt(q));
+    CGAL::Orientation o = p.orientation();
+    if (o == CGAL::COLLINEAR) continue;
+    if (o == CGAL::CLOCKWISE) p.reverse_orientation();
+    polys.push_back(p);
+  }
+  if (!polys.empty()) s.impl_->set.join(polys.begin(), polys.end());
+  return s;
+}
+
+RatPolygonSet RatPolygonSet::from_convex(std::vector<P2> poly) {
+  RatPolygonSet s;
+  if (poly.size() < 3) return s;
+  Polygon p;
+  for (const P2& q : poly) p.push_back(pt(q));
+  if (!p.is_simple()) return s;
+  CGAL::Orientation o = p.orientation();
+  if (o == CGAL::COLLINEAR) return s;
+  if (o == CGAL::CLOCKWISE) p.reverse_orientation();
+  s.impl_->set.insert(p);
+  return s;
+}
+
+void RatPolygonSet::join(const RatPolygonSet& o) { impl_->set.join(o.impl_->set); }
+void RatPolygonSet::intersect(const RatPolygonSet& o) { impl_->set.intersection(o.impl_->set); }
+void RatPolygonSet::difference(const RatPolygonSet& o) { impl_->set.difference(o.impl_->set); }
+void RatPolygonSet::symmetric_difference(const RatPolygonSet& o) {
+  impl_->set.symmetric_difference(o.impl_->set);
+}
+bool RatPolygonSet::empty() const { return impl_->set.is_empty(); }
+
+std::vector<std::vector<std::vector<P2>>> RatPolygonSet::polygons() const {
+  std::list<Pwh> res;
+  impl_->set.polygons_with_holes(std::back_inserter(res));
+  std::vector<std::vector<std::vector<P2>>> out;
+  for (const Pwh& p : res) {
+    std::vector<std::vector<P2>> loops;
+    loops.push_back(loop_of(p.outer_boundary()));
+    for (auto h = p.holes_begin(); h != p.holes_end(); ++h) loops.push_back(loop_of(*h));
+    out.push_back(std::move(loops));
+  }
+  return out;
+}
+
+std::vector<std::pair<P2, P2>> RatPolygonSet::boundary_edges() const {
+  std::vector<std::pair<P2, P2>> out;
+  for (const auto& poly : polygons())
+    for (const auto& loop : poly)
+      for (size_t i = 0; i < loop.size(); ++i) out.emplace_back(loop[i], loop[(i + 1) % loop.size()]);
+  return out;
+}
+
+bool RatPolygonSet::bbox(P2* lo, P2* hi) const {
+  bool any = false;
+  for (const auto& poly : polygons())
+    for (const P2& p : poly[0]) {
+      if (!any) {
+        *lo = *hi = p;
+        any = true;
+      }
+      if (p.u < lo->u) lo->u = p.u;
+      if (p.v < lo->v) lo->v = p.v;
+      if (p.u > hi->u) hi->u = p.u;
+      if (p.v > hi->v) hi->v = p.v;
+    }
+  return any;
+}
+
+namespace {
+struct FaceInfo {
+  int nesting = -1;
+};
+using Vb = CGAL::Triangulation_vertex_base_2<K>;
+using Fbi = CGAL::Triangulation_face_base_with_info_2<FaceInfo, K>;
+using Fb = CGAL::Constrained_triangulation_face_base_2<K, Fbi>;
+using Tds = CGAL::Triangulation_data_structure_2<Vb, Fb>;
+using CDT = CGAL::Constrained_Delaunay_triangulation_2<K, Tds, CGAL::Exact_intersections_tag>;
+
+void mark_domains(CDT& cdt) {
+  std::list<CDT::Edge> border;
+  auto flood = [&](CDT::Face_handle start, int index) {
+    std::list<CDT::Face_handle> queue{start};
+    while (!queue.empty()) {
+      CDT::Face_handle f = queue.front();
+      queue.pop_front();
+      if (f->info().nesting != -1) continue;
+      f->info().nesting = index;
+      for (int i = 0; i < 3; ++i) {
+        CDT::Edge e(f, i);
+        CDT::Face_handle n = f->neighbor(i);
+        if (n->info().nesting == -1) {
+          if (cdt.is_constrained(e))
+            border.push_back(e);
+          else
+            queue.push_back(n);
+        }
+      }
+    }
+  };
+  flood(cdt.infinite_face(), 0);
+  while (!border.empty()) {
+    CDT::Edge e = border.front();
+    border.pop_front();
+    CDT::Face_handle n = e.first->neighbor(e.second);
+    if (n->info().nesting == -1) flood(n, e.first->info().nesting + 1);
+  }
+}
+}  // namespace
+
+std::vector<std::array<P2, 3>> RatPolygonSet::triangles() const {
+  CDT cdt;
+  for (const auto& poly : polygons())
+    for (const auto& loop : poly)
+      for (size_t i = 0; i < loop.size(); ++i)
+        cdt.insert_constraint(pt(loop[i]), pt(loop[(i + 1) % loop.size()]));
+  mark_domains(cdt);
+  std::vector<std::array<P2, 3>> out;
+  for (auto f = cdt.finite_faces_begin(); f != cdt.finite_faces_end(); ++f)
+    if (f->info().nesting % 2 == 1)
+      out.push_back({p2(f->vertex(0)->point()), p2(f->vertex(1)->point()), p2(f->vertex(2)->point())});
+  return out;
+}
+
+std::vector<P2> clip_convex(const std::vector<P2>& poly, const Line2& h) {
+  std::vector<P2> out;
+  const size_t n = poly.size();
+  for (size_t i = 0; i < n; ++i) {
+    const P2 &a = poly[i], &b = poly[(i + 1) % n];
+    Rational fa = h.a * a.u + h.b * a.v + h.c, fb = h.a * b.u + h.b * b.v + h.c;
+    if (sgn(fa) >= 0) out.push_back(a);
+    if ((sgn(fa) > 0 && sgn(fb) < 0) || (sgn(fa) < 0 && sgn(fb) > 0)) {
+      Rational s = fa / (fa - fb);
+      out.push_back({a.u + s * (b.u - a.u), a.v + s * (b.v - a.v)});
+    }
+  }
+  return out;
+}
+
+}  // namespace microtiles

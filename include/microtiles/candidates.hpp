@@ -1,0 +1,50 @@
+// Candidate motions from congruent frames (SPEC §2.3, paper App. A): pairs of non-parallel feature
+// lines, line-plane pairs and plane triples whose elements lie within 2r, bucketed by exact
+// invariants and aligned in every proper (and, on request, improper) way.
+#pragma once
+#include <vector>
+
+#include "microtiles/features.hpp"
+#include "microtiles/motion.hpp"
+
+namespace microtiles {
+
+struct Box3 {
+  Vec3 lo, hi;
+};
+bool operator==(const Box3& a, const Box3& b);
+bool operator<(const Box3& a, const Box3& b);
+
+// A plane patch: an edge-connected set of coplanar faces (with one orientation under `oriented`).
+struct PlanePatch {
+  int plane = -1;
+  int side = 0;             // +1/-1 under `oriented`, 0 otherwise
+  std::vector<int> faces;
+  Box3 box;
+};
+
+struct CandidateOptions {
+  Rational r2;
+  bool oriented = false;
+  bool reflections = false;
+};
+
+struct CandidateSet {
+  std::vector<RigidMotion> motions;          // motions[0] is the identity; sorted otherwise
+  // For each motion, boxes that contain every discrete point x with T in F_o(x) found through one
+  // of the frames generating T (x lies within r of every element of that frame).
+  std::vector<std::vector<Box3>> windows;
+  std::vector<PlanePatch> patches;
+  long long frames = 0;                      // frames built (all orderings)
+  long long alignments = 0;                  // rational alignments tried (before deduplication)
+  long long irrational_alignments = 0;       // alignments whose rotation is not rational
+};
+
+CandidateSet generate_candidates(const Scene& scene, const Features& features,
+                                 const CandidateOptions& options);
+
+// A rational upper bound of sqrt(q) (q >= 0), within 2^-20 relative; used only to enlarge
+// conservative search boxes.
+Rational sqrt_upper(const Rational& q);
+
+}  // namespace microtiles

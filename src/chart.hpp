@@ -1,0 +1,50 @@
+// Rational affine charts of planes and exact 2D rational primitives (internal, light).
+#pragma once
+#include <vector>
+
+#include "microtiles/features.hpp"
+
+namespace microtiles {
+
+struct P2 {
+  Rational u, v;
+};
+inline bool operator==(const P2& a, const P2& b) { return a.u == b.u && a.v == b.v; }
+inline bool operator<(const P2& a, const P2& b) { return a.u != b.u ? a.u < b.u : a.v < b.v; }
+
+// a u + b v + c = 0 (c exact rational).
+struct Line2 {
+  Rational a, b, c;
+};
+
+// X(u, v) = o + u ea + v eb: the plane n.x = d parametrised by the two coordinates other than the
+// dominant axis of n. Exact and invertible on the plane; not isometric (circles become ellipses).
+struct PlaneChart {
+  Plane plane;
+  int drop = 2;          // the eliminated coordinate
+  Vec3 o, ea, eb;
+
+  explicit PlaneChart(const Plane& p);
+  PlaneChart() = default;
+  Vec3 to3d(const P2& p) const { return o + p.u * ea + p.v * eb; }
+  P2 to2d(const Vec3& x) const;  // x must lie on the plane (or is projected along the drop axis)
+  // Orthogonal projection onto the plane followed by to2d.
+  P2 project(const Vec3& x) const;
+  // The linear form x -> g . x + k as a function of (u, v): returns (a, b, c) with
+  // a u + b v + c = g . X(u, v) + k.
+  Line2 linear(const Vec3& g, const Rational& k) const;
+  // Area of a unit square of chart coordinates, squared (3D area = chart area * sqrt(this)).
+  Rational area_scale2() const { return norm2(cross(ea, eb)); }
+};
+
+// Conic r u^2 + s v^2 + t u v + p u + q v + w (same letters as CGAL's r, s, t, u, v, w).
+struct Conic2 {
+  Rational r, s, t, p, q, w;
+};
+
+// |X(u,v) - c|^2 - rr as a conic in chart coordinates.
+Conic2 sphere_section(const PlaneChart& ch, const Vec3& c, const Rational& rr);
+// dist^2(X(u,v), line(p, d)) - rr.
+Conic2 cylinder_section(const PlaneChart& ch, const Vec3& p, const Vec3& d, const Rational& rr);
+
+}  // namespace microtiles

@@ -1,0 +1,50 @@
+// Exact rational 2D polygon sets (boolean operations on planar face regions). Internal; the CGAL
+// types stay in polygon_sets.cpp.
+#pragma once
+#include <array>
+#include <memory>
+#include <utility>
+#include <vector>
+
+#include "chart.hpp"
+
+namespace microtiles {
+
+class RatPolygonSet {
+ public:
+  RatPolygonSet();
+  ~RatPolygonSet();
+  RatPolygonSet(const RatPolygonSet&);
+  RatPolygonSet& operator=(const RatPolygonSet&);
+  RatPolygonSet(RatPolygonSet&&) noexcept;
+  RatPolygonSet& operator=(RatPolygonSet&&) noexcept;
+
+  // Union of triangles (either orientation; degenerate ones ignored).
+  static RatPolygonSet from_triangles(const std::vector<std::array<P2, 3>>& tris);
+  // A convex polygon given counterclockwise or clockwise.
+  static RatPolygonSet from_convex(std::vector<P2> poly);
+
+  void join(const RatPolygonSet& o);
+  void intersect(const RatPolygonSet& o);
+  void difference(const RatPolygonSet& o);
+  void symmetric_difference(const RatPolygonSet& o);
+  bool empty() const;
+
+  // Polygons with holes: [polygon][loop 0 outer ccw, holes cw][vertex].
+  std::vector<std::vector<std::vector<P2>>> polygons() const;
+  // Boundary edges of the regularised set.
+  std::vector<std::pair<P2, P2>> boundary_edges() const;
+  // A triangulation of the set (constrained Delaunay, inside triangles only).
+  std::vector<std::array<P2, 3>> triangles() const;
+  // Axis-aligned bounding box in chart coordinates (lo, hi); false when empty.
+  bool bbox(P2* lo, P2* hi) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// Clips a convex polygon by the half-plane a u + b v + c >= 0 (exact).
+std::vector<P2> clip_convex(const std::vector<P2>& poly, const Line2& h);
+
+}  // namespace microtiles
