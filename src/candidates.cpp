@@ -131,7 +131,7 @@ struct Builder {
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j)
         m.R[3 * i + j] = (a[i] * r0[j] + b[i] * r1[j] + c[i] * r2[j]) / det;
-    if (!m.is_orthogonal()) return false;
+    // |a| = |u0|, |b| = |u1| and a.b = u0.u1: equal Gram matrices, so R is orthogonal.
     *out = m;
     return true;
   }

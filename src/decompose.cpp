@@ -156,6 +156,14 @@ std::vector<P2> box_section(const PlaneChart& ch, const Box3& b, const P2& lo, c
   return poly;
 }
 
+// P_T on one sheet: the union of cached window regions (Disc ∩ W) where S and T^-1 S agree
+// near W ("clean": shared by every motion with the same windows), plus eroded parts elsewhere.
+struct MotionRegion {
+  std::vector<int> clean;  // ids into Engine::omegas_
+  ConicRegion eroded;
+  bool has_eroded = false;
+};
+
 class Engine {
  public:
   Engine(const Scene& s, const Options& o) : scene_(s), opt_(o) {}
@@ -176,6 +184,8 @@ class Engine {
   std::vector<Vec3> feature_dirs_;
   std::vector<std::vector<Vec3>> line_events_;  // event points per feature line
   std::map<RigidMotion, int> motion_index_;
+  std::map<Plane, int> plane_index_;
+  std::vector<std::vector<int>> sheet_motions_;  // motions with a window meeting the sheet
 
   int sheet_of_face(int f) const {
     return sheet_index_.at({F_.face_plane[f], opt_.oriented ? F_.face_side[f] : 0});
@@ -184,7 +194,10 @@ class Engine {
   void compute_events();
   void slippage(Sheet& sh);
   NearInput faces_input(const std::vector<int>& faces, const Sheet& target) const;
-  ConicRegion motion_region(int m, Sheet& sh);
+  MotionRegion motion_region(int m, int sheet);
+  std::map<std::pair<int, Box3>, int> omega_ids_;
+  std::vector<ConicRegion> omegas_;
+  void overlay(int sheet);
   std::vector<Piece> pieces();
   void connect(std::vector<Piece>& pieces, UnionFind& uf);
 };
@@ -344,8 +357,9 @@ void Engine::slippage(Sheet& sh) {
 }
 
 // P_T restricted to the discrete region of a sheet and to the windows of T.
-ConicRegion Engine::motion_region(int m, Sheet& sh) {
-  ConicRegion result;
+MotionRegion Engine::motion_region(int m, int sheet) {
+  MotionRegion result;
+  Sheet& sh = sheets_[sheet];
   const RigidMotion& T = C_.motions[m];
   // T must carry the sheet onto a sheet of S.
   {
@@ -355,10 +369,10 @@ ConicRegion Engine::motion_region(int m, Sheet& sh) {
     Rational s = dot(c, n2) / norm2(c);  // n2 = s c with s = +-1 scaled
     Vec3 x0 = sh.chart.o;
     Plane tp{c, dot(c, T.apply(x0))};
-    auto it = std::find(F_.planes.begin(), F_.planes.end(), tp);
-    if (it == F_.planes.end()) return result;
+    auto it = plane_index_.find(tp);
+    if (it == plane_index_.end()) return result;
     int side = opt_.oriented ? (sgn(s) * sh.key.side) : 0;
-    if (!sheet_index_.count({static_cast<int>(it - F_.planes.begin()), side})) return result;
+    if (!sheet_index_.count({it->second, side})) return result;
   }
   // Cluster overlapping windows.
   std::vector<Box3> boxes;
@@ -379,9 +393,15 @@ ConicRegion Engine::motion_region(int m, Sheet& sh) {
   for (const Box3& w : boxes) {
     auto poly = box_section(sh.chart, w, sh.lo, sh.hi);
     if (poly.empty()) continue;
-    ConicRegion omega = ConicRegion::from_rational(RatPolygonSet::from_convex(poly));
-    omega.intersect(sh.discrete);
-    if (omega.empty()) continue;
+    auto cached = omega_ids_.find({sheet, w});
+    if (cached == omega_ids_.end()) {
+      ConicRegion omega = ConicRegion::from_rational(RatPolygonSet::from_convex(poly));
+      omega.intersect(sh.discrete);
+      cached = omega_ids_.emplace(std::make_pair(sheet, w), static_cast<int>(omegas_.size())).first;
+      omegas_.push_back(std::move(omega));
+    }
+    const int omega_id = cached->second;
+    if (omegas_[omega_id].empty()) continue;
     Box3 q = inflate(w, r_up_);
     // Faces of S and of T^-1 S near q, grouped by sheet.
     std::map<std::pair<Plane, int>, std::pair<std::vector<std::array<Vec3, 3>>, std::vector<std::array<Vec3, 3>>>> by_sheet;
@@ -429,7 +449,12 @@ ConicRegion Engine::motion_region(int m, Sheet& sh) {
         in.prisms.push_back({key.first, {ch.to3d(t[0]), ch.to3d(t[1]), ch.to3d(t[2])}});
       for (const auto& [a, b] : D.boundary_edges()) in.segments.emplace_back(ch.to3d(a), ch.to3d(b));
     }
-    if (!in.prisms.empty() || !in.segments.empty()) {
+    if (in.prisms.empty() && in.segments.empty()) {
+      result.clean.push_back(omega_id);
+      continue;
+    }
+    ConicRegion omega = omegas_[omega_id];
+    {
       P2 lo = poly[0], hi = poly[0];
       for (const P2& p : poly) {
         if (p.u < lo.u) lo.u = p.u;
@@ -443,9 +468,61 @@ ConicRegion Engine::motion_region(int m, Sheet& sh) {
       hi.v += 1;
       omega.difference(ConicRegion::near(sh.chart, in, opt_.r2, lo, hi));
     }
-    if (!omega.empty()) result.join(omega);
+    if (!omega.empty()) {
+      result.eroded.join(omega);
+      result.has_eroded = true;
+    }
   }
+  std::sort(result.clean.begin(), result.clean.end());
+  result.clean.erase(std::unique(result.clean.begin(), result.clean.end()), result.clean.end());
   return result;
+}
+
+// Splits the sheet's cells by every P_T. Motions whose P_T is the same union of clean window
+// regions are applied together (repetitive scenes have thousands of them).
+void Engine::overlay(int sheet) {
+  Sheet& sh = sheets_[sheet];
+  if (sh.discrete.empty()) return;
+  sh.cells.push_back({sh.discrete, {0}});
+  std::map<std::vector<int>, std::vector<int>> groups;  // clean windows -> motions
+  std::vector<std::pair<ConicRegion, std::vector<int>>> regions;
+  for (int m : sheet_motions_[sheet]) {
+    MotionRegion mr = motion_region(m, sheet);
+    if (!mr.has_eroded) {
+      if (!mr.clean.empty()) groups[mr.clean].push_back(m);
+      continue;
+    }
+    for (int id : mr.clean) mr.eroded.join(omegas_[id]);
+    regions.push_back({std::move(mr.eroded), {m}});
+  }
+  for (auto& [ids, motions] : groups) {
+    ConicRegion r;
+    for (int id : ids) r.join(omegas_[id]);
+    regions.push_back({std::move(r), motions});
+  }
+  std::sort(regions.begin(), regions.end(),
+            [](const auto& a, const auto& b) { return a.second[0] < b.second[0]; });
+  for (auto& [P, motions] : regions) {
+    if (P.empty()) continue;
+    std::vector<std::pair<ConicRegion, std::vector<int>>> next;
+    for (auto& [cell, labels] : sh.cells) {
+      if (!cell.do_intersect(P)) {
+        next.emplace_back(std::move(cell), std::move(labels));
+        continue;
+      }
+      ConicRegion in = cell, out = cell;
+      in.intersect(P);
+      out.difference(P);
+      if (!out.empty()) next.emplace_back(std::move(out), labels);
+      if (!in.empty()) {
+        std::vector<int> l2 = labels;
+        l2.insert(l2.end(), motions.begin(), motions.end());
+        next.emplace_back(std::move(in), std::move(l2));
+      }
+    }
+    sh.cells = std::move(next);
+  }
+  for (auto& [cell, labels] : sh.cells) std::sort(labels.begin(), labels.end());
 }
 
 std::vector<Piece> Engine::pieces() {
@@ -520,40 +597,23 @@ Decomposition Engine::run() {
 
   // Per-motion regions and the per-sheet overlay (cells split by each P_T).
   t = Clock::now();
-  double overlay_seconds = 0;
-  for (Sheet& sh : sheets_) {
-    if (sh.discrete.empty()) continue;
-    sh.cells.push_back({sh.discrete, {0}});
+  for (int i = 0; i < static_cast<int>(F_.planes.size()); ++i) plane_index_[F_.planes[i]] = i;
+  sheet_motions_.assign(sheets_.size(), {});
+  {
+    std::vector<Box3> sheet_boxes;
+    for (const Sheet& sh : sheets_) sheet_boxes.push_back(sh.box);
+    TriangleGrid sheet_grid(sheet_boxes, 4 * r_up_ + 1);
     for (int m = 1; m < static_cast<int>(C_.motions.size()); ++m) {
-      bool touches = false;
+      std::vector<int> hit;
       for (const Box3& w : C_.windows[m])
-        if (boxes_meet(w, sh.box)) touches = true;
-      if (!touches) continue;
-      ConicRegion P = motion_region(m, sh);
-      if (P.empty()) continue;
-      auto t_o = Clock::now();
-      std::vector<std::pair<ConicRegion, std::vector<int>>> next;
-      for (auto& [cell, labels] : sh.cells) {
-        if (!cell.do_intersect(P)) {
-          next.emplace_back(std::move(cell), std::move(labels));
-          continue;
-        }
-        ConicRegion in = cell, out = cell;
-        in.intersect(P);
-        out.difference(P);
-        if (!out.empty()) next.emplace_back(std::move(out), labels);
-        if (!in.empty()) {
-          std::vector<int> l2 = labels;
-          l2.push_back(m);
-          next.emplace_back(std::move(in), std::move(l2));
-        }
-      }
-      sh.cells = std::move(next);
-      overlay_seconds += since(t_o);
+        for (int s : sheet_grid.query(w)) hit.push_back(s);
+      std::sort(hit.begin(), hit.end());
+      hit.erase(std::unique(hit.begin(), hit.end()), hit.end());
+      for (int s : hit) sheet_motions_[s].push_back(m);
     }
   }
-  D.stats.seconds.regions = since(t) - overlay_seconds;
-  D.stats.seconds.overlay = overlay_seconds;
+  for (int i = 0; i < static_cast<int>(sheets_.size()); ++i) overlay(i);
+  D.stats.seconds.regions = since(t);
 
   // Instances.
   t = Clock::now();
@@ -598,46 +658,49 @@ Decomposition Engine::run() {
   // Classes. Discrete: tau ~ T(tau) for T in F_o(tau); F_o(T tau) = F_o(tau) T^-1 names the target.
   const int ni = static_cast<int>(D.instances.size());
   UnionFind cuf(ni);
-  std::map<std::vector<int>, std::vector<int>> by_labels;
   std::vector<std::vector<int>> inst_pieces(ni);
   for (int i = 0; i < static_cast<int>(P.size()); ++i) inst_pieces[P[i].instance].push_back(i);
+  // Instances holding a motion: T(tau) has T^-1 in its F_o, which narrows the search at once.
+  std::vector<std::vector<int>> holders(C_.motions.size());
   for (const auto& inst : D.instances)
-    if (inst.kind == TileKind::Discrete) by_labels[inst.motions].push_back(inst.id);
+    for (int m : inst.motions) holders[m].push_back(inst.id);
   long long inconsistent = 0;
   for (const auto& inst : D.instances) {
     if (inst.kind != TileKind::Discrete) continue;
     for (int m : inst.motions) {
       if (m == 0) continue;
       RigidMotion Ti = C_.motions[m].inverse();
+      auto inv = motion_index_.find(Ti);
+      std::vector<int> cand;
+      if (inv != motion_index_.end())
+        for (int j : holders[inv->second])
+          if (D.instances[j].motions.size() == inst.motions.size()) cand.push_back(j);
+      // Keep the candidates whose F_o is exactly F_o(tau) T^-1 (when there is a choice).
       std::vector<int> target;
-      bool ok = true;
-      for (int u : inst.motions) {
-        auto it = motion_index_.find(C_.motions[u] * Ti);
-        if (it == motion_index_.end()) {
-          ok = false;
-          break;
-        }
-        target.push_back(it->second);
+      bool ok = cand.size() > 1;
+      for (size_t k = 0; ok && k < inst.motions.size(); ++k) {
+        auto it = motion_index_.find(C_.motions[inst.motions[k]] * Ti);
+        if (it == motion_index_.end()) ok = false;
+        else target.push_back(it->second);
       }
       std::sort(target.begin(), target.end());
-      auto cand = ok ? by_labels.find(target) : by_labels.end();
-      if (cand == by_labels.end()) {
-        ++inconsistent;
-        continue;
-      }
+      std::vector<int> same;
+      if (cand.size() == 1) same = cand;
+      if (ok)
+        for (int j : cand)
+          if (D.instances[j].motions == target) same.push_back(j);
       int match = -1;
-      if (cand->second.size() == 1) {
-        match = cand->second[0];
+      if (same.size() == 1) {
+        match = same[0];
       } else {
         const Piece& src = P[inst_pieces[inst.id][0]];
-        for (int j : cand->second) {
-          for (int pi : inst_pieces[j]) {
+        for (int j : same) {
+          for (int pi : inst_pieces[j])
             if (src.region.maps_into(sheets_[src.sheet].chart, C_.motions[m], P[pi].region,
                                      sheets_[P[pi].sheet].chart)) {
               match = j;
               break;
             }
-          }
           if (match >= 0) break;
         }
       }

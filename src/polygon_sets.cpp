@@ -1,8 +1,7 @@
 #include "polygon_sets.hpp"
 
-#include <CGAL/Cartesian.h>
 #include <CGAL/Constrained_Delaunay_triangulation_2.h>
-#include <CGAL/Gmpq.h>
+#include <CGAL/Exact_predicates_exact_constructions_kernel.h>
 #include <CGAL/Polygon_set_2.h>
 #include <CGAL/Triangulation_face_base_with_info_2.h>
 
@@ -11,14 +10,20 @@
 namespace microtiles {
 
 namespace {
-using K = CGAL::Cartesian<CGAL::Gmpq>;
+using K = CGAL::Epeck;
 using Point = K::Point_2;
 using Polygon = CGAL::Polygon_2<K>;
 using Pwh = CGAL::Polygon_with_holes_2<K>;
 using PSet = CGAL::Polygon_set_2<K>;
 
-CGAL::Gmpq gq(const Rational& q) { return CGAL::Gmpq(q.get_mpq_t()); }
-Rational rq(const CGAL::Gmpq& q) { return Rational(q.mpq()); }
+// Epeck's exact type is a GMP rational: mpq_class when gmpxx is seen first, otherwise
+// boost::multiprecision's gmp_rational. Both expose the mpq_t.
+using ET = K::FT::Exact_type;
+inline mpq_srcptr raw(const mpq_class& x) { return x.get_mpq_t(); }
+template <class T>
+mpq_srcptr raw(const T& x) { return x.backend().data(); }
+K::FT gq(const Rational& q) { return K::FT(ET(q.get_mpq_t())); }
+Rational rq(const K::FT& q) { return Rational(raw(CGAL::exact(q))); }
 Point pt(const P2& p) { return Point(gq(p.u), gq(p.v)); }
 P2 p2(const Point& p) { return {rq(p.x()), rq(p.y())}; }
 
