@@ -200,6 +200,17 @@ class Engine {
   void overlay(int sheet);
   std::vector<Piece> pieces();
   void connect(std::vector<Piece>& pieces, UnionFind& uf);
+
+  // The d-parallel feature lines within r of an extrusion instance, each with the in-face
+  // directions of its adjacent faces (oriented: with the outward normals).
+  struct Profile {
+    Vec3 d;
+    std::vector<Vec3> points;
+    std::vector<std::vector<std::pair<Vec3, Vec3>>> faces;  // (in-face direction, normal or 0)
+  };
+  Profile extrusion_profile(const std::vector<Piece>& P, const std::vector<int>& pieces, const Vec3& d);
+  bool congruent(const Profile& a, const Profile& b) const;
+  std::vector<Rational> sheet_configuration(const std::vector<Piece>& P, const std::vector<int>& pieces);
 };
 
 void Engine::build_sheets() {
@@ -564,6 +575,131 @@ void Engine::connect(std::vector<Piece>& P, UnionFind& uf) {
   (void)V;
 }
 
+Engine::Profile Engine::extrusion_profile(const std::vector<Piece>& P, const std::vector<int>& pieces,
+                                          const Vec3& d) {
+  const auto& V = scene_.vertices();
+  const auto& T = scene_.triangles();
+  Profile pr;
+  pr.d = d;
+  for (size_t l = 0; l < F_.lines.size(); ++l) {
+    const FeatureLine& L = F_.lines[l];
+    if (!parallel(L.dir, d)) continue;
+    bool near = false;
+    for (int pi : pieces) {
+      const Sheet& sh = sheets_[P[pi].sheet];
+      Box3 lb = tri_box({L.p, L.q, L.p});
+      if (!boxes_meet(inflate(lb, r_up_), sh.box)) continue;
+      NearInput in;
+      in.segments.push_back({L.p, L.q});
+      if (P[pi].region.do_intersect(ConicRegion::near(sh.chart, in, opt_.r2, sh.lo, sh.hi))) {
+        near = true;
+        break;
+      }
+    }
+    if (!near) continue;
+    std::vector<std::pair<Vec3, Vec3>> faces;
+    const FeatureEdge& e = F_.edges[L.edges[0]];
+    for (int f : e.faces) {
+      int c = -1;
+      for (int k = 0; k < 3; ++k)
+        if (T[f][k] != e.a && T[f][k] != e.b) c = T[f][k];
+      Vec3 w = V[c] - V[e.a];
+      Vec3 h = w - (dot(w, d) / norm2(d)) * d;
+      Vec3 n = opt_.oriented ? Rational(F_.face_side[f]) * F_.planes[F_.face_plane[f]].n : Vec3();
+      faces.push_back({h, n});
+    }
+    pr.points.push_back(L.p);
+    pr.faces.push_back(std::move(faces));
+  }
+  return pr;
+}
+
+// Exact congruence of two profiles by a rigid motion carrying d onto +-d' (a 2D rotation or, via
+// the half-turn about an axis perpendicular to d, a 2D reflection of the cross-section).
+bool Engine::congruent(const Profile& A, const Profile& B) const {
+  if (A.points.size() != B.points.size()) return false;
+  if (A.points.empty()) return norm2(A.d) > 0;  // no lines: profiles of bare planes, one class
+  auto same_dir = [](const Vec3& a, const Vec3& b) { return parallel(a, b) && sgn(dot(a, b)) > 0; };
+  auto maps_faces = [&](const RigidMotion& R, const std::vector<std::pair<Vec3, Vec3>>& fa,
+                        const std::vector<std::pair<Vec3, Vec3>>& fb) {
+    if (fa.size() != fb.size()) return false;
+    for (const auto& [h, n] : fa) {
+      bool found = false;
+      for (const auto& [g, m] : fb)
+        if (same_dir(R.rotate(h), g) && (n.is_zero() || same_dir(R.rotate(n), m))) found = true;
+      if (!found) return false;
+    }
+    return true;
+  };
+  const Vec3& h0 = A.faces[0].empty() ? Vec3() : A.faces[0][0].first;
+  if (h0.is_zero()) return false;
+  for (size_t j = 0; j < B.points.size(); ++j)
+    for (const auto& [g, m] : B.faces[j])
+      for (int s : {1, -1}) {
+        // R d = s |d|/|d'| d', R h0 = |h0|/|g| g.
+        auto l0 = exact_sqrt(norm2(A.d) / norm2(B.d));
+        auto l1 = exact_sqrt(norm2(h0) / norm2(g));
+        if (!l0 || !l1) continue;
+        Vec3 a = Rational(s) * *l0 * B.d, b = *l1 * g;
+        if (dot(a, b) != dot(A.d, h0)) continue;
+        Vec3 u0 = A.d, u1 = h0, w = cross(u0, u1), c = cross(a, b);
+        Vec3 r0 = cross(u1, w), r1 = cross(w, u0), r2 = cross(u0, u1);
+        Rational det = dot(u0, r0);
+        RigidMotion R;
+        for (int i = 0; i < 3; ++i)
+          for (int k = 0; k < 3; ++k) R.R[3 * i + k] = (a[i] * r0[k] + b[i] * r1[k] + c[i] * r2[k]) / det;
+        R.t = B.points[j] - R.rotate(A.points[0]);
+        bool ok = true;
+        for (size_t i = 0; ok && i < A.points.size(); ++i) {
+          Vec3 img = R.apply(A.points[i]);
+          bool found = false;
+          for (size_t k = 0; k < B.points.size() && !found; ++k)
+            if (parallel(img - B.points[k], B.d) && maps_faces(R, A.faces[i], B.faces[k])) found = true;
+          ok = found;
+        }
+        if (ok) return true;
+      }
+  return false;
+}
+
+// Signed squared offsets of the parallel sheets within r of a planar instance, up to the flip
+// of the normal; under `oriented` each offset carries the sheet's side relative to ours.
+std::vector<Rational> Engine::sheet_configuration(const std::vector<Piece>& P, const std::vector<int>& pieces) {
+  std::vector<Rational> key;
+  if (pieces.empty()) return key;
+  const Sheet& sh = sheets_[P[pieces[0]].sheet];
+  const Plane& pl = sh.chart.plane;
+  std::vector<std::pair<Rational, int>> offs;
+  for (const Sheet& other : sheets_) {
+    if (&other == &sh) continue;
+    const Plane& q = other.chart.plane;
+    if (q.n != pl.n) continue;
+    Rational delta = q.d - pl.d;
+    Rational d2 = delta * delta / norm2(pl.n);
+    if (d2 >= opt_.r2 && delta != 0) continue;
+    if (!boxes_meet(inflate(other.box, r_up_), sh.box)) continue;
+    NearInput in = faces_input(other.faces, sh);
+    bool near = false;
+    for (int pi : pieces)
+      if (P[pi].region.do_intersect(ConicRegion::near(sh.chart, in, opt_.r2, sh.lo, sh.hi))) near = true;
+    if (!near) continue;
+    offs.push_back({sgn(delta) * d2, other.key.side * sh.key.side});
+  }
+  auto encode = [](std::vector<std::pair<Rational, int>> v) {
+    std::sort(v.begin(), v.end());
+    std::vector<Rational> out;
+    for (auto& [o, s] : v) {
+      out.push_back(o);
+      out.push_back(s);
+    }
+    return out;
+  };
+  std::vector<Rational> k1 = encode(offs);
+  for (auto& o : offs) o.first = -o.first;
+  std::vector<Rational> k2 = encode(offs);
+  return std::min(k1, k2);
+}
+
 Decomposition Engine::run() {
   auto t_start = Clock::now();
   Decomposition D;
@@ -716,14 +852,35 @@ Decomposition Engine::run() {
               << " motion image(s) of instances not found; result marked incomplete\n";
     D.complete = false;
   }
-  // Slippable classes: one planar class per sheet configuration (here: one scene-wide class for
-  // single sheets), extrusions by direction-independent profile key.
-  std::map<std::string, int> slip_class_root;
+  // Slippable classes (SPEC §1): planar components by their sheet configuration, extrusion
+  // components by exact congruence of their cross-section profile.
+  std::vector<int> planar_ids, extrusion_ids;
   for (const auto& inst : D.instances) {
-    if (inst.kind == TileKind::Discrete) continue;
-    std::string key = inst.kind == TileKind::Planar ? "planar" : "extrusion";
-    auto it = slip_class_root.emplace(key, inst.id);
-    if (!it.second) cuf.unite(inst.id, it.first->second);
+    if (inst.kind == TileKind::Planar) planar_ids.push_back(inst.id);
+    if (inst.kind == TileKind::Extrusion) extrusion_ids.push_back(inst.id);
+  }
+  {
+    std::map<std::vector<Rational>, int> by_config;
+    for (int id : planar_ids) {
+      auto key = sheet_configuration(P, inst_pieces[id]);
+      auto it = by_config.emplace(key, id);
+      if (!it.second) cuf.unite(id, it.first->second);
+    }
+  }
+  {
+    std::vector<Profile> profiles;
+    for (int id : extrusion_ids) profiles.push_back(extrusion_profile(P, inst_pieces[id], *D.instances[id].direction));
+    std::vector<int> reps;  // one instance per class found so far
+    for (size_t i = 0; i < extrusion_ids.size(); ++i) {
+      bool placed = false;
+      for (int r : reps)
+        if (congruent(profiles[r], profiles[i])) {
+          cuf.unite(extrusion_ids[i], extrusion_ids[r]);
+          placed = true;
+          break;
+        }
+      if (!placed) reps.push_back(static_cast<int>(i));
+    }
   }
   std::map<int, int> class_of_root;
   for (auto& inst : D.instances) {
