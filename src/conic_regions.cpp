@@ -379,12 +379,8 @@ std::string ConicRegion::exact_boundary_json() const {
   std::ostringstream os;
   os << "[";
   bool first_poly = true;
-  auto num = [](const Alg& x) {
-    std::ostringstream s;
-    s.precision(20);
-    s << CGAL::to_double(x);
-    return s.str();
-  };
+  // 20 significant digits, evaluated by CORE to that precision (not through a double).
+  auto num = [](const Alg& x) { return "\"" + x.toString(20, true) + "\""; };
   for_each_loop(impl_->set, [&](int, const Polygon& pg, bool outer) {
     os << (first_poly ? "" : ",") << "{\"outer\":" << (outer ? "true" : "false") << ",\"arcs\":[";
     first_poly = false;

@@ -3,12 +3,18 @@
 #include "microtiles/decompose.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
+#include <condition_variable>
+#include <functional>
+#include <mutex>
+#include <thread>
 #include <cmath>
 #include <iostream>
 #include <map>
 #include <numeric>
 #include <set>
+#include <sstream>
 
 #include "chart.hpp"
 #include "conic_regions.hpp"
@@ -36,6 +42,64 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+// Runs f(0), ..., f(n-1) on `threads` threads (the caller is one of them). Workers are created
+// once and parked forever, never destroyed: CORE keeps its numbers in thread-local memory pools,
+// and a pool must outlive every number allocated from it (results cross threads).
+void parallel_for(int n, int threads, const std::function<void(int)>& f) {
+  if (threads <= 1 || n <= 1) {
+    for (int i = 0; i < n; ++i) f(i);
+    return;
+  }
+  struct Pool {
+    std::mutex m;
+    std::condition_variable wake, done;
+    const std::function<void(int)>* job = nullptr;
+    std::atomic<int> next{0};
+    int n = 0, busy = 0;
+    unsigned long generation = 0;
+    std::exception_ptr error;
+    std::vector<std::thread> workers;
+    void work() {
+      for (int i; (i = next++) < n;) {
+        try {
+          (*job)(i);
+        } catch (...) {
+          std::lock_guard<std::mutex> g(m);
+          if (!error) error = std::current_exception();
+        }
+      }
+    }
+  };
+  static Pool* pool = new Pool;  // intentionally leaked, see above
+  Pool& P = *pool;
+  std::unique_lock<std::mutex> lock(P.m);
+  while (static_cast<int>(P.workers.size()) < threads - 1)
+    P.workers.emplace_back([&P] {
+      unsigned long seen = 0;
+      for (;;) {
+        std::unique_lock<std::mutex> l(P.m);
+        P.wake.wait(l, [&] { return P.generation != seen; });
+        seen = P.generation;
+        l.unlock();
+        P.work();
+        l.lock();
+        if (--P.busy == 0) P.done.notify_all();
+      }
+    });
+  P.job = &f;
+  P.n = n;
+  P.next = 0;
+  P.error = nullptr;
+  P.busy = static_cast<int>(P.workers.size());
+  ++P.generation;
+  lock.unlock();
+  P.wake.notify_all();
+  P.work();
+  lock.lock();
+  P.done.wait(lock, [&] { return P.busy == 0; });
+  if (P.error) std::rethrow_exception(P.error);
+}
 
 struct UnionFind {
   std::vector<int> p;
@@ -132,6 +196,9 @@ struct Sheet {
   std::vector<std::pair<Vec3, ConicRegion>> extrusion;  // per direction
   // overlay cells: region + sorted motion labels
   std::vector<std::pair<ConicRegion, std::vector<int>>> cells;
+  // Disc ∩ W for the window boxes W seen on this sheet (shared by all motions with that window)
+  std::map<Box3, int> omega_ids;
+  std::vector<ConicRegion> omegas;
 };
 
 struct Piece {
@@ -159,7 +226,7 @@ std::vector<P2> box_section(const PlaneChart& ch, const Box3& b, const P2& lo, c
 // P_T on one sheet: the union of cached window regions (Disc ∩ W) where S and T^-1 S agree
 // near W ("clean": shared by every motion with the same windows), plus eroded parts elsewhere.
 struct MotionRegion {
-  std::vector<int> clean;  // ids into Engine::omegas_
+  std::vector<int> clean;  // ids into Sheet::omegas
   ConicRegion eroded;
   bool has_eroded = false;
 };
@@ -195,8 +262,7 @@ class Engine {
   void slippage(Sheet& sh);
   NearInput faces_input(const std::vector<int>& faces, const Sheet& target) const;
   MotionRegion motion_region(int m, int sheet);
-  std::map<std::pair<int, Box3>, int> omega_ids_;
-  std::vector<ConicRegion> omegas_;
+  std::vector<double> overlay_seconds_;  // per sheet: time spent splitting cells
   void overlay(int sheet);
   std::vector<Piece> pieces();
   void connect(std::vector<Piece>& pieces, UnionFind& uf);
@@ -404,15 +470,15 @@ MotionRegion Engine::motion_region(int m, int sheet) {
   for (const Box3& w : boxes) {
     auto poly = box_section(sh.chart, w, sh.lo, sh.hi);
     if (poly.empty()) continue;
-    auto cached = omega_ids_.find({sheet, w});
-    if (cached == omega_ids_.end()) {
+    auto cached = sh.omega_ids.find(w);
+    if (cached == sh.omega_ids.end()) {
       ConicRegion omega = ConicRegion::from_rational(RatPolygonSet::from_convex(poly));
       omega.intersect(sh.discrete);
-      cached = omega_ids_.emplace(std::make_pair(sheet, w), static_cast<int>(omegas_.size())).first;
-      omegas_.push_back(std::move(omega));
+      cached = sh.omega_ids.emplace(w, static_cast<int>(sh.omegas.size())).first;
+      sh.omegas.push_back(std::move(omega));
     }
     const int omega_id = cached->second;
-    if (omegas_[omega_id].empty()) continue;
+    if (sh.omegas[omega_id].empty()) continue;
     Box3 q = inflate(w, r_up_);
     // Faces of S and of T^-1 S near q, grouped by sheet.
     std::map<std::pair<Plane, int>, std::pair<std::vector<std::array<Vec3, 3>>, std::vector<std::array<Vec3, 3>>>> by_sheet;
@@ -464,7 +530,7 @@ MotionRegion Engine::motion_region(int m, int sheet) {
       result.clean.push_back(omega_id);
       continue;
     }
-    ConicRegion omega = omegas_[omega_id];
+    ConicRegion omega = sh.omegas[omega_id];
     {
       P2 lo = poly[0], hi = poly[0];
       for (const P2& p : poly) {
@@ -503,16 +569,17 @@ void Engine::overlay(int sheet) {
       if (!mr.clean.empty()) groups[mr.clean].push_back(m);
       continue;
     }
-    for (int id : mr.clean) mr.eroded.join(omegas_[id]);
+    for (int id : mr.clean) mr.eroded.join(sh.omegas[id]);
     regions.push_back({std::move(mr.eroded), {m}});
   }
   for (auto& [ids, motions] : groups) {
     ConicRegion r;
-    for (int id : ids) r.join(omegas_[id]);
+    for (int id : ids) r.join(sh.omegas[id]);
     regions.push_back({std::move(r), motions});
   }
   std::sort(regions.begin(), regions.end(),
             [](const auto& a, const auto& b) { return a.second[0] < b.second[0]; });
+  auto t_split = Clock::now();
   for (auto& [P, motions] : regions) {
     if (P.empty()) continue;
     std::vector<std::pair<ConicRegion, std::vector<int>>> next;
@@ -534,6 +601,7 @@ void Engine::overlay(int sheet) {
     sh.cells = std::move(next);
   }
   for (auto& [cell, labels] : sh.cells) std::sort(labels.begin(), labels.end());
+  overlay_seconds_[sheet] += since(t_split);
 }
 
 std::vector<Piece> Engine::pieces() {
@@ -748,8 +816,14 @@ Decomposition Engine::run() {
       for (int s : hit) sheet_motions_[s].push_back(m);
     }
   }
-  for (int i = 0; i < static_cast<int>(sheets_.size()); ++i) overlay(i);
-  D.stats.seconds.regions = since(t);
+  overlay_seconds_.assign(sheets_.size(), 0);
+  // Sheets are independent here; each is computed sequentially, so the result does not depend
+  // on the number of threads.
+  parallel_for(static_cast<int>(sheets_.size()), opt_.threads, [&](int i) { overlay(i); });
+  double split = 0;
+  for (double x : overlay_seconds_) split += x;
+  D.stats.seconds.overlay = split;
+  D.stats.seconds.regions = since(t) - split;
 
   // Instances.
   t = Clock::now();
@@ -789,6 +863,24 @@ Decomposition Engine::run() {
       }
       inst.pieces.push_back(std::move(tp));
     }
+  }
+
+  if (opt_.exact_boundaries) {
+    // Per instance and piece: the sheet's chart X(u,v) = o + u ea + v eb and the exact border arcs
+    // r u^2 + s v^2 + t uv + p u + q v + w = 0 between algebraic endpoints.
+    std::ostringstream js;
+    auto vec = [](const Vec3& v) {
+      return "[\"" + to_string(v.x) + "\",\"" + to_string(v.y) + "\",\"" + to_string(v.z) + "\"]";
+    };
+    js << "{\"format\":\"microtiles-boundaries/1\",\"pieces\":[";
+    for (size_t i = 0; i < P.size(); ++i) {
+      const PlaneChart& ch = sheets_[P[i].sheet].chart;
+      js << (i ? "," : "") << "{\"instance\":" << P[i].instance << ",\"plane\":" << sheets_[P[i].sheet].key.plane
+         << ",\"chart\":{\"o\":" << vec(ch.o) << ",\"ea\":" << vec(ch.ea) << ",\"eb\":" << vec(ch.eb)
+         << "},\"loops\":" << P[i].region.exact_boundary_json() << "}";
+    }
+    js << "]}";
+    D.boundaries_json = js.str();
   }
 
   // Classes. Discrete: tau ~ T(tau) for T in F_o(tau); F_o(T tau) = F_o(tau) T^-1 names the target.
