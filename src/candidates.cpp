@@ -146,22 +146,19 @@ struct Builder {
     if (b1 < b0) std::swap(b0, b1);
     return (a0 > b0 ? a0 : b0) < (a1 < b1 ? a1 : b1);
   }
-  // The boxes of T(patch) and its partner overlap in two dimensions (necessary for a 2D overlap).
+  // The boxes of T(patch) and its partner overlap in two dimensions (necessary for a 2D
+  // overlap). T(patch) is bounded by the box of the eight images of its box's corners.
   bool patches_overlap(int pa, int pb, const RigidMotion& m) const {
-    const auto& V = scene.vertices();
-    const auto& T = scene.triangles();
+    const Box3& a = patches[pa].box;
     Box3 b;
-    bool first = true;
-    for (int face : patches[pa].faces)
+    for (int c = 0; c < 8; ++c) {
+      Vec3 x = m.apply(Vec3((c & 1) ? a.hi.x : a.lo.x, (c & 2) ? a.hi.y : a.lo.y, (c & 4) ? a.hi.z : a.lo.z));
+      if (c == 0) b = {x, x};
       for (int k = 0; k < 3; ++k) {
-        Vec3 x = m.apply(V[T[face][k]]);
-        if (first) b = {x, x};
-        first = false;
-        for (int c = 0; c < 3; ++c) {
-          if (x[c] < b.lo[c]) b.lo[c] = x[c];
-          if (x[c] > b.hi[c]) b.hi[c] = x[c];
-        }
+        if (x[k] < b.lo[k]) b.lo[k] = x[k];
+        if (x[k] > b.hi[k]) b.hi[k] = x[k];
       }
+    }
     const Box3& o = patches[pb].box;
     int positive = 0;
     for (int c = 0; c < 3; ++c) {

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstdlib>
 #include <condition_variable>
 #include <functional>
 #include <mutex>
@@ -14,6 +15,7 @@
 #include <map>
 #include <numeric>
 #include <set>
+#include <unistd.h>
 #include <sstream>
 
 #include "chart.hpp"
@@ -42,6 +44,12 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+// Progress of the long stages on stderr, only when stderr is a terminal (or MICROTILES_PROGRESS=1).
+void progress(const std::string& what) {
+  static const bool on = isatty(2) || (std::getenv("MICROTILES_PROGRESS") && std::string(std::getenv("MICROTILES_PROGRESS")) == "1");
+  if (on) std::cerr << "[microtiles] " << what << std::endl;
+}
 
 // Runs f(0), ..., f(n-1) on `threads` threads (the caller is one of them). Workers are created
 // once and parked forever, never destroyed: CORE keeps its numbers in thread-local memory pools,
@@ -524,7 +532,15 @@ MotionRegion Engine::motion_region(int m, int sheet) {
       if (D.empty()) continue;
       for (const auto& t : D.triangles())
         in.prisms.push_back({key.first, {ch.to3d(t[0]), ch.to3d(t[1]), ch.to3d(t[2])}});
-      for (const auto& [a, b] : D.boundary_edges()) in.segments.emplace_back(ch.to3d(a), ch.to3d(b));
+      // Border edges on the faces of q come from the clipping; they are at distance >= r_up >= r
+      // from w, so their open r-neighbourhoods miss w: skip them.
+      for (const auto& [a, b] : D.boundary_edges()) {
+        Vec3 A = ch.to3d(a), B = ch.to3d(b);
+        bool on_q = false;
+        for (int k = 0; k < 3; ++k)
+          if ((A[k] == q.lo[k] && B[k] == q.lo[k]) || (A[k] == q.hi[k] && B[k] == q.hi[k])) on_q = true;
+        if (!on_q) in.segments.emplace_back(A, B);
+      }
     }
     if (in.prisms.empty() && in.segments.empty()) {
       result.clean.push_back(omega_id);
@@ -539,10 +555,6 @@ MotionRegion Engine::motion_region(int m, int sheet) {
         if (p.u > hi.u) hi.u = p.u;
         if (p.v > hi.v) hi.v = p.v;
       }
-      lo.u -= 1;
-      lo.v -= 1;
-      hi.u += 1;
-      hi.v += 1;
       omega.difference(ConicRegion::near(sh.chart, in, opt_.r2, lo, hi));
     }
     if (!omega.empty()) {
@@ -784,7 +796,9 @@ Decomposition Engine::run() {
   r_up_ = sqrt_upper(opt_.r2);
 
   t = Clock::now();
+  progress("candidates...");
   C_ = generate_candidates(scene_, F_, {opt_.r2, opt_.oriented, opt_.reflections});
+  progress(std::to_string(C_.frames) + " frames, " + std::to_string(C_.motions.size()) + " motions");
   for (int i = 0; i < static_cast<int>(C_.motions.size()); ++i) motion_index_[C_.motions[i]] = i;
   D.stats.seconds.candidates = since(t);
   D.irrational_alignments = C_.irrational_alignments;
@@ -794,6 +808,7 @@ Decomposition Engine::run() {
               << " candidate alignment(s) need an irrational rotation; result marked incomplete\n";
 
   t = Clock::now();
+  progress("slippage...");
   build_sheets();
   compute_events();
   for (Sheet& sh : sheets_) slippage(sh);
@@ -819,6 +834,7 @@ Decomposition Engine::run() {
   overlay_seconds_.assign(sheets_.size(), 0);
   // Sheets are independent here; each is computed sequentially, so the result does not depend
   // on the number of threads.
+  progress("regions and overlay on " + std::to_string(sheets_.size()) + " sheets...");
   parallel_for(static_cast<int>(sheets_.size()), opt_.threads, [&](int i) { overlay(i); });
   double split = 0;
   for (double x : overlay_seconds_) split += x;
@@ -827,6 +843,7 @@ Decomposition Engine::run() {
 
   // Instances.
   t = Clock::now();
+  progress("instances and classes...");
   std::vector<Piece> P = pieces();
   UnionFind uf(static_cast<int>(P.size()));
   connect(P, uf);
