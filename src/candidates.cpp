@@ -92,6 +92,9 @@ struct Frame {
   // order of u[]: a motion must map each element onto its partner with positive overlap.
   int line[2] = {-1, -1};
   int patch[3] = {-1, -1, -1};
+  // One ordering of each element set is enough on the source side: pairing it with every
+  // ordering of the target frames yields every alignment.
+  bool source = true;
 };
 
 Rational cos2(const Vec3& a, const Vec3& b) {
@@ -111,15 +114,10 @@ struct Builder {
   std::map<RigidMotion, std::set<Box3>> found;
 
   // Rotation with R u0 = s0 l0 v0 and R u1 = s1 l1 v1; det = +1 (proper) or -1.
-  bool rotation(const Vec3& u0, const Vec3& u1, const Vec3& v0, const Vec3& v1, int s0, int s1,
-                bool proper, RigidMotion* out) {
-    auto l0 = exact_sqrt(norm2(u0) / norm2(v0));
-    auto l1 = exact_sqrt(norm2(u1) / norm2(v1));
-    if (!l0 || !l1) {
-      ++irrational;
-      return false;
-    }
-    Vec3 a = Rational(s0) * *l0 * v0, b = Rational(s1) * *l1 * v1;
+  // R with R u0 = s0 l0 v0, R u1 = s1 l1 v1 (l0, l1 the exact length ratios).
+  bool rotation(const Vec3& u0, const Vec3& u1, const Vec3& v0, const Vec3& v1, const Rational& l0,
+                const Rational& l1, int s0, int s1, bool proper, RigidMotion* out) {
+    Vec3 a = Rational(s0 * l0) * v0, b = Rational(s1 * l1) * v1;
     if (dot(a, b) != dot(u0, u1)) return false;  // the angle does not match under these signs
     Vec3 c = cross(a, b);
     if (!proper) c = -c;
@@ -190,13 +188,19 @@ struct Builder {
   }
 
   void align(const Frame& A, const Frame& B) {
+    auto l0 = exact_sqrt(norm2(A.u[0]) / norm2(B.u[0]));
+    auto l1 = exact_sqrt(norm2(A.u[1]) / norm2(B.u[1]));
+    if (!l0 || !l1) {
+      irrational += opt.reflections ? 8 : 4;  // every sign choice needs the irrational ratio
+      return;
+    }
     for (int proper = 1; proper >= (opt.reflections ? 0 : 1); --proper)
       for (int s0 : {1, -1})
         for (int s1 : {1, -1}) {
           if (s0 < 0 && (A.oriented_normal[0] || B.oriented_normal[0])) continue;
           if (s1 < 0 && (A.oriented_normal[1] || B.oriented_normal[1])) continue;
           RigidMotion m;
-          if (!rotation(A.u[0], A.u[1], B.u[0], B.u[1], s0, s1, proper == 1, &m)) continue;
+          if (!rotation(A.u[0], A.u[1], B.u[0], B.u[1], *l0, *l1, s0, s1, proper == 1, &m)) continue;
           if (A.kind == 0 && m.rotate(A.foot) != B.foot) continue;
           if (A.kind == 2) {
             Vec3 img = m.rotate(A.u[2]);
@@ -333,6 +337,7 @@ CandidateSet generate_candidates(const Scene& scene, const Features& f, const Ca
       fr.key = {0, cos2(u, v), norm2(fr.foot)};
       fr.line[0] = static_cast<int>(i);
       fr.line[1] = static_cast<int>(j);
+      fr.source = i < j;
       frames.push_back(fr);
     }
 
@@ -389,6 +394,7 @@ CandidateSet generate_candidates(const Scene& scene, const Features& f, const Ca
         fr.patch[0] = static_cast<int>(a);
         fr.patch[1] = b;
         fr.patch[2] = c;
+        fr.source = static_cast<int>(a) < b && b < c;
         frames.push_back(fr);
       }
 
@@ -398,7 +404,8 @@ CandidateSet generate_candidates(const Scene& scene, const Features& f, const Ca
   Builder builder{opt, scene, f, out.patches, line_halfplanes(scene, f)};
   for (auto& [key, ids] : buckets)
     for (int a : ids)
-      for (int b : ids) builder.align(frames[a], frames[b]);
+      if (frames[a].source)
+        for (int b : ids) builder.align(frames[a], frames[b]);
 
   RigidMotion id = RigidMotion::identity();
   out.motions.push_back(id);

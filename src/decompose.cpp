@@ -187,6 +187,21 @@ class TriangleGrid {
   std::map<Key, std::vector<int>> cells_;
 };
 
+// R has one non-zero entry +-1 per row: T maps boxes onto boxes.
+bool signed_permutation(const RigidMotion& T) {
+  for (int i = 0; i < 3; ++i) {
+    int nz = 0;
+    for (int j = 0; j < 3; ++j) {
+      const Rational& x = T.R[3 * i + j];
+      if (sgn(x) == 0) continue;
+      if (x != 1 && x != -1) return false;
+      ++nz;
+    }
+    if (nz != 1) return false;
+  }
+  return true;
+}
+
 struct SheetKey {
   int plane;
   int side;
@@ -207,6 +222,8 @@ struct Sheet {
   // Disc ∩ W for the window boxes W seen on this sheet (shared by all motions with that window)
   std::map<Box3, int> omega_ids;
   std::vector<ConicRegion> omegas;
+  // Canonical border of S ∩ box for boxes seen from this sheet (see Engine::local_border)
+  std::map<Box3, std::vector<std::array<Vec3, 4>>> borders;
 };
 
 struct Piece {
@@ -270,6 +287,7 @@ class Engine {
   void slippage(Sheet& sh);
   NearInput faces_input(const std::vector<int>& faces, const Sheet& target) const;
   MotionRegion motion_region(int m, int sheet);
+  const std::vector<std::array<Vec3, 4>>& local_border(Sheet& cache, const Box3& q);
   std::vector<double> overlay_seconds_;  // per sheet: time spent splitting cells
   void overlay(int sheet);
   std::vector<Piece> pieces();
@@ -441,6 +459,51 @@ void Engine::slippage(Sheet& sh) {
   }
 }
 
+// The border of S ∩ q as a sorted list of (plane normal, (d, side, 0), a, b): directed edges a -> b
+// with S ∩ q on their left seen from the canonical normal, collinear runs merged. Two boxes hold
+// congruent pieces of S under T exactly when T maps one list onto the other; it does not depend on
+// the triangulation.
+const std::vector<std::array<Vec3, 4>>& Engine::local_border(Sheet& cache, const Box3& q) {
+  auto hit = cache.borders.find(q);
+  if (hit != cache.borders.end()) return hit->second;
+  std::map<SheetKey, std::vector<std::array<P2, 3>>> by_sheet;
+  for (int f : grid_->query(q)) {
+    const int side = opt_.oriented ? F_.face_side[f] : 0;
+    const PlaneChart& ch = sheets_[sheet_of_face(f)].chart;
+    by_sheet[{F_.face_plane[f], side}].push_back({ch.to2d(tris_[f][0]), ch.to2d(tris_[f][1]), ch.to2d(tris_[f][2])});
+  }
+  std::vector<std::array<Vec3, 4>> out;
+  for (auto& [key, tris] : by_sheet) {
+    const PlaneChart& ch = sheets_[sheet_index_.at(key)].chart;
+    RatPolygonSet reg = RatPolygonSet::from_triangles(tris);
+    P2 lo, hi;
+    if (!reg.bbox(&lo, &hi)) continue;
+    auto qs = box_section(ch, q, lo, hi);
+    if (qs.empty()) continue;
+    reg.intersect(RatPolygonSet::from_convex(qs));
+    const bool flip = sgn(dot(cross(ch.ea, ch.eb), ch.plane.n)) < 0;
+    for (const auto& poly : reg.polygons())
+      for (const auto& loop2 : poly) {
+        std::vector<Vec3> loop;
+        for (const P2& p : loop2) loop.push_back(ch.to3d(p));
+        if (flip) std::reverse(loop.begin(), loop.end());
+        // Drop vertices inside straight runs.
+        std::vector<Vec3> keep;
+        const size_t n = loop.size();
+        for (size_t i = 0; i < n; ++i)
+          if (!parallel(loop[i] - loop[(i + n - 1) % n], loop[(i + 1) % n] - loop[i])) keep.push_back(loop[i]);
+        for (size_t i = 0; i < keep.size(); ++i)
+          out.push_back({ch.plane.n, Vec3(ch.plane.d, Rational(key.side), 0), keep[i], keep[(i + 1) % keep.size()]});
+      }
+  }
+  std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) {
+    for (int k = 0; k < 4; ++k)
+      if (a[k] != b[k]) return a[k] < b[k];
+    return false;
+  });
+  return cache.borders.emplace(q, std::move(out)).first->second;
+}
+
 // P_T restricted to the discrete region of a sheet and to the windows of T.
 MotionRegion Engine::motion_region(int m, int sheet) {
   MotionRegion result;
@@ -488,6 +551,36 @@ MotionRegion Engine::motion_region(int m, int sheet) {
     const int omega_id = cached->second;
     if (sh.omegas[omega_id].empty()) continue;
     Box3 q = inflate(w, r_up_);
+    // Fast exact test: when T carries S ∩ q onto S ∩ T(q) (T(q) is a box for axis-permuting T),
+    // S and T^-1 S agree near w and P_T ∩ w is the whole window region.
+    if (signed_permutation(T)) {
+      Box3 tq{T.apply(q.lo), T.apply(q.lo)};
+      tq = merge(tq, Box3{T.apply(q.hi), T.apply(q.hi)});
+      const auto& src = local_border(sh, q);
+      const auto& dst = local_border(sh, tq);
+      if (src.size() == dst.size()) {
+        std::vector<std::array<Vec3, 4>> img;
+        img.reserve(src.size());
+        for (const auto& e : src) {
+          Vec3 n2 = T.rotate(e[0]);
+          Vec3 c = canonical_direction(n2);
+          bool rev = sgn(dot(c, n2)) < 0;
+          Rational side = opt_.oriented ? (rev ? -e[1].y : e[1].y) : Rational(0);
+          Vec3 a = T.apply(e[2]), b = T.apply(e[3]);
+          if (rev) std::swap(a, b);
+          img.push_back({c, Vec3(dot(c, a), side, 0), a, b});
+        }
+        std::sort(img.begin(), img.end(), [](const auto& x, const auto& y) {
+          for (int k = 0; k < 4; ++k)
+            if (x[k] != y[k]) return x[k] < y[k];
+          return false;
+        });
+        if (img == dst) {
+          result.clean.push_back(omega_id);
+          continue;
+        }
+      }
+    }
     // Faces of S and of T^-1 S near q, grouped by sheet.
     std::map<std::pair<Plane, int>, std::pair<std::vector<std::array<Vec3, 3>>, std::vector<std::array<Vec3, 3>>>> by_sheet;
     for (int f : grid_->query(q)) {
