@@ -26,11 +26,24 @@ Rational sqrt_upper(const Rational& q) {
   return r;
 }
 
+Box3 box_of(const Vec3& p) { return {p, p}; }
+Box3 merge(const Box3& a, const Box3& b) {
+  Box3 c = a;
+  for (int k = 0; k < 3; ++k) {
+    if (b.lo[k] < c.lo[k]) c.lo[k] = b.lo[k];
+    if (b.hi[k] > c.hi[k]) c.hi[k] = b.hi[k];
+  }
+  return c;
+}
+Box3 inflate(const Box3& b, const Rational& e) { return {b.lo - Vec3(e, e, e), b.hi + Vec3(e, e, e)}; }
+bool boxes_meet(const Box3& a, const Box3& b) {
+  for (int k = 0; k < 3; ++k)
+    if (a.hi[k] < b.lo[k] || b.hi[k] < a.lo[k]) return false;
+  return true;
+}
+
 namespace {
 
-Box3 inflate(const Box3& b, const Rational& e) {
-  return {b.lo - Vec3(e, e, e), b.hi + Vec3(e, e, e)};
-}
 bool intersect(const Box3& a, const Box3& b, Box3* out) {
   Box3 c;
   for (int k = 0; k < 3; ++k) {
@@ -41,14 +54,7 @@ bool intersect(const Box3& a, const Box3& b, Box3* out) {
   if (out) *out = c;
   return true;
 }
-Box3 segment_box(const Vec3& p, const Vec3& q) {
-  Box3 b{p, p};
-  for (int k = 0; k < 3; ++k) {
-    if (q[k] < b.lo[k]) b.lo[k] = q[k];
-    if (q[k] > b.hi[k]) b.hi[k] = q[k];
-  }
-  return b;
-}
+Box3 segment_box(const Vec3& p, const Vec3& q) { return merge(box_of(p), box_of(q)); }
 
 Rational clamp01(const Rational& x) { return x < 0 ? Rational(0) : (x > 1 ? Rational(1) : x); }
 
@@ -117,21 +123,9 @@ struct Builder {
   // R with R u0 = s0 l0 v0, R u1 = s1 l1 v1 (l0, l1 the exact length ratios).
   bool rotation(const Vec3& u0, const Vec3& u1, const Vec3& v0, const Vec3& v1, const Rational& l0,
                 const Rational& l1, int s0, int s1, bool proper, RigidMotion* out) {
-    Vec3 a = Rational(s0 * l0) * v0, b = Rational(s1 * l1) * v1;
-    if (dot(a, b) != dot(u0, u1)) return false;  // the angle does not match under these signs
-    Vec3 c = cross(a, b);
-    if (!proper) c = -c;
-    Vec3 w = cross(u0, u1);
-    // R = [a b c] [u0 u1 w]^-1; the inverse of M = [u0 u1 w] is adj(M)/det(M).
-    Vec3 r0 = cross(u1, w), r1 = cross(w, u0), r2 = cross(u0, u1);
-    Rational det = dot(u0, r0);
-    RigidMotion m;
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j)
-        m.R[3 * i + j] = (a[i] * r0[j] + b[i] * r1[j] + c[i] * r2[j]) / det;
-    // |a| = |u0|, |b| = |u1| and a.b = u0.u1: equal Gram matrices, so R is orthogonal.
-    *out = m;
-    return true;
+    auto m = rotation_mapping(u0, u1, Rational(s0 * l0) * v0, Rational(s1 * l1) * v1, proper);
+    if (m) *out = *m;
+    return m.has_value();
   }
 
   // T(line) and its partner share a piece of positive length (both lie on one line by then).
@@ -148,15 +142,10 @@ struct Builder {
   // overlap). T(patch) is bounded by the box of the eight images of its box's corners.
   bool patches_overlap(int pa, int pb, const RigidMotion& m) const {
     const Box3& a = patches[pa].box;
-    Box3 b;
-    for (int c = 0; c < 8; ++c) {
-      Vec3 x = m.apply(Vec3((c & 1) ? a.hi.x : a.lo.x, (c & 2) ? a.hi.y : a.lo.y, (c & 4) ? a.hi.z : a.lo.z));
-      if (c == 0) b = {x, x};
-      for (int k = 0; k < 3; ++k) {
-        if (x[k] < b.lo[k]) b.lo[k] = x[k];
-        if (x[k] > b.hi[k]) b.hi[k] = x[k];
-      }
-    }
+    Box3 b = box_of(m.apply(a.lo));
+    for (int c = 1; c < 8; ++c)
+      b = merge(b, box_of(m.apply(Vec3((c & 1) ? a.hi.x : a.lo.x, (c & 2) ? a.hi.y : a.lo.y,
+                                        (c & 4) ? a.hi.z : a.lo.z))));
     const Box3& o = patches[pb].box;
     int positive = 0;
     for (int c = 0; c < 3; ++c) {
@@ -250,15 +239,7 @@ std::vector<PlanePatch> plane_patches(const Scene& scene, const Features& f, boo
     }
     PlanePatch& p = patches[it.first->second];
     p.faces.push_back(i);
-    for (int k = 0; k < 3; ++k) p.box = [&] {
-        Box3 b = p.box;
-        const Vec3& q = V[T[i][k]];
-        for (int c = 0; c < 3; ++c) {
-          if (q[c] < b.lo[c]) b.lo[c] = q[c];
-          if (q[c] > b.hi[c]) b.hi[c] = q[c];
-        }
-        return b;
-      }();
+    for (int k = 0; k < 3; ++k) p.box = merge(p.box, box_of(V[T[i][k]]));
   }
   return patches;
 }
@@ -282,16 +263,7 @@ std::vector<std::vector<Vec3>> line_halfplanes(const Scene& scene, const Feature
     for (size_t k = 0; k < f.lines[l].edges.size(); ++k) {
       const FeatureEdge& e = f.edges[f.lines[l].edges[k]];
       std::set<Vec3> sig;
-      for (int face : e.faces) {
-        int c = -1;
-        for (int q = 0; q < 3; ++q)
-          if (T[face][q] != e.a && T[face][q] != e.b) c = T[face][q];
-        Vec3 w = V[c] - V[e.a];
-        Vec3 h = w - (dot(w, d) / norm2(d)) * d;
-        Vec3 hc = canonical_direction(h);
-        if (sgn(dot(hc, h)) < 0) hc = -hc;
-        sig.insert(hc);
-      }
+      for (int face : e.faces) sig.insert(in_face_direction(scene, e, face));
       if (k == 0)
         first = sig;
       else if (sig != first)

@@ -116,29 +116,7 @@ struct UnionFind {
   void unite(int a, int b) { p[find(a)] = find(b); }
 };
 
-Box3 tri_box(const std::array<Vec3, 3>& t) {
-  Box3 b{t[0], t[0]};
-  for (int i = 1; i < 3; ++i)
-    for (int k = 0; k < 3; ++k) {
-      if (t[i][k] < b.lo[k]) b.lo[k] = t[i][k];
-      if (t[i][k] > b.hi[k]) b.hi[k] = t[i][k];
-    }
-  return b;
-}
-bool boxes_meet(const Box3& a, const Box3& b) {
-  for (int k = 0; k < 3; ++k)
-    if (a.hi[k] < b.lo[k] || b.hi[k] < a.lo[k]) return false;
-  return true;
-}
-Box3 inflate(const Box3& b, const Rational& e) { return {b.lo - Vec3(e, e, e), b.hi + Vec3(e, e, e)}; }
-Box3 merge(const Box3& a, const Box3& b) {
-  Box3 c = a;
-  for (int k = 0; k < 3; ++k) {
-    if (b.lo[k] < c.lo[k]) c.lo[k] = b.lo[k];
-    if (b.hi[k] > c.hi[k]) c.hi[k] = b.hi[k];
-  }
-  return c;
-}
+Box3 tri_box(const std::array<Vec3, 3>& t) { return merge(merge(box_of(t[0]), box_of(t[1])), box_of(t[2])); }
 
 // Uniform grid over triangle boxes; exact cell indices from rational floor division.
 class TriangleGrid {
@@ -364,16 +342,9 @@ void Engine::compute_events() {
     for (int e : L.edges) {
       const FeatureEdge& E = F_.edges[e];
       std::set<std::pair<int, Vec3>> sig;
-      for (int f : E.faces) {
-        int c = -1;
-        for (int k = 0; k < 3; ++k)
-          if (T[f][k] != E.a && T[f][k] != E.b) c = T[f][k];
-        Vec3 w = V[c] - V[E.a];
-        Vec3 h = w - (dot(w, L.dir) / norm2(L.dir)) * L.dir;
-        Vec3 hc = canonical_direction(h);
-        if (sgn(dot(hc, h)) < 0) hc = -hc;
-        sig.insert({opt_.oriented ? F_.face_plane[f] * 2 + (F_.face_side[f] > 0) : F_.face_plane[f], hc});
-      }
+      for (int f : E.faces)
+        sig.insert({opt_.oriented ? F_.face_plane[f] * 2 + (F_.face_side[f] > 0) : F_.face_plane[f],
+                    in_face_direction(scene_, E, f)});
       for (const Vec3& v : {V[E.a], V[E.b]}) {
         auto it = at_vertex_sig.find(v);
         if (it == at_vertex_sig.end())
@@ -773,13 +744,8 @@ Engine::Profile Engine::extrusion_profile(const std::vector<Piece>& P, const std
     std::vector<std::pair<Vec3, Vec3>> faces;
     const FeatureEdge& e = F_.edges[L.edges[0]];
     for (int f : e.faces) {
-      int c = -1;
-      for (int k = 0; k < 3; ++k)
-        if (T[f][k] != e.a && T[f][k] != e.b) c = T[f][k];
-      Vec3 w = V[c] - V[e.a];
-      Vec3 h = w - (dot(w, d) / norm2(d)) * d;
       Vec3 n = opt_.oriented ? Rational(F_.face_side[f]) * F_.planes[F_.face_plane[f]].n : Vec3();
-      faces.push_back({h, n});
+      faces.push_back({in_face_direction(scene_, e, f), n});
     }
     pr.points.push_back(L.p);
     pr.faces.push_back(std::move(faces));
@@ -813,14 +779,9 @@ bool Engine::congruent(const Profile& A, const Profile& B) const {
         auto l0 = exact_sqrt(norm2(A.d) / norm2(B.d));
         auto l1 = exact_sqrt(norm2(h0) / norm2(g));
         if (!l0 || !l1) continue;
-        Vec3 a = Rational(s) * *l0 * B.d, b = *l1 * g;
-        if (dot(a, b) != dot(A.d, h0)) continue;
-        Vec3 u0 = A.d, u1 = h0, w = cross(u0, u1), c = cross(a, b);
-        Vec3 r0 = cross(u1, w), r1 = cross(w, u0), r2 = cross(u0, u1);
-        Rational det = dot(u0, r0);
-        RigidMotion R;
-        for (int i = 0; i < 3; ++i)
-          for (int k = 0; k < 3; ++k) R.R[3 * i + k] = (a[i] * r0[k] + b[i] * r1[k] + c[i] * r2[k]) / det;
+        auto rot = rotation_mapping(A.d, h0, Rational(s) * *l0 * B.d, *l1 * g, true);
+        if (!rot) continue;
+        RigidMotion R = *rot;
         R.t = B.points[j] - R.rotate(A.points[0]);
         bool ok = true;
         for (size_t i = 0; ok && i < A.points.size(); ++i) {

@@ -133,4 +133,16 @@ Features extract_features(const Scene& scene) {
   return f;
 }
 
+Vec3 in_face_direction(const Scene& scene, const FeatureEdge& e, int face) {
+  const auto& V = scene.vertices();
+  const auto& t = scene.triangles()[face];
+  int c = t[0];
+  for (int k = 0; k < 3; ++k)
+    if (t[k] != e.a && t[k] != e.b) c = t[k];
+  Vec3 d = V[e.b] - V[e.a], w = V[c] - V[e.a];
+  Vec3 h = w - (dot(w, d) / norm2(d)) * d;
+  Vec3 hc = canonical_direction(h);
+  return sgn(dot(hc, h)) < 0 ? -hc : hc;
+}
+
 }  // namespace microtiles

@@ -33,6 +33,22 @@ Rational RigidMotion::det() const {
          R[2] * (R[3] * R[7] - R[4] * R[6]);
 }
 
+std::optional<RigidMotion> rotation_mapping(const Vec3& u0, const Vec3& u1, const Vec3& a,
+                                            const Vec3& b, bool proper) {
+  if (norm2(a) != norm2(u0) || norm2(b) != norm2(u1) || dot(a, b) != dot(u0, u1)) return std::nullopt;
+  // Equal Gram matrices, so R = [a b c] [u0 u1 w]^-1 is orthogonal; the inverse of [u0 u1 w] is
+  // the transposed cofactor rows divided by det = |w|^2.
+  Vec3 c = cross(a, b);
+  if (!proper) c = -c;
+  Vec3 w = cross(u0, u1);
+  Vec3 r0 = cross(u1, w), r1 = cross(w, u0);
+  Rational det = norm2(w);
+  RigidMotion m;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) m.R[3 * i + j] = (a[i] * r0[j] + b[i] * r1[j] + c[i] * w[j]) / det;
+  return m;
+}
+
 RigidMotion operator*(const RigidMotion& a, const RigidMotion& b) {
   RigidMotion m;
   for (int i = 0; i < 3; ++i)

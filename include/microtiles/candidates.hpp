@@ -14,6 +14,10 @@ struct Box3 {
 };
 bool operator==(const Box3& a, const Box3& b);
 bool operator<(const Box3& a, const Box3& b);
+Box3 box_of(const Vec3& p);                 // the degenerate box {p}
+Box3 merge(const Box3& a, const Box3& b);   // smallest box holding both
+Box3 inflate(const Box3& b, const Rational& e);
+bool boxes_meet(const Box3& a, const Box3& b);  // closed boxes share a point
 
 // A plane patch: an edge-connected set of coplanar faces (with one orientation under `oriented`).
 struct PlanePatch {

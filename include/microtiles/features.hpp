@@ -46,4 +46,8 @@ struct Features {
 
 Features extract_features(const Scene& scene);
 
+// The direction inside `face` perpendicular to the edge, pointing away from it, scaled to a
+// primitive integer vector (so equal directions compare equal).
+Vec3 in_face_direction(const Scene& scene, const FeatureEdge& edge, int face);
+
 }  // namespace microtiles

@@ -1,6 +1,7 @@
 // Exact rigid motions x -> R x + t with rational orthogonal R (SPEC §1 "Motions", §3).
 #pragma once
 #include <array>
+#include <optional>
 #include <string>
 
 #include "microtiles/rational.hpp"
@@ -22,6 +23,11 @@ struct RigidMotion {
   bool is_orthogonal() const;  // R^T R = I, exactly
   Rational det() const;
 };
+
+// The rotation R with R u0 = a and R u1 = b (u0, u1 independent), proper or improper; nullopt
+// when no orthogonal R does that (|a| != |u0|, |b| != |u1| or a.b != u0.u1). t is zero.
+std::optional<RigidMotion> rotation_mapping(const Vec3& u0, const Vec3& u1, const Vec3& a,
+                                            const Vec3& b, bool proper);
 
 // (a * b)(x) = a(b(x)).
 RigidMotion operator*(const RigidMotion& a, const RigidMotion& b);
