@@ -452,6 +452,16 @@ def scene_tower():
     return s.build("tower")
 
 
+def scene_keep():
+    # The README's example: a 4x4x4 keep with a merlon on each top corner (castle-like, small).
+    s = CellSolid()
+    s.box((0, 0, 0), (4, 4, 4))
+    for x in (0, 3):
+        for y in (0, 3):
+            s.box((x, y, 4), (x + 1, y + 1, 5))
+    return s.build("keep")
+
+
 SCENES = [
     ("box_2x3x5", scene_box, "box [0,2]x[0,3]x[0,5]"),
     ("seven_boxes", scene_seven_boxes,
@@ -463,6 +473,7 @@ SCENES = [
     ("castle", scene_castle,
      "castle: four %dx%d towers (h %d, merlons) joined by %d-thick walls (h %d, merlons), gate %dx%d"
      % (TOWER, TOWER, TOWER_H, WALL_T, WALL_H, GATE_W, GATE_H)),
+    ("keep", scene_keep, "a 4x4x4 keep with four 1x1x1 corner merlons (the README example)"),
     ("tower", scene_tower,
      "one castle corner tower alone (%dx%dx%d body, %d merlons on top)"
      % (TOWER, TOWER, TOWER_H, 4 * (TOWER // 2))),
