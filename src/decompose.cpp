@@ -678,6 +678,9 @@ void Engine::overlay(int sheet) {
   }
   for (auto& [cell, labels] : sh.cells) std::sort(labels.begin(), labels.end());
   overlay_seconds_[sheet] += since(t_split);
+  progress("sheet " + std::to_string(sheet) + ": " + std::to_string(sheet_motions_[sheet].size()) +
+           " motions, " + std::to_string(groups.size()) + " clean groups, " +
+           std::to_string(regions.size() - groups.size()) + " eroded, " + std::to_string(sh.cells.size()) + " cells");
 }
 
 std::vector<Piece> Engine::pieces() {
