@@ -734,6 +734,9 @@ Engine::Profile Engine::extrusion_profile(const std::vector<Piece>& P, const std
     bool near = false;
     for (int pi : pieces) {
       const Sheet& sh = sheets_[P[pi].sheet];
+      const Plane& pl = sh.chart.plane;
+      Rational h = dot(pl.n, L.p) - pl.d;  // the line is parallel to the sheet: constant height
+      if (h * h >= opt_.r2 * norm2(pl.n)) continue;
       Box3 lb = tri_box({L.p, L.q, L.p});
       if (!boxes_meet(inflate(lb, r_up_), sh.box)) continue;
       NearInput in;
