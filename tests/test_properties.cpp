@@ -1,0 +1,133 @@
+// Properties every decomposition must have (SPEC §1), checked on the scenes of test_engine.cpp:
+// the box (three triangulations, two radii), the L-prism under both conventions, the wedge and
+// the seven boxes.
+//
+//  1. The instances tessellate |S| up to measure zero: sum of areas = surface area (exact triangle
+//     areas |cross|/2, compared with 1e-9 relative; curved borders are shared by two tiles, so
+//     their polyline errors cancel to rounding in the sum).
+//  2. motions[0] = identity; every motion exactly orthogonal, det +1 (no --reflections);
+//     identity in every discrete F_o; slippable instances carry no F_o.
+//  3. Group-like structure of F_o (see scenes.hpp check_fo_algebra): for T, U in F_o(tau),
+//     U T^-1 is in the motion set, and some instance of tau's class has F_o = F_o(tau) T^-1
+//     (in particular T^-1 is a motion and is in that instance's F_o).
+//  4. Classes are orbits: instances of one discrete class are congruent (same area, same
+//     |F_o|, F_o translates of each other); kinds agree between instances and their classes;
+//     every instance in exactly one class. (Slippable classes gather non-congruent instances --
+//     edges of different lengths -- so the same-area rule is for discrete classes only.)
+//  5. threads = 1 and threads = 2 give the same decomposition.json except for the timings.
+#include <catch2/catch.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "microtiles/decompose.hpp"
+#include "microtiles/export.hpp"
+#include "scenes.hpp"
+
+using namespace scenes;
+using microtiles::decompose;
+
+namespace {
+
+struct Case {
+  std::string name;
+  Scene scene;
+  Options opt;
+  double class_area_tol;  // kExactTol for polygonal tiles, kArcTol when tiles have arc borders
+};
+
+std::vector<Case> cases() {
+  std::vector<Case> c;
+  c.push_back({"box 2x3x5", to_scene(box_mesh(2, 3, 5)), options("1/4"), kExactTol});
+  c.push_back({"box 2x3x5 fan", to_scene(box_mesh(2, 3, 5, QuadSplit::Fan)), options("1/4"), kExactTol});
+  c.push_back({"box 2x3x5 rotated 3-4-5",
+               to_scene(transformed(box_mesh(2, 3, 5, QuadSplit::Flipped), rot_z_345(Vec3(Q(1, 3), 0, Q(-1, 2))))),
+               options("1/4"), kExactTol});
+  c.push_back({"box 2x3x5 r = 0.3", to_scene(box_mesh(2, 3, 5)), options("0.3"), kExactTol});
+  c.push_back({"L-prism", Scene::load(data_path("l_prism.off")), options("1/4"), kArcTol});
+  c.push_back({"L-prism oriented", Scene::load(data_path("l_prism.off")), options("1/4", true), kArcTol});
+  c.push_back({"wedge", Scene::load(data_path("wedge.off")), options("1/4"), kArcTol});
+  c.push_back({"seven boxes", Scene::load(data_path("seven_boxes.off")), options("1/4"), kExactTol});
+  return c;
+}
+
+void check_properties(const Case& c) {
+  const Decomposition d = decompose(c.scene, c.opt);
+  INFO(c.name);
+  // 1.
+  CHECK(total_area(d) == Approx(surface_area(c.scene)).epsilon(1e-9));
+  for (const auto& i : d.instances) CHECK(i.area > 0);
+  // 2.
+  REQUIRE(!d.motions.empty());
+  CHECK(d.motions[0].is_identity());
+  for (const RigidMotion& T : d.motions) {
+    CHECK(T.is_orthogonal());
+    CHECK(T.det() == 1);
+  }
+  for (const auto& i : d.instances) {
+    if (i.kind != TileKind::Discrete) {
+      CHECK(i.motions.empty());
+      continue;
+    }
+    REQUIRE(!i.motions.empty());
+    CHECK(std::is_sorted(i.motions.begin(), i.motions.end()));
+    CHECK(std::adjacent_find(i.motions.begin(), i.motions.end()) == i.motions.end());
+    CHECK(i.motions.front() == 0);
+    for (int m : i.motions) {
+      CHECK(m >= 0);
+      CHECK(m < static_cast<int>(d.motions.size()));
+    }
+  }
+  // 3.
+  CHECK(check_fo_algebra(d) == "");
+  // 4.
+  CHECK(check_discrete_classes(d, c.class_area_tol) == "");
+  std::vector<int> seen(d.instances.size(), 0);
+  for (std::size_t k = 0; k < d.classes.size(); ++k) {
+    const auto& cl = d.classes[k];
+    CHECK(cl.id == static_cast<int>(k));
+    CHECK(!cl.instances.empty());
+    for (int i : cl.instances) {
+      REQUIRE(i >= 0);
+      REQUIRE(i < static_cast<int>(d.instances.size()));
+      ++seen[i];
+      CHECK(d.instances[i].cls == cl.id);
+      CHECK(d.instances[i].kind == cl.kind);
+    }
+  }
+  for (std::size_t i = 0; i < seen.size(); ++i) {
+    CHECK(d.instances[i].id == static_cast<int>(i));
+    CHECK(seen[i] == 1);
+  }
+}
+
+std::string json_without_seconds(const Decomposition& d) {
+  std::ostringstream os;
+  microtiles::write_json(d, os);
+  nlohmann::json j = nlohmann::json::parse(os.str());
+  REQUIRE(j.contains("stats"));
+  REQUIRE(j["stats"].contains("seconds"));
+  j["stats"].erase("seconds");
+  return j.dump();
+}
+
+}  // namespace
+
+TEST_CASE("decomposition properties on the small scenes", "[properties]") {
+  for (const Case& c : cases()) {
+    DYNAMIC_SECTION(c.name) { check_properties(c); }
+  }
+}
+
+TEST_CASE("threads = 1 and threads = 2 give identical decomposition.json (timings aside)", "[properties][threads]") {
+  const Scene s = to_scene(box_mesh(2, 3, 5));
+  const std::string a = json_without_seconds(decompose(s, options("1/4", false, 1)));
+  const std::string b = json_without_seconds(decompose(s, options("1/4", false, 2)));
+  CHECK(a == b);
+  const Scene l = Scene::load(data_path("l_prism.off"));
+  CHECK(json_without_seconds(decompose(l, options("1/4", false, 1))) ==
+        json_without_seconds(decompose(l, options("1/4", false, 2))));
+}
