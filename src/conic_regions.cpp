@@ -340,7 +340,7 @@ std::vector<std::array<double, 2>> approx_loop(const Polygon& pg, double tol) {
       double dx = CGAL::to_double(c.right().x()) - CGAL::to_double(c.left().x());
       double dy = CGAL::to_double(c.right().y()) - CGAL::to_double(c.left().y());
       double len = std::sqrt(dx * dx + dy * dy);
-      n = static_cast<size_t>(std::min(256.0, std::max(4.0, std::ceil(len / std::sqrt(std::max(tol, 1e-12)) ))));
+      n = static_cast<size_t>(std::min(4096.0, std::max(4.0, std::ceil(len / std::sqrt(std::max(tol, 1e-12))))));
     }
     std::vector<std::pair<double, double>> ap;
     c.polyline_approximation(n, std::back_inserter(ap));
@@ -362,7 +362,8 @@ double shoelace(const std::vector<std::array<double, 2>>& p) {
 
 double ConicRegion::chart_area() const {
   double area = 0;
-  for_each_loop(impl_->set, [&](int, const Polygon& pg, bool) { area += shoelace(approx_loop(pg, 1e-6)); });
+  // Fine chords: the area is a display number, but users compare it with pi-terms.
+  for_each_loop(impl_->set, [&](int, const Polygon& pg, bool) { area += shoelace(approx_loop(pg, 1e-12)); });
   return area;
 }
 

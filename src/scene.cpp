@@ -1096,10 +1096,12 @@ Cleaned build_scene(const std::string& label, std::vector<Vec3> raw_verts, const
   for (auto& t : cl.tris)
     for (int& v : t) v = remap[static_cast<std::size_t>(v)];
 
+  // An empty result is an error of one line (the count goes into its message, not a warning).
+  if (cl.tris.empty())
+    fail(label, "no non-degenerate triangles (" + std::to_string(cl.dropped) + " degenerate dropped)");
   if (cl.dropped > 0)
     std::cerr << "warning: dropped " << cl.dropped << " degenerate triangle(s)"
               << (warn_with_label ? " in " + label : std::string()) << "\n";
-  if (cl.tris.empty()) fail(label, "no non-degenerate triangles");
 
   return Cleaned{std::move(verts), std::move(cl.tris), cl.dropped};
 }

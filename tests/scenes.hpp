@@ -332,15 +332,15 @@ inline std::vector<double> concat(std::initializer_list<std::vector<double>> par
 //
 // Polygonal (rational) areas are compared within kExactTol: the engine's double shoelace of exact
 // rational vertices is accurate to ~1e-15. Areas bounded by circular arcs cannot be: the engine
-// (src/conic_regions.cpp, chart_area -> approx_loop) takes the shoelace of a polyline with at most
-// 256 chords per x-monotone arc, and CGAL's polyline_approximation spaces them uniformly in x. On a
-// quarter circle of radius r = 1/4 the chord at the vertical tangent then spans an angle of about
-// sqrt(2/256), losing r^2 (2/256)^(3/2) / 12 ~ 3.6e-6, ~4.5e-6 per quarter circle in all (observed:
-// 4.5e-6 per quarter arc). Our instances have at most 5 quarter-circle borders (<= 2.3e-5), so arc
-// areas are compared within kArcTol = 1e-4 -- still 100x below the smallest pi term that tells two
-// derivations apart (pi r^2 / 4 ~ 4.9e-2, r^2 - pi r^2 / 4 ~ 1.3e-2).
+// (src/conic_regions.cpp, chart_area -> approx_loop) takes the shoelace of a polyline with up to
+// 4096 chords per x-monotone arc, spaced uniformly in x by CGAL's polyline_approximation. On a
+// quarter circle of radius r = 1/4 the chord at the vertical tangent spans an angle of about
+// sqrt(2/4096), losing r^2 (2/4096)^(3/2) / 12 ~ 6e-8, ~1e-7 per quarter circle in all. Our
+// instances have at most 5 quarter-circle borders (<= 5e-7), so arc areas are compared within
+// kArcTol = 1e-6 -- far below the smallest pi term that tells two derivations apart
+// (pi r^2 / 4 ~ 4.9e-2, r^2 - pi r^2 / 4 ~ 1.3e-2).
 constexpr double kExactTol = 1e-9;
-constexpr double kArcTol = 1e-4;
+constexpr double kArcTol = 1e-6;
 
 struct ExpectedArea {
   double value;

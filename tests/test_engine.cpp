@@ -652,11 +652,11 @@ TEST_CASE("wedge, r = 1/4: irrational alignments, octant corner class, no global
   CHECK(total_area(d) == Approx(44 + 12 * std::sqrt(5.0)).epsilon(1e-9));
 }
 
-// [!mayfail]: the engine disagrees with this derivation (reported when the test was added): it
-// puts the two cap-slanted edges (direction (0,1,2)) into an extrusion class of their own, apart
-// from the other five 90 degree edges, although the cap (normal (1,0,0)) and the slanted face
-// (normal (0,-2,1)) are perpendicular, so their profile is the same right angle.
-TEST_CASE("wedge, r = 1/4: slippable classes by profile", "[engine][wedge][!mayfail]") {
+// The two cap-slanted edges (direction (0,1,2)) have the same right-angle profile as the other
+// five 90 degree edges (the cap's normal (1,0,0) is perpendicular to the slanted face's normal
+// (0,-2,1)), although no rational rotation carries one direction onto the other: profiles are
+// compared by exact Gram data, not through a rational motion.
+TEST_CASE("wedge, r = 1/4: slippable classes by profile", "[engine][wedge]") {
   const Decomposition& d = wedge();
   KindSummary P = summary(d, TileKind::Planar), E = summary(d, TileKind::Extrusion);
   CHECK(P.classes == 1);
