@@ -101,7 +101,15 @@ struct Frame {
   // One ordering of each element set is enough on the source side: pairing it with every
   // ordering of the target frames yields every alignment.
   bool source = true;
+  // For lines: bit 0 when the segment reaches beyond the anchor along +u, bit 1 along -u.
+  int rays[2] = {3, 3};
 };
+
+int ray_mask(const FeatureLine& L, const Vec3& u, const Vec3& anchor) {
+  Rational a = dot(anchor, u), p = dot(L.p, u), q = dot(L.q, u);
+  Rational hi = p > q ? p : q, lo = p > q ? q : p;
+  return (hi > a ? 1 : 0) | (lo < a ? 2 : 0);
+}
 
 Rational cos2(const Vec3& a, const Vec3& b) {
   Rational d = dot(a, b);
@@ -188,6 +196,11 @@ struct Builder {
         for (int s1 : {1, -1}) {
           if (s0 < 0 && (A.oriented_normal[0] || B.oriented_normal[0])) continue;
           if (s1 < 0 && (A.oriented_normal[1] || B.oriented_normal[1])) continue;
+          // A ray of each source line must land on a ray of its partner (cheap necessary test
+          // for the overlap checked below).
+          auto flip = [](int m, int s) { return s > 0 ? m : ((m & 1) << 1) | ((m & 2) >> 1); };
+          if (A.line[0] >= 0 && (flip(A.rays[0], s0) & B.rays[0]) == 0) continue;
+          if (A.line[1] >= 0 && (flip(A.rays[1], s1) & B.rays[1]) == 0) continue;
           RigidMotion m;
           if (!rotation(A.u[0], A.u[1], B.u[0], B.u[1], *l0, *l1, s0, s1, proper == 1, &m)) continue;
           if (A.kind == 0 && m.rotate(A.foot) != B.foot) continue;
@@ -310,6 +323,8 @@ CandidateSet generate_candidates(const Scene& scene, const Features& f, const Ca
       fr.line[0] = static_cast<int>(i);
       fr.line[1] = static_cast<int>(j);
       fr.source = i < j;
+      fr.rays[0] = ray_mask(L[i], u, fr.anchor);
+      fr.rays[1] = ray_mask(L[j], v, fr.anchor);
       frames.push_back(fr);
     }
 
@@ -332,6 +347,7 @@ CandidateSet generate_candidates(const Scene& scene, const Features& f, const Ca
       fr.key = {1, cos2(fr.u[0], fr.u[1])};
       fr.line[0] = static_cast<int>(i);
       fr.patch[1] = static_cast<int>(k);
+      fr.rays[0] = ray_mask(L[i], fr.u[0], fr.anchor);
       frames.push_back(fr);
     }
 

@@ -941,7 +941,9 @@ Decomposition Engine::run() {
   progress("instances and classes...");
   std::vector<Piece> P = pieces();
   UnionFind uf(static_cast<int>(P.size()));
+  progress(std::to_string(P.size()) + " pieces; connecting across feature edges...");
   connect(P, uf);
+  progress("areas and polylines...");
   std::map<int, int> root_instance;
   for (int i = 0; i < static_cast<int>(P.size()); ++i) {
     int r = uf.find(i);
@@ -995,6 +997,7 @@ Decomposition Engine::run() {
     D.boundaries_json = js.str();
   }
 
+  progress("discrete classes...");
   // Classes. Discrete: tau ~ T(tau) for T in F_o(tau); F_o(T tau) = F_o(tau) T^-1 names the target.
   const int ni = static_cast<int>(D.instances.size());
   UnionFind cuf(ni);
@@ -1015,20 +1018,21 @@ Decomposition Engine::run() {
       if (inv != motion_index_.end())
         for (int j : holders[inv->second])
           if (D.instances[j].motions.size() == inst.motions.size()) cand.push_back(j);
-      // Keep the candidates whose F_o is exactly F_o(tau) T^-1 (when there is a choice).
-      std::vector<int> target;
-      bool ok = cand.size() > 1;
-      for (size_t k = 0; ok && k < inst.motions.size(); ++k) {
+      // Narrow the candidates to those whose F_o holds U T^-1 for the labels U of tau, one label at
+      // a time, until at most one is left (the image's F_o is exactly F_o(tau) T^-1).
+      std::vector<int> same = cand;
+      for (size_t k = 0; k < inst.motions.size() && same.size() > 1; ++k) {
         auto it = motion_index_.find(C_.motions[inst.motions[k]] * Ti);
-        if (it == motion_index_.end()) ok = false;
-        else target.push_back(it->second);
+        if (it == motion_index_.end()) {
+          same.clear();
+          break;
+        }
+        std::vector<int> keep;
+        for (int j : same)
+          if (std::binary_search(D.instances[j].motions.begin(), D.instances[j].motions.end(), it->second))
+            keep.push_back(j);
+        same.swap(keep);
       }
-      std::sort(target.begin(), target.end());
-      std::vector<int> same;
-      if (cand.size() == 1) same = cand;
-      if (ok)
-        for (int j : cand)
-          if (D.instances[j].motions == target) same.push_back(j);
       int match = -1;
       if (same.size() == 1) {
         match = same[0];
@@ -1056,6 +1060,7 @@ Decomposition Engine::run() {
               << " motion image(s) of instances not found; result marked incomplete\n";
     D.complete = false;
   }
+  progress("slippable classes...");
   // Slippable classes (SPEC §1): planar components by their sheet configuration, extrusion
   // components by exact congruence of their cross-section profile.
   std::vector<int> planar_ids, extrusion_ids;
