@@ -1008,10 +1008,15 @@ Decomposition Engine::run() {
   for (const auto& inst : D.instances)
     for (int m : inst.motions) holders[m].push_back(inst.id);
   long long inconsistent = 0;
-  for (const auto& inst : D.instances) {
+  for (auto& inst : D.instances) {
     if (inst.kind != TileKind::Discrete) continue;
-    for (int m : inst.motions) {
-      if (m == 0) continue;
+    inst.images.assign(inst.motions.size(), -1);
+    for (size_t mk = 0; mk < inst.motions.size(); ++mk) {
+      const int m = inst.motions[mk];
+      if (m == 0) {
+        inst.images[mk] = inst.id;
+        continue;
+      }
       RigidMotion Ti = C_.motions[m].inverse();
       auto inv = motion_index_.find(Ti);
       std::vector<int> cand;
@@ -1052,6 +1057,7 @@ Decomposition Engine::run() {
         ++inconsistent;
         continue;
       }
+      inst.images[mk] = match;
       cuf.unite(inst.id, match);
     }
   }

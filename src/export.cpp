@@ -324,7 +324,10 @@ void write_json(const Decomposition& d, std::ostream& out) {
     i["id"] = inst.id;
     i["class"] = inst.cls;
     i["kind"] = to_string(inst.kind);
-    if (inst.kind == TileKind::Discrete) i["transforms"] = inst.motions;
+    if (inst.kind == TileKind::Discrete) {
+      i["transforms"] = inst.motions;
+      i["images"] = inst.images;  // extension of SPEC §4: the instance each transform maps this onto
+    }
     if (inst.kind == TileKind::Extrusion && inst.direction) i["direction"] = exact_vec(*inst.direction);
     i["area"] = inst.area;
     instances.push_back(std::move(i));

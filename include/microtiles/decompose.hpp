@@ -35,6 +35,7 @@ struct TileInstance {
   int cls = -1;
   TileKind kind = TileKind::Discrete;
   std::vector<int> motions;        // F_o as indices into Decomposition::motions (discrete only)
+  std::vector<int> images;         // images[k]: the instance motions[k] maps this one onto (-1: not found)
   std::optional<Vec3> direction;   // extrusion only
   double area = 0;
   std::vector<TilePiece> pieces;
