@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Benchmark runner: decompose the bundled scenes and print one table row per scene.
 #
-#   bench/run.sh                     # box_2x3x5 seven_boxes l_prism wedge castle
+#   bench/run.sh                     # box_2x3x5 seven_boxes l_prism wedge keep castle
 #   bench/run.sh castle tower        # scene names from data/ ...
 #   bench/run.sh path/to/mesh.off    # ... or paths to mesh files
 #
@@ -20,7 +20,7 @@ set -u -o pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 OUT="${BENCH_OUT:-/tmp/bench-out}"
-DEFAULT_SCENES=(box_2x3x5 seven_boxes l_prism wedge castle)
+DEFAULT_SCENES=(box_2x3x5 seven_boxes l_prism wedge keep castle)
 
 if [[ -n "${MICROTILES_CLI:-}" ]]; then
     CLI="$MICROTILES_CLI"

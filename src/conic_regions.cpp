@@ -11,6 +11,7 @@
 
 #include <cmath>
 #include <list>
+#include <set>
 #include <sstream>
 
 namespace microtiles {
@@ -206,7 +207,7 @@ ConicRegion ConicRegion::from_rational(const RatPolygonSet& s) {
 }
 
 ConicRegion ConicRegion::near(const PlaneChart& ch, const NearInput& in, const Rational& r2,
-                              const P2& lo, const P2& hi) {
+                              const P2& lo, const P2& hi, const Box3* reach) {
   Accumulator acc;
   const Vec3& n = ch.plane.n;
   const Rational nn = norm2(n);
@@ -215,9 +216,19 @@ ConicRegion ConicRegion::near(const PlaneChart& ch, const NearInput& in, const R
     return e * e / nn;
   };
 
-  // Balls.
+  // Balls, each centre once (segments share their end points).
+  std::set<Vec3> centres;
   auto ball = [&](const Vec3& c) {
     if (height2(c) >= r2) return;
+    if (reach) {
+      Rational d2 = 0;  // squared distance from c to the box
+      for (int k = 0; k < 3; ++k) {
+        Rational e = c[k] < reach->lo[k] ? reach->lo[k] - c[k] : (c[k] > reach->hi[k] ? c[k] - reach->hi[k] : Rational(0));
+        d2 += e * e;
+      }
+      if (d2 >= r2) return;
+    }
+    if (!centres.insert(c).second) return;
     Polygon pg;
     if (ellipse_polygon(sphere_section(ch, c, r2), &pg)) acc.add(pg);
   };

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "chart.hpp"
+#include "microtiles/candidates.hpp"
 #include "microtiles/motion.hpp"
 #include "polygon_sets.hpp"
 
@@ -32,8 +33,9 @@ class ConicRegion {
 
   static ConicRegion from_rational(const RatPolygonSet& s);
   // {x in the plane of `chart`, inside the box [lo, hi] : dist(x, input) < r}, r^2 = r2.
+  // With `reach`, only the part within r of that 3D box is wanted (balls farther are skipped).
   static ConicRegion near(const PlaneChart& chart, const NearInput& input, const Rational& r2,
-                          const P2& lo, const P2& hi);
+                          const P2& lo, const P2& hi, const Box3* reach = nullptr);
 
   void join(const ConicRegion& o);
   void intersect(const ConicRegion& o);

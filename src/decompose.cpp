@@ -200,6 +200,7 @@ struct Sheet {
   // Disc ∩ W for the window boxes W seen on this sheet (shared by all motions with that window)
   std::map<Box3, int> omega_ids;
   std::vector<ConicRegion> omegas;
+  std::vector<std::vector<P2>> sections;  // W ∩ plane in chart coordinates, per omega
   // Canonical border of S ∩ box for boxes seen from this sheet (see Engine::local_border)
   std::map<Box3, std::vector<std::array<Vec3, 4>>> borders;
 };
@@ -510,17 +511,21 @@ MotionRegion Engine::motion_region(int m, int sheet) {
   }
   const RigidMotion Ti = T.inverse();
   for (const Box3& w : boxes) {
-    auto poly = box_section(sh.chart, w, sh.lo, sh.hi);
-    if (poly.empty()) continue;
     auto cached = sh.omega_ids.find(w);
     if (cached == sh.omega_ids.end()) {
-      ConicRegion omega = ConicRegion::from_rational(RatPolygonSet::from_convex(poly));
-      omega.intersect(sh.discrete);
+      auto section = box_section(sh.chart, w, sh.lo, sh.hi);
+      ConicRegion omega;
+      if (!section.empty()) {
+        omega = ConicRegion::from_rational(RatPolygonSet::from_convex(section));
+        omega.intersect(sh.discrete);
+      }
       cached = sh.omega_ids.emplace(w, static_cast<int>(sh.omegas.size())).first;
       sh.omegas.push_back(std::move(omega));
+      sh.sections.push_back(std::move(section));
     }
     const int omega_id = cached->second;
     if (sh.omegas[omega_id].empty()) continue;
+    const std::vector<P2>& poly = sh.sections[omega_id];
     Box3 q = inflate(w, r_up_);
     // Fast exact test: when T carries S ∩ q onto S ∩ T(q) (T(q) is a box for axis-permuting T),
     // S and T^-1 S agree near w and P_T ∩ w is the whole window region.
@@ -619,7 +624,7 @@ MotionRegion Engine::motion_region(int m, int sheet) {
         if (p.u > hi.u) hi.u = p.u;
         if (p.v > hi.v) hi.v = p.v;
       }
-      omega.difference(ConicRegion::near(sh.chart, in, opt_.r2, lo, hi));
+      omega.difference(ConicRegion::near(sh.chart, in, opt_.r2, lo, hi, &w));
     }
     if (!omega.empty()) {
       result.eroded.join(omega);
