@@ -30,6 +30,7 @@ add_library(microtiles STATIC
   src/polygon_sets.cpp
   src/decompose.cpp
   src/export.cpp
+  src/queries.cpp
 )
 target_include_directories(microtiles PUBLIC include PRIVATE src)
 target_link_libraries(microtiles PUBLIC ${GMPXX_LIB} ${GMP_LIB} PRIVATE CGAL::CGAL Threads::Threads nlohmann_json::nlohmann_json)

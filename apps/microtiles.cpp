@@ -8,6 +8,8 @@
 #include "microtiles/decompose.hpp"
 #include "microtiles/export.hpp"
 #include "microtiles/features.hpp"
+#include "microtiles/queries.hpp"
+#include <nlohmann/json.hpp>
 
 using namespace microtiles;
 
@@ -80,6 +82,145 @@ int cmd_decompose(const DecomposeArgs& a) {
   return 0;
 }
 
+// ---- query / groups (issue 5 parts 3-4) ----
+
+std::string motion_text(const RigidMotion& m) {
+  std::string s = "R = [";
+  for (int r = 0; r < 3; ++r) {
+    s += r ? ", [" : "[";
+    for (int c = 0; c < 3; ++c) s += (c ? ", " : "") + to_string(m.R[3 * r + c]);
+    s += "]";
+  }
+  s += "], t = [" + to_string(m.t.x) + ", " + to_string(m.t.y) + ", " + to_string(m.t.z) + "]";
+  return s;
+}
+
+nlohmann::ordered_json motion_json(const Decomposition& d, int id) {
+  const RigidMotion& m = d.motions.at(id);
+  nlohmann::ordered_json j;
+  j["id"] = id;
+  nlohmann::ordered_json rot = nlohmann::ordered_json::array();
+  for (int r = 0; r < 3; ++r)
+    rot.push_back({to_string(m.R[3 * r]), to_string(m.R[3 * r + 1]), to_string(m.R[3 * r + 2])});
+  j["rotation"] = rot;
+  j["translation"] = {to_string(m.t.x), to_string(m.t.y), to_string(m.t.z)};
+  return j;
+}
+
+std::string image_text(int i) { return i < 0 ? std::string("?") : std::to_string(i); }
+
+struct QueryArgs {
+  std::string dir, instances;
+  int cls = -1;
+  bool json = false;
+};
+
+int cmd_query(const QueryArgs& a) {
+  Decomposition d = read_decomposition(a.dir);
+  if (a.instances.empty() == (a.cls < 0)) throw InputError("query needs exactly one of --instances LIST and --class K");
+  if (a.cls >= 0) {
+    std::vector<int> motions = class_motions(d, a.cls);
+    const TileClass& c = d.classes[a.cls];
+    if (a.json) {
+      nlohmann::ordered_json j;
+      j["class"] = c.id;
+      j["kind"] = to_string(c.kind);
+      j["instances"] = c.instances;
+      j["motions"] = nlohmann::ordered_json::array();
+      for (int m : motions) j["motions"].push_back(motion_json(d, m));
+      if (c.kind != TileKind::Discrete) j["note"] = "slippable class: its F_o are infinite and not enumerated";
+      std::cout << j.dump(1) << "\n";
+    } else {
+      std::cout << "class " << c.id << " (" << to_string(c.kind) << "), " << c.instances.size() << " instances:";
+      for (int i : c.instances) std::cout << " " << i;
+      std::cout << "\n";
+      if (c.kind != TileKind::Discrete) {
+        std::cout << "slippable class: its F_o are infinite (continuous families), not enumerated\n";
+      } else {
+        std::cout << "motions in the union of F_o over the class: " << motions.size() << "\n";
+        for (int m : motions) std::cout << "  motion " << m << ": " << motion_text(d.motions[m]) << "\n";
+      }
+    }
+    return 0;
+  }
+  QueryResult q = partial_symmetries(d, parse_id_list(a.instances));
+  if (a.json) {
+    nlohmann::ordered_json j;
+    j["instances"] = q.instances;
+    j["motions"] = nlohmann::ordered_json::array();
+    for (size_t k = 0; k < q.motions.size(); ++k) {
+      nlohmann::ordered_json m = motion_json(d, q.motions[k]);
+      m["images"] = q.images[k];  // images[j]: where this motion sends instances[j] (-1: unknown)
+      j["motions"].push_back(m);
+    }
+    std::cout << j.dump(1) << "\n";
+  } else {
+    std::cout << "instances:";
+    for (int i : q.instances) std::cout << " " << i;
+    std::cout << "\nmotions in the intersection of their F_o: " << q.motions.size() << "\n";
+    for (size_t k = 0; k < q.motions.size(); ++k) {
+      std::cout << "  motion " << q.motions[k] << ": " << motion_text(d.motions[q.motions[k]]) << "\n    ";
+      for (size_t j = 0; j < q.instances.size(); ++j)
+        std::cout << (j ? ", " : "") << q.instances[j] << " -> " << image_text(q.images[k][j]);
+      std::cout << "\n";
+    }
+  }
+  return 0;
+}
+
+int cmd_groups(const std::string& dir, bool as_json) {
+  Decomposition d = read_decomposition(dir);
+  std::vector<ClassGroup> groups = permutation_groups(d);
+  if (as_json) {
+    nlohmann::ordered_json j = nlohmann::ordered_json::array();
+    for (const ClassGroup& g : groups) {
+      nlohmann::ordered_json o;
+      o["class"] = g.cls;
+      o["n"] = g.n;
+      o["instances"] = g.instances;
+      o["representative"] = g.representative;
+      o["self_order"] = g.self_motions.size();
+      o["self_motions"] = g.self_motions;
+      o["self_generators"] = g.self_generators;
+      o["structure"] = "G_tau wr S_n";
+      o["order"] = g.order;
+      o["unknown_images"] = g.unknown_images;
+      o["consistent"] = g.consistent;
+      if (!g.consistent) o["inconsistency"] = g.inconsistency;
+      nlohmann::ordered_json gens = nlohmann::ordered_json::array();
+      for (size_t k = 0; k < g.generators.size(); ++k)
+        gens.push_back({{"kind", g.generator_kinds[k]}, {"permutation", g.generators[k]},
+                        {"motions", g.generator_motions[k]}});
+      o["generators"] = gens;
+      j.push_back(o);
+    }
+    std::cout << nlohmann::ordered_json{{"classes", j}}.dump(1) << "\n";
+    return 0;
+  }
+  std::cout << "discrete classes: " << groups.size() << "\n";
+  for (const ClassGroup& g : groups) {
+    std::cout << "class " << g.cls << ": n = " << g.n << ", |G_tau| = " << g.self_motions.size()
+              << " (representative instance " << g.representative << "), group G_tau wr S_n of order "
+              << g.self_motions.size() << "^" << g.n << " * " << g.n << "! = " << g.order << "\n";
+    if (!g.consistent)
+      std::cout << "  warning: the recorded instance images are inconsistent (" << g.inconsistency
+                << "): the group data of this class is not reliable\n";
+    std::cout << "  G_tau motions:";
+    for (int m : g.self_motions) std::cout << " " << m;
+    std::cout << "\n  generators:\n";
+    for (size_t k = 0; k < g.generators.size(); ++k) {
+      std::cout << "    " << g.generator_kinds[k] << ":";
+      for (size_t i = 0; i < g.instances.size(); ++i)
+        if (g.generators[k][i] != g.instances[i] || g.generator_motions[k][i] != 0)
+          std::cout << " " << g.instances[i] << "->" << g.generators[k][i] << " by motion "
+                    << image_text(g.generator_motions[k][i]) << ";";
+      std::cout << "\n";
+    }
+    for (int m : g.self_generators) std::cout << "    motion " << m << ": " << motion_text(d.motions[m]) << "\n";
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -103,6 +244,19 @@ int main(int argc, char** argv) {
   dec->add_flag("--json", da.json, "print the summary as JSON");
   dec->add_option("--threads", da.threads, "worker threads");
 
+  QueryArgs qa;
+  auto* qry = app.add_subcommand("query", "partial symmetries of a set of instances (intersection of F_o)");
+  qry->add_option("DIR", qa.dir, "output directory of 'decompose'")->required();
+  auto* qi = qry->add_option("--instances", qa.instances, "comma-separated discrete instance ids, e.g. 3,5,9");
+  qry->add_option("--class", qa.cls, "list the instances of class K and the union of their F_o")->excludes(qi);
+  qry->add_flag("--json", qa.json, "print JSON");
+
+  std::string groups_dir;
+  bool groups_json = false;
+  auto* grp = app.add_subcommand("groups", "permutation groups of the discrete tile classes");
+  grp->add_option("DIR", groups_dir, "output directory of 'decompose'")->required();
+  grp->add_flag("--json", groups_json, "print JSON");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -115,6 +269,8 @@ int main(int argc, char** argv) {
   try {
     if (*info) return cmd_info(info_mesh);
     if (*dec) return cmd_decompose(da);
+    if (*qry) return cmd_query(qa);
+    if (*grp) return cmd_groups(groups_dir, groups_json);
   } catch (const InputError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;
