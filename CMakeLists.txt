@@ -30,6 +30,7 @@ add_library(microtiles STATIC
   src/polygon_sets.cpp
   src/decompose.cpp
   src/export.cpp
+  src/render.cpp
   src/queries.cpp
 )
 target_include_directories(microtiles PUBLIC include PRIVATE src)

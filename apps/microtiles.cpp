@@ -8,6 +8,7 @@
 #include "microtiles/decompose.hpp"
 #include "microtiles/export.hpp"
 #include "microtiles/features.hpp"
+#include "microtiles/render.hpp"
 #include "microtiles/queries.hpp"
 #include <nlohmann/json.hpp>
 
@@ -39,7 +40,7 @@ int cmd_info(const std::string& path) {
 
 struct DecomposeArgs {
   std::string mesh, r, r_rel = "0.016", out = "out";
-  bool oriented = false, reflections = false, exact_boundaries = false, json = false;
+  bool oriented = false, reflections = false, exact_boundaries = false, json = false, png = false;
   double tolerance = 0;
   int threads = 1;
 };
@@ -70,6 +71,12 @@ int cmd_decompose(const DecomposeArgs& a) {
   {
     std::ofstream ply(a.out + "/tiles.ply");
     write_ply(d, ply);
+  }
+  if (a.png) {  // iso view of the tiles just written
+    RenderOptions ro;
+    ro.width = 1200;
+    ro.height = 900;
+    render_png(a.out, ro, a.out + "/tiles.png");
   }
   if (a.exact_boundaries) {
     std::ofstream b(a.out + "/boundaries.json");
@@ -221,6 +228,32 @@ int cmd_groups(const std::string& dir, bool as_json) {
   return 0;
 }
 
+struct RenderArgs {
+  std::string input, out = "render.png", view, views, size = "1600x1200", color = "class";
+  int highlight = -1;
+};
+
+int cmd_render(const RenderArgs& a) {
+  RenderOptions ro;
+  const auto wh = parse_size(a.size);
+  ro.width = wh[0];
+  ro.height = wh[1];
+  ro.color = a.color;
+  ro.highlight = a.highlight;
+  if (a.highlight < -1) throw InputError("--highlight must be a class id >= 0");
+  ro.views.clear();
+  const std::string list = a.views.empty() ? (a.view.empty() ? std::string("iso") : a.view) : a.views;
+  size_t start = 0;
+  for (;;) {
+    const size_t comma = list.find(',', start);
+    ro.views.push_back(list.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  render_png(a.input, ro, a.out);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -243,6 +276,17 @@ int main(int argc, char** argv) {
   dec->add_flag("--exact-boundaries", da.exact_boundaries, "write boundaries.json with exact arcs");
   dec->add_flag("--json", da.json, "print the summary as JSON");
   dec->add_option("--threads", da.threads, "worker threads");
+  dec->add_flag("--png", da.png, "also write tiles.png (iso view, 1200x900)");
+
+  RenderArgs ra;
+  auto* ren = app.add_subcommand("render", "draw a decomposition (DIR or tiles.ply) or a mesh as a PNG");
+  ren->add_option("INPUT", ra.input, "decomposition directory, tiles.ply, or mesh file")->required();
+  ren->add_option("-o,--output", ra.out, "output PNG (default render.png)");
+  auto* view_opt = ren->add_option("--view", ra.view, "iso, front, back, top, bottom, side/right, left (default iso)");
+  ren->add_option("--views", ra.views, "several views side by side, e.g. iso,top,front")->excludes(view_opt);
+  ren->add_option("--size", ra.size, "WIDTHxHEIGHT of the whole sheet (default 1600x1200)");
+  ren->add_option("--color", ra.color, "class, instance or kind (default class)");
+  ren->add_option("--highlight", ra.highlight, "class id to keep; other classes are dimmed");
 
   QueryArgs qa;
   auto* qry = app.add_subcommand("query", "partial symmetries of a set of instances (intersection of F_o)");
@@ -269,6 +313,7 @@ int main(int argc, char** argv) {
   try {
     if (*info) return cmd_info(info_mesh);
     if (*dec) return cmd_decompose(da);
+    if (*ren) return cmd_render(ra);
     if (*qry) return cmd_query(qa);
     if (*grp) return cmd_groups(groups_dir, groups_json);
   } catch (const InputError& e) {
