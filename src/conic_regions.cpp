@@ -454,6 +454,10 @@ bool ConicRegion::maps_into(const PlaneChart& ca, const RigidMotion& T, const Co
     Alg Y[3];
     for (int k = 0; k < 3; ++k)
       Y[k] = al(T.R[3 * k]) * X[0] + al(T.R[3 * k + 1]) * X[1] + al(T.R[3 * k + 2]) * X[2] + al(T.t[k]);
+    // The image must lie on the other region's plane before its chart coordinates mean anything.
+    const Plane& pl = cb.plane;
+    if (CGAL::sign(al(pl.n.x) * Y[0] + al(pl.n.y) * Y[1] + al(pl.n.z) * Y[2] - al(pl.d)) != CGAL::ZERO)
+      return false;
     int iu = (cb.drop + 1) % 3, iv = (cb.drop + 2) % 3;
     if (other.impl_->set.oriented_side(Point(Y[iu], Y[iv])) == CGAL::ON_NEGATIVE_SIDE) return false;
   }

@@ -413,13 +413,11 @@ TEST_CASE("query on the unit cube: all corners give the 24 rotations", "[queries
   for (int id : corners) CHECK(motions_of(d, d.instances[id].motions) == rot);  // F_o(τ) = Rot(C)
 }
 
-// Known engine bug (src/decompose.cpp, the "images" of instances, not part of this file's code):
-// on the cube all 8 corners have the same F_o, so the engine cannot tell the image T(τ) by F_o and
-// falls back to ConicRegion::maps_into, which projects T(vertex) into the target chart without
-// checking that it lies on the target plane: it records wrong images (only instances 0..3, and
-// 12 "self" motions for instance 0). permutation_groups detects it (consistent = false). Tagged
-// [!mayfail] until the engine is fixed; the expectations are the hand-derived ones.
-TEST_CASE("groups on the unit cube: C3 wr S8 of order 3^8 * 8!", "[queries][!mayfail]") {
+// On the cube all 8 corners have the same F_o, so the engine tells the image T(τ) apart
+// geometrically (ConicRegion::maps_into, which must first check that T(vertex) lies on the target
+// plane -- it once did not, and recorded 12 "self" motions here). The expectations below are the
+// hand-derived ones.
+TEST_CASE("groups on the unit cube: C3 wr S8 of order 3^8 * 8!", "[queries]") {
   const Decomposition& d = cube();
   std::vector<ClassGroup> g = microtiles::permutation_groups(d);
   REQUIRE(g.size() == 1);
