@@ -6,4 +6,4 @@ scripts/setup.sh
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build build -j"$(nproc)" --target microtiles_cli
 mkdir -p out
-build/microtiles decompose "${1:-data/keep.off}" -o out --threads "$(nproc)" "${@:2}"
+build/microtiles decompose "${1:-data/keep.off}" -o out --png --threads "$(nproc)" "${@:2}"
