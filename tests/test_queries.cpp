@@ -48,6 +48,7 @@
 #include "microtiles/decompose.hpp"
 #include "microtiles/export.hpp"
 #include "microtiles/queries.hpp"
+#include "cli_run.hpp"
 #include "scenes.hpp"
 
 namespace fs = std::filesystem;
@@ -57,6 +58,8 @@ using microtiles::InputError;
 using microtiles::QueryResult;
 
 namespace {
+
+using namespace cli_test;
 
 Options quarter() {
   Options o;
@@ -235,15 +238,6 @@ void check_corner_group(const Decomposition& d, const ClassGroup& g) {
   CHECK(orbit.size() == 24);
 }
 
-fs::path temp_dir() {
-  static fs::path dir = [] {
-    fs::path p = fs::temp_directory_path() / ("microtiles_test_queries_" + std::to_string(::getpid()));
-    fs::create_directories(p);
-    return p;
-  }();
-  return dir;
-}
-
 fs::path write_box_dir() {
   static fs::path dir = [] {
     fs::path p = temp_dir() / "box";
@@ -253,40 +247,6 @@ fs::path write_box_dir() {
     return p;
   }();
   return dir;
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream os;
-  os << in.rdbuf();
-  return os.str();
-}
-
-std::string quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-struct Run {
-  int code = -1;
-  std::string out, err;
-};
-
-Run run(const std::vector<std::string>& args) {
-  static int n = 0;
-  const fs::path o = temp_dir() / ("out" + std::to_string(n) + ".txt");
-  const fs::path e = temp_dir() / ("err" + std::to_string(n) + ".txt");
-  ++n;
-  std::string cmd = quote(MICROTILES_CLI);
-  for (const auto& a : args) cmd += " " + quote(a);
-  cmd += " >" + quote(o.string()) + " 2>" + quote(e.string()) + " </dev/null";
-  int st = std::system(cmd.c_str());
-  Run r;
-  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  r.out = slurp(o);
-  r.err = slurp(e);
-  return r;
 }
 
 void check_error(const std::vector<std::string>& args) {

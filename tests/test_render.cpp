@@ -14,27 +14,15 @@
 
 #include "microtiles/render.hpp"
 #include "microtiles/scene.hpp"
+#include "cli_run.hpp"
 
 using namespace microtiles;
 namespace fs = std::filesystem;
 
 namespace {
 
-fs::path temp_dir() {
-  static fs::path dir = [] {
-    fs::path d = fs::temp_directory_path() / ("microtiles_test_render_" + std::to_string(::getpid()));
-    fs::create_directories(d);
-    return d;
-  }();
-  return dir;
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream os;
-  os << in.rdbuf();
-  return os.str();
-}
+using cli_test::slurp;
+using cli_test::temp_dir;
 
 int run(const std::string& args) {
   const std::string cmd = std::string("'") + MICROTILES_CLI + "' " + args + " >/dev/null 2>&1 </dev/null";
