@@ -272,6 +272,18 @@ RGB colour_of(const TileInstance& inst) {
   return kPlanarGrey;
 }
 
+}  // namespace
+
+std::array<unsigned char, 3> tile_colour(TileKind kind, int cls) {
+  TileInstance inst;
+  inst.kind = kind;
+  inst.cls = cls;
+  RGB c = colour_of(inst);
+  return {static_cast<unsigned char>(c[0]), static_cast<unsigned char>(c[1]), static_cast<unsigned char>(c[2])};
+}
+
+namespace {
+
 void append_double(std::string& s, double x) {
   char buf[64];
   auto r = std::to_chars(buf, buf + sizeof buf, x);  // shortest round-trip form, locale-free

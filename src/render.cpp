@@ -26,6 +26,7 @@
 #include <set>
 #include <sstream>
 
+#include "microtiles/export.hpp"
 #include "microtiles/scene.hpp"
 
 namespace microtiles {
@@ -49,10 +50,6 @@ const RGB8 kText{30, 30, 30};
 const RGB8 kInstancePalette[] = {{230, 159, 0},  {86, 180, 233}, {0, 158, 115},  {240, 228, 66},
                                  {0, 114, 178},  {213, 94, 0},   {204, 121, 167}, {170, 68, 153},
                                  {68, 170, 153}, {136, 34, 85}};
-// The discrete-class palette of src/export.cpp (only used when a class has no face in tiles.ply).
-const RGB8 kClassPalette[] = {{230, 159, 0}, {86, 180, 233}, {0, 158, 115},
-                              {0, 114, 178}, {213, 94, 0},   {204, 121, 167}};
-
 uint64_t splitmix64(uint64_t x) {
   x += 0x9E3779B97F4A7C15ull;
   x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
@@ -60,20 +57,8 @@ uint64_t splitmix64(uint64_t x) {
   return x ^ (x >> 31);
 }
 
-RGB8 discrete_colour(int cls) {  // same as src/export.cpp
-  const size_t np = sizeof(kClassPalette) / sizeof(kClassPalette[0]);
-  if (cls >= 0 && size_t(cls) < np) return kClassPalette[cls];
-  uint64_t h = splitmix64(uint64_t(int64_t(cls)));
-  for (;;) {
-    int c[3] = {int(h & 0xff), int((h >> 8) & 0xff), int((h >> 16) & 0xff)};
-    int mx = std::max({c[0], c[1], c[2]}), mn = std::min({c[0], c[1], c[2]});
-    bool greyish = mx - mn < 70;
-    bool yellowish = c[0] > 170 && c[1] > 150 && c[2] < 110;
-    bool too_dark = mx < 60;
-    if (!greyish && !yellowish && !too_dark) return {uint8_t(c[0]), uint8_t(c[1]), uint8_t(c[2])};
-    h = splitmix64(h);
-  }
-}
+// The colour tiles.ply uses (only needed when a class has no face in tiles.ply).
+RGB8 discrete_colour(int cls) { return tile_colour(TileKind::Discrete, cls); }
 
 RGB8 kind_colour(const std::string& kind, int cls) {
   if (kind == "planar") return kPlanarGrey;
