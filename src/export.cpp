@@ -22,6 +22,8 @@
 #include <utility>
 #include <vector>
 
+#include "cdt_domains.hpp"
+
 namespace microtiles {
 
 const char* to_string(TileKind k) {
@@ -67,40 +69,6 @@ using Tds = CGAL::Triangulation_data_structure_2<Vb, Fb>;
 using Cdt = CGAL::Constrained_Delaunay_triangulation_2<K, Tds, CGAL::Exact_predicates_tag>;
 using P2 = K::Point_2;
 using D3 = std::array<double, 3>;
-
-// CGAL's "polygon_triangulation" example: flood fill, incrementing the level across constraints.
-void mark_domains(Cdt& ct, Cdt::Face_handle start, int index, std::deque<Cdt::Edge>& border) {
-  if (start->info().nesting_level != -1) return;
-  std::deque<Cdt::Face_handle> queue{start};
-  while (!queue.empty()) {
-    Cdt::Face_handle fh = queue.front();
-    queue.pop_front();
-    if (fh->info().nesting_level != -1) continue;
-    fh->info().nesting_level = index;
-    for (int i = 0; i < 3; ++i) {
-      Cdt::Edge e(fh, i);
-      Cdt::Face_handle n = fh->neighbor(i);
-      if (n->info().nesting_level == -1) {
-        if (ct.is_constrained(e))
-          border.push_back(e);
-        else
-          queue.push_back(n);
-      }
-    }
-  }
-}
-
-void mark_domains(Cdt& cdt) {
-  for (Cdt::Face_handle f : cdt.all_face_handles()) f->info().nesting_level = -1;
-  std::deque<Cdt::Edge> border;
-  mark_domains(cdt, cdt.infinite_face(), 0, border);
-  while (!border.empty()) {
-    Cdt::Edge e = border.front();
-    border.pop_front();
-    Cdt::Face_handle n = e.first->neighbor(e.second);
-    if (n->info().nesting_level == -1) mark_domains(cdt, n, e.first->info().nesting_level + 1, border);
-  }
-}
 
 struct Mesh {
   std::vector<D3> vertices;

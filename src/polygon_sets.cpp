@@ -1,5 +1,7 @@
 #include "polygon_sets.hpp"
 
+#include "cdt_domains.hpp"
+
 #include <CGAL/Constrained_Delaunay_triangulation_2.h>
 #include <CGAL/Exact_predicates_exact_constructions_kernel.h>
 #include <CGAL/Polygon_set_2.h>
@@ -123,7 +125,7 @@ bool RatPolygonSet::bbox(P2* lo, P2* hi) const {
 
 namespace {
 struct FaceInfo {
-  int nesting = -1;
+  int nesting_level = -1;
 };
 using Vb = CGAL::Triangulation_vertex_base_2<K>;
 using Fbi = CGAL::Triangulation_face_base_with_info_2<FaceInfo, K>;
@@ -131,35 +133,6 @@ using Fb = CGAL::Constrained_triangulation_face_base_2<K, Fbi>;
 using Tds = CGAL::Triangulation_data_structure_2<Vb, Fb>;
 using CDT = CGAL::Constrained_Delaunay_triangulation_2<K, Tds, CGAL::Exact_intersections_tag>;
 
-void mark_domains(CDT& cdt) {
-  std::list<CDT::Edge> border;
-  auto flood = [&](CDT::Face_handle start, int index) {
-    std::list<CDT::Face_handle> queue{start};
-    while (!queue.empty()) {
-      CDT::Face_handle f = queue.front();
-      queue.pop_front();
-      if (f->info().nesting != -1) continue;
-      f->info().nesting = index;
-      for (int i = 0; i < 3; ++i) {
-        CDT::Edge e(f, i);
-        CDT::Face_handle n = f->neighbor(i);
-        if (n->info().nesting == -1) {
-          if (cdt.is_constrained(e))
-            border.push_back(e);
-          else
-            queue.push_back(n);
-        }
-      }
-    }
-  };
-  flood(cdt.infinite_face(), 0);
-  while (!border.empty()) {
-    CDT::Edge e = border.front();
-    border.pop_front();
-    CDT::Face_handle n = e.first->neighbor(e.second);
-    if (n->info().nesting == -1) flood(n, e.first->info().nesting + 1);
-  }
-}
 }  // namespace
 
 std::vector<std::array<P2, 3>> RatPolygonSet::triangles() const {
@@ -171,7 +144,7 @@ std::vector<std::array<P2, 3>> RatPolygonSet::triangles() const {
   mark_domains(cdt);
   std::vector<std::array<P2, 3>> out;
   for (auto f = cdt.finite_faces_begin(); f != cdt.finite_faces_end(); ++f)
-    if (f->info().nesting % 2 == 1)
+    if (f->info().nesting_level % 2 == 1)
       out.push_back({p2(f->vertex(0)->point()), p2(f->vertex(1)->point()), p2(f->vertex(2)->point())});
   return out;
 }
