@@ -258,9 +258,7 @@ ConicRegion ConicRegion::near(const PlaneChart& ch, const NearInput& in, const R
       if (to_polygon(P, &pg)) acc.add(pg);
     } else if (parallel(d, n)) {
       // Perpendicular segment: a disk where the plane crosses the open segment.
-      Rational k = dot(n, ch.o) - dot(n, p);  // (X - p) . d is constant on the plane
-      Rational along = dot(ch.o - p, d);
-      (void)k;
+      Rational along = dot(ch.o - p, d);  // (X - p) . d is constant on the plane
       if (sgn(along) <= 0 || along >= dd) continue;
       Polygon pg;
       if (ellipse_polygon(cylinder_section(ch, p, d, r2), &pg)) acc.add(pg);

@@ -264,7 +264,7 @@ class Engine {
   void build_sheets();
   void compute_events();
   void slippage(Sheet& sh);
-  NearInput faces_input(const std::vector<int>& faces, const Sheet& target) const;
+  NearInput faces_input(const std::vector<int>& faces) const;
   MotionRegion motion_region(int m, int sheet);
   const std::vector<std::array<Vec3, 4>>& local_border(Sheet& cache, const Box3& q);
   std::vector<double> overlay_seconds_;  // per sheet: time spent splitting cells
@@ -330,7 +330,6 @@ void Engine::build_sheets() {
 // Points where a feature line ends or where the faces along it change (SPEC §1, extrusion).
 void Engine::compute_events() {
   const auto& V = scene_.vertices();
-  const auto& T = scene_.triangles();
   line_events_.assign(F_.lines.size(), {});
   for (size_t l = 0; l < F_.lines.size(); ++l) {
     const FeatureLine& L = F_.lines[l];
@@ -362,7 +361,7 @@ void Engine::compute_events() {
 
 // Near-input for a set of faces seen from `target`: prisms of the faces plus the edges of the
 // faces that are not shared by two faces of the set in one plane.
-NearInput Engine::faces_input(const std::vector<int>& faces, const Sheet& target) const {
+NearInput Engine::faces_input(const std::vector<int>& faces) const {
   NearInput in;
   std::map<std::pair<Vec3, Vec3>, std::vector<int>> edges;
   for (int f : faces) {
@@ -377,7 +376,6 @@ NearInput Engine::faces_input(const std::vector<int>& faces, const Sheet& target
     bool interior = planes.size() == 2 && planes[0] == planes[1];
     if (!interior) in.segments.push_back(e);
   }
-  (void)target;
   return in;
 }
 
@@ -403,7 +401,7 @@ void Engine::slippage(Sheet& sh) {
   }
   ConicRegion reg = ConicRegion::from_rational(sh.region);
 
-  NearInput np = faces_input(nonpar, sh);
+  NearInput np = faces_input(nonpar);
   for (int e : edges) np.segments.push_back(feature_segments_[e]);
   ConicRegion notplanar = ConicRegion::near(sh.chart, np, opt_.r2, sh.lo, sh.hi);
   notplanar.intersect(reg);
@@ -414,7 +412,7 @@ void Engine::slippage(Sheet& sh) {
     std::vector<int> viol_faces;
     for (int f : nonpar)
       if (sgn(dot(F_.planes[F_.face_plane[f]].n, d)) != 0) viol_faces.push_back(f);
-    NearInput in = faces_input(viol_faces, sh);
+    NearInput in = faces_input(viol_faces);
     for (int e : edges)
       if (!parallel(feature_dirs_[e], d)) in.segments.push_back(feature_segments_[e]);
     for (size_t l = 0; l < F_.lines.size(); ++l)
@@ -704,7 +702,6 @@ std::vector<Piece> Engine::pieces() {
 // Pieces of different sheets that share a border segment of positive length on a feature line and
 // carry the same labels are one instance (connectivity across feature edges).
 void Engine::connect(std::vector<Piece>& P, UnionFind& uf) {
-  const auto& V = scene_.vertices();
   for (const FeatureLine& L : F_.lines) {
     Vec3 d = L.q - L.p;
     std::vector<std::pair<int, std::shared_ptr<ConicRegion::Interval>>> iv;
@@ -724,13 +721,10 @@ void Engine::connect(std::vector<Piece>& P, UnionFind& uf) {
         if (intervals_overlap(*iv[a].second, *iv[b].second)) uf.unite(iv[a].first, iv[b].first);
       }
   }
-  (void)V;
 }
 
 Engine::Profile Engine::extrusion_profile(const std::vector<Piece>& P, const std::vector<int>& pieces,
                                           const Vec3& d) {
-  const auto& V = scene_.vertices();
-  const auto& T = scene_.triangles();
   Profile pr;
   pr.d = d;
   for (size_t l = 0; l < F_.lines.size(); ++l) {
@@ -858,7 +852,7 @@ std::vector<Rational> Engine::sheet_configuration(const std::vector<Piece>& P, c
     Rational d2 = delta * delta / norm2(pl.n);
     if (d2 >= opt_.r2 && delta != 0) continue;
     if (!boxes_meet(inflate(other.box, r_up_), sh.box)) continue;
-    NearInput in = faces_input(other.faces, sh);
+    NearInput in = faces_input(other.faces);
     bool near = false;
     for (int pi : pieces)
       if (P[pi].region.do_intersect(ConicRegion::near(sh.chart, in, opt_.r2, sh.lo, sh.hi))) near = true;
