@@ -201,6 +201,10 @@ struct Sheet {
   std::map<Box3, int> omega_ids;
   std::vector<ConicRegion> omegas;
   std::vector<std::vector<P2>> sections;  // W ∩ plane in chart coordinates, per omega
+  // Eroded window regions Disc ∩ W \ (Δ ⊕ B_r), keyed by the window and the exact Δ near it:
+  // repetitive scenes give thousands of motions with the same partial match near one window.
+  std::map<std::string, int> eroded_ids;
+  std::vector<ConicRegion> eroded;
   // Canonical border of S ∩ box for boxes seen from this sheet (see Engine::local_border)
   std::map<Box3, std::vector<std::array<Vec3, 4>>> borders;
 };
@@ -228,12 +232,40 @@ std::vector<P2> box_section(const PlaneChart& ch, const Box3& b, const P2& lo, c
 }
 
 // P_T on one sheet: the union of cached window regions (Disc ∩ W) where S and T^-1 S agree
-// near W ("clean": shared by every motion with the same windows), plus eroded parts elsewhere.
+// near W ("clean"), plus cached eroded window regions elsewhere. Both are shared by every motion
+// that sees the same windows and the same Δ, so P_T is named by the two id lists.
 struct MotionRegion {
-  std::vector<int> clean;  // ids into Sheet::omegas
-  ConicRegion eroded;
-  bool has_eroded = false;
+  std::vector<int> clean;   // ids into Sheet::omegas
+  std::vector<int> eroded;  // ids into Sheet::eroded (non-empty regions only)
+  bool operator<(const MotionRegion& o) const {
+    return clean != o.clean ? clean < o.clean : eroded < o.eroded;
+  }
 };
+
+// Exact text of a near-input, the cache key of its erosion.
+std::string near_key(const NearInput& in) {
+  std::string k;
+  auto put = [&](const Vec3& v) {
+    for (int i = 0; i < 3; ++i) {
+      k += to_string(v[i]);
+      k += ',';
+    }
+  };
+  for (const auto& [pl, t] : in.prisms) {
+    put(pl.n);
+    k += to_string(pl.d);
+    k += ':';
+    for (const Vec3& v : t) put(v);
+    k += ';';
+  }
+  k += '|';
+  for (const auto& [a, b] : in.segments) {
+    put(a);
+    put(b);
+    k += ';';
+  }
+  return k;
+}
 
 class Engine {
  public:
@@ -613,6 +645,12 @@ MotionRegion Engine::motion_region(int m, int sheet) {
       result.clean.push_back(omega_id);
       continue;
     }
+    std::string key = std::to_string(omega_id) + "#" + near_key(in);
+    auto known = sh.eroded_ids.find(key);
+    if (known != sh.eroded_ids.end()) {
+      if (known->second >= 0) result.eroded.push_back(known->second);
+      continue;
+    }
     ConicRegion omega = sh.omegas[omega_id];
     {
       P2 lo = poly[0], hi = poly[0];
@@ -624,36 +662,39 @@ MotionRegion Engine::motion_region(int m, int sheet) {
       }
       omega.difference(ConicRegion::near(sh.chart, in, opt_.r2, lo, hi, &w));
     }
+    int id = -1;
     if (!omega.empty()) {
-      result.eroded.join(omega);
-      result.has_eroded = true;
+      id = static_cast<int>(sh.eroded.size());
+      sh.eroded.push_back(std::move(omega));
+      result.eroded.push_back(id);
     }
+    sh.eroded_ids.emplace(std::move(key), id);
   }
-  std::sort(result.clean.begin(), result.clean.end());
-  result.clean.erase(std::unique(result.clean.begin(), result.clean.end()), result.clean.end());
+  for (auto* ids : {&result.clean, &result.eroded}) {
+    std::sort(ids->begin(), ids->end());
+    ids->erase(std::unique(ids->begin(), ids->end()), ids->end());
+  }
   return result;
 }
 
-// Splits the sheet's cells by every P_T. Motions whose P_T is the same union of clean window
+// Splits the sheet's cells by every P_T. Motions whose P_T is the same union of cached window
 // regions are applied together (repetitive scenes have thousands of them).
 void Engine::overlay(int sheet) {
   Sheet& sh = sheets_[sheet];
   if (sh.discrete.empty()) return;
   sh.cells.push_back({sh.discrete, {0}});
-  std::map<std::vector<int>, std::vector<int>> groups;  // clean windows -> motions
-  std::vector<std::pair<ConicRegion, std::vector<int>>> regions;
+  std::map<MotionRegion, std::vector<int>> groups;  // P_T by its window ids -> motions
   for (int m : sheet_motions_[sheet]) {
     MotionRegion mr = motion_region(m, sheet);
-    if (!mr.has_eroded) {
-      if (!mr.clean.empty()) groups[mr.clean].push_back(m);
-      continue;
-    }
-    for (int id : mr.clean) mr.eroded.join(sh.omegas[id]);
-    regions.push_back({std::move(mr.eroded), {m}});
+    if (!mr.clean.empty() || !mr.eroded.empty()) groups[mr].push_back(m);
   }
+  std::vector<std::pair<ConicRegion, std::vector<int>>> regions;
+  int eroded_groups = 0;
   for (auto& [ids, motions] : groups) {
     ConicRegion r;
-    for (int id : ids) r.join(sh.omegas[id]);
+    for (int id : ids.clean) r.join(sh.omegas[id]);
+    for (int id : ids.eroded) r.join(sh.eroded[id]);
+    eroded_groups += !ids.eroded.empty();
     regions.push_back({std::move(r), motions});
   }
   std::sort(regions.begin(), regions.end(),
@@ -682,8 +723,9 @@ void Engine::overlay(int sheet) {
   for (auto& [cell, labels] : sh.cells) std::sort(labels.begin(), labels.end());
   overlay_seconds_[sheet] += since(t_split);
   progress("sheet " + std::to_string(sheet) + ": " + std::to_string(sheet_motions_[sheet].size()) +
-           " motions, " + std::to_string(groups.size()) + " clean groups, " +
-           std::to_string(regions.size() - groups.size()) + " eroded, " + std::to_string(sh.cells.size()) + " cells");
+           " motions, " + std::to_string(groups.size()) + " groups (" + std::to_string(eroded_groups) +
+           " with eroded windows, " + std::to_string(sh.eroded.size()) + " distinct), " +
+           std::to_string(sh.cells.size()) + " cells");
 }
 
 std::vector<Piece> Engine::pieces() {
