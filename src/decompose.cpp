@@ -205,6 +205,7 @@ struct Sheet {
   // repetitive scenes give thousands of motions with the same partial match near one window.
   std::map<std::string, int> eroded_ids;
   std::vector<ConicRegion> eroded;
+  std::map<std::string, int> window_outcomes;  // window + T^-1 S faces near it -> erode_window()
   // Canonical border of S ∩ box for boxes seen from this sheet (see Engine::local_border)
   std::map<Box3, std::vector<std::array<Vec3, 4>>> borders;
 };
@@ -231,9 +232,39 @@ std::vector<P2> box_section(const PlaneChart& ch, const Box3& b, const P2& lo, c
   return poly;
 }
 
+void append(std::string& key, const Vec3& v) {
+  for (int k = 0; k < 3; ++k) {
+    key += to_string(v[k]);
+    key += ',';
+  }
+}
+
+// A canonical border list (Engine::local_border) moved by T, in canonical form again.
+std::vector<std::array<Vec3, 4>> moved_border(const RigidMotion& T, const std::vector<std::array<Vec3, 4>>& border) {
+  std::vector<std::array<Vec3, 4>> img;
+  img.reserve(border.size());
+  for (const auto& e : border) {
+    Vec3 n2 = T.rotate(e[0]);
+    Vec3 c = canonical_direction(n2);
+    bool rev = sgn(dot(c, n2)) < 0;
+    Rational side = rev ? -e[1].y : e[1].y;
+    Vec3 a = T.apply(e[2]), b = T.apply(e[3]);
+    if (rev) std::swap(a, b);
+    img.push_back({c, Vec3(dot(c, a), side, 0), a, b});
+  }
+  std::sort(img.begin(), img.end(), [](const auto& x, const auto& y) {
+    for (int k = 0; k < 4; ++k)
+      if (x[k] != y[k]) return x[k] < y[k];
+    return false;
+  });
+  return img;
+}
+
 // P_T on one sheet: the union of cached window regions (Disc ∩ W) where S and T^-1 S agree
 // near W ("clean"), plus cached eroded window regions elsewhere. Both are shared by every motion
 // that sees the same windows and the same Δ, so P_T is named by the two id lists.
+constexpr int kCleanWindow = -2;
+
 struct MotionRegion {
   std::vector<int> clean;   // ids into Sheet::omegas
   std::vector<int> eroded;  // ids into Sheet::eroded (non-empty regions only)
@@ -298,6 +329,7 @@ class Engine {
   void slippage(Sheet& sh);
   NearInput faces_input(const std::vector<int>& faces) const;
   MotionRegion motion_region(int m, int sheet);
+  int erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vector<std::array<Vec3, 3>>& moved);
   const std::vector<std::array<Vec3, 4>>& local_border(Sheet& cache, const Box3& q);
   std::vector<double> overlay_seconds_;  // per sheet: time spent splitting cells
   void overlay(int sheet);
@@ -506,6 +538,78 @@ const std::vector<std::array<Vec3, 4>>& Engine::local_border(Sheet& cache, const
   return cache.borders.emplace(q, std::move(out)).first->second;
 }
 
+// Disc ∩ W \ (Δ ⊕ B_r) for the window w (Sheet::omegas[omega_id]) and the faces `moved` of
+// T^-1 S near it: kCleanWindow when S and T^-1 S agree near w, -1 when nothing is left, else an
+// id into Sheet::eroded (shared by every motion with the same exact Δ).
+int Engine::erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vector<std::array<Vec3, 3>>& moved) {
+  const Box3 q = inflate(w, r_up_);
+  // Faces of S and of T^-1 S near q, grouped by sheet.
+  std::map<std::pair<Plane, int>, std::pair<std::vector<std::array<Vec3, 3>>, std::vector<std::array<Vec3, 3>>>> by_sheet;
+  for (int f : grid_->query(q)) {
+    int side = opt_.oriented ? F_.face_side[f] : 0;
+    by_sheet[{F_.planes[F_.face_plane[f]], side}].first.push_back(tris_[f]);
+  }
+  for (const auto& t : moved) {
+    Vec3 nrm = cross(t[1] - t[0], t[2] - t[0]);
+    Vec3 c = canonical_direction(nrm);
+    int side = opt_.oriented ? (sgn(dot(c, nrm)) > 0 ? 1 : -1) : 0;
+    by_sheet[{Plane{c, dot(c, t[0])}, side}].second.push_back(t);
+  }
+  NearInput in;
+  for (auto& [key, ab] : by_sheet) {
+    PlaneChart ch(key.first);
+    auto to2 = [&](const std::vector<std::array<Vec3, 3>>& ts) {
+      std::vector<std::array<P2, 3>> out;
+      for (const auto& t : ts) out.push_back({ch.to2d(t[0]), ch.to2d(t[1]), ch.to2d(t[2])});
+      return RatPolygonSet::from_triangles(out);
+    };
+    RatPolygonSet D = to2(ab.first);
+    D.symmetric_difference(to2(ab.second));
+    if (D.empty()) continue;
+    // Clip to q (everything farther than r from w does not matter).
+    P2 clo, chi;
+    if (!D.bbox(&clo, &chi)) continue;
+    auto qs = box_section(ch, q, clo, chi);
+    if (qs.empty()) continue;
+    D.intersect(RatPolygonSet::from_convex(qs));
+    if (D.empty()) continue;
+    for (const auto& t : D.triangles())
+      in.prisms.push_back({key.first, {ch.to3d(t[0]), ch.to3d(t[1]), ch.to3d(t[2])}});
+    // Border edges on the faces of q come from the clipping; they are at distance >= r_up >= r
+    // from w, so their open r-neighbourhoods miss w: skip them.
+    for (const auto& [a, b] : D.boundary_edges()) {
+      Vec3 A = ch.to3d(a), B = ch.to3d(b);
+      bool on_q = false;
+      for (int k = 0; k < 3; ++k)
+        if ((A[k] == q.lo[k] && B[k] == q.lo[k]) || (A[k] == q.hi[k] && B[k] == q.hi[k])) on_q = true;
+      if (!on_q) in.segments.emplace_back(A, B);
+    }
+  }
+  if (in.prisms.empty() && in.segments.empty()) return kCleanWindow;
+  std::string key = std::to_string(omega_id) + "#" + near_key(in);
+  auto known = sh.eroded_ids.find(key);
+  if (known != sh.eroded_ids.end()) return known->second;
+  ConicRegion omega = sh.omegas[omega_id];
+  {
+    const std::vector<P2>& poly = sh.sections[omega_id];
+    P2 lo = poly[0], hi = poly[0];
+    for (const P2& p : poly) {
+      if (p.u < lo.u) lo.u = p.u;
+      if (p.v < lo.v) lo.v = p.v;
+      if (p.u > hi.u) hi.u = p.u;
+      if (p.v > hi.v) hi.v = p.v;
+    }
+    omega.difference(ConicRegion::near(sh.chart, in, opt_.r2, lo, hi, &w));
+  }
+  int id = -1;
+  if (!omega.empty()) {
+    id = static_cast<int>(sh.eroded.size());
+    sh.eroded.push_back(std::move(omega));
+  }
+  sh.eroded_ids.emplace(std::move(key), id);
+  return id;
+}
+
 // P_T restricted to the discrete region of a sheet and to the windows of T.
 MotionRegion Engine::motion_region(int m, int sheet) {
   MotionRegion result;
@@ -557,6 +661,7 @@ MotionRegion Engine::motion_region(int m, int sheet) {
     if (sh.omegas[omega_id].empty()) continue;
     const std::vector<P2>& poly = sh.sections[omega_id];
     Box3 q = inflate(w, r_up_);
+    std::string key;  // cache key of this window's outcome for T
     // Fast exact test: when T carries S ∩ q onto S ∩ T(q) (T(q) is a box for axis-permuting T),
     // S and T^-1 S agree near w and P_T ∩ w is the whole window region.
     if (signed_permutation(T)) {
@@ -564,111 +669,44 @@ MotionRegion Engine::motion_region(int m, int sheet) {
       tq = merge(tq, Box3{T.apply(q.hi), T.apply(q.hi)});
       const auto& src = local_border(sh, q);
       const auto& dst = local_border(sh, tq);
-      if (src.size() == dst.size()) {
-        std::vector<std::array<Vec3, 4>> img;
-        img.reserve(src.size());
-        for (const auto& e : src) {
-          Vec3 n2 = T.rotate(e[0]);
-          Vec3 c = canonical_direction(n2);
-          bool rev = sgn(dot(c, n2)) < 0;
-          Rational side = opt_.oriented ? (rev ? -e[1].y : e[1].y) : Rational(0);
-          Vec3 a = T.apply(e[2]), b = T.apply(e[3]);
-          if (rev) std::swap(a, b);
-          img.push_back({c, Vec3(dot(c, a), side, 0), a, b});
-        }
-        std::sort(img.begin(), img.end(), [](const auto& x, const auto& y) {
-          for (int k = 0; k < 4; ++k)
-            if (x[k] != y[k]) return x[k] < y[k];
-          return false;
-        });
-        if (img == dst) {
-          result.clean.push_back(omega_id);
-          continue;
-        }
+      if (src.size() == dst.size() && moved_border(T, src) == dst) {
+        result.clean.push_back(omega_id);
+        continue;
       }
+      // T^-1 S ∩ q exactly: motions that bring the same border here have the same Δ near w,
+      // hence the same window region.
+      key = std::to_string(omega_id) + "$";
+      for (const auto& e : moved_border(Ti, dst))
+        for (const Vec3& v : e) append(key, v);
     }
-    // Faces of S and of T^-1 S near q, grouped by sheet.
-    std::map<std::pair<Plane, int>, std::pair<std::vector<std::array<Vec3, 3>>, std::vector<std::array<Vec3, 3>>>> by_sheet;
-    for (int f : grid_->query(q)) {
-      int side = opt_.oriented ? F_.face_side[f] : 0;
-      by_sheet[{F_.planes[F_.face_plane[f]], side}].first.push_back(tris_[f]);
-    }
-    Box3 tq;
+    // T^-1 S near q as a sorted triangle list (a sound key for any T, cheaper than Δ; erode_window
+    // needs these faces anyway).
+    std::vector<std::array<Vec3, 3>> moved;
     {
-      bool first = true;
+      Box3 tq;
       for (int c = 0; c < 8; ++c) {
         Vec3 p((c & 1) ? q.hi.x : q.lo.x, (c & 2) ? q.hi.y : q.lo.y, (c & 4) ? q.hi.z : q.lo.z);
         Vec3 tp = T.apply(p);
-        tq = first ? Box3{tp, tp} : merge(tq, Box3{tp, tp});
-        first = false;
+        tq = c == 0 ? Box3{tp, tp} : merge(tq, Box3{tp, tp});
       }
-    }
-    for (int f : grid_->query(tq)) {
-      std::array<Vec3, 3> t{Ti.apply(tris_[f][0]), Ti.apply(tris_[f][1]), Ti.apply(tris_[f][2])};
-      if (!boxes_meet(tri_box(t), q)) continue;
-      Vec3 nrm = cross(t[1] - t[0], t[2] - t[0]);
-      Vec3 c = canonical_direction(nrm);
-      int side = opt_.oriented ? (sgn(dot(c, nrm)) > 0 ? 1 : -1) : 0;
-      by_sheet[{Plane{c, dot(c, t[0])}, side}].second.push_back(t);
-    }
-    NearInput in;
-    for (auto& [key, ab] : by_sheet) {
-      PlaneChart ch(key.first);
-      auto to2 = [&](const std::vector<std::array<Vec3, 3>>& ts) {
-        std::vector<std::array<P2, 3>> out;
-        for (const auto& t : ts) out.push_back({ch.to2d(t[0]), ch.to2d(t[1]), ch.to2d(t[2])});
-        return RatPolygonSet::from_triangles(out);
-      };
-      RatPolygonSet D = to2(ab.first);
-      D.symmetric_difference(to2(ab.second));
-      if (D.empty()) continue;
-      // Clip to q (everything farther than r from w does not matter).
-      P2 clo, chi;
-      if (!D.bbox(&clo, &chi)) continue;
-      auto qs = box_section(ch, q, clo, chi);
-      if (qs.empty()) continue;
-      D.intersect(RatPolygonSet::from_convex(qs));
-      if (D.empty()) continue;
-      for (const auto& t : D.triangles())
-        in.prisms.push_back({key.first, {ch.to3d(t[0]), ch.to3d(t[1]), ch.to3d(t[2])}});
-      // Border edges on the faces of q come from the clipping; they are at distance >= r_up >= r
-      // from w, so their open r-neighbourhoods miss w: skip them.
-      for (const auto& [a, b] : D.boundary_edges()) {
-        Vec3 A = ch.to3d(a), B = ch.to3d(b);
-        bool on_q = false;
-        for (int k = 0; k < 3; ++k)
-          if ((A[k] == q.lo[k] && B[k] == q.lo[k]) || (A[k] == q.hi[k] && B[k] == q.hi[k])) on_q = true;
-        if (!on_q) in.segments.emplace_back(A, B);
+      for (int f : grid_->query(tq)) {
+        std::array<Vec3, 3> t{Ti.apply(tris_[f][0]), Ti.apply(tris_[f][1]), Ti.apply(tris_[f][2])};
+        if (!boxes_meet(tri_box(t), q)) continue;
+        std::rotate(t.begin(), std::min_element(t.begin(), t.end()), t.end());  // keeps orientation
+        moved.push_back(t);
       }
+      std::sort(moved.begin(), moved.end());
     }
-    if (in.prisms.empty() && in.segments.empty()) {
-      result.clean.push_back(omega_id);
-      continue;
+    if (key.empty()) {
+      key = std::to_string(omega_id) + "@";
+      for (const auto& t : moved)
+        for (const Vec3& v : t) append(key, v);
     }
-    std::string key = std::to_string(omega_id) + "#" + near_key(in);
-    auto known = sh.eroded_ids.find(key);
-    if (known != sh.eroded_ids.end()) {
-      if (known->second >= 0) result.eroded.push_back(known->second);
-      continue;
-    }
-    ConicRegion omega = sh.omegas[omega_id];
-    {
-      P2 lo = poly[0], hi = poly[0];
-      for (const P2& p : poly) {
-        if (p.u < lo.u) lo.u = p.u;
-        if (p.v < lo.v) lo.v = p.v;
-        if (p.u > hi.u) hi.u = p.u;
-        if (p.v > hi.v) hi.v = p.v;
-      }
-      omega.difference(ConicRegion::near(sh.chart, in, opt_.r2, lo, hi, &w));
-    }
-    int id = -1;
-    if (!omega.empty()) {
-      id = static_cast<int>(sh.eroded.size());
-      sh.eroded.push_back(std::move(omega));
-      result.eroded.push_back(id);
-    }
-    sh.eroded_ids.emplace(std::move(key), id);
+    auto known = sh.window_outcomes.find(key);
+    const int outcome = known != sh.window_outcomes.end() ? known->second : erode_window(sh, omega_id, w, moved);
+    if (known == sh.window_outcomes.end()) sh.window_outcomes.emplace(std::move(key), outcome);
+    if (outcome == kCleanWindow) result.clean.push_back(omega_id);
+    if (outcome >= 0) result.eroded.push_back(outcome);
   }
   for (auto* ids : {&result.clean, &result.eroded}) {
     std::sort(ids->begin(), ids->end());
