@@ -555,6 +555,7 @@ int Engine::erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vect
     int side = opt_.oriented ? (sgn(dot(c, nrm)) > 0 ? 1 : -1) : 0;
     by_sheet[{Plane{c, dot(c, t[0])}, side}].second.push_back(t);
   }
+  const std::pair<Plane, int> own{sh.chart.plane, sh.key.side};
   NearInput in;
   for (auto& [key, ab] : by_sheet) {
     PlaneChart ch(key.first);
@@ -563,7 +564,8 @@ int Engine::erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vect
       for (const auto& t : ts) out.push_back({ch.to2d(t[0]), ch.to2d(t[1]), ch.to2d(t[2])});
       return RatPolygonSet::from_triangles(out);
     };
-    RatPolygonSet D = to2(ab.first);
+    const RatPolygonSet A = to2(ab.first);
+    RatPolygonSet D = A;
     D.symmetric_difference(to2(ab.second));
     if (D.empty()) continue;
     // Clip to q (everything farther than r from w does not matter).
@@ -573,6 +575,14 @@ int Engine::erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vect
     if (qs.empty()) continue;
     D.intersect(RatPolygonSet::from_convex(qs));
     if (D.empty()) continue;
+    if (key == own) {
+      // The usual failed candidate: Δ covers all of S in the window on this very plane, so the
+      // window region (inside S ∩ w) is eroded away without any conic.
+      RatPolygonSet left = A;
+      left.intersect(RatPolygonSet::from_convex(sh.sections[omega_id]));
+      left.difference(D);
+      if (left.empty()) return -1;
+    }
     for (const auto& t : D.triangles())
       in.prisms.push_back({key.first, {ch.to3d(t[0]), ch.to3d(t[1]), ch.to3d(t[2])}});
     // Border edges on the faces of q come from the clipping; they are at distance >= r_up >= r
