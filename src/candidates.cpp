@@ -4,7 +4,9 @@
 #include <functional>
 #include <map>
 #include <numeric>
+#include <optional>
 #include <set>
+#include <tuple>
 
 namespace microtiles {
 
@@ -103,6 +105,9 @@ struct Frame {
   bool source = true;
   // For lines: bit 0 when the segment reaches beyond the anchor along +u, bit 1 along -u.
   int rays[2] = {3, 3};
+  // Frames with the same kind, directions and orientation flags share one id: their
+  // aligning rotations are the same.
+  int direction = -1;
 };
 
 int ray_mask(const FeatureLine& L, const Vec3& u, const Vec3& anchor) {
@@ -127,52 +132,114 @@ struct Builder {
   long long irrational = 0, alignments = 0;
   std::map<RigidMotion, std::set<Box3>> found;
 
-  // Rotation with R u0 = s0 l0 v0 and R u1 = s1 l1 v1; det = +1 (proper) or -1.
-  // R with R u0 = s0 l0 v0, R u1 = s1 l1 v1 (l0, l1 the exact length ratios).
-  bool rotation(const Vec3& u0, const Vec3& u1, const Vec3& v0, const Vec3& v1, const Rational& l0,
-                const Rational& l1, int s0, int s1, bool proper, RigidMotion* out) {
-    auto m = rotation_mapping(u0, u1, Rational(s0 * l0) * v0, Rational(s1 * l1) * v1, proper);
-    if (m) *out = *m;
-    return m.has_value();
+  // The rotations that align the directions of A with those of B (every sign choice the
+  // orientation allows), cached: repetitive scenes have a few direction sets and thousands of
+  // frames. nullopt when the length ratios are irrational.
+  struct Rotation {
+    int s0, s1;
+    RigidMotion R;
+  };
+  std::map<std::pair<int, int>, std::optional<std::vector<Rotation>>> rotations;
+  const std::optional<std::vector<Rotation>>& alignments_of(const Frame& A, const Frame& B) {
+    const std::pair<int, int> key{A.direction, B.direction};
+    auto it = rotations.find(key);
+    if (it != rotations.end()) return it->second;
+    std::optional<std::vector<Rotation>> out;
+    auto l0 = exact_sqrt(norm2(A.u[0]) / norm2(B.u[0]));
+    auto l1 = exact_sqrt(norm2(A.u[1]) / norm2(B.u[1]));
+    if (l0 && l1) {
+      out.emplace();
+      for (int proper = 1; proper >= (opt.reflections ? 0 : 1); --proper)
+        for (int s0 : {1, -1})
+          for (int s1 : {1, -1}) {
+            if (s0 < 0 && (A.oriented_normal[0] || B.oriented_normal[0])) continue;
+            if (s1 < 0 && (A.oriented_normal[1] || B.oriented_normal[1])) continue;
+            auto m = rotation_mapping(A.u[0], A.u[1], Rational(s0 * *l0) * B.u[0], Rational(s1 * *l1) * B.u[1],
+                                      proper == 1);
+            if (!m) continue;
+            if (A.kind == 2) {
+              Vec3 img = m->rotate(A.u[2]);
+              if (!parallel(img, B.u[2])) continue;
+              if ((A.oriented_normal[2] || B.oriented_normal[2]) && sgn(dot(img, B.u[2])) < 0) continue;
+            }
+            out->push_back({s0, s1, *m});
+          }
+    }
+    return rotations.emplace(key, std::move(out)).first->second;
+  }
+
+  // A source frame's elements rotated by one of its aligning rotations (no translation yet):
+  // computed once per source frame and rotation, then tested against every target frame.
+  struct Rotated {
+    Vec3 anchor, foot;
+    Vec3 p[2], q[2];             // line end points
+    std::vector<Vec3> half[2];   // line half-plane directions
+    Box3 patch[3];               // boxes of the rotated patch boxes
+  };
+  const Frame* source = nullptr;
+  std::map<const Rotation*, Rotated> rotated;
+  const Rotated& rotated_source(const Frame& A, const Rotation& rot) {
+    if (source != &A) {
+      rotated.clear();
+      source = &A;
+    }
+    auto it = rotated.find(&rot);
+    if (it != rotated.end()) return it->second;
+    const RigidMotion& R = rot.R;
+    Rotated x;
+    x.anchor = R.rotate(A.anchor);
+    if (A.kind == 0) x.foot = R.rotate(A.foot);
+    for (int i = 0; i < 2; ++i) {
+      if (A.line[i] < 0) continue;
+      x.p[i] = R.rotate(f.lines[A.line[i]].p);
+      x.q[i] = R.rotate(f.lines[A.line[i]].q);
+      for (const Vec3& h : halfplanes[A.line[i]]) x.half[i].push_back(R.rotate(h));
+    }
+    for (int i = 0; i < 3; ++i) {
+      if (A.patch[i] < 0) continue;
+      const Box3& a = patches[A.patch[i]].box;
+      Box3 b = box_of(R.rotate(a.lo));
+      for (int c = 1; c < 8; ++c)
+        b = merge(b, box_of(R.rotate(Vec3((c & 1) ? a.hi.x : a.lo.x, (c & 2) ? a.hi.y : a.lo.y,
+                                          (c & 4) ? a.hi.z : a.lo.z))));
+      x.patch[i] = b;
+    }
+    return rotated.emplace(&rot, std::move(x)).first->second;
   }
 
   // T(line) and its partner share a piece of positive length (both lie on one line by then).
-  bool lines_overlap(int la, int lb, const RigidMotion& m) const {
-    const FeatureLine &A = f.lines[la], &B = f.lines[lb];
+  bool lines_overlap(const Vec3& rp, const Vec3& rq, const Vec3& t, int lb) const {
+    const FeatureLine& B = f.lines[lb];
     const Vec3& d = B.dir;
-    Rational a0 = dot(m.apply(A.p), d), a1 = dot(m.apply(A.q), d);
+    const Rational td = dot(t, d);
+    Rational a0 = dot(rp, d) + td, a1 = dot(rq, d) + td;
     if (a1 < a0) std::swap(a0, a1);
     Rational b0 = dot(B.p, d), b1 = dot(B.q, d);
     if (b1 < b0) std::swap(b0, b1);
     return (a0 > b0 ? a0 : b0) < (a1 < b1 ? a1 : b1);
   }
   // The boxes of T(patch) and its partner overlap in two dimensions (necessary for a 2D
-  // overlap). T(patch) is bounded by the box of the eight images of its box's corners.
-  bool patches_overlap(int pa, int pb, const RigidMotion& m) const {
-    const Box3& a = patches[pa].box;
-    Box3 b = box_of(m.apply(a.lo));
-    for (int c = 1; c < 8; ++c)
-      b = merge(b, box_of(m.apply(Vec3((c & 1) ? a.hi.x : a.lo.x, (c & 2) ? a.hi.y : a.lo.y,
-                                        (c & 4) ? a.hi.z : a.lo.z))));
+  // overlap). T(patch) is bounded by the rotated box of the patch's box, moved by t.
+  bool patches_overlap(const Box3& rotated_box, const Vec3& t, int pb) const {
     const Box3& o = patches[pb].box;
     int positive = 0;
     for (int c = 0; c < 3; ++c) {
-      Rational lo = b.lo[c] > o.lo[c] ? b.lo[c] : o.lo[c];
-      Rational hi = b.hi[c] < o.hi[c] ? b.hi[c] : o.hi[c];
+      Rational blo = rotated_box.lo[c] + t[c], bhi = rotated_box.hi[c] + t[c];
+      const Rational& lo = blo > o.lo[c] ? blo : o.lo[c];
+      const Rational& hi = bhi < o.hi[c] ? bhi : o.hi[c];
       if (lo > hi) return false;
       if (lo < hi) ++positive;
     }
     return positive >= 2;
   }
-  bool elements_overlap(const Frame& A, const Frame& B, const RigidMotion& m) const {
+  bool elements_overlap(const Frame& A, const Frame& B, const Rotated& x, const Vec3& t) const {
     for (int i = 0; i < 2; ++i) {
       if (A.line[i] < 0) continue;
-      if (!lines_overlap(A.line[i], B.line[i], m)) return false;
-      const auto &ha = halfplanes[A.line[i]], &hb = halfplanes[B.line[i]];
+      if (!lines_overlap(x.p[i], x.q[i], t, B.line[i])) return false;
+      const auto &ha = x.half[i], &hb = halfplanes[B.line[i]];
       if (ha.empty() || hb.empty()) continue;
       if (ha.size() != hb.size()) return false;
-      for (const Vec3& h : ha) {
-        Vec3 img = m.rotate(h);
+      for (const Vec3& img : ha) {
         bool found = false;
         for (const Vec3& g : hb)
           if (parallel(img, g) && sgn(dot(img, g)) > 0) found = true;
@@ -180,40 +247,31 @@ struct Builder {
       }
     }
     for (int i = 0; i < 3; ++i)
-      if (A.patch[i] >= 0 && !patches_overlap(A.patch[i], B.patch[i], m)) return false;
+      if (A.patch[i] >= 0 && !patches_overlap(x.patch[i], t, B.patch[i])) return false;
     return true;
   }
 
   void align(const Frame& A, const Frame& B) {
-    auto l0 = exact_sqrt(norm2(A.u[0]) / norm2(B.u[0]));
-    auto l1 = exact_sqrt(norm2(A.u[1]) / norm2(B.u[1]));
-    if (!l0 || !l1) {
+    const auto& rots = alignments_of(A, B);
+    if (!rots) {
       irrational += opt.reflections ? 8 : 4;  // every sign choice needs the irrational ratio
       return;
     }
-    for (int proper = 1; proper >= (opt.reflections ? 0 : 1); --proper)
-      for (int s0 : {1, -1})
-        for (int s1 : {1, -1}) {
-          if (s0 < 0 && (A.oriented_normal[0] || B.oriented_normal[0])) continue;
-          if (s1 < 0 && (A.oriented_normal[1] || B.oriented_normal[1])) continue;
-          // A ray of each source line must land on a ray of its partner (cheap necessary test
-          // for the overlap checked below).
-          auto flip = [](int m, int s) { return s > 0 ? m : ((m & 1) << 1) | ((m & 2) >> 1); };
-          if (A.line[0] >= 0 && (flip(A.rays[0], s0) & B.rays[0]) == 0) continue;
-          if (A.line[1] >= 0 && (flip(A.rays[1], s1) & B.rays[1]) == 0) continue;
-          RigidMotion m;
-          if (!rotation(A.u[0], A.u[1], B.u[0], B.u[1], *l0, *l1, s0, s1, proper == 1, &m)) continue;
-          if (A.kind == 0 && m.rotate(A.foot) != B.foot) continue;
-          if (A.kind == 2) {
-            Vec3 img = m.rotate(A.u[2]);
-            if (!parallel(img, B.u[2])) continue;
-            if ((A.oriented_normal[2] || B.oriented_normal[2]) && sgn(dot(img, B.u[2])) < 0) continue;
-          }
-          m.t = B.anchor - m.rotate(A.anchor);
-          if (!elements_overlap(A, B, m)) continue;
-          ++alignments;
-          found[m].insert(A.window);
-        }
+    // A ray of each source line must land on a ray of its partner (cheap necessary test for the
+    // overlap checked below).
+    auto flip = [](int m, int s) { return s > 0 ? m : ((m & 1) << 1) | ((m & 2) >> 1); };
+    for (const Rotation& rot : *rots) {
+      if (A.line[0] >= 0 && (flip(A.rays[0], rot.s0) & B.rays[0]) == 0) continue;
+      if (A.line[1] >= 0 && (flip(A.rays[1], rot.s1) & B.rays[1]) == 0) continue;
+      const Rotated& x = rotated_source(A, rot);
+      if (A.kind == 0 && x.foot != B.foot) continue;
+      Vec3 t = B.anchor - x.anchor;
+      if (!elements_overlap(A, B, x, t)) continue;
+      ++alignments;
+      RigidMotion m = rot.R;
+      m.t = std::move(t);
+      found[m].insert(A.window);
+    }
   }
 };
 
@@ -297,14 +355,25 @@ CandidateSet generate_candidates(const Scene& scene, const Features& f, const Ca
 
   std::vector<Frame> frames;
   const auto& L = f.lines;
-  std::vector<Box3> line_box(L.size());
-  for (size_t i = 0; i < L.size(); ++i) line_box[i] = segment_box(L[i].p, L[i].q);
+  // Boxes of lines and patches, and the same grown by r and 2r (computed once: GMP allocates).
+  std::vector<Box3> line_box(L.size()), line_r(L.size()), line_2r(L.size());
+  for (size_t i = 0; i < L.size(); ++i) {
+    line_box[i] = segment_box(L[i].p, L[i].q);
+    line_r[i] = inflate(line_box[i], r_up);
+    line_2r[i] = inflate(line_box[i], 2 * r_up);
+  }
+  const auto& P = out.patches;
+  std::vector<Box3> patch_r(P.size()), patch_2r(P.size());
+  for (size_t k = 0; k < P.size(); ++k) {
+    patch_r[k] = inflate(P[k].box, r_up);
+    patch_2r[k] = inflate(P[k].box, 2 * r_up);
+  }
 
   // Line-line frames.
   for (size_t i = 0; i < L.size(); ++i)
     for (size_t j = 0; j < L.size(); ++j) {
-      if (i == j || parallel(L[i].dir, L[j].dir)) continue;
-      if (!intersect(inflate(line_box[i], 2 * r_up), line_box[j], nullptr)) continue;
+      if (i == j || !intersect(line_2r[i], line_box[j], nullptr)) continue;
+      if (parallel(L[i].dir, L[j].dir)) continue;
       if (segment_distance2(L[i].p, L[i].q, L[j].p, L[j].q) > four_r2) continue;
       Frame fr;
       fr.kind = 0;
@@ -318,7 +387,7 @@ CandidateSet generate_candidates(const Scene& scene, const Features& f, const Ca
       fr.foot = f1 - f0;
       fr.u[0] = u;
       fr.u[1] = v;
-      if (!intersect(inflate(line_box[i], r_up), inflate(line_box[j], r_up), &fr.window)) continue;
+      if (!intersect(line_r[i], line_r[j], &fr.window)) continue;
       fr.key = {0, cos2(u, v), norm2(fr.foot)};
       fr.line[0] = static_cast<int>(i);
       fr.line[1] = static_cast<int>(j);
@@ -329,21 +398,20 @@ CandidateSet generate_candidates(const Scene& scene, const Features& f, const Ca
     }
 
   // Line-plane frames.
-  const auto& P = out.patches;
   for (size_t i = 0; i < L.size(); ++i)
     for (size_t k = 0; k < P.size(); ++k) {
       const Plane& pl = f.planes[P[k].plane];
       // Parallel (no anchor) or perpendicular (rotation about the line left free) pairs do not
       // pin a motion down.
+      if (!intersect(line_2r[i], P[k].box, nullptr)) continue;
       if (sgn(dot(L[i].dir, pl.n)) == 0 || parallel(L[i].dir, pl.n)) continue;
-      if (!intersect(inflate(line_box[i], 2 * r_up), P[k].box, nullptr)) continue;
       Frame fr;
       fr.kind = 1;
       fr.u[0] = L[i].dir;
       fr.u[1] = P[k].side < 0 ? -pl.n : pl.n;
       fr.oriented_normal[1] = opt.oriented;
       fr.anchor = line_plane(L[i].p, L[i].dir, pl.n, pl.d);
-      if (!intersect(inflate(line_box[i], r_up), inflate(P[k].box, r_up), &fr.window)) continue;
+      if (!intersect(line_r[i], patch_r[k], &fr.window)) continue;
       fr.key = {1, cos2(fr.u[0], fr.u[1])};
       fr.line[0] = static_cast<int>(i);
       fr.patch[1] = static_cast<int>(k);
@@ -355,8 +423,8 @@ CandidateSet generate_candidates(const Scene& scene, const Features& f, const Ca
   std::vector<std::vector<int>> near(P.size());
   for (size_t a = 0; a < P.size(); ++a)
     for (size_t b = 0; b < P.size(); ++b)
-      if (a != b && !parallel(f.planes[P[a].plane].n, f.planes[P[b].plane].n) &&
-          intersect(inflate(P[a].box, 2 * r_up), P[b].box, nullptr))
+      if (a != b && intersect(patch_2r[a], P[b].box, nullptr) &&
+          !parallel(f.planes[P[a].plane].n, f.planes[P[b].plane].n))
         near[a].push_back(static_cast<int>(b));
   for (size_t a = 0; a < P.size(); ++a)
     for (int b : near[a])
@@ -376,8 +444,8 @@ CandidateSet generate_candidates(const Scene& scene, const Features& f, const Ca
         fr.anchor = (1 / det) * (pa.d * cross(pb.n, pc.n) + pb.d * cross(pc.n, pa.n) +
                                  pc.d * cross(pa.n, pb.n));
         Box3 w;
-        if (!intersect(inflate(P[a].box, r_up), inflate(P[b].box, r_up), &w)) continue;
-        if (!intersect(w, inflate(P[c].box, r_up), &fr.window)) continue;
+        if (!intersect(patch_r[a], patch_r[b], &w)) continue;
+        if (!intersect(w, patch_r[c], &fr.window)) continue;
         fr.key = {2, cos2(fr.u[0], fr.u[1]), cos2(fr.u[0], fr.u[2]), cos2(fr.u[1], fr.u[2])};
         fr.patch[0] = static_cast<int>(a);
         fr.patch[1] = b;
@@ -387,6 +455,13 @@ CandidateSet generate_candidates(const Scene& scene, const Features& f, const Ca
       }
 
   out.frames = static_cast<long long>(frames.size());
+  {
+    std::map<std::tuple<int, Vec3, Vec3, Vec3, int>, int> ids;
+    for (Frame& fr : frames) {
+      int flags = fr.oriented_normal[0] | fr.oriented_normal[1] << 1 | fr.oriented_normal[2] << 2;
+      fr.direction = ids.emplace(std::make_tuple(fr.kind, fr.u[0], fr.u[1], fr.u[2], flags), static_cast<int>(ids.size())).first->second;
+    }
+  }
   std::map<std::vector<Rational>, std::vector<int>> buckets;
   for (int i = 0; i < static_cast<int>(frames.size()); ++i) buckets[frames[i].key].push_back(i);
   Builder builder{opt, scene, f, out.patches, line_halfplanes(scene, f)};

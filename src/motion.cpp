@@ -17,6 +17,24 @@ RigidMotion RigidMotion::inverse() const {
   return m;
 }
 
+// Zero and unit entries skipped: most motions of architectural scenes are signed permutations,
+// and a GMP product costs an allocation even for 0 and 1.
+Vec3 RigidMotion::rotate(const Vec3& v) const {
+  Vec3 out;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      const Rational& r = R[3 * i + j];
+      if (sgn(r) == 0 || sgn(v[j]) == 0) continue;
+      if (r == 1)
+        out[i] += v[j];
+      else if (r == -1)
+        out[i] -= v[j];
+      else
+        out[i] += r * v[j];
+    }
+  return out;
+}
+
 bool RigidMotion::is_identity() const { return *this == identity(); }
 
 bool RigidMotion::is_orthogonal() const {

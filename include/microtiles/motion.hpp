@@ -14,10 +14,7 @@ struct RigidMotion {
 
   static RigidMotion identity();
   Vec3 apply(const Vec3& p) const { return rotate(p) + t; }
-  Vec3 rotate(const Vec3& v) const {
-    return {R[0] * v.x + R[1] * v.y + R[2] * v.z, R[3] * v.x + R[4] * v.y + R[5] * v.z,
-            R[6] * v.x + R[7] * v.y + R[8] * v.z};
-  }
+  Vec3 rotate(const Vec3& v) const;
   RigidMotion inverse() const;
   bool is_identity() const;
   bool is_orthogonal() const;  // R^T R = I, exactly
