@@ -1,15 +1,20 @@
 // The microtiles command line: a thin layer over the library (SPEC §4, §5).
 #include <CLI/CLI.hpp>
 
+#include <chrono>
+#include <cstdio>
 #include <filesystem>
+#include <sstream>
 #include <fstream>
 #include <iostream>
 
+#include "microtiles/compare.hpp"
 #include "microtiles/decompose.hpp"
 #include "microtiles/export.hpp"
 #include "microtiles/features.hpp"
 #include "microtiles/render.hpp"
 #include "microtiles/queries.hpp"
+#include "microtiles/voxel.hpp"
 #include <nlohmann/json.hpp>
 
 using namespace microtiles;
@@ -45,16 +50,31 @@ struct DecomposeArgs {
   int threads = 1;
 };
 
+// r from --r or --r-rel (SPEC §1): r^2 exactly and the text the JSON records.
+void radius_options(const Scene& s, const std::string& r, const std::string& r_rel, Rational* r2, std::string* text) {
+  if (!r.empty()) {
+    *r2 = radius_squared(r);
+    *text = r;
+  } else {
+    *r2 = radius_squared_relative(r_rel, extract_features(s).diag2);
+    *text = "rel:" + r_rel;
+  }
+}
+
+void write_outputs(const Decomposition& d, const std::string& out) {
+  std::filesystem::create_directories(out);
+  {
+    std::ofstream js(out + "/decomposition.json");
+    write_json(d, js);
+  }
+  std::ofstream ply(out + "/tiles.ply");
+  write_ply(d, ply);
+}
+
 int cmd_decompose(const DecomposeArgs& a) {
   Scene s = Scene::load(a.mesh);
   Options o;
-  if (!a.r.empty()) {
-    o.r2 = radius_squared(a.r);
-    o.r_text = a.r;
-  } else {
-    o.r2 = radius_squared_relative(a.r_rel, extract_features(s).diag2);
-    o.r_text = "rel:" + a.r_rel;
-  }
+  radius_options(s, a.r, a.r_rel, &o.r2, &o.r_text);
   if (a.tolerance < 0 || !(a.tolerance == a.tolerance)) throw InputError("--tolerance must be >= 0");
   if (a.threads < 1) throw InputError("--threads must be >= 1");
   o.oriented = a.oriented;
@@ -63,15 +83,7 @@ int cmd_decompose(const DecomposeArgs& a) {
   o.exact_boundaries = a.exact_boundaries;
   o.threads = a.threads;
   Decomposition d = decompose(s, o);
-  std::filesystem::create_directories(a.out);
-  {
-    std::ofstream js(a.out + "/decomposition.json");
-    write_json(d, js);
-  }
-  {
-    std::ofstream ply(a.out + "/tiles.ply");
-    write_ply(d, ply);
-  }
+  write_outputs(d, a.out);
   if (a.png) {  // iso view of the tiles just written
     RenderOptions ro;
     ro.width = 1200;
@@ -86,6 +98,120 @@ int cmd_decompose(const DecomposeArgs& a) {
     write_summary_json(d, std::cout);
   else
     write_summary(d, std::cout);
+  return 0;
+}
+
+// ---- voxel / compare / validate (issue 3) ----
+
+struct VoxelArgs {
+  std::string mesh, r, r_rel = "0.016", out = "out-voxel", h;
+  int resolution = 0, threads = 1, min_cubes = 32;
+  bool no_merge = false, json = false;
+};
+
+VoxelOptions voxel_options(const Scene& s, const VoxelArgs& a) {
+  VoxelOptions o;
+  radius_options(s, a.r, a.r_rel, &o.r2, &o.r_text);
+  if (a.threads < 1) throw InputError("--threads must be >= 1");
+  if (a.min_cubes < 0) throw InputError("--min-class-cubes must be >= 0");
+  if (!a.h.empty()) {
+    auto h = parse_rational(a.h);
+    if (!h) throw InputError("invalid --h '" + a.h + "': expected a decimal or p/q");
+    if (sgn(*h) <= 0) throw InputError("invalid --h '" + a.h + "': h must be > 0");
+    o.h = *h;
+  } else {
+    o.h = voxel_side_for_resolution(extract_features(s).diag2, a.resolution == 0 ? 512 : a.resolution);
+  }
+  o.threads = a.threads;
+  o.min_class_cubes = a.min_cubes;
+  o.merge_small = !a.no_merge;
+  return o;
+}
+
+int cmd_voxel(const VoxelArgs& a) {
+  Scene s = Scene::load(a.mesh);
+  Decomposition d = voxel_decompose(s, voxel_options(s, a));
+  write_outputs(d, a.out);
+  if (a.json)
+    write_summary_json(d, std::cout);
+  else
+    write_summary(d, std::cout);
+  return 0;
+}
+
+struct CompareArgs {
+  std::string exact, other, csv;
+  double k = 2;
+};
+
+int cmd_compare(const CompareArgs& a) {
+  if (!(a.k >= 0)) throw InputError("--k must be >= 0");
+  CompareOptions o;
+  o.border_k = a.k;
+  CompareResult r = compare_decompositions(a.exact, a.other, o);
+  write_compare_table(r, std::cout);
+  if (!a.csv.empty()) {
+    std::ofstream f(a.csv);
+    if (!f) throw InputError("cannot write " + a.csv);
+    write_compare_csv({a.other}, {r}, f);
+  }
+  return 0;
+}
+
+struct ValidateArgs {
+  std::string mesh, r, r_rel = "0.016", out = "out-validate", resolutions = "64,128,256,512", csv;
+  int threads = 1;
+};
+
+int cmd_validate(const ValidateArgs& a) {
+  std::vector<int> res = parse_id_list(a.resolutions);
+  for (int n : res)
+    if (n <= 0) throw InputError("--resolutions must be positive integers");
+  Scene s = Scene::load(a.mesh);
+  if (a.threads < 1) throw InputError("--threads must be >= 1");
+  using Clock = std::chrono::steady_clock;
+  auto seconds = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
+  Options o;
+  radius_options(s, a.r, a.r_rel, &o.r2, &o.r_text);
+  o.threads = a.threads;
+  auto t = Clock::now();
+  Decomposition exact = decompose(s, o);
+  const double exact_s = seconds(t);
+  const std::string exact_dir = a.out + "/exact";
+  write_outputs(exact, exact_dir);
+  std::vector<std::string> names;
+  std::vector<CompareResult> rows;
+  std::vector<double> voxel_s;
+  for (int n : res) {
+    VoxelArgs va;
+    va.r = a.r;
+    va.r_rel = a.r_rel;
+    va.resolution = n;
+    va.threads = a.threads;
+    t = Clock::now();
+    Decomposition v = voxel_decompose(s, voxel_options(s, va));
+    voxel_s.push_back(seconds(t));
+    const std::string dir = a.out + "/voxel-" + std::to_string(n);
+    write_outputs(v, dir);
+    names.push_back("voxel-" + std::to_string(n));
+    rows.push_back(compare_decompositions(exact_dir, dir));
+  }
+  std::printf("exact: %d classes, %d instances, %.3f s\n", rows.empty() ? 0 : rows[0].exact_classes,
+              rows.empty() ? 0 : rows[0].exact_instances, exact_s);
+  std::printf("%6s %10s %8s %10s %10s %10s %10s %10s %9s %9s %8s\n", "N", "h", "classes", "class_agr", "inst_agr",
+              "unassigned", "mis_border", "mis_far", "voxel_s", "exact_s", "ratio");
+  for (size_t i = 0; i < rows.size(); ++i) {
+    const CompareResult& r = rows[i];
+    std::printf("%6d %10.6g %8d %10.6f %10.6f %10.6f %10.6f %10.6f %9.3f %9.3f %8.2f\n", res[i], r.h, r.other_classes,
+                r.class_agreement, r.instance_agreement, r.unassigned / r.area, r.misassigned_near / r.area,
+                r.misassigned_far / r.area, voxel_s[i], exact_s, exact_s > 0 ? voxel_s[i] / exact_s : 0.0);
+  }
+  std::fflush(stdout);
+  if (!a.csv.empty()) {
+    std::ofstream f(a.csv);
+    if (!f) throw InputError("cannot write " + a.csv);
+    write_compare_csv(names, rows, f);
+  }
   return 0;
 }
 
@@ -278,6 +404,36 @@ int main(int argc, char** argv) {
   dec->add_option("--threads", da.threads, "worker threads");
   dec->add_flag("--png", da.png, "also write tiles.png (iso view, 1200x900)");
 
+  VoxelArgs va;
+  auto* vox = app.add_subcommand("voxel", "the paper's voxel prototype (Sec. 8, App. B), same outputs");
+  vox->add_option("MESH", va.mesh, "mesh file (OFF, OBJ, PLY, STL)")->required();
+  auto* vr_opt = vox->add_option("--r", va.r, "radius r (exact decimal or p/q)");
+  vox->add_option("--r-rel", va.r_rel, "radius relative to the bounding-box diagonal (default 0.016)")->excludes(vr_opt);
+  auto* vres = vox->add_option("--resolution", va.resolution, "h = diag/N (default 512, the paper's)");
+  vox->add_option("--h", va.h, "cube side h (exact decimal or p/q)")->excludes(vres);
+  vox->add_option("-o,--output", va.out, "output directory (default out-voxel)");
+  vox->add_option("--threads", va.threads, "worker threads");
+  vox->add_option("--min-class-cubes", va.min_cubes, "classes only for tiles of more cubes (default 32)");
+  vox->add_flag("--no-merge", va.no_merge, "skip the App. B small-tile merge filter");
+  vox->add_flag("--json", va.json, "print the summary as JSON");
+
+  CompareArgs ca;
+  auto* cmp = app.add_subcommand("compare", "compare a decomposition with the exact one of the same mesh");
+  cmp->add_option("EXACT_DIR", ca.exact, "output directory of 'decompose'")->required();
+  cmp->add_option("OTHER_DIR", ca.other, "output directory of 'voxel' or another program (SPEC section 4)")->required();
+  cmp->add_option("--csv", ca.csv, "also write the result as CSV");
+  cmp->add_option("--k", ca.k, "misassigned within k*h of an exact border counts as discretisation (default 2)");
+
+  ValidateArgs vla;
+  auto* val = app.add_subcommand("validate", "exact once, voxel at several resolutions: convergence table");
+  val->add_option("MESH", vla.mesh, "mesh file (OFF, OBJ, PLY, STL)")->required();
+  auto* valr = val->add_option("--r", vla.r, "radius r (exact decimal or p/q)");
+  val->add_option("--r-rel", vla.r_rel, "radius relative to the bounding-box diagonal (default 0.016)")->excludes(valr);
+  val->add_option("--resolutions", vla.resolutions, "comma-separated N (default 64,128,256,512)");
+  val->add_option("-o,--output", vla.out, "directory for the exact and voxel outputs (default out-validate)");
+  val->add_option("--threads", vla.threads, "worker threads");
+  val->add_option("--csv", vla.csv, "also write the table as CSV");
+
   RenderArgs ra;
   auto* ren = app.add_subcommand("render", "draw a decomposition (DIR or tiles.ply) or a mesh as a PNG");
   ren->add_option("INPUT", ra.input, "decomposition directory, tiles.ply, or mesh file")->required();
@@ -316,6 +472,12 @@ int main(int argc, char** argv) {
     if (*ren) return cmd_render(ra);
     if (*qry) return cmd_query(qa);
     if (*grp) return cmd_groups(groups_dir, groups_json);
+    if (*vox) {
+      if (vres->count() > 0 && va.resolution <= 0) throw InputError("--resolution must be > 0");
+      return cmd_voxel(va);
+    }
+    if (*cmp) return cmd_compare(ca);
+    if (*val) return cmd_validate(vla);
   } catch (const InputError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;

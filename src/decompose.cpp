@@ -3,13 +3,9 @@
 #include "microtiles/decompose.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cstdlib>
-#include <condition_variable>
 #include <functional>
-#include <mutex>
-#include <thread>
 #include <cmath>
 #include <iostream>
 #include <map>
@@ -19,6 +15,8 @@
 #include <sstream>
 
 #include "chart.hpp"
+#include "feature_events.hpp"
+#include "parallel.hpp"
 #include "conic_regions.hpp"
 #include "microtiles/candidates.hpp"
 #include "microtiles/features.hpp"
@@ -49,64 +47,6 @@ double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::
 void progress(const std::string& what) {
   static const bool on = isatty(2) || (std::getenv("MICROTILES_PROGRESS") && std::string(std::getenv("MICROTILES_PROGRESS")) == "1");
   if (on) std::cerr << "[microtiles] " << what << std::endl;
-}
-
-// Runs f(0), ..., f(n-1) on `threads` threads (the caller is one of them). Workers are created
-// once and parked forever, never destroyed: CORE keeps its numbers in thread-local memory pools,
-// and a pool must outlive every number allocated from it (results cross threads).
-void parallel_for(int n, int threads, const std::function<void(int)>& f) {
-  if (threads <= 1 || n <= 1) {
-    for (int i = 0; i < n; ++i) f(i);
-    return;
-  }
-  struct Pool {
-    std::mutex m;
-    std::condition_variable wake, done;
-    const std::function<void(int)>* job = nullptr;
-    std::atomic<int> next{0};
-    int n = 0, busy = 0;
-    unsigned long generation = 0;
-    std::exception_ptr error;
-    std::vector<std::thread> workers;
-    void work() {
-      for (int i; (i = next++) < n;) {
-        try {
-          (*job)(i);
-        } catch (...) {
-          std::lock_guard<std::mutex> g(m);
-          if (!error) error = std::current_exception();
-        }
-      }
-    }
-  };
-  static Pool* pool = new Pool;  // intentionally leaked, see above
-  Pool& P = *pool;
-  std::unique_lock<std::mutex> lock(P.m);
-  while (static_cast<int>(P.workers.size()) < threads - 1)
-    P.workers.emplace_back([&P] {
-      unsigned long seen = 0;
-      for (;;) {
-        std::unique_lock<std::mutex> l(P.m);
-        P.wake.wait(l, [&] { return P.generation != seen; });
-        seen = P.generation;
-        l.unlock();
-        P.work();
-        l.lock();
-        if (--P.busy == 0) P.done.notify_all();
-      }
-    });
-  P.job = &f;
-  P.n = n;
-  P.next = 0;
-  P.error = nullptr;
-  P.busy = static_cast<int>(P.workers.size());
-  ++P.generation;
-  lock.unlock();
-  P.wake.notify_all();
-  P.work();
-  lock.lock();
-  P.done.wait(lock, [&] { return P.busy == 0; });
-  if (P.error) std::rethrow_exception(P.error);
 }
 
 struct UnionFind {
@@ -327,37 +267,7 @@ void Engine::build_sheets() {
   }
 }
 
-// Points where a feature line ends or where the faces along it change (SPEC §1, extrusion).
-void Engine::compute_events() {
-  const auto& V = scene_.vertices();
-  line_events_.assign(F_.lines.size(), {});
-  for (size_t l = 0; l < F_.lines.size(); ++l) {
-    const FeatureLine& L = F_.lines[l];
-    auto& ev = line_events_[l];
-    ev.push_back(L.p);
-    ev.push_back(L.q);
-    // Adjacency signature of each edge: set of (plane, in-face direction perpendicular to d).
-    std::map<Vec3, std::set<std::pair<int, Vec3>>> at_vertex_sig;
-    std::map<Vec3, int> count;
-    for (int e : L.edges) {
-      const FeatureEdge& E = F_.edges[e];
-      std::set<std::pair<int, Vec3>> sig;
-      for (int f : E.faces)
-        sig.insert({opt_.oriented ? F_.face_plane[f] * 2 + (F_.face_side[f] > 0) : F_.face_plane[f],
-                    in_face_direction(scene_, E, f)});
-      for (const Vec3& v : {V[E.a], V[E.b]}) {
-        auto it = at_vertex_sig.find(v);
-        if (it == at_vertex_sig.end())
-          at_vertex_sig[v] = sig;
-        else if (it->second != sig)
-          ev.push_back(v);
-        count[v]++;
-      }
-    }
-    std::sort(ev.begin(), ev.end());
-    ev.erase(std::unique(ev.begin(), ev.end()), ev.end());
-  }
-}
+void Engine::compute_events() { line_events_ = feature_line_events(scene_, F_, opt_.oriented); }
 
 // Near-input for a set of faces seen from `target`: prisms of the faces plus the edges of the
 // faces that are not shared by two faces of the set in one plane.

@@ -31,6 +31,7 @@ const char* to_string(TileKind k) {
     case TileKind::Planar: return "planar";
     case TileKind::Extrusion: return "extrusion";
     case TileKind::Discrete: return "discrete";
+    case TileKind::Unassigned: return "unassigned";
   }
   return "discrete";
 }
@@ -77,8 +78,30 @@ struct Mesh {
 
 bool finite(const D3& p) { return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]); }
 
+// A convex loop (voxel cube cuts) as a fan from its first point; collinear slivers carry no area
+// and are skipped.
+size_t fan(const std::vector<D3>& loop, Mesh& mesh) {
+  size_t added = 0;
+  const int base = int(mesh.vertices.size());
+  for (const D3& p : loop) mesh.vertices.push_back(p);
+  for (size_t i = 1; i + 1 < loop.size(); ++i) {
+    const D3 &a = loop[0], &b = loop[i], &c = loop[i + 1];
+    const D3 u{b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v{c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+    const double cx = u[1] * v[2] - u[2] * v[1], cy = u[2] * v[0] - u[0] * v[2], cz = u[0] * v[1] - u[1] * v[0];
+    if (!(cx * cx + cy * cy + cz * cz > 0)) continue;
+    mesh.faces.push_back({base, base + int(i), base + int(i) + 1});
+    ++added;
+  }
+  return added;
+}
+
 // Appends the triangles of `piece` to `mesh`; returns the number of faces added (0 if degenerate).
 size_t tessellate(const TilePiece& piece, Mesh& mesh) {
+  if (piece.convex && piece.loops.size() == 1 && piece.loops[0].size() >= 3) {
+    for (const auto& p : piece.loops[0])
+      if (!finite(p)) return 0;
+    return fan(piece.loops[0], mesh);
+  }
   if (piece.loops.empty() || piece.loops[0].size() < 3) return 0;
   for (const auto& loop : piece.loops)
     for (const auto& p : loop)
@@ -204,6 +227,7 @@ size_t tessellate(const TilePiece& piece, Mesh& mesh) {
 using RGB = std::array<int, 3>;
 const RGB kPlanarGrey{160, 160, 160};
 const RGB kExtrusionYellow{230, 200, 40};
+const RGB kUnassignedDark{64, 64, 64};
 // Okabe-Ito, without its yellow, grey and black.
 const RGB kPalette[] = {{230, 159, 0},  {86, 180, 233},  {0, 158, 115},
                         {0, 114, 178},  {213, 94, 0},    {204, 121, 167}};
@@ -236,6 +260,7 @@ RGB colour_of(const TileInstance& inst) {
     case TileKind::Planar: return kPlanarGrey;
     case TileKind::Extrusion: return kExtrusionYellow;
     case TileKind::Discrete: return discrete_colour(inst.cls);
+    case TileKind::Unassigned: return kUnassignedDark;
   }
   return kPlanarGrey;
 }
@@ -259,10 +284,11 @@ void append_double(std::string& s, double x) {
 }
 
 struct KindCounts {
-  int planar = 0, extrusion = 0, discrete = 0;
+  int planar = 0, extrusion = 0, discrete = 0, unassigned = 0;
   void add(TileKind k) {
     if (k == TileKind::Planar) ++planar;
     else if (k == TileKind::Extrusion) ++extrusion;
+    else if (k == TileKind::Unassigned) ++unassigned;
     else ++discrete;
   }
 };
@@ -282,7 +308,8 @@ void write_json(const Decomposition& d, std::ostream& out) {
   j["complete"] = d.complete;
   j["irrational_alignments"] = d.irrational_alignments;
   j["dropped_degenerate"] = d.dropped_degenerate;
-  j["method"] = "exact";
+  j["method"] = d.method;
+  if (!d.h_text.empty()) j["h"] = d.h_text;  // voxel only: the cube side, exact
 
   ojson transforms = ojson::array();
   for (size_t i = 0; i < d.motions.size(); ++i) {
@@ -336,6 +363,7 @@ void write_json(const Decomposition& d, std::ostream& out) {
   st["motions"] = s.motions;
   st["tiles"] = d.instances.size();
   st["classes"] = d.classes.size();
+  if (d.method == "voxel") st["cubes"] = s.cubes;
   st["seconds"] = seconds_json(s.seconds);
   j["stats"] = std::move(st);
 
@@ -395,14 +423,17 @@ void write_summary(const Decomposition& d, std::ostream& out) {
   for (const auto& c : d.classes) cc.add(c.kind);
   std::string s;
   s += "input:       " + d.input + "\n";
+  if (d.method != "exact") s += "method:      " + d.method + "  (h = " + d.h_text + ")\n";
   s += "r:           " + d.options.r_text + "  (r^2 = " + to_string(d.options.r2) + ")\n";
   s += std::string("convention:  ") + (d.options.oriented ? "oriented" : "unoriented (paper)") +
        (d.options.reflections ? ", reflections admitted" : ", proper motions only") + "\n";
   s += "motions:     " + std::to_string(d.motions.size()) + "\n";
   s += "classes:     " + std::to_string(d.classes.size()) + "  (planar " + std::to_string(cc.planar) +
-       ", extrusion " + std::to_string(cc.extrusion) + ", discrete " + std::to_string(cc.discrete) + ")\n";
+       ", extrusion " + std::to_string(cc.extrusion) + ", discrete " + std::to_string(cc.discrete) +
+       (cc.unassigned ? ", unassigned " + std::to_string(cc.unassigned) : std::string()) + ")\n";
   s += "instances:   " + std::to_string(d.instances.size()) + "  (planar " + std::to_string(ci.planar) +
-       ", extrusion " + std::to_string(ci.extrusion) + ", discrete " + std::to_string(ci.discrete) + ")\n";
+       ", extrusion " + std::to_string(ci.extrusion) + ", discrete " + std::to_string(ci.discrete) +
+       (ci.unassigned ? ", unassigned " + std::to_string(ci.unassigned) : std::string()) + ")\n";
   s += std::string("complete:    ") + (d.complete ? "yes" : "no") + "\n";
   if (!d.complete) s += "INCOMPLETE: " + std::to_string(d.irrational_alignments) + " irrational alignments\n";
   if (d.dropped_degenerate > 0)
@@ -436,6 +467,12 @@ void write_summary_json(const Decomposition& d, std::ostream& out) {
   j["classes"] = d.classes.size();
   j["classes_by_kind"] = ojson{{"planar", cc.planar}, {"extrusion", cc.extrusion}, {"discrete", cc.discrete}};
   j["instances_by_kind"] = ojson{{"planar", ci.planar}, {"extrusion", ci.extrusion}, {"discrete", ci.discrete}};
+  if (d.method != "exact") {
+    j["method"] = d.method;
+    j["h"] = d.h_text;
+    j["classes_by_kind"]["unassigned"] = cc.unassigned;
+    j["instances_by_kind"]["unassigned"] = ci.unassigned;
+  }
   j["seconds"] = seconds_json(d.stats.seconds);
   out << j.dump() << '\n';
 }

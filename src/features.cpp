@@ -1,8 +1,11 @@
 #include "microtiles/features.hpp"
 
+#include "feature_events.hpp"
+
 #include <algorithm>
 #include <map>
 #include <numeric>
+#include <set>
 
 namespace microtiles {
 
@@ -143,6 +146,36 @@ Vec3 in_face_direction(const Scene& scene, const FeatureEdge& e, int face) {
   Vec3 h = w - (dot(w, d) / norm2(d)) * d;
   Vec3 hc = canonical_direction(h);
   return sgn(dot(hc, h)) < 0 ? -hc : hc;
+}
+
+std::vector<std::vector<Vec3>> feature_line_events(const Scene& scene, const Features& F, bool oriented) {
+  const auto& V = scene.vertices();
+  std::vector<std::vector<Vec3>> events(F.lines.size());
+  for (size_t l = 0; l < F.lines.size(); ++l) {
+    const FeatureLine& L = F.lines[l];
+    auto& ev = events[l];
+    ev.push_back(L.p);
+    ev.push_back(L.q);
+    // Adjacency signature of each edge: set of (plane, in-face direction perpendicular to d).
+    std::map<Vec3, std::set<std::pair<int, Vec3>>> at_vertex_sig;
+    for (int e : L.edges) {
+      const FeatureEdge& E = F.edges[e];
+      std::set<std::pair<int, Vec3>> sig;
+      for (int f : E.faces)
+        sig.insert({oriented ? F.face_plane[f] * 2 + (F.face_side[f] > 0) : F.face_plane[f],
+                    in_face_direction(scene, E, f)});
+      for (const Vec3& v : {V[E.a], V[E.b]}) {
+        auto it = at_vertex_sig.find(v);
+        if (it == at_vertex_sig.end())
+          at_vertex_sig[v] = sig;
+        else if (it->second != sig)
+          ev.push_back(v);
+      }
+    }
+    std::sort(ev.begin(), ev.end());
+    ev.erase(std::unique(ev.begin(), ev.end()), ev.end());
+  }
+  return events;
 }
 
 }  // namespace microtiles

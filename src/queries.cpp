@@ -94,7 +94,8 @@ TileKind kind_of(const json& v, const std::string& where) {
   if (k == "discrete") return TileKind::Discrete;
   if (k == "planar") return TileKind::Planar;
   if (k == "extrusion") return TileKind::Extrusion;
-  bad(where + " is not discrete/planar/extrusion: \"" + k + "\"");
+  if (k == "unassigned") return TileKind::Unassigned;
+  bad(where + " is not discrete/planar/extrusion/unassigned: \"" + k + "\"");
 }
 
 std::vector<int> int_list(const json& v, const std::string& where) {
@@ -118,6 +119,8 @@ Decomposition parse(const json& j) {
     d.irrational_alignments = it->get<long long>();
   if (auto it = j.find("dropped_degenerate"); it != j.end() && it->is_number_integer())
     d.dropped_degenerate = it->get<int>();
+  if (auto it = j.find("method"); it != j.end() && it->is_string()) d.method = it->get<std::string>();
+  if (auto it = j.find("h"); it != j.end()) d.h_text = to_string(exact(*it, "\"h\""));
 
   const json& tr = field(j, "transforms", "the file");
   if (!tr.is_array()) bad("\"transforms\" is not an array");

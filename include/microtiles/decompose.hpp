@@ -20,7 +20,9 @@ struct Options {
   int threads = 1;
 };
 
-enum class TileKind { Planar, Extrusion, Discrete };
+// Unassigned: surface a voxel decomposition could not put into a class (tiles of at most the class
+// threshold of cubes, paper Sec. 8); the exact engine never produces it.
+enum class TileKind { Planar, Extrusion, Discrete, Unassigned };
 const char* to_string(TileKind k);
 
 // One connected plane piece of an instance: a polygon with holes in 3D, borders approximated by
@@ -28,6 +30,7 @@ const char* to_string(TileKind k);
 struct TilePiece {
   int plane = -1;
   std::vector<std::vector<std::array<double, 3>>> loops;  // loops[0] outer, then holes
+  bool convex = false;  // one convex loop (voxel cube cuts): tiles.ply fans it instead of a CDT
 };
 
 struct TileInstance {
@@ -56,11 +59,14 @@ struct Stats {
   int triangles = 0, vertices = 0, planes = 0, feature_edges = 0, feature_lines = 0;
   long long frames = 0, candidates = 0;
   int motions = 0;
+  long long cubes = 0;  // voxel method: occupied cubes
   StageSeconds seconds;
 };
 
 struct Decomposition {
   std::string input;
+  std::string method = "exact";  // "exact", or "voxel" (paper Sec. 8, src/voxel.cpp)
+  std::string h_text;            // voxel: the exact cube side h as "p/q"; empty for exact
   Options options;
   bool complete = true;
   long long irrational_alignments = 0;

@@ -1,0 +1,1056 @@
+// The voxel method of paper Sec. 8 / App. B (issue 3), exact at cube level:
+//  1. occupancy: cubes [o + h i, o + h (i+1)] (closed) met by a triangle, by an exact separating-
+//     axis test in integer grid units (thresholds are floors/ceilings of exact rationals);
+//  2. slippage per cube centre by the SPEC §1 rules, with exact rational distances;
+//  3. per candidate motion T (the exact engine's generator, App. A/B pruning) and window W:
+//     mismatch cubes b with occ(b) != occ(round(T b)) (both directions of Δ_T at cube level), an
+//     exact squared Euclidean distance transform over W grown by r, and T annotated on the
+//     occupied discrete cubes of W whose squared distance to every mismatch is >= (r/h)^2;
+//  4. tiles by region growing (26-neighbours, equal labels), App. B small-tile merge, classes by
+//     voting over the cubes a tile's motions carry it onto; tiles of <= 32 cubes are unassigned.
+#include "microtiles/voxel.hpp"
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <iostream>
+#include <limits>
+#include <map>
+#include <numeric>
+#include <set>
+#include <unordered_map>
+
+#include "feature_events.hpp"
+#include "microtiles/candidates.hpp"
+#include "microtiles/features.hpp"
+#include "parallel.hpp"
+
+namespace microtiles {
+
+Rational voxel_side_for_resolution(const Rational& diag2, int resolution) {
+  if (resolution <= 0) throw InputError("--resolution must be > 0");
+  const Rational x = sqrt_upper(diag2) / resolution;
+  if (sgn(x) <= 0) throw InputError("the scene has an empty bounding box");
+  // Smallest k with x * 2^k >= 2^11, then h = ceil(x * 2^k) / 2^k.
+  int k = 0;
+  Rational s = x;
+  while (s < 2048) s *= 2, ++k;
+  while (s >= 4096) s /= 2, --k;
+  mpz_class m;
+  mpz_cdiv_q(m.get_mpz_t(), s.get_num_mpz_t(), s.get_den_mpz_t());
+  Rational h = k >= 0 ? Rational(m, mpz_class(1) << k) : Rational(m * (mpz_class(1) << -k), 1);
+  h.canonicalize();
+  return h;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+using i128 = __int128;
+using Idx = std::array<int, 3>;
+
+mpz_class floor_q(const Rational& q) {
+  mpz_class r;
+  mpz_fdiv_q(r.get_mpz_t(), q.get_num_mpz_t(), q.get_den_mpz_t());
+  return r;
+}
+mpz_class ceil_q(const Rational& q) {
+  mpz_class r;
+  mpz_cdiv_q(r.get_mpz_t(), q.get_num_mpz_t(), q.get_den_mpz_t());
+  return r;
+}
+// Clamped to +-2^100: thresholds beyond any reachable integer projection behave the same.
+i128 to_i128(const mpz_class& z) {
+  static const mpz_class lim = mpz_class(1) << 100;
+  if (z > lim) return i128(1) << 100;
+  if (z < -lim) return -(i128(1) << 100);
+  if (z.fits_slong_p()) return z.get_si();
+  mpz_class hi = z >> 62, lo = z - (hi << 62);
+  return (i128(hi.get_si()) << 62) + i128(lo.get_si());
+}
+bool small_int(const Rational& q) { return q.get_den() == 1 && abs(q.get_num()) < (mpz_class(1) << 40); }
+
+// Cube keys: three 21-bit offsets in one word (indices within +-2^20 of the origin cube).
+constexpr int kBias = 1 << 20;
+uint64_t pack(const Idx& c) {
+  return (uint64_t(c[0] + kBias) << 42) | (uint64_t(c[1] + kBias) << 21) | uint64_t(c[2] + kBias);
+}
+Idx unpack(uint64_t k) {
+  return {int((k >> 42) & 0x1fffff) - kBias, int((k >> 21) & 0x1fffff) - kBias, int(k & 0x1fffff) - kBias};
+}
+
+// Open-addressing map cube key -> cube index (sparse occupancy; never a dense grid of the scene).
+class CubeTable {
+ public:
+  void build(const std::vector<uint64_t>& keys) {
+    size_t cap = 16;
+    while (cap < 2 * keys.size() + 16) cap *= 2;
+    slots_.assign(cap, {~0ull, -1});
+    mask_ = cap - 1;
+    for (size_t i = 0; i < keys.size(); ++i) {
+      size_t s = hash(keys[i]);
+      while (slots_[s].first != ~0ull) s = (s + 1) & mask_;
+      slots_[s] = {keys[i], int(i)};
+    }
+  }
+  int find(uint64_t key) const {
+    for (size_t s = hash(key);; s = (s + 1) & mask_) {
+      if (slots_[s].first == key) return slots_[s].second;
+      if (slots_[s].first == ~0ull) return -1;
+    }
+  }
+  int find(const Idx& c) const {
+    for (int k = 0; k < 3; ++k)
+      if (c[k] <= -kBias || c[k] >= kBias - 1) return -1;
+    return find(pack(c));
+  }
+
+ private:
+  size_t hash(uint64_t k) const {
+    k ^= k >> 33;
+    k *= 0xff51afd7ed558ccdull;
+    k ^= k >> 33;
+    return size_t(k) & mask_;
+  }
+  std::vector<std::pair<uint64_t, int>> slots_;
+  size_t mask_ = 0;
+};
+
+// One separating axis of a triangle in integer grid units: a . c + [neg, pos] (the cube's
+// projection, c its index) meets the triangle's projection iff lo <= a . c <= hi.
+struct Axis {
+  std::array<i128, 3> a;
+  i128 lo, hi;
+  bool admits(const Idx& c) const {
+    const i128 s = a[0] * c[0] + a[1] * c[1] + a[2] * c[2];
+    return lo <= s && s <= hi;
+  }
+};
+
+enum class CubeKind : uint8_t { Planar, Extrusion, Discrete };
+
+struct CubeSlip {
+  CubeKind kind = CubeKind::Discrete;
+  Vec3 dir;                     // planar: the normal; extrusion: d (canonical)
+  std::vector<Rational> config;  // planar: parallel sheets within r (see planar_config)
+  std::vector<int> lines;        // extrusion: the d-parallel feature lines within r
+};
+
+struct Tile {
+  std::vector<int> cubes;
+  int label = -1;
+  TileKind kind = TileKind::Discrete;
+  int id = -1;
+};
+
+class VoxelEngine {
+ public:
+  VoxelEngine(const Scene& s, const VoxelOptions& o) : scene_(s), opt_(o) {}
+  Decomposition run();
+
+ private:
+  const Scene& scene_;
+  const VoxelOptions& opt_;
+  Features F_;
+  CandidateSet C_;
+  Vec3 origin_;
+  Rational rho2_;       // (r / h)^2: squared radius in cube units
+  int64_t rho2_ceil_ = 0;  // integer squared distances d2 satisfy d2 >= rho2 iff d2 >= rho2_ceil
+  int reach_ = 0;        // ceil(r / h)
+  std::vector<uint64_t> keys_;               // occupied cubes, sorted
+  CubeTable table_;
+  std::vector<int> tri_start_, tri_list_;   // CSR: triangles meeting each cube
+  std::vector<CubeSlip> slip_;
+  std::vector<std::vector<Vec3>> events_;
+  std::vector<std::vector<int>> fo_;        // per cube: annotated motions (discrete cubes)
+
+  Vec3 centre(const Idx& c) const {
+    return origin_ + opt_.h * Vec3(Rational(2 * c[0] + 1, 2), Rational(2 * c[1] + 1, 2), Rational(2 * c[2] + 1, 2));
+  }
+  Rational grid(const Rational& world, int k) const { return (world - origin_[k]) / opt_.h; }
+  void occupancy();
+  void slippage();
+  std::vector<int> annotate(int m) const;
+  // The cube index nearest to T(c) for motion m (ties rounded up).
+  struct CubeMap {
+    bool fast = false;
+    std::array<i128, 9> M;
+    std::array<i128, 3> t;
+    i128 q = 1;
+    std::array<Rational, 9> R;
+    Vec3 tau;
+    bool permutation = false;        // R a signed permutation: T b = R b + shift exactly
+    std::array<i128, 3> shift{};
+    Idx operator()(const Idx& c) const;
+    Idx preimage(const Idx& img) const {  // permutation only: R^T (img - shift)
+      Idx b{0, 0, 0};
+      for (int r = 0; r < 3; ++r)
+        for (int k = 0; k < 3; ++k)
+          if (M[3 * r + k] != 0) b[k] = int((M[3 * r + k] > 0 ? 1 : -1) * (img[r] - shift[r]));
+      return b;
+    }
+  };
+  // Calls f for every occupied cube in the index box [lo, lo + dim).
+  template <class Fn>
+  void for_occupied(const Idx& lo, const Idx& dim, Fn&& f) const {
+    for (int i = lo[0]; i < lo[0] + dim[0]; ++i)
+      for (int j = lo[1]; j < lo[1] + dim[1]; ++j) {
+        if (std::abs(i) >= kBias - 1 || std::abs(j) >= kBias - 1) continue;
+        const int k0 = std::max(lo[2], -kBias + 1), k1 = std::min(lo[2] + dim[2] - 1, kBias - 2);
+        if (k0 > k1) continue;
+        auto it = std::lower_bound(keys_.begin(), keys_.end(), pack({i, j, k0}));
+        const uint64_t end = pack({i, j, k1});
+        for (; it != keys_.end() && *it <= end; ++it) f(unpack(*it));
+      }
+  }
+  CubeMap cube_map(const RigidMotion& T) const;
+};
+
+Idx VoxelEngine::CubeMap::operator()(const Idx& c) const {
+  Idx out;
+  if (fast) {
+    for (int r = 0; r < 3; ++r) {
+      const i128 num = M[3 * r] * c[0] + M[3 * r + 1] * c[1] + M[3 * r + 2] * c[2] + t[r];
+      // floor((num / q) + 1/2) = floor((2 num + q) / (2 q)), q > 0
+      const i128 n2 = 2 * num + q, d2 = 2 * q;
+      i128 f = n2 / d2;
+      if ((n2 % d2 != 0) && (n2 < 0)) --f;
+      out[r] = int(f);
+    }
+    return out;
+  }
+  for (int r = 0; r < 3; ++r) {
+    Rational v = R[3 * r] * c[0] + R[3 * r + 1] * c[1] + R[3 * r + 2] * c[2] + tau[r] + Rational(1, 2);
+    out[r] = int(floor_q(v).get_si());
+  }
+  return out;
+}
+
+// In cube units, T maps the centre c + 1/2 to R c + tau + 1/2 with tau = (R (o + h/2) + t - o)/h - 1/2.
+VoxelEngine::CubeMap VoxelEngine::cube_map(const RigidMotion& T) const {
+  CubeMap cm;
+  cm.R = T.R;
+  const Rational half_h = opt_.h / 2;
+  const Vec3 image = T.apply(origin_ + Vec3(half_h, half_h, half_h));
+  for (int k = 0; k < 3; ++k) cm.tau[k] = (image[k] - origin_[k]) / opt_.h - Rational(1, 2);
+  mpz_class q = 1;
+  for (const Rational& x : T.R) mpz_lcm(q.get_mpz_t(), q.get_mpz_t(), x.get_den_mpz_t());
+  for (int k = 0; k < 3; ++k) mpz_lcm(q.get_mpz_t(), q.get_mpz_t(), cm.tau[k].get_den_mpz_t());
+  const mpz_class lim = mpz_class(1) << 60;
+  cm.fast = q < lim;
+  for (int i = 0; i < 9 && cm.fast; ++i) {
+    mpz_class v = T.R[i].get_num() * (q / T.R[i].get_den());
+    cm.fast = abs(v) < lim;
+    if (cm.fast) cm.M[i] = v.get_si();
+  }
+  for (int k = 0; k < 3 && cm.fast; ++k) {
+    mpz_class v = cm.tau[k].get_num() * (q / cm.tau[k].get_den());
+    cm.fast = abs(v) < lim;
+    if (cm.fast) cm.t[k] = v.get_si();
+  }
+  if (cm.fast) cm.q = q.get_si();
+  // Signed permutation: round(R b + tau) = R b + round(tau) for integer R b.
+  cm.permutation = cm.fast;
+  for (int r = 0; r < 3 && cm.permutation; ++r) {
+    int nz = 0;
+    for (int k = 0; k < 3; ++k) {
+      const Rational& x = T.R[3 * r + k];
+      if (sgn(x) != 0) ++nz;
+      if (sgn(x) != 0 && abs(x) != 1) cm.permutation = false;
+    }
+    if (nz != 1) cm.permutation = false;
+  }
+  if (cm.permutation) {
+    for (int i = 0; i < 9; ++i) cm.M[i] = T.R[i].get_num().get_si();  // entries -1, 0, 1
+    for (int r = 0; r < 3; ++r) cm.shift[r] = floor_q(cm.tau[r] + Rational(1, 2)).get_si();
+    cm.q = 1;
+    for (int r = 0; r < 3; ++r) cm.t[r] = cm.shift[r];
+  }
+  return cm;
+}
+
+void VoxelEngine::occupancy() {
+  const auto& V = scene_.vertices();
+  std::vector<std::pair<uint64_t, int>> hits;
+  const Vec3 unit[3] = {Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(0, 0, 1)};
+  for (int t = 0; t < static_cast<int>(scene_.triangles().size()); ++t) {
+    const auto& T = scene_.triangles()[t];
+    const Vec3 g[3] = {Vec3(grid(V[T[0]].x, 0), grid(V[T[0]].y, 1), grid(V[T[0]].z, 2)),
+                       Vec3(grid(V[T[1]].x, 0), grid(V[T[1]].y, 1), grid(V[T[1]].z, 2)),
+                       Vec3(grid(V[T[2]].x, 0), grid(V[T[2]].y, 1), grid(V[T[2]].z, 2))};
+    auto make_axis = [&](const Vec3& dir, Axis* ax) {
+      if (dir.is_zero()) return false;
+      const Vec3 a = canonical_direction(dir);  // primitive integers: the grid test stays integral
+      for (int k = 0; k < 3; ++k)
+        if (!small_int(a[k])) throw InputError("voxel: coordinates too fine for the integer grid test");
+      Rational tmin = dot(a, g[0]), tmax = tmin;
+      for (int m = 1; m < 3; ++m) {
+        const Rational p = dot(a, g[m]);
+        if (p < tmin) tmin = p;
+        if (p > tmax) tmax = p;
+      }
+      Rational neg = 0, pos = 0;
+      for (int k = 0; k < 3; ++k) (sgn(a[k]) < 0 ? neg : pos) += a[k];
+      for (int k = 0; k < 3; ++k) ax->a[k] = a[k].get_num().get_si();
+      ax->lo = to_i128(ceil_q(tmin - pos));
+      ax->hi = to_i128(floor_q(tmax - neg));
+      return true;
+    };
+    const Vec3 e[3] = {V[T[1]] - V[T[0]], V[T[2]] - V[T[1]], V[T[0]] - V[T[2]]};
+    Axis box[3], normal;
+    for (int k = 0; k < 3; ++k) make_axis(unit[k], &box[k]);
+    make_axis(cross(e[0], e[1]), &normal);
+    std::vector<Axis> others;
+    for (int m = 0; m < 3; ++m)
+      for (int k = 0; k < 3; ++k) {
+        Axis ax;
+        if (make_axis(cross(e[m], unit[k]), &ax)) others.push_back(ax);
+      }
+    // Walk the columns along the dominant normal component; the normal axis bounds each column.
+    int w = 0;
+    for (int k = 1; k < 3; ++k)
+      if ((normal.a[k] < 0 ? -normal.a[k] : normal.a[k]) > (normal.a[w] < 0 ? -normal.a[w] : normal.a[w])) w = k;
+    const int u = (w + 1) % 3, v = (w + 2) % 3;
+    const i128 nw = normal.a[w];
+    auto fdiv = [](i128 a, i128 b) {  // floor(a / b), b > 0
+      i128 q = a / b;
+      if ((a % b != 0) && (a < 0)) --q;
+      return q;
+    };
+    for (i128 iu = box[u].lo; iu <= box[u].hi; ++iu)
+      for (i128 iv = box[v].lo; iv <= box[v].hi; ++iv) {
+        const i128 rest = normal.a[u] * iu + normal.a[v] * iv;
+        i128 lo = normal.lo - rest, hi = normal.hi - rest;  // lo <= nw * iw <= hi
+        i128 wlo, whi;
+        if (nw > 0) {
+          wlo = -fdiv(-lo, nw);
+          whi = fdiv(hi, nw);
+        } else {
+          wlo = -fdiv(hi, -nw);
+          whi = fdiv(-lo, -nw);
+        }
+        wlo = std::max(wlo, box[w].lo);
+        whi = std::min(whi, box[w].hi);
+        for (i128 iw = wlo; iw <= whi; ++iw) {
+          Idx c;
+          c[u] = int(iu);
+          c[v] = int(iv);
+          c[w] = int(iw);
+          bool in = true;
+          for (const Axis& ax : others)
+            if (!ax.admits(c)) {
+              in = false;
+              break;
+            }
+          if (in) hits.emplace_back(pack(c), t);
+        }
+      }
+  }
+  std::sort(hits.begin(), hits.end());
+  for (size_t i = 0; i < hits.size(); ++i) {
+    if (i == 0 || hits[i].first != hits[i - 1].first) {
+      keys_.push_back(hits[i].first);
+      tri_start_.push_back(static_cast<int>(tri_list_.size()));
+    }
+    tri_list_.push_back(hits[i].second);
+  }
+  tri_start_.push_back(static_cast<int>(tri_list_.size()));
+  table_.build(keys_);
+}
+
+// Exact squared distance tests against r^2 (open ball: near iff dist^2 < r^2).
+bool segment_near(const Vec3& x, const Vec3& a, const Vec3& b, const Rational& r2) {
+  const Vec3 ab = b - a, ax = x - a;
+  const Rational l2 = norm2(ab);
+  Rational t = dot(ax, ab);
+  if (sgn(t) <= 0) return norm2(ax) < r2;
+  if (t >= l2) return norm2(x - b) < r2;
+  // |ax|^2 - (ax.ab)^2 / |ab|^2 < r2
+  return norm2(ax) * l2 - t * t < r2 * l2;
+}
+
+bool triangle_near(const Vec3& x, const std::array<Vec3, 3>& p, const Vec3& n, const Rational& r2) {
+  const Rational s = dot(n, x - p[0]);
+  const Rational n2 = norm2(n);
+  if (s * s >= r2 * n2) return false;  // the plane is already too far
+  // Projection inside the triangle: the plane distance decides.
+  bool inside = true;
+  for (int k = 0; k < 3 && inside; ++k)
+    if (sgn(dot(cross(p[(k + 1) % 3] - p[k], x - p[k]), n)) < 0) inside = false;
+  if (inside) return true;
+  for (int k = 0; k < 3; ++k)
+    if (segment_near(x, p[k], p[(k + 1) % 3], r2)) return true;
+  return false;
+}
+
+bool point_near(const Vec3& x, const Vec3& p, const Rational& r2) { return norm2(x - p) < r2; }
+
+// Signed squared cosine of two directions, exact.
+Rational signed_cos2(const Vec3& a, const Vec3& b) {
+  const Rational d = dot(a, b);
+  Rational c = d * d / (norm2(a) * norm2(b));
+  return sgn(d) < 0 ? Rational(-c) : c;
+}
+
+void VoxelEngine::slippage() {
+  const auto& V = scene_.vertices();
+  const int nt = static_cast<int>(scene_.triangles().size());
+  std::vector<std::array<Vec3, 3>> tri(nt);
+  std::vector<Vec3> nrm(nt);
+  for (int t = 0; t < nt; ++t) {
+    const auto& T = scene_.triangles()[t];
+    tri[t] = {V[T[0]], V[T[1]], V[T[2]]};
+    nrm[t] = F_.planes[F_.face_plane[t]].n;
+  }
+  // Buckets of `bs` cubes per side list the elements whose box grown by r meets the bucket.
+  const int bs = std::max(4, reach_);
+  std::unordered_map<uint64_t, std::vector<int>> bucket_tris, bucket_edges, bucket_events;
+  const Rational r_up = sqrt_upper(opt_.r2);
+  auto bucket_range = [&](const Vec3& lo, const Vec3& hi, Idx* blo, Idx* bhi) {
+    for (int k = 0; k < 3; ++k) {
+      (*blo)[k] = int(floor_q(grid(lo[k] - r_up, k)).get_si()) - 1;
+      (*bhi)[k] = int(floor_q(grid(hi[k] + r_up, k)).get_si()) + 1;
+      (*blo)[k] = (*blo)[k] >= 0 ? (*blo)[k] / bs : -((-(*blo)[k] + bs - 1) / bs);
+      (*bhi)[k] = (*bhi)[k] >= 0 ? (*bhi)[k] / bs : -((-(*bhi)[k] + bs - 1) / bs);
+    }
+  };
+  auto insert = [&](std::unordered_map<uint64_t, std::vector<int>>& into, int id, const Vec3& lo, const Vec3& hi) {
+    Idx a, b;
+    bucket_range(lo, hi, &a, &b);
+    for (int i = a[0]; i <= b[0]; ++i)
+      for (int j = a[1]; j <= b[1]; ++j)
+        for (int k = a[2]; k <= b[2]; ++k) into[pack({i, j, k})].push_back(id);
+  };
+  for (int t = 0; t < nt; ++t) {
+    Vec3 lo = tri[t][0], hi = tri[t][0];
+    for (int m = 1; m < 3; ++m)
+      for (int k = 0; k < 3; ++k) {
+        if (tri[t][m][k] < lo[k]) lo[k] = tri[t][m][k];
+        if (tri[t][m][k] > hi[k]) hi[k] = tri[t][m][k];
+      }
+    insert(bucket_tris, t, lo, hi);
+  }
+  for (int e = 0; e < static_cast<int>(F_.edges.size()); ++e) {
+    const Vec3 &a = V[F_.edges[e].a], &b = V[F_.edges[e].b];
+    Vec3 lo = a, hi = a;
+    for (int k = 0; k < 3; ++k) {
+      if (b[k] < lo[k]) lo[k] = b[k];
+      if (b[k] > hi[k]) hi[k] = b[k];
+    }
+    insert(bucket_edges, e, lo, hi);
+  }
+  std::vector<std::pair<int, Vec3>> event_points;  // (line, point)
+  for (int l = 0; l < static_cast<int>(events_.size()); ++l)
+    for (const Vec3& p : events_[l]) {
+      insert(bucket_events, static_cast<int>(event_points.size()), p, p);
+      event_points.emplace_back(l, p);
+    }
+  // Exact integer filters before the rational tests. Element index boxes: the element lies in
+  // grid coordinates [lo, hi + 1]; a centre c + 1/2 farther than reach in box distance is far.
+  auto index_box = [&](const std::vector<Vec3>& pts, Idx* lo, Idx* hi) {
+    for (int k = 0; k < 3; ++k) {
+      Rational mn = pts[0][k], mx = pts[0][k];
+      for (const Vec3& p : pts) mn = std::min(mn, p[k]), mx = std::max(mx, p[k]);
+      (*lo)[k] = int(floor_q(grid(mn, k)).get_si());
+      (*hi)[k] = int(floor_q(grid(mx, k)).get_si());
+    }
+  };
+  auto box_far = [&](const Idx& c, const Idx& lo, const Idx& hi) {
+    int64_t s = 0;
+    for (int k = 0; k < 3; ++k) {
+      const int64_t d = std::max<int64_t>({0, 2 * int64_t(lo[k]) - 2 * c[k] - 1, 2 * int64_t(c[k]) + 1 - 2 * int64_t(hi[k]) - 2});
+      s += d * d;
+    }
+    return s >= 4 * rho2_ceil_;
+  };
+  std::vector<Idx> tri_lo(nt), tri_hi(nt), edge_lo(F_.edges.size()), edge_hi(F_.edges.size());
+  for (int t = 0; t < nt; ++t) index_box({tri[t][0], tri[t][1], tri[t][2]}, &tri_lo[t], &tri_hi[t]);
+  for (size_t e = 0; e < F_.edges.size(); ++e) index_box({V[F_.edges[e].a], V[F_.edges[e].b]}, &edge_lo[e], &edge_hi[e]);
+  // Plane filter: with m = 2 n.c + sum(n) (n primitive integer), the centre's plane offset in grid
+  // units is (P/Q + m) / 2; the plane is at distance >= r when m >= plane_hi or m <= plane_lo
+  // (thresholds rounded outwards from -P/Q -+ 2 sqrt_upper(rho2 |n|^2)).
+  std::vector<int64_t> plane_lo(nt), plane_hi(nt);
+  std::vector<std::array<int64_t, 3>> plane_n(nt);
+  for (int t = 0; t < nt; ++t) {
+    const Vec3 n = canonical_direction(nrm[t]);
+    for (int k = 0; k < 3; ++k) {
+      if (!small_int(n[k])) throw InputError("voxel: coordinates too fine for the integer grid test");
+      plane_n[t][k] = n[k].get_num().get_si();
+    }
+    const Rational two_a = 2 * (dot(n, origin_) - dot(n, tri[t][0])) / opt_.h;
+    const Rational sig = 2 * sqrt_upper(rho2_ * norm2(n));
+    const mpz_class hi = ceil_q(-two_a + sig), lo = floor_q(-two_a - sig);
+    const mpz_class lim = mpz_class(1) << 62;
+    plane_hi[t] = hi > lim ? (int64_t(1) << 62) : (hi < -lim ? -(int64_t(1) << 62) : hi.get_si());
+    plane_lo[t] = lo > lim ? (int64_t(1) << 62) : (lo < -lim ? -(int64_t(1) << 62) : lo.get_si());
+  }
+  auto plane_far = [&](const Idx& c, int t) {
+    const auto& n = plane_n[t];
+    const int64_t m = 2 * (n[0] * c[0] + n[1] * c[1] + n[2] * c[2]) + n[0] + n[1] + n[2];
+    return m >= plane_hi[t] || m <= plane_lo[t];
+  };
+  static const std::vector<int> none;
+  auto list = [&](const std::unordered_map<uint64_t, std::vector<int>>& m, uint64_t key) -> const std::vector<int>& {
+    auto it = m.find(key);
+    return it == m.end() ? none : it->second;
+  };
+
+  const int n = static_cast<int>(keys_.size());
+  slip_.assign(n, {});
+  const int chunk = 512;
+  parallel_for((n + chunk - 1) / chunk, opt_.threads, [&](int part) {
+    for (int ci = part * chunk; ci < std::min(n, (part + 1) * chunk); ++ci) {
+      const Idx c = unpack(keys_[ci]);
+      Idx b;
+      for (int k = 0; k < 3; ++k) b[k] = c[k] >= 0 ? c[k] / bs : -((-c[k] + bs - 1) / bs);
+      const uint64_t bk = pack(b);
+      const Vec3 x = centre(c);
+      // The cube's own triangles always count; other faces of their planes change nothing (same
+      // normal, same offset), so only faces of other planes are tested.
+      std::vector<int> faces(tri_list_.begin() + tri_start_[ci], tri_list_.begin() + tri_start_[ci + 1]);
+      std::vector<int> own_planes;
+      for (int t : faces) own_planes.push_back(F_.face_plane[t]);
+      for (int t : list(bucket_tris, bk)) {
+        if (std::find(own_planes.begin(), own_planes.end(), F_.face_plane[t]) != own_planes.end()) continue;
+        if (box_far(c, tri_lo[t], tri_hi[t]) || plane_far(c, t)) continue;
+        if (triangle_near(x, tri[t], nrm[t], opt_.r2)) faces.push_back(t);
+      }
+      std::vector<int> edges;
+      for (int e : list(bucket_edges, bk))
+        if (!box_far(c, edge_lo[e], edge_hi[e]) && segment_near(x, V[F_.edges[e].a], V[F_.edges[e].b], opt_.r2))
+          edges.push_back(e);
+      CubeSlip& s = slip_[ci];
+      const Vec3& n0 = nrm[faces[0]];
+      bool all_parallel = true;
+      for (int t : faces)
+        if (!parallel(nrm[t], n0)) all_parallel = false;
+      if (all_parallel && edges.empty()) {
+        s.kind = CubeKind::Planar;
+        s.dir = canonical_direction(n0);
+        // Parallel sheets within r, as signed squared offsets from the cube's own sheet, up to
+        // the flip of the normal (a single sheet: empty).
+        const int own = F_.face_plane[tri_list_[tri_start_[ci]]];
+        const Rational d_own = dot(s.dir, tri[tri_list_[tri_start_[ci]]][0]);
+        std::set<Rational> offs;
+        for (int t : faces)
+          if (F_.face_plane[t] != own) {
+            const Rational dd = dot(s.dir, tri[t][0]) - d_own;
+            const Rational q = dd * dd / norm2(s.dir);
+            offs.insert(sgn(dd) < 0 ? Rational(-q) : q);
+          }
+        std::vector<Rational> k1(offs.begin(), offs.end()), k2;
+        for (const Rational& q : offs) k2.push_back(-q);
+        std::sort(k2.begin(), k2.end());
+        s.config = std::min(k1, k2);
+        continue;
+      }
+      // Extrusion: one direction d with every near face normal ⟂ d, every near edge ∥ d and no
+      // event point of a d-parallel line within r.
+      Vec3 d;
+      if (!edges.empty()) {
+        d = F_.lines[F_.edges[edges[0]].line].dir;
+      } else {
+        for (int t : faces)
+          if (!parallel(nrm[t], n0)) {
+            d = canonical_direction(cross(n0, nrm[t]));
+            break;
+          }
+      }
+      bool ok = !d.is_zero();
+      for (int e : edges)
+        if (ok && !parallel(F_.lines[F_.edges[e].line].dir, d)) ok = false;
+      for (int t : faces)
+        if (ok && sgn(dot(nrm[t], d)) != 0) ok = false;
+      if (ok)
+        for (int id : list(bucket_events, bk)) {
+          const auto& [l, p] = event_points[id];
+          if (parallel(F_.lines[l].dir, d) && point_near(x, p, opt_.r2)) {
+            ok = false;
+            break;
+          }
+        }
+      if (ok) {
+        s.kind = CubeKind::Extrusion;
+        s.dir = d;
+        for (int e : edges) s.lines.push_back(F_.edges[e].line);
+        std::sort(s.lines.begin(), s.lines.end());
+        s.lines.erase(std::unique(s.lines.begin(), s.lines.end()), s.lines.end());
+      }
+    }
+  });
+}
+
+// Exact squared Euclidean distance transform along one axis (Felzenszwalb-Huttenlocher lower
+// envelope), in integers: parabola intersections are compared by cross-multiplication.
+constexpr int64_t kFar = std::numeric_limits<int64_t>::max() / 4;
+void edt_line(const int64_t* f, int64_t* d, int n, int stride, std::vector<int>& v) {
+  v.clear();
+  auto F = [&](int q) { return f[int64_t(q) * stride] + int64_t(q) * q; };
+  for (int q = 0; q < n; ++q) {
+    if (f[int64_t(q) * stride] >= kFar) continue;
+    while (v.size() >= 2) {
+      const int a = v[v.size() - 2], b = v.back();
+      // b is hidden when s(b, q) <= s(a, b), s(x, y) = (F(y) - F(x)) / (2 (y - x)).
+      if (i128(F(q) - F(b)) * (b - a) <= i128(F(b) - F(a)) * (q - b))
+        v.pop_back();
+      else
+        break;
+    }
+    v.push_back(q);
+  }
+  std::vector<int64_t> out(n, kFar);
+  if (!v.empty()) {
+    size_t j = 0;
+    for (int x = 0; x < n; ++x) {
+      while (j + 1 < v.size() && i128(F(v[j + 1]) - F(v[j])) <= i128(2) * x * (v[j + 1] - v[j])) ++j;
+      const int64_t dx = x - v[j];
+      out[x] = dx * dx + f[int64_t(v[j]) * stride];
+    }
+  }
+  for (int x = 0; x < n; ++x) d[int64_t(x) * stride] = out[x];
+}
+
+std::vector<int> VoxelEngine::annotate(int m) const {
+  const CubeMap T = cube_map(C_.motions[m]);
+  std::vector<int> out;
+  std::vector<int> env;
+  for (const Box3& w : C_.windows[m]) {
+    Idx lo, hi;  // cubes meeting the window
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = int(ceil_q(grid(w.lo[k], k)).get_si()) - 1;
+      hi[k] = int(floor_q(grid(w.hi[k], k)).get_si());
+    }
+    Idx blo, dim;
+    int64_t vol = 1;
+    for (int k = 0; k < 3; ++k) {
+      blo[k] = lo[k] - reach_;
+      dim[k] = hi[k] - lo[k] + 1 + 2 * reach_;
+      vol *= dim[k];
+    }
+    std::vector<int64_t> f(vol, kFar);
+    bool any = false;
+    Idx c;
+    auto cell = [&](const Idx& b) { return (int64_t(b[0] - blo[0]) * dim[1] + (b[1] - blo[1])) * dim[2] + (b[2] - blo[2]); };
+    auto inside = [&](const Idx& b) {
+      for (int k = 0; k < 3; ++k)
+        if (b[k] < blo[k] || b[k] >= blo[k] + dim[k]) return false;
+      return true;
+    };
+    // Δ_T at cube level: b is a mismatch when occ(b) != occ(round(T b)).
+    if (T.permutation) {
+      // T b = P b + s is a bijection of the grid: visit only occupied cubes of B (their image
+      // empty) and occupied cubes of T(B) (their preimage empty).
+      for_occupied(blo, dim, [&](const Idx& b) {
+        if (table_.find(T(b)) < 0) f[cell(b)] = 0, any = true;
+      });
+      Idx ilo, idim;
+      for (int r = 0; r < 3; ++r) {
+        int k = 0;
+        while (T.M[3 * r + k] == 0) ++k;
+        ilo[r] = T.M[3 * r + k] > 0 ? blo[k] + int(T.shift[r]) : -(blo[k] + dim[k] - 1) + int(T.shift[r]);
+        idim[r] = dim[k];
+      }
+      for_occupied(ilo, idim, [&](const Idx& img) {
+        const Idx b = T.preimage(img);
+        if (inside(b) && table_.find(b) < 0) f[cell(b)] = 0, any = true;
+      });
+    } else {
+      for (c[0] = blo[0]; c[0] < blo[0] + dim[0]; ++c[0])
+        for (c[1] = blo[1]; c[1] < blo[1] + dim[1]; ++c[1])
+          for (c[2] = blo[2]; c[2] < blo[2] + dim[2]; ++c[2])
+            if ((table_.find(c) >= 0) != (table_.find(T(c)) >= 0)) f[cell(c)] = 0, any = true;
+    }
+    if (any) {
+      std::vector<int64_t> g(vol);
+      for (int i = 0; i < dim[0]; ++i)
+        for (int j = 0; j < dim[1]; ++j) {
+          const int64_t base = (int64_t(i) * dim[1] + j) * dim[2];
+          edt_line(&f[base], &g[base], dim[2], 1, env);
+        }
+      for (int i = 0; i < dim[0]; ++i)
+        for (int k = 0; k < dim[2]; ++k) {
+          const int64_t base = int64_t(i) * dim[1] * dim[2] + k;
+          edt_line(&g[base], &f[base], dim[1], dim[2], env);
+        }
+      for (int j = 0; j < dim[1]; ++j)
+        for (int k = 0; k < dim[2]; ++k) {
+          const int64_t base = int64_t(j) * dim[2] + k;
+          edt_line(&f[base], &g[base], dim[0], dim[1] * dim[2], env);
+        }
+      f.swap(g);
+    }
+    for (c[0] = lo[0]; c[0] <= hi[0]; ++c[0])
+      for (c[1] = lo[1]; c[1] <= hi[1]; ++c[1])
+        for (c[2] = lo[2]; c[2] <= hi[2]; ++c[2]) {
+          const int ci = table_.find(c);
+          if (ci < 0 || slip_[ci].kind != CubeKind::Discrete) continue;
+          const int64_t d2 = f[(int64_t(c[0] - blo[0]) * dim[1] + (c[1] - blo[1])) * dim[2] + (c[2] - blo[2])];
+          if (!any || d2 >= rho2_ceil_) out.push_back(ci);
+        }
+  }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+
+struct UnionFind {
+  std::vector<int> p;
+  explicit UnionFind(int n) : p(n) { std::iota(p.begin(), p.end(), 0); }
+  int find(int x) { return p[x] == x ? x : p[x] = find(p[x]); }
+  void unite(int a, int b) { p[find(a)] = find(b); }
+};
+
+// Sutherland-Hodgman clip of a triangle by an axis box (display geometry only).
+using D3 = std::array<double, 3>;
+std::vector<D3> clip_to_box(std::vector<D3> poly, const D3& lo, const D3& hi) {
+  for (int k = 0; k < 3 && !poly.empty(); ++k)
+    for (int side = 0; side < 2 && !poly.empty(); ++side) {
+      const double b = side ? hi[k] : lo[k];
+      auto inside = [&](const D3& p) { return side ? p[k] <= b : p[k] >= b; };
+      std::vector<D3> out;
+      for (size_t i = 0; i < poly.size(); ++i) {
+        const D3& p = poly[i];
+        const D3& q = poly[(i + 1) % poly.size()];
+        if (inside(p)) out.push_back(p);
+        if (inside(p) != inside(q)) {
+          const double s = (b - p[k]) / (q[k] - p[k]);
+          D3 x{p[0] + s * (q[0] - p[0]), p[1] + s * (q[1] - p[1]), p[2] + s * (q[2] - p[2])};
+          x[k] = b;
+          out.push_back(x);
+        }
+      }
+      poly.swap(out);
+    }
+  return poly;
+}
+
+double polygon_area(const std::vector<D3>& p) {
+  D3 n{0, 0, 0};
+  for (size_t i = 0; i < p.size(); ++i) {
+    const D3& a = p[i];
+    const D3& b = p[(i + 1) % p.size()];
+    n[0] += a[1] * b[2] - a[2] * b[1];
+    n[1] += a[2] * b[0] - a[0] * b[2];
+    n[2] += a[0] * b[1] - a[1] * b[0];
+  }
+  return 0.5 * std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+}
+
+Decomposition VoxelEngine::run() {
+  const auto t_start = Clock::now();
+  if (sgn(opt_.r2) <= 0) throw InputError("r must be > 0");
+  if (sgn(opt_.h) <= 0) throw InputError("h must be > 0");
+  if (opt_.threads < 1) throw InputError("--threads must be >= 1");
+  Decomposition D;
+  D.input = scene_.path();
+  D.method = "voxel";
+  D.h_text = to_string(opt_.h);
+  D.options.r2 = opt_.r2;
+  D.options.r_text = opt_.r_text;
+  D.options.threads = opt_.threads;
+  D.dropped_degenerate = scene_.dropped_degenerate();
+
+  auto t = Clock::now();
+  F_ = extract_features(scene_);
+  events_ = feature_line_events(scene_, F_, false);
+  D.stats.seconds.features = since(t);
+  const Rational half_h = opt_.h / 2;
+  origin_ = F_.bbox_min - Vec3(half_h, half_h, half_h);  // faces on bbox planes cut cube centres
+  for (int k = 0; k < 3; ++k)
+    if ((F_.bbox_max[k] - origin_[k]) / opt_.h >= kBias - 2)
+      throw InputError("h is too small for this scene (more than 2^20 cubes along an axis)");
+  rho2_ = opt_.r2 / (opt_.h * opt_.h);
+  {
+    const mpz_class rc = ceil_q(rho2_);
+    if (rc > mpz_class(1) << 40) throw InputError("r / h is too large for the voxel grid (more than 2^20 cubes)");
+    rho2_ceil_ = rc.get_si();
+    mpz_class s;
+    mpz_sqrt(s.get_mpz_t(), rc.get_mpz_t());
+    if (s * s < rc) s += 1;
+    reach_ = int(s.get_si());
+  }
+
+  t = Clock::now();
+  C_ = generate_candidates(scene_, F_, {opt_.r2, false, false});
+  D.stats.seconds.candidates = since(t);
+  D.irrational_alignments = C_.irrational_alignments;
+  D.complete = C_.irrational_alignments == 0;
+  if (!D.complete)
+    std::cerr << "warning: " << C_.irrational_alignments
+              << " candidate alignment(s) need an irrational rotation; result marked incomplete\n";
+
+  t = Clock::now();
+  occupancy();
+  D.stats.seconds.regions = since(t);
+  t = Clock::now();
+  slippage();
+  D.stats.seconds.slippage = since(t);
+
+  // Per-motion annotation, in parallel; merged in motion order so F_o lists come out sorted.
+  t = Clock::now();
+  const int n = static_cast<int>(keys_.size());
+  const int nm = static_cast<int>(C_.motions.size());
+  std::vector<std::vector<int>> annotated(nm);
+  parallel_for(nm - 1, opt_.threads, [&](int i) { annotated[i + 1] = annotate(i + 1); });
+  fo_.assign(n, {0});
+  for (int m = 1; m < nm; ++m)
+    for (int ci : annotated[m]) fo_[ci].push_back(m);
+  annotated.clear();
+  D.stats.seconds.overlay = since(t);
+
+  // Labels: kind + normal/direction (+ planar sheet configuration) + F_o (discrete).
+  t = Clock::now();
+  std::map<std::tuple<int, Vec3, std::vector<Rational>, std::vector<int>>, int> label_of;
+  std::vector<int> label(n);
+  std::vector<std::tuple<int, Vec3, std::vector<Rational>, std::vector<int>>> labels;
+  for (int ci = 0; ci < n; ++ci) {
+    const CubeSlip& s = slip_[ci];
+    auto key = std::make_tuple(int(s.kind), s.dir, s.config,
+                               s.kind == CubeKind::Discrete ? fo_[ci] : std::vector<int>{});
+    auto it = label_of.emplace(key, static_cast<int>(labels.size()));
+    if (it.second) labels.push_back(key);
+    label[ci] = it.first->second;
+  }
+  auto neighbours = [&](int ci, auto&& f) {
+    const Idx c = unpack(keys_[ci]);
+    for (int a = -1; a <= 1; ++a)
+      for (int b = -1; b <= 1; ++b)
+        for (int e = -1; e <= 1; ++e) {
+          if (!a && !b && !e) continue;
+          const int nj = table_.find(Idx{c[0] + a, c[1] + b, c[2] + e});
+          if (nj >= 0) f(nj);
+        }
+  };
+  // Region growing over 26-neighbours with equal labels.
+  std::vector<int> tile_of(n, -1);
+  std::vector<Tile> tiles;
+  for (int ci = 0; ci < n; ++ci) {
+    if (tile_of[ci] >= 0) continue;
+    Tile tl;
+    tl.label = label[ci];
+    const int id = static_cast<int>(tiles.size());
+    std::vector<int> stack{ci};
+    tile_of[ci] = id;
+    while (!stack.empty()) {
+      const int x = stack.back();
+      stack.pop_back();
+      tl.cubes.push_back(x);
+      neighbours(x, [&](int y) {
+        if (tile_of[y] < 0 && label[y] == tl.label) {
+          tile_of[y] = id;
+          stack.push_back(y);
+        }
+      });
+    }
+    tiles.push_back(std::move(tl));
+  }
+  // App. B filter: a small tile (at most min_class_cubes cubes) without a cube whose occupied
+  // neighbours all lie in the tile merges into the adjacent tile of the same kind whose motion set
+  // agrees best (Jaccard >= 1/2; slippable tiles: same normal/direction), smallest tiles first.
+  if (opt_.merge_small) {
+    std::vector<int> order(tiles.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return tiles[a].cubes.size() < tiles[b].cubes.size(); });
+    for (int ti : order) {
+      Tile& tl = tiles[ti];
+      if (tl.cubes.empty() || static_cast<int>(tl.cubes.size()) > opt_.min_class_cubes) continue;
+      bool has_interior = false;
+      std::map<int, int> contact;
+      for (int x : tl.cubes) {
+        bool interior = true;
+        neighbours(x, [&](int y) {
+          if (tile_of[y] != ti) {
+            interior = false;
+            ++contact[tile_of[y]];
+          }
+        });
+        has_interior = has_interior || interior;
+      }
+      if (has_interior) continue;
+      const auto& mine = labels[tl.label];
+      int best = -1;
+      std::tuple<Rational, int, size_t, int> best_score{-1, 0, 0, 0};
+      for (auto [tj, cnt] : contact) {
+        const auto& other = labels[tiles[tj].label];
+        if (std::get<0>(other) != std::get<0>(mine) || tiles[tj].cubes.size() < tl.cubes.size()) continue;
+        if (std::get<0>(mine) != int(CubeKind::Discrete) && std::get<1>(other) != std::get<1>(mine)) continue;
+        const auto &A = std::get<3>(mine), &B = std::get<3>(other);
+        std::vector<int> common;
+        std::set_intersection(A.begin(), A.end(), B.begin(), B.end(), std::back_inserter(common));
+        const size_t uni = A.size() + B.size() - common.size();
+        const Rational jac = uni == 0 ? Rational(1) : Rational(long(common.size()), long(uni));
+        if (2 * common.size() < uni) continue;
+        auto score = std::make_tuple(jac, cnt, tiles[tj].cubes.size(), -tj);
+        if (score > best_score) best_score = score, best = tj;
+      }
+      if (best < 0) continue;
+      for (int x : tl.cubes) tile_of[x] = best;
+      tiles[best].cubes.insert(tiles[best].cubes.end(), tl.cubes.begin(), tl.cubes.end());
+      tl.cubes.clear();
+    }
+  }
+  // Instances: surviving tiles in order of their first cube.
+  std::vector<int> tile_ids;
+  for (int ti = 0; ti < static_cast<int>(tiles.size()); ++ti)
+    if (!tiles[ti].cubes.empty()) {
+      std::sort(tiles[ti].cubes.begin(), tiles[ti].cubes.end());
+      tile_ids.push_back(ti);
+    }
+  std::sort(tile_ids.begin(), tile_ids.end(), [&](int a, int b) { return tiles[a].cubes[0] < tiles[b].cubes[0]; });
+  const auto& V = scene_.vertices();
+  for (int ti : tile_ids) {
+    Tile& tl = tiles[ti];
+    tl.id = static_cast<int>(D.instances.size());
+    const auto& lab = labels[tl.label];
+    TileInstance inst;
+    inst.id = tl.id;
+    const CubeKind ck = CubeKind(std::get<0>(lab));
+    inst.kind = ck == CubeKind::Planar ? TileKind::Planar : ck == CubeKind::Extrusion ? TileKind::Extrusion : TileKind::Discrete;
+    if (static_cast<int>(tl.cubes.size()) <= opt_.min_class_cubes) inst.kind = TileKind::Unassigned;
+    if (inst.kind == TileKind::Discrete) inst.motions = std::get<3>(lab);
+    if (inst.kind == TileKind::Extrusion) inst.direction = std::get<1>(lab);
+    tl.kind = inst.kind;
+    for (int ci : tl.cubes) {
+      const Idx c = unpack(keys_[ci]);
+      D3 lo, hi;
+      for (int k = 0; k < 3; ++k) {
+        lo[k] = Rational(origin_[k] + opt_.h * c[k]).get_d();
+        hi[k] = Rational(origin_[k] + opt_.h * (c[k] + 1)).get_d();
+      }
+      for (int j = tri_start_[ci]; j < tri_start_[ci + 1]; ++j) {
+        const auto& T = scene_.triangles()[tri_list_[j]];
+        std::vector<D3> poly = clip_to_box({V[T[0]].to_double(), V[T[1]].to_double(), V[T[2]].to_double()}, lo, hi);
+        if (poly.size() < 3) continue;
+        const double a = polygon_area(poly);
+        if (!(a > 0)) continue;
+        inst.area += a;
+        TilePiece p;
+        p.plane = F_.face_plane[tri_list_[j]];
+        p.loops = {std::move(poly)};
+        p.convex = true;
+        inst.pieces.push_back(std::move(p));
+      }
+    }
+    D.instances.push_back(std::move(inst));
+  }
+  const int ni = static_cast<int>(D.instances.size());
+  std::vector<long> inst_cubes(ni);
+  for (const Tile& tl : tiles)
+    if (!tl.cubes.empty()) inst_cubes[tl.id] = static_cast<long>(tl.cubes.size());
+  std::vector<int> inst_of_cube(n);
+  for (int ci = 0; ci < n; ++ci) inst_of_cube[ci] = tiles[tile_of[ci]].id;
+
+  // Discrete classes by voting (App. B): carry the tile's cubes by each T in its F_o and pick the
+  // discrete tile hit most often (ties: closer in size, then more shared motions, then lower id).
+  UnionFind cuf(ni);
+  for (auto& inst : D.instances) {
+    if (inst.kind != TileKind::Discrete) continue;
+    const Tile& tl = *std::find_if(tiles.begin(), tiles.end(), [&](const Tile& x) { return x.id == inst.id && !x.cubes.empty(); });
+    for (int m : inst.motions) {
+      if (m == 0) {
+        inst.images.push_back(inst.id);
+        continue;
+      }
+      const CubeMap T = cube_map(C_.motions[m]);
+      std::map<int, int> votes;
+      for (int ci : tl.cubes) {
+        const int cj = table_.find(T(unpack(keys_[ci])));
+        if (cj >= 0 && D.instances[inst_of_cube[cj]].kind == TileKind::Discrete) ++votes[inst_of_cube[cj]];
+      }
+      int best = -1;
+      std::tuple<int, long, size_t, int> best_score{0, 0, 0, 0};
+      for (auto [j, cnt] : votes) {
+        const TileInstance& o = D.instances[j];
+        std::vector<int> common;
+        std::set_intersection(inst.motions.begin(), inst.motions.end(), o.motions.begin(), o.motions.end(),
+                              std::back_inserter(common));
+        const long size_gap = -std::labs(inst_cubes[j] - inst_cubes[inst.id]);
+        auto score = std::make_tuple(cnt, size_gap, common.size(), -j);
+        if (best < 0 || score > best_score) best_score = score, best = j;
+      }
+      inst.images.push_back(best);
+      if (best >= 0) cuf.unite(inst.id, best);
+    }
+  }
+  // Slippable classes: planar by sheet configuration, extrusion by the cross-section profile of
+  // the d-parallel lines near the tile (faces around each line as signed squared cosines of
+  // their in-face directions, pairwise squared line distances).
+  std::map<std::vector<Rational>, int> planar_class, extrusion_class;
+  int unassigned_rep = -1;
+  for (const Tile& tl : tiles) {
+    if (tl.cubes.empty()) continue;
+    TileInstance& inst = D.instances[tl.id];
+    if (inst.kind == TileKind::Planar) {
+      auto it = planar_class.emplace(std::get<2>(labels[tl.label]), inst.id);
+      if (!it.second) cuf.unite(inst.id, it.first->second);
+    } else if (inst.kind == TileKind::Extrusion) {
+      std::set<int> lines;
+      for (int ci : tl.cubes) lines.insert(slip_[ci].lines.begin(), slip_[ci].lines.end());
+      std::vector<std::vector<Rational>> per_line;
+      for (int l : lines) {
+        const FeatureEdge& E = F_.edges[F_.lines[l].edges[0]];
+        std::vector<Vec3> dirs;
+        for (int f : E.faces) dirs.push_back(in_face_direction(scene_, E, f));
+        std::vector<Rational> key{Rational(static_cast<long>(dirs.size()))};
+        std::vector<Rational> cs;
+        for (size_t a = 0; a < dirs.size(); ++a)
+          for (size_t b = a + 1; b < dirs.size(); ++b) cs.push_back(signed_cos2(dirs[a], dirs[b]));
+        std::sort(cs.begin(), cs.end());
+        key.insert(key.end(), cs.begin(), cs.end());
+        per_line.push_back(key);
+      }
+      std::sort(per_line.begin(), per_line.end());
+      std::vector<Rational> key{Rational(static_cast<long>(lines.size()))};
+      for (const auto& k : per_line) key.insert(key.end(), k.begin(), k.end());
+      std::vector<Rational> dist;
+      const Vec3& d = *inst.direction;
+      for (auto a = lines.begin(); a != lines.end(); ++a)
+        for (auto b = std::next(a); b != lines.end(); ++b) {
+          const Vec3 w = F_.lines[*b].p - F_.lines[*a].p;
+          const Rational t = dot(w, d) / norm2(d);
+          dist.push_back(norm2(w - t * d));
+        }
+      std::sort(dist.begin(), dist.end());
+      key.insert(key.end(), dist.begin(), dist.end());
+      auto it = extrusion_class.emplace(key, inst.id);
+      if (!it.second) cuf.unite(inst.id, it.first->second);
+    } else if (inst.kind == TileKind::Unassigned) {
+      if (unassigned_rep < 0) unassigned_rep = inst.id;
+      cuf.unite(inst.id, unassigned_rep);
+    }
+  }
+  std::map<int, int> class_of_root;
+  for (auto& inst : D.instances) {
+    const int r = cuf.find(inst.id);
+    auto it = class_of_root.emplace(r, static_cast<int>(D.classes.size()));
+    if (it.second) D.classes.push_back({it.first->second, inst.kind, {}});
+    inst.cls = it.first->second;
+    D.classes[inst.cls].instances.push_back(inst.id);
+  }
+  D.stats.seconds.classes = since(t);
+
+  D.motions = C_.motions;
+  D.stats.triangles = static_cast<int>(scene_.triangles().size());
+  D.stats.vertices = static_cast<int>(scene_.vertices().size());
+  D.stats.planes = static_cast<int>(F_.planes.size());
+  D.stats.feature_edges = static_cast<int>(F_.edges.size());
+  D.stats.feature_lines = static_cast<int>(F_.lines.size());
+  D.stats.frames = C_.frames;
+  D.stats.candidates = C_.alignments;
+  D.stats.motions = nm;
+  D.stats.cubes = n;
+  D.stats.seconds.total = since(t_start);
+  return D;
+}
+
+}  // namespace
+
+Decomposition voxel_decompose(const Scene& scene, const VoxelOptions& options) {
+  VoxelEngine e(scene, options);
+  return e.run();
+}
+
+}  // namespace microtiles
