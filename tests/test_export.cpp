@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "microtiles/export.hpp"
+#include "json_contract.hpp"
 
 using namespace microtiles;
 using json = nlohmann::json;
@@ -190,12 +191,14 @@ TEST_CASE("TileKind names", "[export]") {
   CHECK(std::string(to_string(TileKind::Planar)) == "planar");
   CHECK(std::string(to_string(TileKind::Extrusion)) == "extrusion");
   CHECK(std::string(to_string(TileKind::Discrete)) == "discrete");
+  CHECK(std::string(to_string(TileKind::Unassigned)) == "unassigned");
 }
 
 TEST_CASE("decomposition.json follows SPEC section 4", "[export]") {
   const Decomposition d = sample();
   const std::string text = json_text(d);
   const json j = json::parse(text);
+  check_json_contract(text);  // the contract every producer's output passes (json_contract.hpp)
 
   // Every top-level key, in the SPEC's order.
   const std::vector<std::string> keys = {"format",   "input",       "r",       "r2",

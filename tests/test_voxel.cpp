@@ -1,0 +1,321 @@
+// The voxel baseline and compare/validate (issue 3). Expectations are derived by hand below.
+//
+// Box 2 x 3 x 5, r = 1/4, exact (SPEC §1): a face point is planar farther than r from every edge,
+// extrusion within r of exactly one edge and farther than r from its ends, discrete within r of two
+// edges (the r x r squares at the corners, which hold the quarter discs around the vertices). So
+//   planar    6 instances, area 2 [(2-1/2)(3-1/2) + (2-1/2)(5-1/2) + (3-1/2)(5-1/2)] = 43.5,
+//   extrusion 12 instances, area sum over edges of 2 r (L - 2r) = 4 * (1/2)(3/2 + 5/2 + 9/2) = 17,
+//   discrete  8 instances (corners), 3 r^2 = 3/16 each, 1.5 in all;      43.5 + 17 + 1.5 = 62.
+// One class each: a single sheet, one 90-degree edge profile, and the corners are congruent by
+// signed permutations, each corner's F_o holding the 8 x 3 = 24 proper motions that carry its
+// right-angled trihedron onto one of the 8 (3 rotations about the corner's diagonal per target).
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <regex>
+#include <set>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "cli_run.hpp"
+#include "json_contract.hpp"
+#include "microtiles/compare.hpp"
+#include "microtiles/export.hpp"
+#include "microtiles/features.hpp"
+#include "microtiles/voxel.hpp"
+#include "scenes.hpp"
+
+using namespace microtiles;
+using namespace scenes;
+using json = nlohmann::json;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string write_dir(const Decomposition& d, const std::string& name) {
+  const fs::path dir = cli_test::temp_dir() / name;
+  fs::create_directories(dir);
+  std::ofstream js(dir / "decomposition.json");
+  write_json(d, js);
+  std::ofstream ply(dir / "tiles.ply");
+  write_ply(d, ply);
+  return dir.string();
+}
+
+std::string json_text(const Decomposition& d) {
+  std::ostringstream s;
+  write_json(d, s);
+  return s.str();
+}
+
+VoxelOptions voxel_options(const Scene& s, int resolution, int threads = 1) {
+  VoxelOptions o;
+  o.r2 = Q(1, 16);
+  o.r_text = "0.25";
+  o.h = voxel_side_for_resolution(extract_features(s).diag2, resolution);
+  o.threads = threads;
+  return o;
+}
+
+}  // namespace
+
+TEST_CASE("voxel_side_for_resolution: diag/N <= h < diag/N (1 + 2^-10), exact", "[voxel]") {
+  for (const Rational& diag2 : {Q(38), Q(2), Q(1, 3), Q(12345, 7)})
+    for (int n : {1, 64, 100, 512}) {
+      const Rational h = voxel_side_for_resolution(diag2, n);
+      const Rational nh2 = h * h * n * n;
+      CHECK(nh2 >= diag2);
+      const Rational bound = Rational(1025, 1024) * Rational(1025, 1024) * diag2;
+      CHECK(nh2 < bound);
+      CHECK(mpz_sizeinbase(h.get_num_mpz_t(), 2) <= 12);  // a short numerator keeps grid arithmetic small
+    }
+  CHECK_THROWS_AS(voxel_side_for_resolution(Q(38), 0), InputError);
+  CHECK_THROWS_AS(voxel_side_for_resolution(Q(38), -5), InputError);
+}
+
+TEST_CASE("max_weight_matching beats greedy and handles rectangles", "[compare]") {
+  // Greedy takes (0,0) = 10 and then 0 + 1 = 11; the optimum is 9 + 9 + 1 = 19.
+  const std::vector<int> m = max_weight_matching({{10, 9, 0}, {9, 0, 0}, {0, 0, 1}});
+  CHECK(m == std::vector<int>{1, 0, 2});
+  // 2 rows, 3 columns: row 0 -> column 2 (5), row 1 -> column 0 (4); 9 beats 6 + 1.
+  CHECK(max_weight_matching({{1, 0, 5}, {4, 0, 6}}) == std::vector<int>{2, 0});
+  // 3 rows, 1 column: only the heaviest row is matched; zero-weight pairs stay unmatched.
+  CHECK(max_weight_matching({{1}, {3}, {2}}) == std::vector<int>{-1, 0, -1});
+  CHECK(max_weight_matching({{0, 0}, {0, 2}}) == std::vector<int>{-1, 1});
+}
+
+// The exact box, computed once for the test cases below.
+const Decomposition& exact_box() {
+  static const Decomposition d = decompose(to_scene(box_mesh(Q(2), Q(3), Q(5))), options("0.25"));
+  return d;
+}
+const std::string& exact_box_dir() {
+  static const std::string dir = write_dir(exact_box(), "vox_exact");
+  return dir;
+}
+// Labels are constant on each exact triangle, so exact-vs-exact results do not depend on the
+// sample spacing; a coarse one keeps these quick.
+CompareOptions coarse() {
+  CompareOptions o;
+  o.spacing = 6.2 / 256;
+  return o;
+}
+
+TEST_CASE("box 2x3x5, r = 1/4: voxel at 64, 128, 256 against exact", "[voxel][compare][box]") {
+  const Scene s = to_scene(box_mesh(Q(2), Q(3), Q(5)));
+  const Decomposition& exact = exact_box();
+  const std::string exact_dir = exact_box_dir();
+  check_json_contract(json_text(exact));
+  REQUIRE(exact.classes.size() == 3);
+
+  std::map<int, double> agreement;
+  std::map<int, CompareResult> result;
+  for (int n : {64, 128, 256}) {
+    INFO("resolution " << n);
+    const Decomposition v = voxel_decompose(s, voxel_options(s, n));
+    CHECK(v.method == "voxel");
+    CHECK(v.h_text == to_string(voxel_side_for_resolution(Q(38), n)));
+    check_json_contract(json_text(v));
+    // The pieces are the mesh triangles cut by the occupied cubes: they tessellate |S|.
+    CHECK(total_area(v) == Approx(62).epsilon(1e-12));
+    // Same candidate generator as the exact engine.
+    CHECK(v.motions == exact.motions);
+    const KindSummary planar = summary(v, TileKind::Planar), extrusion = summary(v, TileKind::Extrusion),
+                      discrete = summary(v, TileKind::Discrete), unassigned = summary(v, TileKind::Unassigned);
+    CHECK(planar.instances == 6);
+    CHECK(extrusion.instances == 12);
+    CHECK(planar.classes == 1);
+    CHECK(extrusion.classes == 1);
+    if (n == 64) {
+      // h = 3157/32768 ~ 0.0963: a corner tile (3/16) covers about 0.1875 / h^2 ~ 20 <= 32 cubes,
+      // so no corner gets a class: 8 unassigned tiles in one "unassigned" class.
+      CHECK(discrete.instances == 0);
+      CHECK(unassigned.instances == 8);
+      CHECK(unassigned.classes == 1);
+    } else {
+      // h <= 0.0482: about 81 (128) and 323 (256) cubes per corner, above the threshold.
+      CHECK(discrete.instances == 8);
+      CHECK(discrete.classes == 1);
+      CHECK(unassigned.instances == 0);
+      CHECK(v.classes.size() == 3);  // the 3 classes of the exact box
+    }
+    if (n == 256)
+      for (const auto& inst : v.instances)
+        if (inst.kind == TileKind::Discrete) CHECK(inst.motions.size() == 24);
+    const std::string dir = write_dir(v, "vox_" + std::to_string(n));
+    CompareOptions co;
+    co.spacing = Rational(voxel_side_for_resolution(Q(38), n)).get_d();  // one sample per h keeps the test quick
+    result[n] = compare_decompositions(exact_dir, dir, co);
+    agreement[n] = result[n].class_agreement;
+    CHECK(result[n].area == Approx(62).epsilon(1e-9));
+    CHECK(result[n].misassigned_far == Approx(0).margin(1e-9));
+  }
+  // Why agreement must increase: the voxel labels differ from the exact ones only in cubes whose
+  // r-neighbourhood test is decided differently by the cube rounding, i.e. within a few cubes of an
+  // exact tile border (the borders are fixed lines of total length L), plus the tiles below the
+  // class threshold. Halving h halves that band's area (~ c L h) and, from 128 on, leaves no tile
+  // unassigned (corners 81, 323 cubes > 32), so 1 - agreement roughly halves at each step.
+  CHECK(agreement[64] < agreement[128]);
+  CHECK(agreement[128] < agreement[256]);
+  CHECK(agreement[256] >= 0.98);
+  CHECK(result[64].unassigned == Approx(1.5).margin(0.3));  // the 8 corners, about 8 * 3/16
+  CHECK(result[256].unassigned == 0);
+  CHECK(result[256].fo_agreement == Approx(1));
+}
+
+TEST_CASE("compare: exact with itself, and with a corrupted copy", "[compare][box]") {
+  const std::string exact_dir = exact_box_dir();
+  SECTION("compare of the exact result with itself") {
+    const CompareResult r = compare_decompositions(exact_dir, exact_dir, coarse());
+    CHECK(r.class_agreement == Approx(1).epsilon(1e-9));  // sums of ~10^5 doubles in two orders
+    CHECK(r.instance_agreement == Approx(1).epsilon(1e-9));
+    CHECK(r.unassigned == 0);
+    CHECK(r.misassigned_near == 0);
+    CHECK(r.misassigned_far == 0);
+    CHECK(r.fo_agreement == Approx(1));
+    CHECK(r.exact_classes == r.other_classes);
+    CHECK(r.exact_instances == r.other_instances);
+  }
+
+  SECTION("a corrupted copy: a 2x3 planar face and a length-5 edge swap classes") {
+    // The planar instance of a 2 x 3 face has area (2 - 1/2)(3 - 1/2) = 15/4, the extrusion
+    // instance of an edge of length 5 has 2 (1/4)(5 - 1/2) = 9/4. Relabelled, the maximum-weight
+    // matching still pairs planar with planar and extrusion with extrusion (43.5 - 15/4 and
+    // 17 - 9/4 against 15/4 and 9/4), so class agreement drops by exactly (15/4 + 9/4) / 62 = 3/31;
+    // the instance labels are untouched, so instance agreement stays 1.
+    json j = json::parse(cli_test::slurp(fs::path(exact_dir) / "decomposition.json"));
+    int P = -1, E = -1;
+    for (const auto& in : j["instances"]) {
+      if (in["kind"] == "planar" && std::abs(in["area"].get<double>() - 3.75) < 1e-9 && P < 0) P = in["id"];
+      if (in["kind"] == "extrusion" && std::abs(in["area"].get<double>() - 2.25) < 1e-9 && E < 0) E = in["id"];
+    }
+    REQUIRE(P >= 0);
+    REQUIRE(E >= 0);
+    const int cp = j["instances"][P]["class"], ce = j["instances"][E]["class"];
+    j["instances"][P]["class"] = ce;
+    j["instances"][P]["kind"] = "extrusion";
+    j["instances"][P]["direction"] = j["instances"][E]["direction"];
+    j["instances"][E]["class"] = cp;
+    j["instances"][E]["kind"] = "planar";
+    j["instances"][E].erase("direction");
+    for (auto& c : j["classes"]) {
+      std::vector<int> ids = c["instances"];
+      for (int& i : ids)
+        if (i == P) i = E;
+        else if (i == E) i = P;
+      std::sort(ids.begin(), ids.end());
+      c["instances"] = ids;
+    }
+    const fs::path bad = cli_test::temp_dir() / "vox_corrupted";
+    fs::create_directories(bad);
+    std::ofstream(bad / "decomposition.json") << j.dump(1) << "\n";
+    // tiles.ply: the class column of the faces of P and E.
+    std::istringstream ply(cli_test::slurp(fs::path(exact_dir) / "tiles.ply"));
+    std::ofstream out(bad / "tiles.ply");
+    std::string line;
+    bool body = false;
+    while (std::getline(ply, line)) {
+      if (body && line.rfind("3 ", 0) == 0) {
+        std::istringstream ls(line);
+        int k, a, b, c, inst, cls, r, g, bl;
+        ls >> k >> a >> b >> c >> inst >> cls >> r >> g >> bl;
+        if (inst == P) cls = ce;
+        if (inst == E) cls = cp;
+        out << "3 " << a << ' ' << b << ' ' << c << ' ' << inst << ' ' << cls << ' ' << r << ' ' << g << ' ' << bl << "\n";
+        continue;
+      }
+      out << line << "\n";
+      if (line == "end_header") body = true;
+    }
+    out.close();
+    const CompareResult r = compare_decompositions(exact_dir, bad.string(), coarse());
+    CHECK(r.class_agreement == Approx(28.0 / 31).epsilon(1e-9));
+    CHECK(r.instance_agreement == Approx(1).epsilon(1e-9));
+    CHECK(r.misassigned_near + r.misassigned_far == Approx(6).epsilon(1e-9));
+    CHECK(r.unassigned == 0);
+  }
+}
+
+TEST_CASE("voxel: the result does not depend on the number of threads", "[voxel][threads]") {
+  const Scene s = to_scene(box_mesh(Q(2), Q(3), Q(5)));
+  Decomposition a = voxel_decompose(s, voxel_options(s, 64, 1));
+  Decomposition b = voxel_decompose(s, voxel_options(s, 64, 2));
+  a.stats.seconds = b.stats.seconds = StageSeconds{};
+  a.options.threads = b.options.threads = 1;
+  CHECK(json_text(a) == json_text(b));
+  std::ostringstream pa, pb;
+  write_ply(a, pa);
+  write_ply(b, pb);
+  CHECK(pa.str() == pb.str());
+}
+
+TEST_CASE("voxel: bad input", "[voxel]") {
+  const Scene s = to_scene(box_mesh(Q(2), Q(3), Q(5)));
+  VoxelOptions o = voxel_options(s, 64);
+  o.h = 0;
+  CHECK_THROWS_AS(voxel_decompose(s, o), InputError);
+  o.h = Q(-1, 4);
+  CHECK_THROWS_AS(voxel_decompose(s, o), InputError);
+  o = voxel_options(s, 64);
+  o.r2 = 0;
+  CHECK_THROWS_AS(voxel_decompose(s, o), InputError);
+}
+
+TEST_CASE("CLI voxel / compare / validate", "[voxel][cli]") {
+  using cli_test::run;
+  const std::string box = data_path("box_2x3x5.off");
+  const std::string out = (cli_test::temp_dir() / "cli_vox").string();
+  for (const auto& args : std::vector<std::vector<std::string>>{
+           {"voxel", box, "--resolution", "0"},
+           {"voxel", box, "--resolution", "-3"},
+           {"voxel", box, "--h", "-1"},
+           {"voxel", box, "--h", "0"},
+           {"voxel", box, "--h", "abc"},
+           {"voxel", box, "--r", "0"},
+           {"voxel", box, "--threads", "0"},
+           {"compare", out + "/nope", out + "/nope2"},
+           {"validate", box, "--resolutions", "64,0"},
+           {"validate", box, "--resolutions", "x"}}) {
+    const auto r = run(args);
+    INFO(args[0] << " " << args.back());
+    CHECK(r.code == 2);
+    CHECK(r.err.rfind("error: ", 0) == 0);
+    CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
+  }
+
+  const auto v = run({"voxel", box, "--r", "0.25", "--resolution", "64", "-o", out + "/v64"});
+  REQUIRE(v.code == 0);
+  CHECK(v.out.find("method:      voxel") != std::string::npos);
+  const std::string text = cli_test::slurp(out + "/v64/decomposition.json");
+  check_json_contract(text);
+  CHECK(json::parse(text)["h"] == "3157/32768");  // diag/64 = sqrt(38)/64 = 0.09632..., 12 bits up
+
+  // validate: exact once, voxel at 64 and 128 (2 and 3 classes, see the box case above).
+  const auto val = run({"validate", box, "--r", "0.25", "--resolutions", "64,128", "-o", out + "/val"});
+  REQUIRE(val.code == 0);
+  std::istringstream lines(val.out);
+  std::string line;
+  std::vector<std::vector<std::string>> rows;
+  while (std::getline(lines, line)) {
+    std::istringstream ls(line);
+    std::vector<std::string> f;
+    for (std::string w; ls >> w;) f.push_back(w);
+    if (f.size() == 11 && (f[0] == "64" || f[0] == "128")) rows.push_back(f);
+  }
+  REQUIRE(rows.size() == 2);
+  CHECK(rows[0][2] == "2");
+  CHECK(rows[1][2] == "3");
+  for (const auto& f : rows) {
+    const double vs = std::stod(f[8]), es = std::stod(f[9]), ratio = std::stod(f[10]);
+    CHECK(ratio == Approx(vs / es).margin(0.02 + 0.01 * ratio));  // printed with 3 and 2 decimals
+  }
+  CHECK(std::stod(rows[0][3]) < std::stod(rows[1][3]));  // agreement grows with resolution
+  const auto cmp = run({"compare", out + "/val/exact", out + "/val/voxel-128", "--csv", out + "/cmp.csv"});
+  REQUIRE(cmp.code == 0);
+  CHECK(cmp.out.find("class agreement") != std::string::npos);
+  const std::string csv = cli_test::slurp(out + "/cmp.csv");
+  CHECK(std::count(csv.begin(), csv.end(), '\n') == 2);
+}
