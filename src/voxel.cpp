@@ -586,7 +586,7 @@ void VoxelEngine::slippage() {
 // Exact squared Euclidean distance transform along one axis (Felzenszwalb-Huttenlocher lower
 // envelope), in integers: parabola intersections are compared by cross-multiplication.
 constexpr int64_t kFar = std::numeric_limits<int64_t>::max() / 4;
-void edt_line(const int64_t* f, int64_t* d, int n, int stride, std::vector<int>& v) {
+void edt_line(const int64_t* f, int64_t* d, int n, int stride, std::vector<int>& v, std::vector<int64_t>& out) {
   v.clear();
   auto F = [&](int q) { return f[int64_t(q) * stride] + int64_t(q) * q; };
   for (int q = 0; q < n; ++q) {
@@ -601,7 +601,7 @@ void edt_line(const int64_t* f, int64_t* d, int n, int stride, std::vector<int>&
     }
     v.push_back(q);
   }
-  std::vector<int64_t> out(n, kFar);
+  out.assign(n, kFar);
   if (!v.empty()) {
     size_t j = 0;
     for (int x = 0; x < n; ++x) {
@@ -617,12 +617,40 @@ std::vector<int> VoxelEngine::annotate(int m) const {
   const CubeMap T = cube_map(C_.motions[m]);
   std::vector<int> out;
   std::vector<int> env;
+  std::vector<int64_t> line;
+  // Cube boxes meeting the windows; overlapping boxes merge when their union is no larger than
+  // the two apart (the distance transform then runs once over the shared part).
+  std::vector<std::pair<Idx, Idx>> boxes;
   for (const Box3& w : C_.windows[m]) {
-    Idx lo, hi;  // cubes meeting the window
+    Idx lo, hi;
     for (int k = 0; k < 3; ++k) {
       lo[k] = int(ceil_q(grid(w.lo[k], k)).get_si()) - 1;
       hi[k] = int(floor_q(grid(w.hi[k], k)).get_si());
     }
+    boxes.emplace_back(lo, hi);
+  }
+  auto volume = [&](const Idx& lo, const Idx& hi) {
+    int64_t v = 1;
+    for (int k = 0; k < 3; ++k) v *= int64_t(hi[k] - lo[k] + 1 + 2 * reach_);
+    return v;
+  };
+  for (bool merged = true; merged;) {
+    merged = false;
+    for (size_t a = 0; a < boxes.size() && !merged; ++a)
+      for (size_t b = a + 1; b < boxes.size() && !merged; ++b) {
+        Idx lo, hi;
+        for (int k = 0; k < 3; ++k) {
+          lo[k] = std::min(boxes[a].first[k], boxes[b].first[k]);
+          hi[k] = std::max(boxes[a].second[k], boxes[b].second[k]);
+        }
+        if (volume(lo, hi) <= volume(boxes[a].first, boxes[a].second) + volume(boxes[b].first, boxes[b].second)) {
+          boxes[a] = {lo, hi};
+          boxes.erase(boxes.begin() + b);
+          merged = true;
+        }
+      }
+  }
+  for (const auto& [lo, hi] : boxes) {
     Idx blo, dim;
     int64_t vol = 1;
     for (int k = 0; k < 3; ++k) {
@@ -668,17 +696,17 @@ std::vector<int> VoxelEngine::annotate(int m) const {
       for (int i = 0; i < dim[0]; ++i)
         for (int j = 0; j < dim[1]; ++j) {
           const int64_t base = (int64_t(i) * dim[1] + j) * dim[2];
-          edt_line(&f[base], &g[base], dim[2], 1, env);
+          edt_line(&f[base], &g[base], dim[2], 1, env, line);
         }
       for (int i = 0; i < dim[0]; ++i)
         for (int k = 0; k < dim[2]; ++k) {
           const int64_t base = int64_t(i) * dim[1] * dim[2] + k;
-          edt_line(&g[base], &f[base], dim[1], dim[2], env);
+          edt_line(&g[base], &f[base], dim[1], dim[2], env, line);
         }
       for (int j = 0; j < dim[1]; ++j)
         for (int k = 0; k < dim[2]; ++k) {
           const int64_t base = int64_t(j) * dim[2] + k;
-          edt_line(&f[base], &g[base], dim[0], dim[1] * dim[2], env);
+          edt_line(&f[base], &g[base], dim[0], dim[1] * dim[2], env, line);
         }
       f.swap(g);
     }
