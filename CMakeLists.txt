@@ -33,6 +33,7 @@ add_library(microtiles STATIC
   src/render.cpp
   src/queries.cpp
   src/parallel.cpp
+  src/engine_common.cpp
   src/voxel.cpp
   src/compare.cpp
 )

@@ -380,6 +380,12 @@ int cmd_render(const RenderArgs& a) {
   return 0;
 }
 
+// --r and --r-rel, mutually exclusive (SPEC §1 "Radius").
+void add_radius_options(CLI::App* cmd, std::string& r, std::string& r_rel) {
+  auto* r_opt = cmd->add_option("--r", r, "radius r (exact decimal or p/q)");
+  cmd->add_option("--r-rel", r_rel, "radius relative to the bounding-box diagonal (default 0.016)")->excludes(r_opt);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -392,9 +398,7 @@ int main(int argc, char** argv) {
   DecomposeArgs da;
   auto* dec = app.add_subcommand("decompose", "compute the exact microtile decomposition");
   dec->add_option("MESH", da.mesh, "mesh file (OFF, OBJ, PLY, STL)")->required();
-  auto* r_opt = dec->add_option("--r", da.r, "radius r (exact decimal or p/q)");
-  dec->add_option("--r-rel", da.r_rel, "radius relative to the bounding-box diagonal (default 0.016)")
-      ->excludes(r_opt);
+  add_radius_options(dec, da.r, da.r_rel);
   dec->add_flag("--oriented", da.oriented, "neighbourhoods carry the outward side");
   dec->add_flag("--reflections", da.reflections, "admit improper motions");
   dec->add_option("-o,--output", da.out, "output directory (default out)");
@@ -407,8 +411,7 @@ int main(int argc, char** argv) {
   VoxelArgs va;
   auto* vox = app.add_subcommand("voxel", "the paper's voxel prototype (Sec. 8, App. B), same outputs");
   vox->add_option("MESH", va.mesh, "mesh file (OFF, OBJ, PLY, STL)")->required();
-  auto* vr_opt = vox->add_option("--r", va.r, "radius r (exact decimal or p/q)");
-  vox->add_option("--r-rel", va.r_rel, "radius relative to the bounding-box diagonal (default 0.016)")->excludes(vr_opt);
+  add_radius_options(vox, va.r, va.r_rel);
   auto* vres = vox->add_option("--resolution", va.resolution, "h = diag/N (default 512, the paper's)");
   vox->add_option("--h", va.h, "cube side h (exact decimal or p/q)")->excludes(vres);
   vox->add_option("-o,--output", va.out, "output directory (default out-voxel)");
@@ -427,8 +430,7 @@ int main(int argc, char** argv) {
   ValidateArgs vla;
   auto* val = app.add_subcommand("validate", "exact once, voxel at several resolutions: convergence table");
   val->add_option("MESH", vla.mesh, "mesh file (OFF, OBJ, PLY, STL)")->required();
-  auto* valr = val->add_option("--r", vla.r, "radius r (exact decimal or p/q)");
-  val->add_option("--r-rel", vla.r_rel, "radius relative to the bounding-box diagonal (default 0.016)")->excludes(valr);
+  add_radius_options(val, vla.r, vla.r_rel);
   val->add_option("--resolutions", vla.resolutions, "comma-separated N (default 64,128,256,512)");
   val->add_option("-o,--output", vla.out, "directory for the exact and voxel outputs (default out-validate)");
   val->add_option("--threads", vla.threads, "worker threads");

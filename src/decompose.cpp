@@ -15,6 +15,7 @@
 #include <sstream>
 
 #include "chart.hpp"
+#include "engine_common.hpp"
 #include "feature_events.hpp"
 #include "parallel.hpp"
 #include "conic_regions.hpp"
@@ -49,12 +50,6 @@ void progress(const std::string& what) {
   if (on) std::cerr << "[microtiles] " << what << std::endl;
 }
 
-struct UnionFind {
-  std::vector<int> p;
-  explicit UnionFind(int n) : p(n) { std::iota(p.begin(), p.end(), 0); }
-  int find(int x) { return p[x] == x ? x : p[x] = find(p[x]); }
-  void unite(int a, int b) { p[find(a)] = find(b); }
-};
 
 Box3 tri_box(const std::array<Vec3, 3>& t) { return merge(merge(box_of(t[0]), box_of(t[1])), box_of(t[2])); }
 
@@ -1006,25 +1001,10 @@ Decomposition Engine::run() {
       if (!placed) reps.push_back(static_cast<int>(i));
     }
   }
-  std::map<int, int> class_of_root;
-  for (auto& inst : D.instances) {
-    int r = cuf.find(inst.id);
-    auto it = class_of_root.emplace(r, static_cast<int>(D.classes.size()));
-    if (it.second) D.classes.push_back({it.first->second, inst.kind, {}});
-    inst.cls = it.first->second;
-    D.classes[inst.cls].instances.push_back(inst.id);
-  }
+  number_classes(D, cuf);
   D.stats.seconds.classes = since(t);
 
-  D.motions = C_.motions;
-  D.stats.triangles = static_cast<int>(scene_.triangles().size());
-  D.stats.vertices = static_cast<int>(scene_.vertices().size());
-  D.stats.planes = static_cast<int>(F_.planes.size());
-  D.stats.feature_edges = static_cast<int>(F_.edges.size());
-  D.stats.feature_lines = static_cast<int>(F_.lines.size());
-  D.stats.frames = C_.frames;
-  D.stats.candidates = C_.alignments;
-  D.stats.motions = static_cast<int>(C_.motions.size());
+  fill_scene_stats(D, scene_, F_, C_);
   D.stats.seconds.total = since(t_start);
   return D;
 }

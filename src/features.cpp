@@ -1,5 +1,6 @@
 #include "microtiles/features.hpp"
 
+#include "engine_common.hpp"
 #include "feature_events.hpp"
 
 #include <algorithm>
@@ -16,13 +17,6 @@ bool operator<(const Plane& a, const Plane& b) {
 }
 
 namespace {
-
-struct UnionFind {
-  std::vector<int> p;
-  explicit UnionFind(int n) : p(n) { std::iota(p.begin(), p.end(), 0); }
-  int find(int x) { return p[x] == x ? x : p[x] = find(p[x]); }
-  void unite(int a, int b) { p[find(a)] = find(b); }
-};
 
 // Canonical key of the infinite line through p with direction d: (d, foot of the origin).
 struct LineKey {

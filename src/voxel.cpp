@@ -22,6 +22,7 @@
 #include <set>
 #include <unordered_map>
 
+#include "engine_common.hpp"
 #include "feature_events.hpp"
 #include "microtiles/candidates.hpp"
 #include "microtiles/features.hpp"
@@ -724,12 +725,6 @@ std::vector<int> VoxelEngine::annotate(int m) const {
   return out;
 }
 
-struct UnionFind {
-  std::vector<int> p;
-  explicit UnionFind(int n) : p(n) { std::iota(p.begin(), p.end(), 0); }
-  int find(int x) { return p[x] == x ? x : p[x] = find(p[x]); }
-  void unite(int a, int b) { p[find(a)] = find(b); }
-};
 
 // Sutherland-Hodgman clip of a triangle by an axis box (display geometry only).
 using D3 = std::array<double, 3>;
@@ -1050,25 +1045,10 @@ Decomposition VoxelEngine::run() {
       cuf.unite(inst.id, unassigned_rep);
     }
   }
-  std::map<int, int> class_of_root;
-  for (auto& inst : D.instances) {
-    const int r = cuf.find(inst.id);
-    auto it = class_of_root.emplace(r, static_cast<int>(D.classes.size()));
-    if (it.second) D.classes.push_back({it.first->second, inst.kind, {}});
-    inst.cls = it.first->second;
-    D.classes[inst.cls].instances.push_back(inst.id);
-  }
+  number_classes(D, cuf);
   D.stats.seconds.classes = since(t);
 
-  D.motions = C_.motions;
-  D.stats.triangles = static_cast<int>(scene_.triangles().size());
-  D.stats.vertices = static_cast<int>(scene_.vertices().size());
-  D.stats.planes = static_cast<int>(F_.planes.size());
-  D.stats.feature_edges = static_cast<int>(F_.edges.size());
-  D.stats.feature_lines = static_cast<int>(F_.lines.size());
-  D.stats.frames = C_.frames;
-  D.stats.candidates = C_.alignments;
-  D.stats.motions = nm;
+  fill_scene_stats(D, scene_, F_, C_);
   D.stats.cubes = n;
   D.stats.seconds.total = since(t_start);
   return D;
