@@ -71,6 +71,13 @@ void write_outputs(const Decomposition& d, const std::string& out) {
   write_ply(d, ply);
 }
 
+void print_summary(const Decomposition& d, bool as_json) {
+  if (as_json)
+    write_summary_json(d, std::cout);
+  else
+    write_summary(d, std::cout);
+}
+
 int cmd_decompose(const DecomposeArgs& a) {
   Scene s = Scene::load(a.mesh);
   Options o;
@@ -94,10 +101,7 @@ int cmd_decompose(const DecomposeArgs& a) {
     std::ofstream b(a.out + "/boundaries.json");
     b << d.boundaries_json << "\n";
   }
-  if (a.json)
-    write_summary_json(d, std::cout);
-  else
-    write_summary(d, std::cout);
+  print_summary(d, a.json);
   return 0;
 }
 
@@ -132,10 +136,7 @@ int cmd_voxel(const VoxelArgs& a) {
   Scene s = Scene::load(a.mesh);
   Decomposition d = voxel_decompose(s, voxel_options(s, a));
   write_outputs(d, a.out);
-  if (a.json)
-    write_summary_json(d, std::cout);
-  else
-    write_summary(d, std::cout);
+  print_summary(d, a.json);
   return 0;
 }
 
