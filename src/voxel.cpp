@@ -19,6 +19,7 @@
 #include <limits>
 #include <map>
 #include <numeric>
+#include <optional>
 #include <set>
 #include <unordered_map>
 
@@ -135,9 +136,11 @@ enum class CubeKind : uint8_t { Planar, Extrusion, Discrete };
 
 struct CubeSlip {
   CubeKind kind = CubeKind::Discrete;
-  Vec3 dir;                     // planar: the normal; extrusion: d (canonical)
-  std::vector<Rational> config;  // planar: parallel sheets within r (see planar_config)
-  std::vector<int> lines;        // extrusion: the d-parallel feature lines within r
+  int dir = -1;              // planar: its normal, extrusion: d; index into VoxelEngine::dirs_
+  int config = -1;           // planar: parallel sheets within r; index into VoxelEngine::configs_
+  std::vector<int> planes;   // planar, until interned: own plane first, then the other near planes
+  Vec3 d;                    // extrusion, until interned
+  std::vector<int> lines;    // extrusion: the d-parallel feature lines within r
 };
 
 struct Tile {
@@ -165,6 +168,8 @@ class VoxelEngine {
   CubeTable table_;
   std::vector<int> tri_start_, tri_list_;   // CSR: triangles meeting each cube
   std::vector<CubeSlip> slip_;
+  std::vector<Vec3> dirs_;                    // canonical normals and extrusion directions
+  std::vector<std::vector<Rational>> configs_;  // planar sheet configurations
   std::vector<std::vector<Vec3>> events_;
   std::vector<std::vector<int>> fo_;        // per cube: annotated motions (discrete cubes)
 
@@ -473,6 +478,11 @@ void VoxelEngine::slippage() {
   // Plane filter: with m = 2 n.c + sum(n) (n primitive integer), the centre's plane offset in grid
   // units is (P/Q + m) / 2; the plane is at distance >= r when m >= plane_hi or m <= plane_lo
   // (thresholds rounded outwards from -P/Q -+ 2 sqrt_upper(rho2 |n|^2)).
+  // Parallel planes share a normal class: faces are compared by integers in the loop below.
+  std::map<Vec3, int> normal_class;
+  std::vector<int> pclass(F_.planes.size());
+  for (size_t p = 0; p < F_.planes.size(); ++p)
+    pclass[p] = normal_class.emplace(canonical_direction(F_.planes[p].n), static_cast<int>(normal_class.size())).first->second;
   std::vector<int64_t> plane_lo(nt), plane_hi(nt);
   std::vector<std::array<int64_t, 3>> plane_n(nt);
   for (int t = 0; t < nt; ++t) {
@@ -508,7 +518,11 @@ void VoxelEngine::slippage() {
       Idx b;
       for (int k = 0; k < 3; ++k) b[k] = c[k] >= 0 ? c[k] / bs : -((-c[k] + bs - 1) / bs);
       const uint64_t bk = pack(b);
-      const Vec3 x = centre(c);
+      std::optional<Vec3> centre_point;  // the rational centre, built only when a test needs it
+      auto X = [&]() -> const Vec3& {
+        if (!centre_point) centre_point = centre(c);
+        return *centre_point;
+      };
       // The cube's own triangles always count; other faces of their planes change nothing (same
       // normal, same offset), so only faces of other planes are tested.
       std::vector<int> faces(tri_list_.begin() + tri_start_[ci], tri_list_.begin() + tri_start_[ci + 1]);
@@ -517,35 +531,25 @@ void VoxelEngine::slippage() {
       for (int t : list(bucket_tris, bk)) {
         if (std::find(own_planes.begin(), own_planes.end(), F_.face_plane[t]) != own_planes.end()) continue;
         if (box_far(c, tri_lo[t], tri_hi[t]) || plane_far(c, t)) continue;
-        if (triangle_near(x, tri[t], nrm[t], opt_.r2)) faces.push_back(t);
+        if (triangle_near(X(), tri[t], nrm[t], opt_.r2)) faces.push_back(t);
       }
       std::vector<int> edges;
       for (int e : list(bucket_edges, bk))
-        if (!box_far(c, edge_lo[e], edge_hi[e]) && segment_near(x, V[F_.edges[e].a], V[F_.edges[e].b], opt_.r2))
+        if (!box_far(c, edge_lo[e], edge_hi[e]) && segment_near(X(), V[F_.edges[e].a], V[F_.edges[e].b], opt_.r2))
           edges.push_back(e);
       CubeSlip& s = slip_[ci];
       const Vec3& n0 = nrm[faces[0]];
       bool all_parallel = true;
       for (int t : faces)
-        if (!parallel(nrm[t], n0)) all_parallel = false;
+        if (pclass[F_.face_plane[t]] != pclass[F_.face_plane[faces[0]]]) all_parallel = false;
       if (all_parallel && edges.empty()) {
         s.kind = CubeKind::Planar;
-        s.dir = canonical_direction(n0);
-        // Parallel sheets within r, as signed squared offsets from the cube's own sheet, up to
-        // the flip of the normal (a single sheet: empty).
         const int own = F_.face_plane[tri_list_[tri_start_[ci]]];
-        const Rational d_own = dot(s.dir, tri[tri_list_[tri_start_[ci]]][0]);
-        std::set<Rational> offs;
+        s.planes.push_back(own);
         for (int t : faces)
-          if (F_.face_plane[t] != own) {
-            const Rational dd = dot(s.dir, tri[t][0]) - d_own;
-            const Rational q = dd * dd / norm2(s.dir);
-            offs.insert(sgn(dd) < 0 ? Rational(-q) : q);
-          }
-        std::vector<Rational> k1(offs.begin(), offs.end()), k2;
-        for (const Rational& q : offs) k2.push_back(-q);
-        std::sort(k2.begin(), k2.end());
-        s.config = std::min(k1, k2);
+          if (F_.face_plane[t] != own) s.planes.push_back(F_.face_plane[t]);
+        std::sort(s.planes.begin() + 1, s.planes.end());
+        s.planes.erase(std::unique(s.planes.begin() + 1, s.planes.end()), s.planes.end());
         continue;
       }
       // Extrusion: one direction d with every near face normal ⟂ d, every near edge ∥ d and no
@@ -568,20 +572,61 @@ void VoxelEngine::slippage() {
       if (ok)
         for (int id : list(bucket_events, bk)) {
           const auto& [l, p] = event_points[id];
-          if (parallel(F_.lines[l].dir, d) && point_near(x, p, opt_.r2)) {
+          if (parallel(F_.lines[l].dir, d) && point_near(X(), p, opt_.r2)) {
             ok = false;
             break;
           }
         }
       if (ok) {
         s.kind = CubeKind::Extrusion;
-        s.dir = d;
+        s.d = d;
         for (int e : edges) s.lines.push_back(F_.edges[e].line);
         std::sort(s.lines.begin(), s.lines.end());
         s.lines.erase(std::unique(s.lines.begin(), s.lines.end()), s.lines.end());
       }
     }
   });
+  // Intern directions and planar configurations (serially, so ids are deterministic). A planar
+  // configuration lists the parallel sheets within r as signed squared offsets from the cube's own
+  // sheet, up to the flip of the normal (a single sheet: empty).
+  std::map<Vec3, int> dir_id;
+  std::map<std::vector<Rational>, int> config_id;
+  std::map<std::vector<int>, std::pair<int, int>> planar_memo;
+  auto intern_dir = [&](const Vec3& d) {
+    auto it = dir_id.emplace(d, static_cast<int>(dirs_.size()));
+    if (it.second) dirs_.push_back(d);
+    return it.first->second;
+  };
+  for (CubeSlip& s : slip_) {
+    if (s.kind == CubeKind::Extrusion) {
+      s.dir = intern_dir(s.d);
+      s.d = Vec3();
+    } else if (s.kind == CubeKind::Planar) {
+      auto memo = planar_memo.find(s.planes);
+      if (memo == planar_memo.end()) {
+        // Offsets along the canonical normal n: a point p of plane P has n . p = P.d (n . P.n) / |P.n|^2.
+        const Vec3 n = canonical_direction(F_.planes[s.planes[0]].n);
+        auto offset = [&](const Plane& P) -> Rational { return P.d * dot(n, P.n) / norm2(P.n); };
+        const Rational d_own = offset(F_.planes[s.planes[0]]);
+        std::vector<Rational> k1, k2;
+        for (size_t i = 1; i < s.planes.size(); ++i) {
+          const Rational dd = offset(F_.planes[s.planes[i]]) - d_own;
+          const Rational q = dd * dd / norm2(n);
+          k1.push_back(sgn(dd) < 0 ? Rational(-q) : q);
+          k2.push_back(-k1.back());
+        }
+        std::sort(k1.begin(), k1.end());
+        std::sort(k2.begin(), k2.end());
+        const std::vector<Rational> key = std::min(k1, k2);
+        auto c = config_id.emplace(key, static_cast<int>(configs_.size()));
+        if (c.second) configs_.push_back(key);
+        memo = planar_memo.emplace(s.planes, std::make_pair(intern_dir(n), c.first->second)).first;
+      }
+      s.dir = memo->second.first;
+      s.config = memo->second.second;
+      s.planes.clear();
+    }
+  }
 }
 
 // Exact squared Euclidean distance transform along one axis (Felzenszwalb-Huttenlocher lower
@@ -669,7 +714,7 @@ std::vector<int> VoxelEngine::annotate(int m) const {
       return true;
     };
     // Δ_T at cube level: b is a mismatch when occ(b) != occ(round(T b)).
-    if (T.permutation) {
+    if (T.permutation && !opt_.dense_scan) {
       // T b = P b + s is a bijection of the grid: visit only occupied cubes of B (their image
       // empty) and occupied cubes of T(B) (their preimage empty).
       for_occupied(blo, dim, [&](const Idx& b) {
@@ -826,9 +871,9 @@ Decomposition VoxelEngine::run() {
 
   // Labels: kind + normal/direction (+ planar sheet configuration) + F_o (discrete).
   t = Clock::now();
-  std::map<std::tuple<int, Vec3, std::vector<Rational>, std::vector<int>>, int> label_of;
+  std::map<std::tuple<int, int, int, std::vector<int>>, int> label_of;
   std::vector<int> label(n);
-  std::vector<std::tuple<int, Vec3, std::vector<Rational>, std::vector<int>>> labels;
+  std::vector<std::tuple<int, int, int, std::vector<int>>> labels;
   for (int ci = 0; ci < n; ++ci) {
     const CubeSlip& s = slip_[ci];
     auto key = std::make_tuple(int(s.kind), s.dir, s.config,
@@ -934,7 +979,7 @@ Decomposition VoxelEngine::run() {
     inst.kind = ck == CubeKind::Planar ? TileKind::Planar : ck == CubeKind::Extrusion ? TileKind::Extrusion : TileKind::Discrete;
     if (static_cast<int>(tl.cubes.size()) <= opt_.min_class_cubes) inst.kind = TileKind::Unassigned;
     if (inst.kind == TileKind::Discrete) inst.motions = std::get<3>(lab);
-    if (inst.kind == TileKind::Extrusion) inst.direction = std::get<1>(lab);
+    if (inst.kind == TileKind::Extrusion) inst.direction = dirs_[std::get<1>(lab)];
     tl.kind = inst.kind;
     for (int ci : tl.cubes) {
       const Idx c = unpack(keys_[ci]);
@@ -1007,7 +1052,7 @@ Decomposition VoxelEngine::run() {
     if (tl.cubes.empty()) continue;
     TileInstance& inst = D.instances[tl.id];
     if (inst.kind == TileKind::Planar) {
-      auto it = planar_class.emplace(std::get<2>(labels[tl.label]), inst.id);
+      auto it = planar_class.emplace(configs_[std::get<2>(labels[tl.label])], inst.id);
       if (!it.second) cuf.unite(inst.id, it.first->second);
     } else if (inst.kind == TileKind::Extrusion) {
       std::set<int> lines;

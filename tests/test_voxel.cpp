@@ -252,6 +252,19 @@ TEST_CASE("voxel: the result does not depend on the number of threads", "[voxel]
   CHECK(pa.str() == pb.str());
 }
 
+TEST_CASE("voxel: sparse mismatch enumeration equals the dense scan", "[voxel][differential]") {
+  // Signed-permutation motions map the grid bijectively, so visiting only occupied cubes of a
+  // window and of its image finds exactly the cubes b with occ(b) != occ(T b) that the scan of
+  // every cube finds.
+  const Scene s = to_scene(merged({box_mesh(Q(2), Q(3), Q(5)), box_mesh(Q(1), Q(1), Q(1), QuadSplit::Diagonal, 4, Vec3(Q(3), Q(0), Q(0)))}));
+  VoxelOptions o = voxel_options(s, 64);
+  Decomposition a = voxel_decompose(s, o);
+  o.dense_scan = true;
+  Decomposition b = voxel_decompose(s, o);
+  a.stats.seconds = b.stats.seconds = StageSeconds{};
+  CHECK(json_text(a) == json_text(b));
+}
+
 TEST_CASE("voxel: bad input", "[voxel]") {
   const Scene s = to_scene(box_mesh(Q(2), Q(3), Q(5)));
   VoxelOptions o = voxel_options(s, 64);

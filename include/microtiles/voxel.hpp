@@ -17,6 +17,9 @@ struct VoxelOptions {
   int min_class_cubes = 32;  // classes only for tiles of more cubes (paper Sec. 8); others unassigned
   bool merge_small = true;   // App. B filter: small tiles near borders merge into a neighbour
   int threads = 1;
+  // Find mismatch cubes by scanning every cube of each window box, also for signed-permutation
+  // motions (which otherwise visit only occupied cubes); the same result, for differential tests.
+  bool dense_scan = false;
 };
 
 // h for `--resolution N`: diag/N rounded up to a rational m / 2^k with a 12-bit numerator m
