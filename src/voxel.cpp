@@ -166,6 +166,7 @@ class VoxelEngine {
   int reach_ = 0;        // ceil(r / h)
   std::vector<uint64_t> keys_;               // occupied cubes, sorted
   CubeTable table_;
+  CubeTable near_table_;  // occupied cubes and their 26 neighbours (see annotate)
   std::vector<int> tri_start_, tri_list_;   // CSR: triangles meeting each cube
   std::vector<CubeSlip> slip_;
   std::vector<Vec3> dirs_;                    // canonical normals and extrusion directions
@@ -189,6 +190,7 @@ class VoxelEngine {
     std::array<Rational, 9> R;
     Vec3 tau;
     bool permutation = false;        // R a signed permutation: T b = R b + shift exactly
+    bool lattice = false;            // ... and tau integral: T maps cubes onto cubes
     std::array<i128, 3> shift{};
     Idx operator()(const Idx& c) const;
     Idx preimage(const Idx& img) const {  // permutation only: R^T (img - shift)
@@ -274,6 +276,7 @@ VoxelEngine::CubeMap VoxelEngine::cube_map(const RigidMotion& T) const {
     for (int r = 0; r < 3; ++r) cm.shift[r] = floor_q(cm.tau[r] + Rational(1, 2)).get_si();
     cm.q = 1;
     for (int r = 0; r < 3; ++r) cm.t[r] = cm.shift[r];
+    cm.lattice = cm.tau[0].get_den() == 1 && cm.tau[1].get_den() == 1 && cm.tau[2].get_den() == 1;
   }
   return cm;
 }
@@ -365,6 +368,16 @@ void VoxelEngine::occupancy() {
   }
   tri_start_.push_back(static_cast<int>(tri_list_.size()));
   table_.build(keys_);
+  std::vector<uint64_t> near;
+  for (uint64_t k : keys_) {
+    const Idx c = unpack(k);
+    for (int a = -1; a <= 1; ++a)
+      for (int b = -1; b <= 1; ++b)
+        for (int e = -1; e <= 1; ++e) near.push_back(pack({c[0] + a, c[1] + b, c[2] + e}));
+  }
+  std::sort(near.begin(), near.end());
+  near.erase(std::unique(near.begin(), near.end()), near.end());
+  near_table_.build(near);
 }
 
 // Exact squared distance tests against r^2 (open ball: near iff dist^2 < r^2).
@@ -713,12 +726,18 @@ std::vector<int> VoxelEngine::annotate(int m) const {
         if (b[k] < blo[k] || b[k] >= blo[k] + dim[k]) return false;
       return true;
     };
-    // Δ_T at cube level: b is a mismatch when occ(b) != occ(round(T b)).
+    // Δ_T at cube level: b is a mismatch when b is occupied and round(T b) is not, or the other
+    // way round. Off the lattice (T not mapping cubes onto cubes), nearest-cube rounding moves a
+    // centre by up to h/2 per axis, so an image may miss the image surface's cubes by one: there
+    // "not occupied" means no occupied cube in the 3x3x3 block (a plane through a cube reaches
+    // the block around its rounded image: both offsets along the normal n are at most h |n|_1 / 2,
+    // the block reaches 3 h |n|_1 / 2). On the lattice the test is exact occupancy.
+    const CubeTable& match = T.lattice ? table_ : near_table_;
     if (T.permutation && !opt_.dense_scan) {
       // T b = P b + s is a bijection of the grid: visit only occupied cubes of B (their image
       // empty) and occupied cubes of T(B) (their preimage empty).
       for_occupied(blo, dim, [&](const Idx& b) {
-        if (table_.find(T(b)) < 0) f[cell(b)] = 0, any = true;
+        if (match.find(T(b)) < 0) f[cell(b)] = 0, any = true;
       });
       Idx ilo, idim;
       for (int r = 0; r < 3; ++r) {
@@ -729,13 +748,17 @@ std::vector<int> VoxelEngine::annotate(int m) const {
       }
       for_occupied(ilo, idim, [&](const Idx& img) {
         const Idx b = T.preimage(img);
-        if (inside(b) && table_.find(b) < 0) f[cell(b)] = 0, any = true;
+        if (inside(b) && match.find(b) < 0) f[cell(b)] = 0, any = true;
       });
     } else {
       for (c[0] = blo[0]; c[0] < blo[0] + dim[0]; ++c[0])
         for (c[1] = blo[1]; c[1] < blo[1] + dim[1]; ++c[1])
           for (c[2] = blo[2]; c[2] < blo[2] + dim[2]; ++c[2])
-            if ((table_.find(c) >= 0) != (table_.find(T(c)) >= 0)) f[cell(c)] = 0, any = true;
+          {
+            const Idx img = T(c);
+            const bool here = table_.find(c) >= 0, there = table_.find(img) >= 0;
+            if ((here && match.find(img) < 0) || (there && match.find(c) < 0)) f[cell(c)] = 0, any = true;
+          }
     }
     if (any) {
       std::vector<int64_t> g(vol);

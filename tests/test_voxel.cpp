@@ -265,6 +265,27 @@ TEST_CASE("voxel: sparse mismatch enumeration equals the dense scan", "[voxel][d
   CHECK(json_text(a) == json_text(b));
 }
 
+TEST_CASE("voxel: box 2x3x5 turned about z by (3/5, 4/5): off-lattice motions", "[voxel][rotated]") {
+  // The box's symmetries conjugated by the turn are rational but no longer signed permutations,
+  // so nearest-cube rounding takes the one-cube tolerance path (see annotate). The decomposition
+  // is the box's: 6 planar, 12 extrusion, 8 corner instances in 3 classes, each corner's F_o the
+  // 24 conjugated corner motions (derived at the top of this file), already at resolution 128
+  // (h ~ 0.055, about 62 cubes per corner).
+  const Scene s = to_scene(transformed(box_mesh(Q(2), Q(3), Q(5)), rot_z_345(Vec3(Q(1, 3), Q(0), Q(0)))));
+  const Decomposition v = voxel_decompose(s, voxel_options(s, 128));
+  CHECK(summary(v, TileKind::Planar).instances == 6);
+  CHECK(summary(v, TileKind::Extrusion).instances == 12);
+  CHECK(summary(v, TileKind::Discrete).instances == 8);
+  CHECK(summary(v, TileKind::Unassigned).instances == 0);
+  CHECK(v.classes.size() == 3);
+  for (const auto& inst : v.instances)
+    if (inst.kind == TileKind::Discrete) {
+      CHECK(inst.motions.size() == 24);
+      for (int m : inst.motions) CHECK(v.motions[m].det() == 1);
+    }
+  CHECK(total_area(v) == Approx(62).epsilon(1e-12));
+}
+
 TEST_CASE("voxel: bad input", "[voxel]") {
   const Scene s = to_scene(box_mesh(Q(2), Q(3), Q(5)));
   VoxelOptions o = voxel_options(s, 64);
