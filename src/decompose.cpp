@@ -3,13 +3,9 @@
 #include "microtiles/decompose.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cstdlib>
-#include <condition_variable>
 #include <functional>
-#include <mutex>
-#include <thread>
 #include <cmath>
 #include <iostream>
 #include <map>
@@ -19,6 +15,9 @@
 #include <sstream>
 
 #include "chart.hpp"
+#include "engine_common.hpp"
+#include "feature_events.hpp"
+#include "parallel.hpp"
 #include "conic_regions.hpp"
 #include "microtiles/candidates.hpp"
 #include "microtiles/features.hpp"
@@ -51,70 +50,6 @@ void progress(const std::string& what) {
   if (on) std::cerr << "[microtiles] " << what << std::endl;
 }
 
-// Runs f(0), ..., f(n-1) on `threads` threads (the caller is one of them). Workers are created
-// once and parked forever, never destroyed: CORE keeps its numbers in thread-local memory pools,
-// and a pool must outlive every number allocated from it (results cross threads).
-void parallel_for(int n, int threads, const std::function<void(int)>& f) {
-  if (threads <= 1 || n <= 1) {
-    for (int i = 0; i < n; ++i) f(i);
-    return;
-  }
-  struct Pool {
-    std::mutex m;
-    std::condition_variable wake, done;
-    const std::function<void(int)>* job = nullptr;
-    std::atomic<int> next{0};
-    int n = 0, busy = 0;
-    unsigned long generation = 0;
-    std::exception_ptr error;
-    std::vector<std::thread> workers;
-    void work() {
-      for (int i; (i = next++) < n;) {
-        try {
-          (*job)(i);
-        } catch (...) {
-          std::lock_guard<std::mutex> g(m);
-          if (!error) error = std::current_exception();
-        }
-      }
-    }
-  };
-  static Pool* pool = new Pool;  // intentionally leaked, see above
-  Pool& P = *pool;
-  std::unique_lock<std::mutex> lock(P.m);
-  while (static_cast<int>(P.workers.size()) < threads - 1)
-    P.workers.emplace_back([&P] {
-      unsigned long seen = 0;
-      for (;;) {
-        std::unique_lock<std::mutex> l(P.m);
-        P.wake.wait(l, [&] { return P.generation != seen; });
-        seen = P.generation;
-        l.unlock();
-        P.work();
-        l.lock();
-        if (--P.busy == 0) P.done.notify_all();
-      }
-    });
-  P.job = &f;
-  P.n = n;
-  P.next = 0;
-  P.error = nullptr;
-  P.busy = static_cast<int>(P.workers.size());
-  ++P.generation;
-  lock.unlock();
-  P.wake.notify_all();
-  P.work();
-  lock.lock();
-  P.done.wait(lock, [&] { return P.busy == 0; });
-  if (P.error) std::rethrow_exception(P.error);
-}
-
-struct UnionFind {
-  std::vector<int> p;
-  explicit UnionFind(int n) : p(n) { std::iota(p.begin(), p.end(), 0); }
-  int find(int x) { return p[x] == x ? x : p[x] = find(p[x]); }
-  void unite(int a, int b) { p[find(a)] = find(b); }
-};
 
 Box3 tri_box(const std::array<Vec3, 3>& t) { return merge(merge(box_of(t[0]), box_of(t[1])), box_of(t[2])); }
 
@@ -391,37 +326,7 @@ void Engine::build_sheets() {
   }
 }
 
-// Points where a feature line ends or where the faces along it change (SPEC §1, extrusion).
-void Engine::compute_events() {
-  const auto& V = scene_.vertices();
-  line_events_.assign(F_.lines.size(), {});
-  for (size_t l = 0; l < F_.lines.size(); ++l) {
-    const FeatureLine& L = F_.lines[l];
-    auto& ev = line_events_[l];
-    ev.push_back(L.p);
-    ev.push_back(L.q);
-    // Adjacency signature of each edge: set of (plane, in-face direction perpendicular to d).
-    std::map<Vec3, std::set<std::pair<int, Vec3>>> at_vertex_sig;
-    std::map<Vec3, int> count;
-    for (int e : L.edges) {
-      const FeatureEdge& E = F_.edges[e];
-      std::set<std::pair<int, Vec3>> sig;
-      for (int f : E.faces)
-        sig.insert({opt_.oriented ? F_.face_plane[f] * 2 + (F_.face_side[f] > 0) : F_.face_plane[f],
-                    in_face_direction(scene_, E, f)});
-      for (const Vec3& v : {V[E.a], V[E.b]}) {
-        auto it = at_vertex_sig.find(v);
-        if (it == at_vertex_sig.end())
-          at_vertex_sig[v] = sig;
-        else if (it->second != sig)
-          ev.push_back(v);
-        count[v]++;
-      }
-    }
-    std::sort(ev.begin(), ev.end());
-    ev.erase(std::unique(ev.begin(), ev.end()), ev.end());
-  }
-}
+void Engine::compute_events() { line_events_ = feature_line_events(scene_, F_, opt_.oriented); }
 
 // Near-input for a set of faces seen from `target`: prisms of the faces plus the edges of the
 // faces that are not shared by two faces of the set in one plane.
@@ -1186,25 +1091,10 @@ Decomposition Engine::run() {
       if (!placed) reps.push_back(static_cast<int>(i));
     }
   }
-  std::map<int, int> class_of_root;
-  for (auto& inst : D.instances) {
-    int r = cuf.find(inst.id);
-    auto it = class_of_root.emplace(r, static_cast<int>(D.classes.size()));
-    if (it.second) D.classes.push_back({it.first->second, inst.kind, {}});
-    inst.cls = it.first->second;
-    D.classes[inst.cls].instances.push_back(inst.id);
-  }
+  number_classes(D, cuf);
   D.stats.seconds.classes = since(t);
 
-  D.motions = C_.motions;
-  D.stats.triangles = static_cast<int>(scene_.triangles().size());
-  D.stats.vertices = static_cast<int>(scene_.vertices().size());
-  D.stats.planes = static_cast<int>(F_.planes.size());
-  D.stats.feature_edges = static_cast<int>(F_.edges.size());
-  D.stats.feature_lines = static_cast<int>(F_.lines.size());
-  D.stats.frames = C_.frames;
-  D.stats.candidates = C_.alignments;
-  D.stats.motions = static_cast<int>(C_.motions.size());
+  fill_scene_stats(D, scene_, F_, C_);
   D.stats.seconds.total = since(t_start);
   return D;
 }
