@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "cdt_domains.hpp"
+#include "microtiles/queries.hpp"
 
 namespace microtiles {
 
@@ -271,6 +272,18 @@ struct KindCounts {
 
 // -----------------------------------------------------------------------------------------------
 
+namespace {
+ojson group_json(const ClassGroup& g) {
+  ojson o;
+  o["self_order"] = g.self_motions.size();
+  o["n"] = g.n;
+  o["structure"] = "G_tau wr S_n";
+  o["order"] = g.order;  // |G_tau|^n * n!, exact decimal
+  o["consistent"] = g.consistent;
+  return o;
+}
+}  // namespace
+
 void write_json(const Decomposition& d, std::ostream& out) {
   ojson j;
   j["format"] = "microtiles/1";
@@ -314,12 +327,17 @@ void write_json(const Decomposition& d, std::ostream& out) {
   }
   j["instances"] = std::move(instances);
 
+  // Extension of SPEC §4: per discrete class its permutation group G_tau wr S_n (queries.hpp).
+  std::map<int, const ClassGroup*> group_of;
+  const std::vector<ClassGroup> groups = permutation_groups(d);
+  for (const ClassGroup& g : groups) group_of[g.cls] = &g;
   ojson classes = ojson::array();
   for (const TileClass& c : d.classes) {
     ojson o;
     o["id"] = c.id;
     o["kind"] = to_string(c.kind);
     o["instances"] = c.instances;
+    if (auto it = group_of.find(c.id); it != group_of.end()) o["group"] = group_json(*it->second);
     classes.push_back(std::move(o));
   }
   j["classes"] = std::move(classes);
@@ -389,6 +407,14 @@ void write_ply(const Decomposition& d, std::ostream& out) {
   out << s;
 }
 
+namespace {
+// A long exact decimal for a one-line summary: "1234...789 (412 digits)".
+std::string short_integer(const std::string& digits) {
+  if (digits.size() <= 30) return digits;
+  return digits.substr(0, 12) + "..." + digits.substr(digits.size() - 6) + " (" + std::to_string(digits.size()) + " digits)";
+}
+}  // namespace
+
 void write_summary(const Decomposition& d, std::ostream& out) {
   KindCounts ci, cc;
   for (const auto& i : d.instances) ci.add(i.kind);
@@ -409,6 +435,18 @@ void write_summary(const Decomposition& d, std::ostream& out) {
     s += "dropped:     " + std::to_string(d.dropped_degenerate) + " degenerate triangles\n";
   else
     s += "dropped:     0 degenerate triangles\n";
+  {
+    const std::vector<ClassGroup> groups = permutation_groups(d);
+    const size_t shown = std::min<size_t>(groups.size(), 12);
+    if (!groups.empty()) s += "groups:      G_tau wr S_n per discrete class (order |G_tau|^n * n!)\n";
+    for (size_t k = 0; k < shown; ++k) {
+      const ClassGroup& g = groups[k];
+      s += "  class " + std::to_string(g.cls) + ": |G_tau| = " + std::to_string(g.self_motions.size()) +
+           ", n = " + std::to_string(g.n) + ", order " + short_integer(g.order) + (g.consistent ? "" : " (inconsistent images)") + "\n";
+    }
+    if (groups.size() > shown)
+      s += "  ... " + std::to_string(groups.size() - shown) + " more in decomposition.json\n";
+  }
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.3f", d.stats.seconds.total);
   s += std::string("time:        ") + buf + " s\n";
