@@ -32,6 +32,7 @@ add_library(microtiles STATIC
   src/export.cpp
   src/render.cpp
   src/queries.cpp
+  src/similar.cpp
 )
 target_include_directories(microtiles PUBLIC include PRIVATE src)
 target_link_libraries(microtiles PUBLIC ${GMPXX_LIB} ${GMP_LIB} PRIVATE CGAL::CGAL Threads::Threads nlohmann_json::nlohmann_json)

@@ -10,6 +10,7 @@
 #include "microtiles/features.hpp"
 #include "microtiles/render.hpp"
 #include "microtiles/queries.hpp"
+#include "microtiles/similar.hpp"
 #include <nlohmann/json.hpp>
 
 using namespace microtiles;
@@ -228,6 +229,131 @@ int cmd_groups(const std::string& dir, bool as_json) {
   return 0;
 }
 
+// ---- similar (issue 5 part 1) ----
+
+struct SimilarArgs {
+  std::string a, b, r, r_rel = "0.016", out = "similar";
+  bool oriented = false, reflections = false, json = false, png = true;
+  int threads = 1;
+};
+
+nlohmann::ordered_json missing_json(const Similarity& s, const std::vector<MissingClass>& v) {
+  nlohmann::ordered_json arr = nlohmann::ordered_json::array();
+  for (const MissingClass& m : v) {
+    nlohmann::ordered_json o;
+    o["class"] = m.cls;
+    o["kind"] = to_string(m.kind);
+    o["instances"] = m.instances;
+    nlohmann::ordered_json areas = nlohmann::ordered_json::array();
+    for (int i : m.instances) areas.push_back(s.joint.instances[i].area);
+    o["instance_areas"] = areas;
+    o["area"] = m.area;
+    arr.push_back(o);
+  }
+  return arr;
+}
+
+int cmd_similar(const SimilarArgs& a) {
+  Scene A = Scene::load(a.a), B = Scene::load(a.b);
+  Options o;
+  if (!a.r.empty()) {
+    o.r2 = radius_squared(a.r);
+    o.r_text = a.r;
+  } else {
+    // Relative to A's bounding-box diagonal: A is the reference shape, both directions use the
+    // same r, and the joint scene's diagonal would depend on the arbitrary separating gap.
+    o.r2 = radius_squared_relative(a.r_rel, extract_features(A).diag2);
+    o.r_text = "rel:" + a.r_rel + " of A's diagonal";
+  }
+  if (a.threads < 1) throw InputError("--threads must be >= 1");
+  o.oriented = a.oriented;
+  o.reflections = a.reflections;
+  o.threads = a.threads;
+  Similarity s = r_similarity(A, B, o);
+  const Decomposition& d = s.joint;
+  std::filesystem::create_directories(a.out);
+  {
+    std::ofstream js(a.out + "/decomposition.json");
+    write_json(d, js);
+  }
+  {
+    std::ofstream ply(a.out + "/tiles.ply");
+    write_ply(d, ply);
+  }
+  std::vector<int> highlight;
+  for (const auto* v : {&s.missing_in_a, &s.missing_in_b})
+    for (const MissingClass& m : *v) highlight.push_back(m.cls);
+  const std::string note =
+      "the theorem (paper Sec. 5) is stated for (r+eps)-neighbourhoods; this test is exact for r itself";
+  const std::string moved = "B was moved by the exact translation [" + to_string(s.offset.x) + ", " +
+                            to_string(s.offset.y) + ", " + to_string(s.offset.z) + "]: its bounding box starts " +
+                            to_string(s.gap) + " > 2r beyond A's along x, so no r-ball meets both parts";
+  nlohmann::ordered_json j;
+  j["format"] = "microtiles-similarity/1";
+  j["a"] = a.a;
+  j["b"] = a.b;
+  j["r"] = o.r_text;
+  j["r2"] = to_string(o.r2);
+  j["oriented"] = o.oriented;
+  j["reflections"] = o.reflections;
+  j["complete"] = d.complete;
+  j["offset"] = {to_string(s.offset.x), to_string(s.offset.y), to_string(s.offset.z)};
+  j["gap"] = to_string(s.gap);
+  j["joint"] = moved;
+  j["B_similar_to_A"] = s.b_in_a;  // B ≼ A
+  j["A_similar_to_B"] = s.a_in_b;  // A ≼ B
+  j["missing_in_A"] = missing_json(s, s.missing_in_a);  // classes of B that A lacks
+  j["missing_in_B"] = missing_json(s, s.missing_in_b);  // classes of A that B lacks
+  {
+    std::vector<int> ia, ib;
+    for (size_t i = 0; i < s.side.size(); ++i) (s.side[i] == 0 ? ia : ib).push_back(static_cast<int>(i));
+    j["instances_of_A"] = ia;
+    j["instances_of_B"] = ib;
+  }
+  j["note"] = note;
+  {
+    std::ofstream js(a.out + "/similarity.json");
+    js << j.dump(1) << "\n";
+  }
+  if (a.png) {
+    RenderOptions ro;
+    ro.width = 1200;
+    ro.height = 900;
+    ro.highlight_classes = highlight;  // the classes one side lacks; everything else is dimmed
+    render_png(a.out, ro, a.out + "/similar.png");
+  }
+  if (a.json) {
+    std::cout << j.dump() << "\n";
+    return 0;
+  }
+  auto yn = [](bool b) { return b ? "yes" : "no"; };
+  std::cout << "A: " << a.a << " (" << s.triangles_a << " triangles)\nB: " << a.b << " (" << s.triangles_b
+            << " triangles)\n"
+            << "r: " << o.r_text << "  (r^2 = " << to_string(o.r2) << "), "
+            << (o.oriented ? "oriented" : "unoriented (paper)") << " convention\n"
+            << "joint decomposition: " << moved << "\n"
+            << "  " << d.classes.size() << " classes, " << d.instances.size() << " instances"
+            << (d.complete ? "" : " (INCOMPLETE decomposition)") << "\n"
+            << "B r-similar to A (B <= A): " << yn(s.b_in_a) << "\n"
+            << "A r-similar to B (A <= B): " << yn(s.a_in_b) << "\n";
+  auto list = [&](const char* title, const std::vector<MissingClass>& v) {
+    if (v.empty()) return;
+    std::cout << title << "\n";
+    for (const MissingClass& m : v) {
+      std::cout << "  class " << m.cls << " (" << to_string(m.kind) << "), " << m.instances.size()
+                << " instance(s), area " << m.area << ":";
+      for (int i : m.instances) std::cout << " " << i;
+      std::cout << "\n";
+    }
+  };
+  list("classes of B that A lacks:", s.missing_in_a);
+  list("classes of A that B lacks:", s.missing_in_b);
+  std::cout << "note: " << note << "\n"
+            << "wrote " << a.out << "/similarity.json, decomposition.json, tiles.ply"
+            << (a.png ? ", similar.png (missing classes highlighted)" : "") << "\n";
+  return 0;
+}
+
 struct RenderArgs {
   std::string input, out = "render.png", view, views, size = "1600x1200", color = "class";
   int highlight = -1;
@@ -301,6 +427,19 @@ int main(int argc, char** argv) {
   grp->add_option("DIR", groups_dir, "output directory of 'decompose'")->required();
   grp->add_flag("--json", groups_json, "print JSON");
 
+  SimilarArgs sa;
+  auto* sim = app.add_subcommand("similar", "decide r-similarity of two meshes both ways (joint decomposition)");
+  sim->add_option("A", sa.a, "first mesh")->required();
+  sim->add_option("B", sa.b, "second mesh")->required();
+  auto* sr = sim->add_option("--r", sa.r, "radius r (exact decimal or p/q)");
+  sim->add_option("--r-rel", sa.r_rel, "radius relative to A's bounding-box diagonal (default 0.016)")->excludes(sr);
+  sim->add_flag("--oriented", sa.oriented, "neighbourhoods carry the outward side");
+  sim->add_flag("--reflections", sa.reflections, "admit improper motions");
+  sim->add_option("-o,--output", sa.out, "output directory (default similar)");
+  sim->add_option("--threads", sa.threads, "worker threads");
+  sim->add_flag("!--no-png", sa.png, "do not write similar.png");
+  sim->add_flag("--json", sa.json, "print similarity.json on stdout instead of the summary");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -316,6 +455,7 @@ int main(int argc, char** argv) {
     if (*ren) return cmd_render(ra);
     if (*qry) return cmd_query(qa);
     if (*grp) return cmd_groups(groups_dir, groups_json);
+    if (*sim) return cmd_similar(sa);
   } catch (const InputError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;

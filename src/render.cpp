@@ -637,7 +637,10 @@ Image render(const TriangleSoup& soup, const RenderOptions& o) {
       const size_t np = sizeof(kInstancePalette) / sizeof(kInstancePalette[0]);
       c = kInstancePalette[splitmix64(uint64_t(int64_t(inst))) % np];
     }
-    if (o.highlight >= 0 && cls != o.highlight) c = dimmed(c);
+    const bool any = o.highlight >= 0 || !o.highlight_classes.empty();
+    const bool kept = cls == o.highlight || std::find(o.highlight_classes.begin(), o.highlight_classes.end(), cls) !=
+                                                o.highlight_classes.end();
+    if (any && !kept) c = dimmed(c);
     return c;
   };
   std::vector<RGB8> base(nt);

@@ -18,6 +18,7 @@ struct RenderOptions {
   int width = 1600, height = 1200;        // the whole sheet, legend included
   std::string color = "class";            // class | instance | kind
   int highlight = -1;                     // class id to keep; every other class is dimmed (-1: none)
+  std::vector<int> highlight_classes;     // more classes to keep (dimming applies when either is set)
   int supersample = 3;                    // samples per pixel along each axis (1..8)
   bool legend = true;                     // draw the legend strip when the soup has legend entries
   RGB8 background{255, 255, 255};
