@@ -385,23 +385,30 @@ std::vector<std::vector<std::vector<std::array<double, 2>>>> ConicRegion::polyli
   return out;
 }
 
+namespace {
+// 20 significant digits, evaluated by CORE to that precision (not through a double).
+std::string num(const Alg& x) { return "\"" + x.toString(20, true) + "\""; }
+
+std::string arc_json(const XCurve& c) {
+  std::ostringstream os;
+  os << "{\"conic\":[\"" << c.r() << "\",\"" << c.s() << "\",\"" << c.t() << "\",\"" << c.u() << "\",\"" << c.v()
+     << "\",\"" << c.w() << "\"],\"orientation\":" << static_cast<int>(c.orientation()) << ",\"source\":["
+     << num(c.source().x()) << "," << num(c.source().y()) << "],\"target\":[" << num(c.target().x()) << ","
+     << num(c.target().y()) << "]}";
+  return os.str();
+}
+}  // namespace
+
 std::string ConicRegion::exact_boundary_json() const {
   std::ostringstream os;
   os << "[";
   bool first_poly = true;
-  // 20 significant digits, evaluated by CORE to that precision (not through a double).
-  auto num = [](const Alg& x) { return "\"" + x.toString(20, true) + "\""; };
   for_each_loop(impl_->set, [&](int, const Polygon& pg, bool outer) {
     os << (first_poly ? "" : ",") << "{\"outer\":" << (outer ? "true" : "false") << ",\"arcs\":[";
     first_poly = false;
     bool first = true;
     for (auto it = pg.curves_begin(); it != pg.curves_end(); ++it) {
-      const XCurve& c = *it;
-      os << (first ? "" : ",") << "{\"conic\":[\"" << c.r() << "\",\"" << c.s() << "\",\"" << c.t()
-         << "\",\"" << c.u() << "\",\"" << c.v() << "\",\"" << c.w() << "\"],\"orientation\":"
-         << static_cast<int>(c.orientation()) << ",\"source\":[" << num(c.source().x()) << ","
-         << num(c.source().y()) << "],\"target\":[" << num(c.target().x()) << ","
-         << num(c.target().y()) << "]}";
+      os << (first ? "" : ",") << arc_json(*it);
       first = false;
     }
     os << "]}";
@@ -460,6 +467,204 @@ bool ConicRegion::maps_into(const PlaneChart& ca, const RigidMotion& T, const Co
     if (other.impl_->set.oriented_side(Point(Y[iu], Y[iv])) == CGAL::ON_NEGATIVE_SIDE) return false;
   }
   return tested > 0;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Shared borders (adjacency between tiles).
+
+struct SharedBorder::Impl {
+  PlaneChart chart;
+  std::vector<XCurve> arcs;  // chart arcs (of_regions)
+  bool on_line = false;      // of_intervals: p + t d, t in [t0, t1]
+  Vec3 p, d;
+  Alg t0, t1;
+};
+
+SharedBorder::SharedBorder() : impl_(new Impl) {}
+SharedBorder::~SharedBorder() = default;
+
+namespace {
+
+std::vector<XCurve> border_curves(const Gps& g) {
+  std::vector<XCurve> out;
+  for_each_loop(g, [&](int, const Polygon& pg, bool) {
+    for (auto it = pg.curves_begin(); it != pg.curves_end(); ++it) out.push_back(*it);
+  });
+  return out;
+}
+
+// [min x, max x] over the curves (x-monotone arcs: attained at endpoints).
+void x_range(const std::vector<XCurve>& cs, Alg* lo, Alg* hi) {
+  for (size_t i = 0; i < cs.size(); ++i) {
+    const Alg& l = cs[i].left().x();
+    const Alg& r = cs[i].right().x();
+    if (i == 0 || l < *lo) *lo = l;
+    if (i == 0 || r > *hi) *hi = r;
+  }
+}
+
+// Can the two x-monotone arcs overlap in a piece of positive length? Exact necessary conditions:
+// the same supporting line or conic and overlapping x-ranges (the overlap itself is CGAL's).
+bool may_overlap(const XCurve& a, const XCurve& b) {
+  if (a.is_vertical() != b.is_vertical()) return false;
+  if (a.is_vertical()) {
+    if (a.left().x() != b.left().x()) return false;
+  } else {
+    const Alg& lo = a.left().x() > b.left().x() ? a.left().x() : b.left().x();
+    const Alg& hi = a.right().x() < b.right().x() ? a.right().x() : b.right().x();
+    if (!(lo < hi)) return false;
+  }
+  const bool la = a.orientation() == CGAL::COLLINEAR, lb = b.orientation() == CGAL::COLLINEAR;
+  if (la != lb) return false;  // our conic arcs lie on proper ellipses, which contain no segment
+  if (la) {
+    Alg_kernel k;
+    auto orient = k.orientation_2_object();
+    return orient(a.source(), a.target(), b.source()) == CGAL::COLLINEAR &&
+           orient(a.source(), a.target(), b.target()) == CGAL::COLLINEAR;
+  }
+  using Int = std::decay_t<decltype(a.r())>;
+  const std::array<Int, 6> A{a.r(), a.s(), a.t(), a.u(), a.v(), a.w()}, B{b.r(), b.s(), b.t(), b.u(), b.v(), b.w()};
+  for (int i = 0; i < 6; ++i)
+    for (int j = i + 1; j < 6; ++j)
+      if (A[i] * B[j] != A[j] * B[i]) return false;
+  return true;
+}
+
+std::array<Alg, 3> to3(const PlaneChart& ch, const Alg& u, const Alg& v) {
+  std::array<Alg, 3> X;
+  for (int k = 0; k < 3; ++k) X[k] = al(ch.o[k]) + u * al(ch.ea[k]) + v * al(ch.eb[k]);
+  return X;
+}
+
+std::string exact_vec_json(const Vec3& v) {
+  return "[\"" + to_string(v.x) + "\",\"" + to_string(v.y) + "\",\"" + to_string(v.z) + "\"]";
+}
+
+}  // namespace
+
+std::unique_ptr<SharedBorder> SharedBorder::of_regions(const ConicRegion& a, const ConicRegion& b,
+                                                       const PlaneChart& chart) {
+  const std::vector<XCurve> ca = border_curves(a.impl_->set), cb = border_curves(b.impl_->set);
+  if (ca.empty() || cb.empty()) return nullptr;
+  Alg alo, ahi, blo, bhi;
+  x_range(ca, &alo, &ahi);
+  x_range(cb, &blo, &bhi);
+  if (ahi < blo || bhi < alo) return nullptr;
+  std::unique_ptr<SharedBorder> out;
+  for (const XCurve& x : ca)
+    for (const XCurve& y : cb) {
+      if (!may_overlap(x, y)) continue;
+      std::vector<boost::variant<std::pair<Point, unsigned int>, XCurve>> res;
+      traits().intersect_2_object()(x, y, std::back_inserter(res));
+      for (auto& o : res)
+        if (const XCurve* c = boost::get<XCurve>(&o)) {
+          if (!out) {
+            out.reset(new SharedBorder);
+            out->impl_->chart = chart;
+          }
+          out->impl_->arcs.push_back(*c);
+        }
+    }
+  return out;
+}
+
+std::unique_ptr<SharedBorder> SharedBorder::of_intervals(const ConicRegion::Interval& a,
+                                                         const ConicRegion::Interval& b, const Vec3& p,
+                                                         const Vec3& d) {
+  const Alg& lo = a.lo > b.lo ? a.lo : b.lo;
+  const Alg& hi = a.hi < b.hi ? a.hi : b.hi;
+  if (!(lo < hi)) return nullptr;
+  std::unique_ptr<SharedBorder> out(new SharedBorder);
+  out->impl_->on_line = true;
+  out->impl_->p = p;
+  out->impl_->d = d;
+  out->impl_->t0 = lo;
+  out->impl_->t1 = hi;
+  return out;
+}
+
+std::vector<std::vector<std::array<double, 3>>> SharedBorder::polylines(double tol) const {
+  std::vector<std::vector<std::array<double, 3>>> out;
+  if (impl_->on_line) {
+    const double t0 = CGAL::to_double(impl_->t0), t1 = CGAL::to_double(impl_->t1);
+    std::vector<std::array<double, 3>> seg(2);
+    for (int k = 0; k < 3; ++k) {
+      seg[0][k] = impl_->p[k].get_d() + t0 * impl_->d[k].get_d();
+      seg[1][k] = impl_->p[k].get_d() + t1 * impl_->d[k].get_d();
+    }
+    out.push_back(seg);
+    return out;
+  }
+  const PlaneChart& ch = impl_->chart;
+  for (const XCurve& c : impl_->arcs) {
+    size_t n = 1;
+    if (c.orientation() != CGAL::COLLINEAR) {
+      double dx = CGAL::to_double(c.right().x()) - CGAL::to_double(c.left().x());
+      double dy = CGAL::to_double(c.right().y()) - CGAL::to_double(c.left().y());
+      double len = std::sqrt(dx * dx + dy * dy);
+      n = static_cast<size_t>(std::min(4096.0, std::max(4.0, std::ceil(len / std::sqrt(std::max(tol, 1e-12))))));
+    }
+    std::vector<std::pair<double, double>> ap;
+    c.polyline_approximation(n, std::back_inserter(ap));
+    std::vector<std::array<double, 3>> line;
+    for (const auto& [u, v] : ap) {
+      std::array<double, 3> x;
+      for (int k = 0; k < 3; ++k) x[k] = ch.o[k].get_d() + u * ch.ea[k].get_d() + v * ch.eb[k].get_d();
+      line.push_back(x);
+    }
+    out.push_back(std::move(line));
+  }
+  return out;
+}
+
+double SharedBorder::length() const {
+  double len = 0;
+  for (const auto& line : polylines(1e-10))
+    for (size_t i = 0; i + 1 < line.size(); ++i) {
+      double s = 0;
+      for (int k = 0; k < 3; ++k) s += (line[i + 1][k] - line[i][k]) * (line[i + 1][k] - line[i][k]);
+      len += std::sqrt(s);
+    }
+  return len;
+}
+
+std::string SharedBorder::exact_json() const {
+  std::ostringstream os;
+  if (impl_->on_line) {
+    os << "{\"line\":{\"p\":" << exact_vec_json(impl_->p) << ",\"d\":" << exact_vec_json(impl_->d)
+       << "},\"t\":[" << num(impl_->t0) << "," << num(impl_->t1) << "]}";
+    return os.str();
+  }
+  const PlaneChart& ch = impl_->chart;
+  os << "{\"chart\":{\"o\":" << exact_vec_json(ch.o) << ",\"ea\":" << exact_vec_json(ch.ea)
+     << ",\"eb\":" << exact_vec_json(ch.eb) << "},\"arcs\":[";
+  for (size_t i = 0; i < impl_->arcs.size(); ++i) os << (i ? "," : "") << arc_json(impl_->arcs[i]);
+  os << "]}";
+  return os.str();
+}
+
+bool SharedBorder::maps_into(const RigidMotion& T, const ConicRegion& region, const PlaneChart& cb) const {
+  std::array<Alg, 3> X;
+  if (impl_->on_line) {
+    const Alg t = (impl_->t0 + impl_->t1) / Alg(2);
+    for (int k = 0; k < 3; ++k) X[k] = al(impl_->p[k]) + t * al(impl_->d[k]);
+  } else {
+    if (impl_->arcs.empty()) return false;
+    const XCurve& c = impl_->arcs.front();
+    if (c.is_vertical() || c.orientation() == CGAL::COLLINEAR) {
+      X = to3(impl_->chart, (c.source().x() + c.target().x()) / Alg(2), (c.source().y() + c.target().y()) / Alg(2));
+    } else {
+      const Point m = c.point_at_x(Point((c.left().x() + c.right().x()) / Alg(2), Alg(0)));
+      X = to3(impl_->chart, m.x(), m.y());
+    }
+  }
+  Alg Y[3];
+  for (int k = 0; k < 3; ++k)
+    Y[k] = al(T.R[3 * k]) * X[0] + al(T.R[3 * k + 1]) * X[1] + al(T.R[3 * k + 2]) * X[2] + al(T.t[k]);
+  const Plane& pl = cb.plane;
+  if (CGAL::sign(al(pl.n.x) * Y[0] + al(pl.n.y) * Y[1] + al(pl.n.z) * Y[2] - al(pl.d)) != CGAL::ZERO) return false;
+  const int iu = (cb.drop + 1) % 3, iv = (cb.drop + 2) % 3;
+  return region.impl_->set.oriented_side(Point(Y[iu], Y[iv])) != CGAL::ON_NEGATIVE_SIDE;
 }
 
 }  // namespace microtiles

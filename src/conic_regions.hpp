@@ -64,11 +64,40 @@ class ConicRegion {
                  const PlaneChart& b) const;
 
  private:
+  friend class SharedBorder;
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
 
 // Positive-length overlap of two border intervals.
 bool intervals_overlap(const ConicRegion::Interval& a, const ConicRegion::Interval& b);
+
+// The common border of two tiles (adjacency, Sec. 6 docking sites): exact pieces of positive
+// length, either conic arcs in a sheet's chart (two regions of one sheet) or a parameter interval
+// of a feature line (regions of two sheets meeting there). Decided exactly; doubles only in
+// length() and polylines().
+class SharedBorder {
+ public:
+  SharedBorder();
+  ~SharedBorder();
+  SharedBorder(const SharedBorder&) = delete;
+  SharedBorder& operator=(const SharedBorder&) = delete;
+  // Every common border arc of positive length of the closures of a and b (regions of the same
+  // chart); nullptr when they share at most finitely many points.
+  static std::unique_ptr<SharedBorder> of_regions(const ConicRegion& a, const ConicRegion& b, const PlaneChart& chart);
+  // The overlap of two border intervals of the line p + t d; nullptr unless of positive length.
+  static std::unique_ptr<SharedBorder> of_intervals(const ConicRegion::Interval& a, const ConicRegion::Interval& b,
+                                                    const Vec3& p, const Vec3& d);
+  double length() const;  // 3D length (display only)
+  std::vector<std::vector<std::array<double, 3>>> polylines(double tol) const;  // 3D
+  std::string exact_json() const;  // exact arcs (chart + conic coefficients) or the line interval
+  // True when T maps an interior point of this border (the midpoint of its first piece, never an
+  // endpoint) into the closure of `region` (on the plane of `chart`). Exact.
+  bool maps_into(const RigidMotion& T, const ConicRegion& region, const PlaneChart& chart) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 }  // namespace microtiles

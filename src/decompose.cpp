@@ -978,6 +978,57 @@ Decomposition Engine::run() {
     }
   }
 
+  // Adjacency between different instances (Sec. 6 docking sites): exact shared borders of
+  // positive length, inside a sheet (common arcs of two pieces) and across feature lines (common
+  // intervals of two pieces of different sheets, the same test that connect() uses).
+  progress("adjacency...");
+  std::map<std::pair<int, int>, std::vector<std::unique_ptr<SharedBorder>>> shared;
+  {
+    auto add = [&](int i, int j, std::unique_ptr<SharedBorder> b) {
+      if (!b) return;
+      const int a = std::min(P[i].instance, P[j].instance), c = std::max(P[i].instance, P[j].instance);
+      shared[{a, c}].push_back(std::move(b));
+    };
+    std::vector<std::vector<int>> on_sheet(sheets_.size());
+    for (int i = 0; i < static_cast<int>(P.size()); ++i) on_sheet[P[i].sheet].push_back(i);
+    for (size_t s = 0; s < sheets_.size(); ++s)
+      for (size_t x = 0; x < on_sheet[s].size(); ++x)
+        for (size_t y = x + 1; y < on_sheet[s].size(); ++y) {
+          const int i = on_sheet[s][x], j = on_sheet[s][y];
+          if (P[i].instance == P[j].instance) continue;
+          add(i, j, SharedBorder::of_regions(P[i].region, P[j].region, sheets_[s].chart));
+        }
+    for (const FeatureLine& L : F_.lines) {
+      const Vec3 d = L.q - L.p;
+      std::vector<std::pair<int, std::shared_ptr<ConicRegion::Interval>>> iv;
+      for (int i = 0; i < static_cast<int>(P.size()); ++i) {
+        const Plane& pl = sheets_[P[i].sheet].chart.plane;
+        if (dot(pl.n, L.p) != pl.d || dot(pl.n, L.q) != pl.d) continue;
+        for (auto& x : P[i].region.border_on_line(sheets_[P[i].sheet].chart, L.p, d)) iv.emplace_back(i, x);
+      }
+      for (size_t a = 0; a < iv.size(); ++a)
+        for (size_t b = a + 1; b < iv.size(); ++b) {
+          const int i = iv[a].first, j = iv[b].first;
+          if (P[i].sheet == P[j].sheet || P[i].instance == P[j].instance) continue;
+          add(i, j, SharedBorder::of_intervals(*iv[a].second, *iv[b].second, L.p, d));
+        }
+    }
+    const double tol = opt_.tolerance > 0 ? opt_.tolerance : std::sqrt(opt_.r2.get_d()) / 100;
+    for (auto& [key, parts] : shared) {
+      TileAdjacency adj;
+      adj.a = key.first;
+      adj.b = key.second;
+      std::string exact = "[";
+      for (size_t k = 0; k < parts.size(); ++k) {
+        adj.length += parts[k]->length();
+        for (auto& line : parts[k]->polylines(tol)) adj.polylines.push_back(std::move(line));
+        if (opt_.exact_boundaries) exact += (k ? "," : "") + parts[k]->exact_json();
+      }
+      if (opt_.exact_boundaries) adj.exact = exact + "]";
+      D.adjacency.push_back(std::move(adj));
+    }
+  }
+
   if (opt_.exact_boundaries) {
     // Per instance and piece: the sheet's chart X(u,v) = o + u ea + v eb and the exact border arcs
     // r u^2 + s v^2 + t uv + p u + q v + w = 0 between algebraic endpoints.
@@ -1064,6 +1115,40 @@ Decomposition Engine::run() {
     std::cerr << "warning: " << inconsistent
               << " motion image(s) of instances not found; result marked incomplete\n";
     D.complete = false;
+  }
+  // Docking images of the adjacencies with exactly one discrete end τ: where each T in F_o(τ)
+  // sends the docking site, found among the neighbours of T(τ) by an exact point test.
+  {
+    std::vector<std::vector<int>> neighbours(ni);
+    for (const TileAdjacency& adj : D.adjacency) {
+      neighbours[adj.a].push_back(adj.b);
+      neighbours[adj.b].push_back(adj.a);
+    }
+    for (TileAdjacency& adj : D.adjacency) {
+      const bool da = D.instances[adj.a].kind == TileKind::Discrete, db = D.instances[adj.b].kind == TileKind::Discrete;
+      if (da == db) continue;
+      const TileInstance& tau = D.instances[da ? adj.a : adj.b];
+      const int other = da ? adj.b : adj.a;
+      const SharedBorder& site = *shared.at({adj.a, adj.b}).front();
+      adj.images.assign(tau.motions.size(), -1);
+      for (size_t k = 0; k < tau.motions.size(); ++k) {
+        const int m = tau.motions[k], img = tau.images[k];
+        if (m == 0) {
+          adj.images[k] = other;
+          continue;
+        }
+        if (img < 0) continue;
+        int found = -1, count = 0;
+        for (int c : neighbours[img])
+          for (int pi : inst_pieces[c])
+            if (site.maps_into(C_.motions[m], P[pi].region, sheets_[P[pi].sheet].chart)) {
+              found = c;
+              ++count;
+              break;
+            }
+        adj.images[k] = count == 1 ? found : -1;
+      }
+    }
   }
   progress("slippable classes...");
   // Slippable classes (SPEC §1): planar components by their sheet configuration, extrusion

@@ -41,6 +41,20 @@ struct TileInstance {
   std::vector<TilePiece> pieces;
 };
 
+// Two instances whose closures share a border of positive length (decided exactly in the engine;
+// paper Sec. 6 docking sites). An extension of SPEC §4 ("adjacency" in decomposition.json).
+struct TileAdjacency {
+  int a = -1, b = -1;  // instance ids, a < b
+  double length = 0;   // 3D length of the shared border (display only)
+  std::vector<std::vector<std::array<double, 3>>> polylines;  // the shared border, 3D (display)
+  std::string exact;   // JSON array of its exact pieces (Options::exact_boundaries only)
+  // When exactly one of a, b is discrete (call it τ, the other σ): docking images. images[k] is the
+  // instance other than T(τ) whose closure holds T(p), for T = motions[k] of F_o(τ) and p an
+  // interior point of the shared border (-1: none or several). T maps the docking site (τ, σ)
+  // onto (T(τ), images[k]). Empty otherwise.
+  std::vector<int> images;
+};
+
 struct TileClass {
   int id = 0;
   TileKind kind = TileKind::Discrete;
@@ -68,6 +82,8 @@ struct Decomposition {
   std::vector<RigidMotion> motions;  // motions[0] is the identity
   std::vector<TileInstance> instances;
   std::vector<TileClass> classes;
+  std::vector<TileAdjacency> adjacency;  // sorted by (a, b)
+  bool adjacency_known = true;           // false: read from a file written without "adjacency"
   Stats stats;
   std::string boundaries_json;       // filled when options.exact_boundaries
 };
