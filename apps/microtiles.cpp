@@ -229,6 +229,74 @@ int cmd_groups(const std::string& dir, bool as_json) {
   return 0;
 }
 
+// ---- rules (issue 5 part 2) ----
+
+int cmd_rules(const std::string& dir, std::string out, bool as_json) {
+  Decomposition d = read_decomposition(dir);
+  AssemblyRules ar = assembly_rules(d);
+  if (out.empty()) out = dir + "/rules.json";
+  nlohmann::ordered_json j;
+  j["format"] = "microtiles-rules/1";
+  j["decomposition"] = dir;
+  j["rules"] = nlohmann::ordered_json::array();
+  for (size_t k = 0; k < ar.rules.size(); ++k) {
+    const AssemblyRule& r = ar.rules[k];
+    const TileAdjacency& rep = d.adjacency[r.representative];
+    nlohmann::ordered_json o;
+    o["id"] = k;
+    o["classes"] = {r.class_a, r.class_b};
+    o["kinds"] = {to_string(r.kind_a), to_string(r.kind_b)};
+    o["count"] = r.occurrences.size();
+    o["up_to_motions"] = r.up_to_motions;
+    nlohmann::ordered_json occ = nlohmann::ordered_json::array();
+    for (int e : r.occurrences) occ.push_back({d.adjacency[e].a, d.adjacency[e].b});
+    o["occurrences"] = occ;
+    nlohmann::ordered_json b;
+    b["instances"] = {rep.a, rep.b};
+    b["length"] = rep.length;
+    b["polylines"] = rep.polylines;
+    if (!rep.exact.empty()) b["exact"] = nlohmann::ordered_json::parse(rep.exact);
+    o["border"] = b;
+    j["rules"].push_back(o);
+  }
+  j["slippable"] = nlohmann::ordered_json::array();
+  for (const SlippableBorders& sb : ar.slippable)
+    j["slippable"].push_back({{"class", sb.cls}, {"kind", to_string(sb.kind)}, {"bordering_classes", sb.bordering_classes},
+                              {"borders_itself", sb.borders_itself}, {"self_occurrences", sb.self_occurrences}});
+  j["same_class_discrete_pairs"] = ar.same_class_discrete;
+  j["unmatched_images"] = ar.unmatched;
+  j["note"] = "rules with a discrete class are reduced up to motions of its F_o; rules between two slippable "
+              "classes are class pairs (their F_o are continuous families, not enumerated)";
+  {
+    std::ofstream f(out);
+    if (!f) throw InputError("cannot write " + out);
+    f << j.dump(1) << "\n";
+  }
+  if (as_json) {
+    std::cout << j.dump() << "\n";
+    return 0;
+  }
+  std::cout << "adjacent instance pairs: " << d.adjacency.size() << "\nassembly rules: " << ar.rules.size() << "\n";
+  for (size_t k = 0; k < ar.rules.size(); ++k) {
+    const AssemblyRule& r = ar.rules[k];
+    const TileAdjacency& rep = d.adjacency[r.representative];
+    std::cout << "  rule " << k << ": class " << r.class_a << " (" << to_string(r.kind_a) << ") - class " << r.class_b
+              << " (" << to_string(r.kind_b) << "), " << r.occurrences.size() << " occurrence(s)"
+              << (r.up_to_motions ? "" : " (class pair; slippable F_o not enumerated)") << "; e.g. instances "
+              << rep.a << "-" << rep.b << ", border length " << rep.length << "\n";
+  }
+  for (const SlippableBorders& sb : ar.slippable) {
+    std::cout << "  slippable class " << sb.cls << " (" << to_string(sb.kind) << ") borders classes";
+    for (int c : sb.bordering_classes) std::cout << " " << c;
+    if (sb.bordering_classes.empty()) std::cout << " (none)";
+    std::cout << (sb.borders_itself ? "; borders itself (" + std::to_string(sb.self_occurrences) + " pairs): extendable" : "; does not border itself")
+              << "\n";
+  }
+  if (ar.unmatched > 0) std::cout << "warning: " << ar.unmatched << " motion image(s) matched no recorded adjacency\n";
+  std::cout << "wrote " << out << "\n";
+  return 0;
+}
+
 // ---- similar (issue 5 part 1) ----
 
 struct SimilarArgs {
@@ -427,6 +495,13 @@ int main(int argc, char** argv) {
   grp->add_option("DIR", groups_dir, "output directory of 'decompose'")->required();
   grp->add_flag("--json", groups_json, "print JSON");
 
+  std::string rules_dir, rules_out;
+  bool rules_json = false;
+  auto* rul = app.add_subcommand("rules", "assembly rules (Sec. 6): adjacent tile classes up to motions");
+  rul->add_option("DIR", rules_dir, "output directory of 'decompose'")->required();
+  rul->add_option("-o,--output", rules_out, "rules JSON file (default DIR/rules.json)");
+  rul->add_flag("--json", rules_json, "print the rules JSON on stdout instead of the summary");
+
   SimilarArgs sa;
   auto* sim = app.add_subcommand("similar", "decide r-similarity of two meshes both ways (joint decomposition)");
   sim->add_option("A", sa.a, "first mesh")->required();
@@ -456,6 +531,7 @@ int main(int argc, char** argv) {
     if (*qry) return cmd_query(qa);
     if (*grp) return cmd_groups(groups_dir, groups_json);
     if (*sim) return cmd_similar(sa);
+    if (*rul) return cmd_rules(rules_dir, rules_out, rules_json);
   } catch (const InputError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;

@@ -38,6 +38,8 @@
 
 #include <algorithm>
 #include <fstream>
+#include <functional>
+#include <tuple>
 #include <map>
 #include <set>
 #include <sstream>
@@ -194,6 +196,52 @@ Decomposition parse(const json& j) {
   }
   for (const auto& t : d.instances)
     if (t.cls < 0 || t.cls >= nc) bad("instance " + std::to_string(t.id) + " has class " + std::to_string(t.cls) + " (there are " + std::to_string(nc) + ")");
+
+  d.adjacency_known = j.contains("adjacency");
+  if (auto it = j.find("adjacency"); it != j.end()) {  // extension; files written before it lack it
+    if (!it->is_array()) bad("\"adjacency\" is not an array");
+    for (size_t e = 0; e < it->size(); ++e) {
+      const std::string where = "adjacency " + std::to_string(e);
+      const json& o = (*it)[e];
+      TileAdjacency adj;
+      const std::vector<int> ab = int_list(field(o, "instances", where), where + " instances");
+      if (ab.size() != 2) bad(where + " does not name two instances");
+      adj.a = ab[0];
+      adj.b = ab[1];
+      if (adj.a < 0 || adj.b >= ni || adj.a >= adj.b) bad(where + " names instances " + std::to_string(adj.a) + ", " + std::to_string(adj.b));
+      if (auto f = o.find("length"); f != o.end()) {
+        if (!f->is_number()) bad(where + " length is not a number");
+        adj.length = f->get<double>();
+      }
+      if (auto f = o.find("polylines"); f != o.end()) {
+        if (!f->is_array()) bad(where + " polylines is not an array");
+        for (const json& line : *f) {
+          if (!line.is_array()) bad(where + " polyline is not an array");
+          std::vector<std::array<double, 3>> pts;
+          for (const json& x : line) {
+            if (!x.is_array() || x.size() != 3 || !x[0].is_number() || !x[1].is_number() || !x[2].is_number())
+              bad(where + " polyline point is not 3 numbers");
+            pts.push_back({x[0].get<double>(), x[1].get<double>(), x[2].get<double>()});
+          }
+          adj.polylines.push_back(std::move(pts));
+        }
+      }
+      if (auto f = o.find("images"); f != o.end()) {
+        adj.images = int_list(*f, where + " images");
+        const TileInstance &A = d.instances[adj.a], &B = d.instances[adj.b];
+        if ((A.kind == TileKind::Discrete) == (B.kind == TileKind::Discrete))
+          bad(where + " has docking images but not exactly one discrete instance");
+        const TileInstance& tau = A.kind == TileKind::Discrete ? A : B;
+        if (adj.images.size() != tau.motions.size()) bad(where + " has " + std::to_string(adj.images.size()) + " images for " + std::to_string(tau.motions.size()) + " transforms");
+        for (int m : adj.images)
+          if (m < -1 || m >= ni) bad(where + " has image " + std::to_string(m));
+      }
+      if (auto f = o.find("exact"); f != o.end()) adj.exact = f->dump();
+      if (!d.adjacency.empty() && std::make_pair(d.adjacency.back().a, d.adjacency.back().b) >= std::make_pair(adj.a, adj.b))
+        bad(where + " is not sorted by (a, b) or repeats a pair");
+      d.adjacency.push_back(std::move(adj));
+    }
+  }
 
   if (auto it = j.find("stats"); it != j.end() && it->is_object()) {
     auto get = [&](const char* k, auto& out) {
@@ -433,6 +481,133 @@ std::vector<ClassGroup> permutation_groups(const Decomposition& d) {
       g.generator_kinds.push_back("self");
     }
     out.push_back(std::move(g));
+  }
+  return out;
+}
+
+// Assembly rules. Occurrences (τ1, τ2) and (τ1', τ2') (adjacent instances, classes c1 < c2) are
+// one rule when a motion identifies them:
+//  * both discrete: T ∈ F_o(τ1) ∩ F_o(τ2) with T(τ1) = τ1' and T(τ2) = τ2' (the issue's
+//    definition, read off the recorded F_o and images);
+//  * one discrete τ, one slippable σ: T ∈ F_o(τ) with T(τ) = τ' that maps the docking site (an
+//    interior point p of the shared border) onto the border of τ' with σ' (the engine's docking
+//    images: σ' is the tile across T(p)), and σ' in σ's class. T is an r-symmetry on the closure
+//    of τ, so it carries the border and τ's side of it; F_o(σ) is a continuous family that is not
+//    enumerated, and T need not map the component σ onto σ' (a short and a long edge strip of a
+//    box are one class), so only the slippable side's class is required to agree;
+//  * both slippable: no motions are enumerated; the rule is the class pair.
+// The relation is closed under composition and inverses of such motions in exact arithmetic;
+// union-find over the occurrences gives the rules.
+AssemblyRules assembly_rules(const Decomposition& d) {
+  if (!d.adjacency_known)
+    throw InputError("the decomposition has no \"adjacency\" (written by an older microtiles): run 'microtiles decompose' again");
+  AssemblyRules out;
+  const int ne = static_cast<int>(d.adjacency.size());
+  std::map<std::pair<int, int>, int> index;
+  for (int e = 0; e < ne; ++e) index[{d.adjacency[e].a, d.adjacency[e].b}] = e;
+  auto find_occurrence = [&](int x, int y) {
+    if (x < 0 || y < 0 || x == y) return -1;
+    auto it = index.find({std::min(x, y), std::max(x, y)});
+    return it == index.end() ? -1 : it->second;
+  };
+  std::vector<int> parent(ne);
+  for (int e = 0; e < ne; ++e) parent[e] = e;
+  std::function<int(int)> root = [&](int e) { return parent[e] == e ? e : parent[e] = root(parent[e]); };
+  auto unite = [&](int x, int y) {
+    x = root(x);
+    y = root(y);
+    if (x != y) parent[std::max(x, y)] = std::min(x, y);
+  };
+
+  std::map<int, std::set<int>> borders;  // slippable class -> bordering classes
+  std::map<int, int> self;               // slippable class -> same-class occurrences
+  for (int e = 0; e < ne; ++e) {
+    const TileAdjacency& adj = d.adjacency[e];
+    const TileInstance &A = d.instances[adj.a], &B = d.instances[adj.b];
+    for (const auto& [x, y] : {std::make_pair(&A, &B), std::make_pair(&B, &A)})
+      if (x->kind != TileKind::Discrete) {
+        if (x->cls == y->cls) continue;
+        borders[x->cls].insert(y->cls);
+      }
+    if (A.cls == B.cls) {
+      if (A.kind == TileKind::Discrete) ++out.same_class_discrete;
+      else ++self[A.cls];
+      continue;
+    }
+    const bool da = A.kind == TileKind::Discrete, db = B.kind == TileKind::Discrete;
+    if (da && db) {
+      for (size_t k = 0; k < A.motions.size(); ++k) {
+        const int m = A.motions[k];
+        if (m == 0) continue;
+        const int ib = image_of(B, m);
+        if (!std::binary_search(B.motions.begin(), B.motions.end(), m)) continue;
+        const int ia = k < A.images.size() ? A.images[k] : -1;
+        const int f = find_occurrence(ia, ib);
+        if (f < 0) ++out.unmatched;
+        else unite(e, f);
+      }
+    } else if (da || db) {
+      const TileInstance& tau = da ? A : B;
+      const TileInstance& sigma = da ? B : A;
+      for (size_t k = 0; k < tau.motions.size() && k < adj.images.size(); ++k) {
+        if (tau.motions[k] == 0) continue;
+        const int it = k < tau.images.size() ? tau.images[k] : -1, is = adj.images[k];
+        if (it < 0 || is < 0) {
+          ++out.unmatched;
+          continue;
+        }
+        if (d.instances[is].cls != sigma.cls) continue;  // T carries the border to another class's tile
+        const int f = find_occurrence(it, is);
+        if (f < 0) ++out.unmatched;
+        else unite(e, f);
+      }
+    }
+  }
+  // Both slippable: one rule per class pair.
+  std::map<std::pair<int, int>, int> slip_rep;
+  for (int e = 0; e < ne; ++e) {
+    const TileAdjacency& adj = d.adjacency[e];
+    const TileInstance &A = d.instances[adj.a], &B = d.instances[adj.b];
+    if (A.cls == B.cls || A.kind == TileKind::Discrete || B.kind == TileKind::Discrete) continue;
+    auto key = std::make_pair(std::min(A.cls, B.cls), std::max(A.cls, B.cls));
+    auto ins = slip_rep.emplace(key, e);
+    if (!ins.second) unite(e, ins.first->second);
+  }
+
+  std::map<int, AssemblyRule> by_root;
+  for (int e = 0; e < ne; ++e) {
+    const TileAdjacency& adj = d.adjacency[e];
+    const TileInstance &A = d.instances[adj.a], &B = d.instances[adj.b];
+    if (A.cls == B.cls) continue;
+    AssemblyRule& r = by_root[root(e)];
+    if (r.occurrences.empty()) {
+      const bool a_first = A.cls < B.cls;
+      r.class_a = a_first ? A.cls : B.cls;
+      r.class_b = a_first ? B.cls : A.cls;
+      r.kind_a = a_first ? A.kind : B.kind;
+      r.kind_b = a_first ? B.kind : A.kind;
+      r.up_to_motions = A.kind == TileKind::Discrete || B.kind == TileKind::Discrete;
+    }
+    r.occurrences.push_back(e);
+  }
+  for (auto& [rt, r] : by_root) {
+    r.representative = r.occurrences.front();
+    out.rules.push_back(std::move(r));
+  }
+  std::sort(out.rules.begin(), out.rules.end(), [](const AssemblyRule& x, const AssemblyRule& y) {
+    return std::make_tuple(x.class_a, x.class_b, x.representative) < std::make_tuple(y.class_a, y.class_b, y.representative);
+  });
+  for (const TileClass& c : d.classes) {
+    if (c.kind == TileKind::Discrete) continue;
+    SlippableBorders sb;
+    sb.cls = c.id;
+    sb.kind = c.kind;
+    if (auto it = borders.find(c.id); it != borders.end()) sb.bordering_classes.assign(it->second.begin(), it->second.end());
+    if (auto it = self.find(c.id); it != self.end()) {
+      sb.borders_itself = true;
+      sb.self_occurrences = it->second;
+    }
+    out.slippable.push_back(std::move(sb));
   }
   return out;
 }

@@ -62,6 +62,38 @@ struct ClassGroup {
 // One entry per discrete class, in class order.
 std::vector<ClassGroup> permutation_groups(const Decomposition& d);
 
+// Assembly rules (paper Sec. 6, "docking sites"), from Decomposition::adjacency. Every pair of
+// adjacent instances of different classes is one occurrence; occurrences are reduced to rules up
+// to motions (see src/queries.cpp for the exact equivalence used per kind of pair).
+struct AssemblyRule {
+  int class_a = -1, class_b = -1;  // class_a < class_b
+  TileKind kind_a = TileKind::Discrete, kind_b = TileKind::Discrete;
+  std::vector<int> occurrences;    // indices into Decomposition::adjacency (sorted)
+  int representative = -1;         // occurrences[0]
+  // true: occurrences were identified by motions (at least one discrete end); false: both classes
+  // are slippable, their F_o are continuous families that are not enumerated, and the rule is the
+  // class pair (every occurrence of it counted).
+  bool up_to_motions = true;
+};
+
+struct SlippableBorders {
+  int cls = -1;
+  TileKind kind = TileKind::Planar;
+  std::vector<int> bordering_classes;  // other classes with an instance adjacent to one of this class
+  bool borders_itself = false;         // two instances of this class are adjacent (Sec. 6: extendable)
+  int self_occurrences = 0;
+};
+
+struct AssemblyRules {
+  std::vector<AssemblyRule> rules;            // sorted by (class_a, class_b, representative)
+  std::vector<SlippableBorders> slippable;    // one per slippable class, in class order
+  int same_class_discrete = 0;                // adjacent pairs of discrete instances of one class
+  int unmatched = 0;  // motion images that did not land on a recorded adjacency (should be 0)
+};
+
+// Throws InputError when the decomposition carries no adjacency (a file written before it).
+AssemblyRules assembly_rules(const Decomposition& d);
+
 // Comma-separated non-negative integers ("3,5,9") for the CLI; throws InputError otherwise.
 std::vector<int> parse_id_list(const std::string& text);
 
