@@ -478,6 +478,15 @@ struct SharedBorder::Impl {
   bool on_line = false;      // of_intervals: p + t d, t in [t0, t1]
   Vec3 p, d;
   Alg t0, t1;
+  bool has_site = false;  // the interior point used by maps_into, computed once
+  std::array<Alg, 3> site;
+  std::array<Alg, 3> site_point() const;
+  // maps_into is called for one motion with many regions in a row: its image of the site and the
+  // planes it was found on / off, for the last motion.
+  bool has_moved = false;
+  RigidMotion moved_by;
+  std::array<Alg, 3> moved;
+  std::vector<std::pair<Plane, bool>> on_plane;
 };
 
 SharedBorder::SharedBorder() : impl_(new Impl) {}
@@ -541,6 +550,36 @@ std::string exact_vec_json(const Vec3& v) {
 }
 
 }  // namespace
+
+// The midpoint of the first piece (of the segment or interval; for a curved arc the point above
+// the midpoint of its x-range), never an endpoint.
+std::array<Alg, 3> SharedBorder::Impl::site_point() const {
+  std::array<Alg, 3> X;
+  if (on_line) {
+    const Alg t = (t0 + t1) / Alg(2);
+    for (int k = 0; k < 3; ++k) X[k] = al(p[k]) + t * al(d[k]);
+  } else {
+    const XCurve& c = arcs.front();
+    if (c.is_vertical() || c.orientation() == CGAL::COLLINEAR) {
+      X = to3(chart, (c.source().x() + c.target().x()) / Alg(2), (c.source().y() + c.target().y()) / Alg(2));
+    } else {
+      const Point m = c.point_at_x(Point((c.left().x() + c.right().x()) / Alg(2), Alg(0)));
+      X = to3(chart, m.x(), m.y());
+    }
+  }
+  return X;
+}
+
+std::shared_ptr<ConicRegion::Interval> ConicRegion::u_range() const {
+  const std::vector<XCurve> cs = border_curves(impl_->set);
+  if (cs.empty()) return nullptr;
+  auto out = std::make_shared<Interval>();
+  x_range(cs, &out->lo, &out->hi);
+  return out;
+}
+
+bool interval_lo_less(const ConicRegion::Interval& a, const ConicRegion::Interval& b) { return a.lo < b.lo; }
+bool interval_ends_before(const ConicRegion::Interval& a, const ConicRegion::Interval& b) { return a.hi < b.lo; }
 
 std::unique_ptr<SharedBorder> SharedBorder::of_regions(const ConicRegion& a, const ConicRegion& b,
                                                        const PlaneChart& chart) {
@@ -644,27 +683,33 @@ std::string SharedBorder::exact_json() const {
 }
 
 bool SharedBorder::maps_into(const RigidMotion& T, const ConicRegion& region, const PlaneChart& cb) const {
-  std::array<Alg, 3> X;
-  if (impl_->on_line) {
-    const Alg t = (impl_->t0 + impl_->t1) / Alg(2);
-    for (int k = 0; k < 3; ++k) X[k] = al(impl_->p[k]) + t * al(impl_->d[k]);
-  } else {
-    if (impl_->arcs.empty()) return false;
-    const XCurve& c = impl_->arcs.front();
-    if (c.is_vertical() || c.orientation() == CGAL::COLLINEAR) {
-      X = to3(impl_->chart, (c.source().x() + c.target().x()) / Alg(2), (c.source().y() + c.target().y()) / Alg(2));
-    } else {
-      const Point m = c.point_at_x(Point((c.left().x() + c.right().x()) / Alg(2), Alg(0)));
-      X = to3(impl_->chart, m.x(), m.y());
-    }
+  if (!impl_->has_site) {
+    if (!impl_->on_line && impl_->arcs.empty()) return false;
+    impl_->site = impl_->site_point();
+    impl_->has_site = true;
   }
-  Alg Y[3];
-  for (int k = 0; k < 3; ++k)
-    Y[k] = al(T.R[3 * k]) * X[0] + al(T.R[3 * k + 1]) * X[1] + al(T.R[3 * k + 2]) * X[2] + al(T.t[k]);
+  if (!impl_->has_moved || !(impl_->moved_by == T)) {
+    const std::array<Alg, 3>& X = impl_->site;
+    for (int k = 0; k < 3; ++k)
+      impl_->moved[k] = al(T.R[3 * k]) * X[0] + al(T.R[3 * k + 1]) * X[1] + al(T.R[3 * k + 2]) * X[2] + al(T.t[k]);
+    impl_->moved_by = T;
+    impl_->has_moved = true;
+    impl_->on_plane.clear();
+  }
+  const std::array<Alg, 3>& Y = impl_->moved;
   const Plane& pl = cb.plane;
-  if (CGAL::sign(al(pl.n.x) * Y[0] + al(pl.n.y) * Y[1] + al(pl.n.z) * Y[2] - al(pl.d)) != CGAL::ZERO) return false;
+  int known = -1;
+  for (const auto& [q, on] : impl_->on_plane)
+    if (q.n == pl.n && q.d == pl.d) known = on;
+  if (known < 0) {
+    known = CGAL::sign(al(pl.n.x) * Y[0] + al(pl.n.y) * Y[1] + al(pl.n.z) * Y[2] - al(pl.d)) == CGAL::ZERO;
+    impl_->on_plane.emplace_back(pl, known == 1);
+  }
+  if (!known) return false;
   const int iu = (cb.drop + 1) % 3, iv = (cb.drop + 2) % 3;
   return region.impl_->set.oriented_side(Point(Y[iu], Y[iv])) != CGAL::ON_NEGATIVE_SIDE;
 }
+
+
 
 }  // namespace microtiles

@@ -58,6 +58,9 @@ class ConicRegion {
   struct Interval;
   std::vector<std::shared_ptr<Interval>> border_on_line(const PlaneChart& chart, const Vec3& p,
                                                         const Vec3& d) const;
+  // The exact range [lo, hi] of the chart coordinate u over the region (nullptr when empty), for
+  // sweeps; compare with interval_lo_less / interval_ends_before.
+  std::shared_ptr<Interval> u_range() const;
   // True when T maps up to three border vertices of this region (chart a) into the closure of
   // `other` (chart b).
   bool maps_into(const PlaneChart& a, const RigidMotion& T, const ConicRegion& other,
@@ -71,6 +74,9 @@ class ConicRegion {
 
 // Positive-length overlap of two border intervals.
 bool intervals_overlap(const ConicRegion::Interval& a, const ConicRegion::Interval& b);
+// a.lo < b.lo, and a.hi < b.lo (exact).
+bool interval_lo_less(const ConicRegion::Interval& a, const ConicRegion::Interval& b);
+bool interval_ends_before(const ConicRegion::Interval& a, const ConicRegion::Interval& b);
 
 // The common border of two tiles (adjacency, Sec. 6 docking sites): exact pieces of positive
 // length, either conic arcs in a sheet's chart (two regions of one sheet) or a parameter interval

@@ -982,6 +982,7 @@ Decomposition Engine::run() {
   // positive length, inside a sheet (common arcs of two pieces) and across feature lines (common
   // intervals of two pieces of different sheets, the same test that connect() uses).
   progress("adjacency...");
+  auto t_adj = Clock::now();
   std::map<std::pair<int, int>, std::vector<std::unique_ptr<SharedBorder>>> shared;
   {
     auto add = [&](int i, int j, std::unique_ptr<SharedBorder> b) {
@@ -991,13 +992,19 @@ Decomposition Engine::run() {
     };
     std::vector<std::vector<int>> on_sheet(sheets_.size());
     for (int i = 0; i < static_cast<int>(P.size()); ++i) on_sheet[P[i].sheet].push_back(i);
-    for (size_t s = 0; s < sheets_.size(); ++s)
-      for (size_t x = 0; x < on_sheet[s].size(); ++x)
-        for (size_t y = x + 1; y < on_sheet[s].size(); ++y) {
-          const int i = on_sheet[s][x], j = on_sheet[s][y];
+    for (size_t s = 0; s < sheets_.size(); ++s) {
+      // Sweep over the chart's u axis: only pieces whose exact u-ranges meet can share a border.
+      std::vector<std::pair<int, std::shared_ptr<ConicRegion::Interval>>> xr;
+      for (int i : on_sheet[s])
+        if (auto r = P[i].region.u_range()) xr.emplace_back(i, std::move(r));
+      std::sort(xr.begin(), xr.end(), [](const auto& a, const auto& b) { return interval_lo_less(*a.second, *b.second); });
+      for (size_t x = 0; x < xr.size(); ++x)
+        for (size_t y = x + 1; y < xr.size() && !interval_ends_before(*xr[x].second, *xr[y].second); ++y) {
+          const int i = xr[x].first, j = xr[y].first;
           if (P[i].instance == P[j].instance) continue;
           add(i, j, SharedBorder::of_regions(P[i].region, P[j].region, sheets_[s].chart));
         }
+    }
     for (const FeatureLine& L : F_.lines) {
       const Vec3 d = L.q - L.p;
       std::vector<std::pair<int, std::shared_ptr<ConicRegion::Interval>>> iv;
@@ -1028,6 +1035,7 @@ Decomposition Engine::run() {
       D.adjacency.push_back(std::move(adj));
     }
   }
+  D.stats.seconds.adjacency = since(t_adj);
 
   if (opt_.exact_boundaries) {
     // Per instance and piece: the sheet's chart X(u,v) = o + u ea + v eb and the exact border arcs
@@ -1124,6 +1132,7 @@ Decomposition Engine::run() {
       neighbours[adj.a].push_back(adj.b);
       neighbours[adj.b].push_back(adj.a);
     }
+    t_adj = Clock::now();
     for (TileAdjacency& adj : D.adjacency) {
       const bool da = D.instances[adj.a].kind == TileKind::Discrete, db = D.instances[adj.b].kind == TileKind::Discrete;
       if (da == db) continue;
@@ -1149,6 +1158,7 @@ Decomposition Engine::run() {
         adj.images[k] = count == 1 ? found : -1;
       }
     }
+    D.stats.seconds.adjacency += since(t_adj);
   }
   progress("slippable classes...");
   // Slippable classes (SPEC §1): planar components by their sheet configuration, extrusion

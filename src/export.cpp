@@ -51,6 +51,7 @@ ojson seconds_json(const StageSeconds& s) {
   j["regions"] = s.regions;
   j["overlay"] = s.overlay;
   j["classes"] = s.classes;
+  j["adjacency"] = s.adjacency;
   j["total"] = s.total;
   return j;
 }
@@ -342,21 +343,6 @@ void write_json(const Decomposition& d, std::ostream& out) {
   }
   j["classes"] = std::move(classes);
 
-  // Extension of SPEC §4: pairs of instances sharing a border of positive length (exact decision),
-  // with its length and polylines (display), docking images and, with --exact-boundaries, its exact
-  // pieces.
-  ojson adjacency = ojson::array();
-  for (const TileAdjacency& a : d.adjacency) {
-    ojson o;
-    o["instances"] = {a.a, a.b};
-    o["length"] = a.length;
-    o["polylines"] = a.polylines;
-    if (!a.images.empty()) o["images"] = a.images;
-    if (!a.exact.empty()) o["exact"] = ojson::parse(a.exact);
-    adjacency.push_back(std::move(o));
-  }
-  j["adjacency"] = std::move(adjacency);
-
   const Stats& s = d.stats;
   ojson st;
   st["triangles"] = s.triangles;
@@ -371,6 +357,21 @@ void write_json(const Decomposition& d, std::ostream& out) {
   st["classes"] = d.classes.size();
   st["seconds"] = seconds_json(s.seconds);
   j["stats"] = std::move(st);
+
+  // Extension of SPEC §4, after its keys: pairs of instances sharing a border of positive length (exact decision),
+  // with its length and polylines (display), docking images and, with --exact-boundaries, its exact
+  // pieces.
+  ojson adjacency = ojson::array();
+  for (const TileAdjacency& a : d.adjacency) {
+    ojson o;
+    o["instances"] = {a.a, a.b};
+    o["length"] = a.length;
+    o["polylines"] = a.polylines;
+    if (!a.images.empty()) o["images"] = a.images;
+    if (!a.exact.empty()) o["exact"] = ojson::parse(a.exact);
+    adjacency.push_back(std::move(o));
+  }
+  j["adjacency"] = std::move(adjacency);
 
   out << j.dump(1) << '\n';
 }

@@ -197,11 +197,12 @@ TEST_CASE("decomposition.json follows SPEC section 4", "[export]") {
   const std::string text = json_text(d);
   const json j = json::parse(text);
 
-  // Every top-level key, in the SPEC's order.
+  // Every top-level key, in the SPEC's order, then the one top-level extension (issue 5:
+  // "adjacency", always present so that files written before it can be told apart).
   const std::vector<std::string> keys = {"format",   "input",       "r",       "r2",
                                          "oriented", "reflections", "complete", "irrational_alignments",
                                          "dropped_degenerate", "method", "transforms", "instances",
-                                         "classes",  "stats"};
+                                         "classes",  "stats",       "adjacency"};
   std::vector<std::string> got;
   const nlohmann::ordered_json oj = nlohmann::ordered_json::parse(text);
   for (auto it = oj.begin(); it != oj.end(); ++it) got.push_back(it.key());

@@ -64,6 +64,7 @@ struct TileClass {
 struct StageSeconds {
   double read = 0, features = 0, candidates = 0, slippage = 0, regions = 0, overlay = 0,
          classes = 0, total = 0;
+  double adjacency = 0;  // part of classes: shared borders and docking images (after total: aggregate init)
 };
 
 struct Stats {
