@@ -46,16 +46,22 @@ struct DecomposeArgs {
   int threads = 1;
 };
 
+// r from --r, or from --r-rel relative to the bounding-box diagonal of `reference`.
+void set_radius(Options& o, const std::string& r, const std::string& r_rel, const Scene& reference,
+                const std::string& rel_suffix = "") {
+  if (!r.empty()) {
+    o.r2 = radius_squared(r);
+    o.r_text = r;
+  } else {
+    o.r2 = radius_squared_relative(r_rel, extract_features(reference).diag2);
+    o.r_text = "rel:" + r_rel + rel_suffix;
+  }
+}
+
 int cmd_decompose(const DecomposeArgs& a) {
   Scene s = Scene::load(a.mesh);
   Options o;
-  if (!a.r.empty()) {
-    o.r2 = radius_squared(a.r);
-    o.r_text = a.r;
-  } else {
-    o.r2 = radius_squared_relative(a.r_rel, extract_features(s).diag2);
-    o.r_text = "rel:" + a.r_rel;
-  }
+  set_radius(o, a.r, a.r_rel, s);
   if (a.tolerance < 0 || !(a.tolerance == a.tolerance)) throw InputError("--tolerance must be >= 0");
   if (a.threads < 1) throw InputError("--threads must be >= 1");
   o.oriented = a.oriented;
@@ -324,15 +330,9 @@ nlohmann::ordered_json missing_json(const Similarity& s, const std::vector<Missi
 int cmd_similar(const SimilarArgs& a) {
   Scene A = Scene::load(a.a), B = Scene::load(a.b);
   Options o;
-  if (!a.r.empty()) {
-    o.r2 = radius_squared(a.r);
-    o.r_text = a.r;
-  } else {
-    // Relative to A's bounding-box diagonal: A is the reference shape, both directions use the
-    // same r, and the joint scene's diagonal would depend on the arbitrary separating gap.
-    o.r2 = radius_squared_relative(a.r_rel, extract_features(A).diag2);
-    o.r_text = "rel:" + a.r_rel + " of A's diagonal";
-  }
+  // --r-rel is relative to A's bounding-box diagonal: A is the reference shape, both directions use
+  // the same r, and the joint scene's diagonal would depend on the arbitrary separating gap.
+  set_radius(o, a.r, a.r_rel, A, " of A's diagonal");
   if (a.threads < 1) throw InputError("--threads must be >= 1");
   o.oriented = a.oriented;
   o.reflections = a.reflections;

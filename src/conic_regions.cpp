@@ -340,19 +340,21 @@ void for_each_loop(const Gps& g, F f) {
   }
 }
 
+// How many chords approximate the arc within roughly `tol` (one for a segment).
+size_t arc_segments(const XCurve& c, double tol) {
+  if (c.orientation() == CGAL::COLLINEAR) return 1;
+  double dx = CGAL::to_double(c.right().x()) - CGAL::to_double(c.left().x());
+  double dy = CGAL::to_double(c.right().y()) - CGAL::to_double(c.left().y());
+  double len = std::sqrt(dx * dx + dy * dy);
+  return static_cast<size_t>(std::min(4096.0, std::max(4.0, std::ceil(len / std::sqrt(std::max(tol, 1e-12))))));
+}
+
 std::vector<std::array<double, 2>> approx_loop(const Polygon& pg, double tol) {
   std::vector<std::array<double, 2>> pts;
   for (auto it = pg.curves_begin(); it != pg.curves_end(); ++it) {
     const XCurve& c = *it;
-    size_t n = 1;
-    if (c.orientation() != CGAL::COLLINEAR) {
-      double dx = CGAL::to_double(c.right().x()) - CGAL::to_double(c.left().x());
-      double dy = CGAL::to_double(c.right().y()) - CGAL::to_double(c.left().y());
-      double len = std::sqrt(dx * dx + dy * dy);
-      n = static_cast<size_t>(std::min(4096.0, std::max(4.0, std::ceil(len / std::sqrt(std::max(tol, 1e-12))))));
-    }
     std::vector<std::pair<double, double>> ap;
-    c.polyline_approximation(n, std::back_inserter(ap));
+    c.polyline_approximation(arc_segments(c, tol), std::back_inserter(ap));
     if (!c.is_directed_right()) std::reverse(ap.begin(), ap.end());
     for (size_t i = 0; i + 1 < ap.size(); ++i) pts.push_back({ap[i].first, ap[i].second});
   }
@@ -636,15 +638,8 @@ std::vector<std::vector<std::array<double, 3>>> SharedBorder::polylines(double t
   }
   const PlaneChart& ch = impl_->chart;
   for (const XCurve& c : impl_->arcs) {
-    size_t n = 1;
-    if (c.orientation() != CGAL::COLLINEAR) {
-      double dx = CGAL::to_double(c.right().x()) - CGAL::to_double(c.left().x());
-      double dy = CGAL::to_double(c.right().y()) - CGAL::to_double(c.left().y());
-      double len = std::sqrt(dx * dx + dy * dy);
-      n = static_cast<size_t>(std::min(4096.0, std::max(4.0, std::ceil(len / std::sqrt(std::max(tol, 1e-12))))));
-    }
     std::vector<std::pair<double, double>> ap;
-    c.polyline_approximation(n, std::back_inserter(ap));
+    c.polyline_approximation(arc_segments(c, tol), std::back_inserter(ap));
     std::vector<std::array<double, 3>> line;
     for (const auto& [u, v] : ap) {
       std::array<double, 3> x;

@@ -271,6 +271,9 @@ class Engine {
   void overlay(int sheet);
   std::vector<Piece> pieces();
   void connect(std::vector<Piece>& pieces, UnionFind& uf);
+  // The border intervals of the pieces on the line L (pieces whose plane contains L).
+  std::vector<std::pair<int, std::shared_ptr<ConicRegion::Interval>>> line_intervals(const std::vector<Piece>& P,
+                                                                                     const FeatureLine& L) const;
 
   // The d-parallel feature lines within r of an extrusion instance, each with the in-face
   // directions of its adjacent faces (oriented: with the outward normals).
@@ -701,15 +704,21 @@ std::vector<Piece> Engine::pieces() {
 
 // Pieces of different sheets that share a border segment of positive length on a feature line and
 // carry the same labels are one instance (connectivity across feature edges).
+std::vector<std::pair<int, std::shared_ptr<ConicRegion::Interval>>> Engine::line_intervals(
+    const std::vector<Piece>& P, const FeatureLine& L) const {
+  const Vec3 d = L.q - L.p;
+  std::vector<std::pair<int, std::shared_ptr<ConicRegion::Interval>>> iv;
+  for (int i = 0; i < static_cast<int>(P.size()); ++i) {
+    const Plane& pl = sheets_[P[i].sheet].chart.plane;
+    if (dot(pl.n, L.p) != pl.d || dot(pl.n, L.q) != pl.d) continue;
+    for (auto& x : P[i].region.border_on_line(sheets_[P[i].sheet].chart, L.p, d)) iv.emplace_back(i, x);
+  }
+  return iv;
+}
+
 void Engine::connect(std::vector<Piece>& P, UnionFind& uf) {
   for (const FeatureLine& L : F_.lines) {
-    Vec3 d = L.q - L.p;
-    std::vector<std::pair<int, std::shared_ptr<ConicRegion::Interval>>> iv;
-    for (int i = 0; i < static_cast<int>(P.size()); ++i) {
-      const Plane& pl = sheets_[P[i].sheet].chart.plane;
-      if (dot(pl.n, L.p) != pl.d || dot(pl.n, L.q) != pl.d) continue;
-      for (auto& x : P[i].region.border_on_line(sheets_[P[i].sheet].chart, L.p, d)) iv.emplace_back(i, x);
-    }
+    const auto iv = line_intervals(P, L);
     for (size_t a = 0; a < iv.size(); ++a)
       for (size_t b = a + 1; b < iv.size(); ++b) {
         const Piece &A = P[iv[a].first], &B = P[iv[b].first];
@@ -1007,12 +1016,7 @@ Decomposition Engine::run() {
     }
     for (const FeatureLine& L : F_.lines) {
       const Vec3 d = L.q - L.p;
-      std::vector<std::pair<int, std::shared_ptr<ConicRegion::Interval>>> iv;
-      for (int i = 0; i < static_cast<int>(P.size()); ++i) {
-        const Plane& pl = sheets_[P[i].sheet].chart.plane;
-        if (dot(pl.n, L.p) != pl.d || dot(pl.n, L.q) != pl.d) continue;
-        for (auto& x : P[i].region.border_on_line(sheets_[P[i].sheet].chart, L.p, d)) iv.emplace_back(i, x);
-      }
+      const auto iv = line_intervals(P, L);
       for (size_t a = 0; a < iv.size(); ++a)
         for (size_t b = a + 1; b < iv.size(); ++b) {
           const int i = iv[a].first, j = iv[b].first;
