@@ -186,7 +186,7 @@ TEST_CASE("render: a plain mesh renders grey", "[render]") {
   CHECK(c[0] < 255);
 }
 
-TEST_CASE("render: the legend lists the classes of a decomposition; CLI", "[render][cli]") {
+TEST_CASE("render: the legend lists the classes of a decomposition, and the CLI", "[render][cli]") {
   const fs::path dir = temp_dir() / "box";
   REQUIRE(run("decompose '" + std::string(MICROTILES_DATA) + "/box_2x3x5.off' --r 1/4 --png -o '" +
               dir.string() + "'") == 0);

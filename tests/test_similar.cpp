@@ -252,7 +252,7 @@ TEST_CASE("adjacency of the 2x3x5 box: 24 corner-edge and 24 face-edge borders, 
   CHECK(face_edge_lengths == std::map<long, int>{{6, 8}, {10, 8}, {18, 8}});
 }
 
-TEST_CASE("rules of the 2x3x5 box: corner-edge (24) and face-edge (24); faces do not touch corners", "[rules]") {
+TEST_CASE("rules of the 2x3x5 box: corner-edge (24) and face-edge (24), faces do not touch corners", "[rules]") {
   // Corner-edge: a corner τ's G_τ (the 3 turns about its diagonal) permutes its 3 edge borders
   // cyclically and F_o(τ) reaches every corner, so all 24 occurrences are one rule. (The 3 edges at
   // a corner have lengths 2, 3, 5, but they are one extrusion class and the turn maps the docking
@@ -325,7 +325,7 @@ TEST_CASE("rules of the L-prism (joint with the box): chirality splits the core-
   CHECK(got == want);
 }
 
-TEST_CASE("adjacency and groups survive decomposition.json; rules need the adjacency", "[rules]") {
+TEST_CASE("adjacency and groups survive decomposition.json, rules need the adjacency", "[rules]") {
   const Decomposition& d = box();
   const fs::path dir = cli_test::temp_dir() / "similar_roundtrip";
   fs::create_directories(dir);
