@@ -36,6 +36,7 @@ add_library(microtiles STATIC
   src/engine_common.cpp
   src/voxel.cpp
   src/compare.cpp
+  src/similar.cpp
 )
 target_include_directories(microtiles PUBLIC include PRIVATE src)
 target_link_libraries(microtiles PUBLIC ${GMPXX_LIB} ${GMP_LIB} PRIVATE CGAL::CGAL Threads::Threads nlohmann_json::nlohmann_json)

@@ -270,6 +270,9 @@ class Engine {
   void overlay(int sheet);
   std::vector<Piece> pieces();
   void connect(std::vector<Piece>& pieces, UnionFind& uf);
+  // The border intervals of the pieces on the line L (pieces whose plane contains L).
+  std::vector<std::pair<int, std::shared_ptr<ConicRegion::Interval>>> line_intervals(const std::vector<Piece>& P,
+                                                                                     const FeatureLine& L) const;
 
   // The d-parallel feature lines within r of an extrusion instance, each with the in-face
   // directions of its adjacent faces (oriented: with the outward normals).
@@ -696,15 +699,21 @@ std::vector<Piece> Engine::pieces() {
 
 // Pieces of different sheets that share a border segment of positive length on a feature line and
 // carry the same labels are one instance (connectivity across feature edges).
+std::vector<std::pair<int, std::shared_ptr<ConicRegion::Interval>>> Engine::line_intervals(
+    const std::vector<Piece>& P, const FeatureLine& L) const {
+  const Vec3 d = L.q - L.p;
+  std::vector<std::pair<int, std::shared_ptr<ConicRegion::Interval>>> iv;
+  for (int i = 0; i < static_cast<int>(P.size()); ++i) {
+    const Plane& pl = sheets_[P[i].sheet].chart.plane;
+    if (dot(pl.n, L.p) != pl.d || dot(pl.n, L.q) != pl.d) continue;
+    for (auto& x : P[i].region.border_on_line(sheets_[P[i].sheet].chart, L.p, d)) iv.emplace_back(i, x);
+  }
+  return iv;
+}
+
 void Engine::connect(std::vector<Piece>& P, UnionFind& uf) {
   for (const FeatureLine& L : F_.lines) {
-    Vec3 d = L.q - L.p;
-    std::vector<std::pair<int, std::shared_ptr<ConicRegion::Interval>>> iv;
-    for (int i = 0; i < static_cast<int>(P.size()); ++i) {
-      const Plane& pl = sheets_[P[i].sheet].chart.plane;
-      if (dot(pl.n, L.p) != pl.d || dot(pl.n, L.q) != pl.d) continue;
-      for (auto& x : P[i].region.border_on_line(sheets_[P[i].sheet].chart, L.p, d)) iv.emplace_back(i, x);
-    }
+    const auto iv = line_intervals(P, L);
     for (size_t a = 0; a < iv.size(); ++a)
       for (size_t b = a + 1; b < iv.size(); ++b) {
         const Piece &A = P[iv[a].first], &B = P[iv[b].first];
@@ -973,6 +982,60 @@ Decomposition Engine::run() {
     }
   }
 
+  // Adjacency between different instances (Sec. 6 docking sites): exact shared borders of
+  // positive length, inside a sheet (common arcs of two pieces) and across feature lines (common
+  // intervals of two pieces of different sheets, the same test that connect() uses).
+  progress("adjacency...");
+  auto t_adj = Clock::now();
+  std::map<std::pair<int, int>, std::vector<std::unique_ptr<SharedBorder>>> shared;
+  {
+    auto add = [&](int i, int j, std::unique_ptr<SharedBorder> b) {
+      if (!b) return;
+      const int a = std::min(P[i].instance, P[j].instance), c = std::max(P[i].instance, P[j].instance);
+      shared[{a, c}].push_back(std::move(b));
+    };
+    std::vector<std::vector<int>> on_sheet(sheets_.size());
+    for (int i = 0; i < static_cast<int>(P.size()); ++i) on_sheet[P[i].sheet].push_back(i);
+    for (size_t s = 0; s < sheets_.size(); ++s) {
+      // Sweep over the chart's u axis: only pieces whose exact u-ranges meet can share a border.
+      std::vector<std::pair<int, std::shared_ptr<ConicRegion::Interval>>> xr;
+      for (int i : on_sheet[s])
+        if (auto r = P[i].region.u_range()) xr.emplace_back(i, std::move(r));
+      std::sort(xr.begin(), xr.end(), [](const auto& a, const auto& b) { return interval_lo_less(*a.second, *b.second); });
+      for (size_t x = 0; x < xr.size(); ++x)
+        for (size_t y = x + 1; y < xr.size() && !interval_ends_before(*xr[x].second, *xr[y].second); ++y) {
+          const int i = xr[x].first, j = xr[y].first;
+          if (P[i].instance == P[j].instance) continue;
+          add(i, j, SharedBorder::of_regions(P[i].region, P[j].region, sheets_[s].chart));
+        }
+    }
+    for (const FeatureLine& L : F_.lines) {
+      const Vec3 d = L.q - L.p;
+      const auto iv = line_intervals(P, L);
+      for (size_t a = 0; a < iv.size(); ++a)
+        for (size_t b = a + 1; b < iv.size(); ++b) {
+          const int i = iv[a].first, j = iv[b].first;
+          if (P[i].sheet == P[j].sheet || P[i].instance == P[j].instance) continue;
+          add(i, j, SharedBorder::of_intervals(*iv[a].second, *iv[b].second, L.p, d));
+        }
+    }
+    const double tol = opt_.tolerance > 0 ? opt_.tolerance : std::sqrt(opt_.r2.get_d()) / 100;
+    for (auto& [key, parts] : shared) {
+      TileAdjacency adj;
+      adj.a = key.first;
+      adj.b = key.second;
+      std::string exact = "[";
+      for (size_t k = 0; k < parts.size(); ++k) {
+        adj.length += parts[k]->length();
+        for (auto& line : parts[k]->polylines(tol)) adj.polylines.push_back(std::move(line));
+        if (opt_.exact_boundaries) exact += (k ? "," : "") + parts[k]->exact_json();
+      }
+      if (opt_.exact_boundaries) adj.exact = exact + "]";
+      D.adjacency.push_back(std::move(adj));
+    }
+  }
+  D.stats.seconds.adjacency = since(t_adj);
+
   if (opt_.exact_boundaries) {
     // Per instance and piece: the sheet's chart X(u,v) = o + u ea + v eb and the exact border arcs
     // r u^2 + s v^2 + t uv + p u + q v + w = 0 between algebraic endpoints.
@@ -1059,6 +1122,42 @@ Decomposition Engine::run() {
     std::cerr << "warning: " << inconsistent
               << " motion image(s) of instances not found; result marked incomplete\n";
     D.complete = false;
+  }
+  // Docking images of the adjacencies with exactly one discrete end τ: where each T in F_o(τ)
+  // sends the docking site, found among the neighbours of T(τ) by an exact point test.
+  {
+    std::vector<std::vector<int>> neighbours(ni);
+    for (const TileAdjacency& adj : D.adjacency) {
+      neighbours[adj.a].push_back(adj.b);
+      neighbours[adj.b].push_back(adj.a);
+    }
+    t_adj = Clock::now();
+    for (TileAdjacency& adj : D.adjacency) {
+      const bool da = D.instances[adj.a].kind == TileKind::Discrete, db = D.instances[adj.b].kind == TileKind::Discrete;
+      if (da == db) continue;
+      const TileInstance& tau = D.instances[da ? adj.a : adj.b];
+      const int other = da ? adj.b : adj.a;
+      const SharedBorder& site = *shared.at({adj.a, adj.b}).front();
+      adj.images.assign(tau.motions.size(), -1);
+      for (size_t k = 0; k < tau.motions.size(); ++k) {
+        const int m = tau.motions[k], img = tau.images[k];
+        if (m == 0) {
+          adj.images[k] = other;
+          continue;
+        }
+        if (img < 0) continue;
+        int found = -1, count = 0;
+        for (int c : neighbours[img])
+          for (int pi : inst_pieces[c])
+            if (site.maps_into(C_.motions[m], P[pi].region, sheets_[P[pi].sheet].chart)) {
+              found = c;
+              ++count;
+              break;
+            }
+        adj.images[k] = count == 1 ? found : -1;
+      }
+    }
+    D.stats.seconds.adjacency += since(t_adj);
   }
   progress("slippable classes...");
   // Slippable classes (SPEC §1): planar components by their sheet configuration, extrusion

@@ -20,7 +20,9 @@ inline void check_json_contract(const std::string& text) {
                                    "irrational_alignments", "dropped_degenerate", "method"};
   const bool voxel = j.value("method", "") == "voxel";
   if (voxel) keys.push_back("h");  // voxel only: the cube side, right after "method"
-  for (const char* k : {"transforms", "instances", "classes", "stats"}) keys.push_back(k);
+  // Then the one top-level extension (issue 5), always present so that files written before it
+  // can be told apart.
+  for (const char* k : {"transforms", "instances", "classes", "stats", "adjacency"}) keys.push_back(k);
   std::vector<std::string> got;
   for (auto it = oj.begin(); it != oj.end(); ++it) got.push_back(it.key());
   CHECK(got == keys);

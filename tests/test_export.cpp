@@ -198,17 +198,7 @@ TEST_CASE("decomposition.json follows SPEC section 4", "[export]") {
   const Decomposition d = sample();
   const std::string text = json_text(d);
   const json j = json::parse(text);
-  check_json_contract(text);  // the contract every producer's output passes (json_contract.hpp)
-
-  // Every top-level key, in the SPEC's order.
-  const std::vector<std::string> keys = {"format",   "input",       "r",       "r2",
-                                         "oriented", "reflections", "complete", "irrational_alignments",
-                                         "dropped_degenerate", "method", "transforms", "instances",
-                                         "classes",  "stats"};
-  std::vector<std::string> got;
-  const nlohmann::ordered_json oj = nlohmann::ordered_json::parse(text);
-  for (auto it = oj.begin(); it != oj.end(); ++it) got.push_back(it.key());
-  CHECK(got == keys);
+  check_json_contract(text);  // keys in SPEC order, exact strings, cross references (json_contract.hpp)
 
   CHECK(j["format"] == "microtiles/1");
   CHECK(j["input"] == "tests/data/sample.off");
