@@ -1060,6 +1060,18 @@ Decomposition Engine::run() {
   UnionFind cuf(ni);
   std::vector<std::vector<int>> inst_pieces(ni);
   for (int i = 0; i < static_cast<int>(P.size()); ++i) inst_pieces[P[i].instance].push_back(i);
+  for (auto& inst : D.instances) {
+    const Piece& piece = P[inst_pieces[inst.id][0]];
+    const Sheet& sh = sheets_[piece.sheet];
+    for (int f : sh.faces) {
+      const auto& t = tris_[f];
+      RatPolygonSet tri = RatPolygonSet::from_triangles({{sh.chart.to2d(t[0]), sh.chart.to2d(t[1]), sh.chart.to2d(t[2])}});
+      if (piece.region.do_intersect(ConicRegion::from_rational(tri))) {
+        inst.face = f;
+        break;
+      }
+    }
+  }
   // Instances holding a motion: T(tau) has T^-1 in its F_o, which narrows the search at once.
   std::vector<std::vector<int>> holders(C_.motions.size());
   for (const auto& inst : D.instances)

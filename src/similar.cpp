@@ -68,27 +68,12 @@ Similarity r_similarity(const Scene& a, const Scene& b, const Options& options) 
   s.joint.input = a.path() + " + " + b.path() + " (moved)";
 
   // The side of an instance. Every tile lies in one part (a tile is connected over the surface and
-  // the parts are disjoint). Its exported geometry decides which: the parts are separated by the
-  // slab ahi.x < x < ahi.x + gap with gap >= 3 (every exact surface point is at least 3/2 from the
-  // slab's mid-plane, while the exported polylines are within the curve tolerance r/100 of exact
-  // surface points), so reading the side off the mid-plane with doubles is never a near tie. Every vertex of every piece is checked: an instance with
-  // vertices on both sides (impossible for a correct decomposition) is an internal error.
-  Vec3 alo, ahi;
-  bbox(a, &alo, &ahi);
-  const double mid = Rational(ahi.x + s.gap / 2).get_d();
+  // the parts are disjoint), the part of the input face its closure meets (decided exactly by the
+  // engine; the joint scene lists A's triangles first).
   s.side.assign(s.joint.instances.size(), -1);
   for (const TileInstance& inst : s.joint.instances) {
-    int side = -1;
-    for (const TilePiece& p : inst.pieces)
-      for (const auto& loop : p.loops)
-        for (const auto& x : loop) {
-          const int here = x[0] < mid ? 0 : 1;
-          if (side >= 0 && side != here)
-            throw std::logic_error("r_similarity: instance " + std::to_string(inst.id) + " lies on both sides");
-          side = here;
-        }
-    if (side < 0) throw std::logic_error("r_similarity: instance " + std::to_string(inst.id) + " has no geometry");
-    s.side[inst.id] = side;
+    if (inst.face < 0) throw std::logic_error("r_similarity: instance " + std::to_string(inst.id) + " has no face");
+    s.side[inst.id] = inst.face < s.triangles_a ? 0 : 1;
   }
   s.missing_in_a = missing(s.joint, s.side, 1, 0);
   s.missing_in_b = missing(s.joint, s.side, 0, 1);

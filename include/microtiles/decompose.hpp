@@ -42,6 +42,9 @@ struct TileInstance {
   std::optional<Vec3> direction;   // extrusion only
   double area = 0;
   std::vector<TilePiece> pieces;
+  // An input triangle whose closure meets the tile, decided exactly (-1 when read back from a
+  // file): tells which connected part of a scene a tile lies on without any rounding.
+  int face = -1;
 };
 
 // Two instances whose closures share a border of positive length (decided exactly in the engine;
