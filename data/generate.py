@@ -462,6 +462,92 @@ def scene_keep():
     return s.build("keep")
 
 
+# ---------------------------------------------------------------------------
+# figure scenes (paper_figures/): all small rectilinear cell solids
+
+def cells_solid(name, boxes):
+    s = CellSolid()
+    for lo, hi in boxes:
+        s.box(lo, hi)
+    return s.build(name)
+
+
+def scene_exemplar():
+    """Fig. 1: a T-shaped prism, bar [0,3]x[0,1]x[0,1] with a unit bump
+    [1,2]x[0,1]x[1,2] on top: the bar's ends and the bump's top overlap in
+    partial matches (each convex corner matches every other)."""
+    return cells_solid("exemplar", [((0, 0, 0), (3, 1, 1)), ((1, 0, 1), (2, 1, 2))])
+
+
+def scene_castle_wing():
+    """Fig. 2: a wall [0,7]x[0,2]x[0,4] with three 1x2x1 merlons (x in [1,2],
+    [3,4], [5,6]) and a tower stub [7,10]x[-1,3]x[0,6] that the wall meets
+    strictly inside its face x = 7."""
+    boxes = [((0, 0, 0), (7, 2, 4)), ((7, -1, 0), (10, 3, 6))]
+    boxes += [((x, 0, 4), (x + 1, 2, 5)) for x in (1, 3, 5)]
+    return cells_solid("castle_wing", boxes)
+
+
+# Fig. 6 left: three sculptures of unit cubes, 3 apart along x (cube cells)
+SCULPTURES = [
+    # S1: an L of three cubes
+    ("L tromino", [(0, 0, 0), (1, 0, 0), (0, 1, 0)]),
+    # S2: three cubes in a row with a fourth on top of the middle one
+    ("T of four", [(0, 0, 0), (1, 0, 0), (2, 0, 0), (1, 0, 1)]),
+    # S3: a 2x2 square of four cubes with a fifth on top of one corner
+    ("square of four plus one", [(0, 0, 0), (1, 0, 0), (0, 1, 0), (1, 1, 0), (0, 0, 1)]),
+]
+SCULPTURE_X = [0, 5, 11]      # x offsets: gaps of >= 2 between the sculptures
+
+
+def scene_sculptures():
+    s = CellSolid()
+    for (label, cubes), x0 in zip(SCULPTURES, SCULPTURE_X):
+        for (i, j, k) in cubes:
+            s.box((x0 + i, j, k), (x0 + i + 1, j + 1, k + 1))
+    return s.build("sculptures")
+
+
+def scene_staircase():
+    """Fig. 7 middle: three steps of rise 1 and run 1, 2 wide:
+    [0,3]x[0,2]x[0,1] u [1,3]x[0,2]x[1,2] u [2,3]x[0,2]x[2,3]."""
+    return cells_solid("staircase", [((0, 0, 0), (3, 2, 1)), ((1, 0, 1), (3, 2, 2)),
+                                     ((2, 0, 2), (3, 2, 3))])
+
+
+def scene_courthouse():
+    """Fig. 7 right: a hall [0,7]x[2,5]x[0,3], a row of four 1x1 pillars
+    (x in [0,1], [2,3], [4,5], [6,7]; y in [0,1]; z in [0,3]) in front of it and a
+    flat roof slab [0,7]x[0,5]x[3,4] on both."""
+    boxes = [((0, 2, 0), (7, 5, 3)), ((0, 0, 3), (7, 5, 4))]
+    boxes += [((x, 0, 0), (x + 1, 1, 3)) for x in (0, 2, 4, 6)]
+    return cells_solid("courthouse", boxes)
+
+
+def scene_spaceship():
+    """Fig. 8 left: hull [0,6]x[0,2]x[0,1], two thin wings [2,4]x[-2,0]x[0,0.5]
+    and [2,4]x[2,4]x[0,0.5], a cockpit [4,5]x[0.5,1.5]x[1,1.5] and a tail fin
+    [0,1]x[0.5,1.5]x[1,2]; mirror-symmetric about y = 1."""
+    h = F(1, 2)
+    return cells_solid("spaceship", [
+        ((0, 0, 0), (6, 2, 1)),
+        ((2, -2, 0), (4, 0, h)), ((2, 2, 0), (4, 4, h)),
+        ((4, h, 1), (5, 1 + h, 1 + h)),
+        ((0, h, 1), (1, 1 + h, 2)),
+    ])
+
+
+CASCADE = [
+    [((0, 0, 0), (4, 3, 1))],                                       # a 4x3x1 slab
+    [((0, 0, 0), (4, 3, 1)), ((1, 1, 1), (2, 2, 2))],               # + a cube inside its top
+    [((0, 0, 0), (4, 3, 1)), ((1, 1, 1), (2, 2, 2)), ((3, 0, 1), (4, 1, 2))],  # + a corner cube
+]
+
+
+def scene_cascade(i):
+    return lambda: cells_solid("cascade%d" % (i + 1), CASCADE[i])
+
+
 SCENES = [
     ("box_2x3x5", scene_box, "box [0,2]x[0,3]x[0,5]"),
     ("seven_boxes", scene_seven_boxes,
@@ -477,6 +563,15 @@ SCENES = [
     ("tower", scene_tower,
      "one castle corner tower alone (%dx%dx%d body, %d merlons on top)"
      % (TOWER, TOWER, TOWER_H, 4 * (TOWER // 2))),
+    ("exemplar", scene_exemplar, "Fig. 1: T prism, bar 3x1x1 with a unit bump on top"),
+    ("castle_wing", scene_castle_wing, "Fig. 2: wall 7x2x4 with 3 merlons and a 3x4x6 tower stub"),
+    ("sculptures", scene_sculptures, "Fig. 6: three unit-cube sculptures (L of 3, T of 4, 2x2 square + 1 on a corner)"),
+    ("staircase", scene_staircase, "Fig. 7: three steps (rise 1, run 1, width 2)"),
+    ("courthouse", scene_courthouse, "Fig. 7: hall 7x3x3, four pillars, roof slab 7x5x1"),
+    ("spaceship", scene_spaceship, "Fig. 8: hull, two thin wings, cockpit, tail fin"),
+    ("cascade1", scene_cascade(0), "Fig. 8 cascade: 4x3x1 slab"),
+    ("cascade2", scene_cascade(1), "Fig. 8 cascade: slab + a unit cube inside its top"),
+    ("cascade3", scene_cascade(2), "Fig. 8 cascade: slab + inner cube + a corner cube"),
 ]
 
 
