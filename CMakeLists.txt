@@ -62,3 +62,19 @@ if(Catch2_FOUND)
     catch_discover_tests(${name})
   endforeach()
 endif()
+
+# paper_figures/make_figures.sh --small on the smallest scenes; checks PNGs and the generated table.
+find_program(MICROTILES_PYTHON3 python3)
+find_program(MICROTILES_BASH bash)
+if(MICROTILES_PYTHON3 AND MICROTILES_BASH)
+  add_test(NAME paper_figures_small
+    COMMAND ${MICROTILES_PYTHON3} ${CMAKE_SOURCE_DIR}/tests/check_figures.py
+            $<TARGET_FILE:microtiles_cli> ${CMAKE_BINARY_DIR}/paper_figures_small)
+  set_tests_properties(paper_figures_small PROPERTIES TIMEOUT 300)
+  # The whole set (minutes): cmake --build BUILD --target paper_figures
+  add_custom_target(paper_figures
+    COMMAND ${MICROTILES_BASH} ${CMAKE_SOURCE_DIR}/paper_figures/make_figures.sh $<TARGET_FILE:microtiles_cli>
+    DEPENDS microtiles_cli
+    WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+    USES_TERMINAL)
+endif()
