@@ -490,14 +490,14 @@ def scene_castle_wing():
 
 # Fig. 6 left: three sculptures of unit cubes, 3 apart along x (cube cells)
 SCULPTURES = [
-    # S1: an L of three cubes
-    ("L tromino", [(0, 0, 0), (1, 0, 0), (0, 1, 0)]),
-    # S2: three cubes in a row with a fourth on top of the middle one
+    # S1: a single cube
+    ("one cube", [(0, 0, 0)]),
+    # S2: an L of three cubes
+    ("L of three", [(0, 0, 0), (1, 0, 0), (0, 1, 0)]),
+    # S3: three cubes in a row with a fourth on top of the middle one
     ("T of four", [(0, 0, 0), (1, 0, 0), (2, 0, 0), (1, 0, 1)]),
-    # S3: a 2x2 square of four cubes with a fifth on top of one corner
-    ("square of four plus one", [(0, 0, 0), (1, 0, 0), (0, 1, 0), (1, 1, 0), (0, 0, 1)]),
 ]
-SCULPTURE_X = [0, 5, 11]      # x offsets: gaps of >= 2 between the sculptures
+SCULPTURE_X = [0, 4, 9]       # x offsets: gaps of >= 2 between the sculptures
 
 
 def scene_sculptures():
@@ -565,7 +565,7 @@ SCENES = [
      % (TOWER, TOWER, TOWER_H, 4 * (TOWER // 2))),
     ("exemplar", scene_exemplar, "Fig. 1: T prism, bar 3x1x1 with a unit bump on top"),
     ("castle_wing", scene_castle_wing, "Fig. 2: wall 7x2x4 with 3 merlons and a 3x4x6 tower stub"),
-    ("sculptures", scene_sculptures, "Fig. 6: three unit-cube sculptures (L of 3, T of 4, 2x2 square + 1 on a corner)"),
+    ("sculptures", scene_sculptures, "Fig. 6: three unit-cube sculptures (one cube, L of 3, T of 4)"),
     ("staircase", scene_staircase, "Fig. 7: three steps (rise 1, run 1, width 2)"),
     ("courthouse", scene_courthouse, "Fig. 7: hall 7x3x3, four pillars, roof slab 7x5x1"),
     ("spaceship", scene_spaceship, "Fig. 8: hull, two thin wings, cockpit, tail fin"),
