@@ -525,15 +525,14 @@ def scene_courthouse():
 
 
 def scene_spaceship():
-    """Fig. 8 left: hull [0,6]x[0,2]x[0,1], two thin wings [2,4]x[-2,0]x[0,0.5]
-    and [2,4]x[2,4]x[0,0.5], a cockpit [4,5]x[0.5,1.5]x[1,1.5] and a tail fin
-    [0,1]x[0.5,1.5]x[1,2]; mirror-symmetric about y = 1."""
-    h = F(1, 2)
+    """Fig. 8 left: hull [0,6]x[0,2]x[0,1], two wings [2,4]x[-2,0]x[0,1] and
+    [2,4]x[2,4]x[0,1], a cockpit [4,5]x[0,2]x[1,2] and a tail fin [0,1]x[0,2]x[1,3];
+    mirror-symmetric about y = 1; all features of size >= 1."""
     return cells_solid("spaceship", [
         ((0, 0, 0), (6, 2, 1)),
-        ((2, -2, 0), (4, 0, h)), ((2, 2, 0), (4, 4, h)),
-        ((4, h, 1), (5, 1 + h, 1 + h)),
-        ((0, h, 1), (1, 1 + h, 2)),
+        ((2, -2, 0), (4, 0, 1)), ((2, 2, 0), (4, 4, 1)),
+        ((4, 0, 1), (5, 2, 2)),
+        ((0, 0, 1), (1, 2, 3)),
     ])
 
 
@@ -568,7 +567,7 @@ SCENES = [
     ("sculptures", scene_sculptures, "Fig. 6: three unit-cube sculptures (one cube, L of 3, T of 4)"),
     ("staircase", scene_staircase, "Fig. 7: three steps (rise 1, run 1, width 2)"),
     ("courthouse", scene_courthouse, "Fig. 7: hall 7x3x3, four pillars, roof slab 7x5x1"),
-    ("spaceship", scene_spaceship, "Fig. 8: hull, two thin wings, cockpit, tail fin"),
+    ("spaceship", scene_spaceship, "Fig. 8: hull, two wings, cockpit, tail fin"),
     ("cascade1", scene_cascade(0), "Fig. 8 cascade: 4x3x1 slab"),
     ("cascade2", scene_cascade(1), "Fig. 8 cascade: slab + a unit cube inside its top"),
     ("cascade3", scene_cascade(2), "Fig. 8 cascade: slab + inner cube + a corner cube"),

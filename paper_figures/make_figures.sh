@@ -91,7 +91,7 @@ else
     run "Fig. 7" staircase 0.25 voxel
     run "Fig. 7" courthouse 0.25 voxel
   fi
-  run "Fig. 8" spaceship 0.2
+  run "Fig. 8" spaceship 0.25
   run "Fig. 8" cascade1 0.25
   run "Fig. 8" cascade2 0.25
   run "Fig. 8" cascade3 0.25
