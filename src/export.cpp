@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "cdt_domains.hpp"
+#include "splitmix64.hpp"
 
 namespace microtiles {
 
@@ -207,13 +208,6 @@ const RGB kExtrusionYellow{230, 200, 40};
 // Okabe-Ito, without its yellow, grey and black.
 const RGB kPalette[] = {{230, 159, 0},  {86, 180, 233},  {0, 158, 115},
                         {0, 114, 178},  {213, 94, 0},    {204, 121, 167}};
-
-uint64_t splitmix64(uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
 
 RGB discrete_colour(int cls) {
   const size_t np = sizeof(kPalette) / sizeof(kPalette[0]);

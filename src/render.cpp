@@ -28,6 +28,7 @@
 
 #include "microtiles/export.hpp"
 #include "microtiles/scene.hpp"
+#include "splitmix64.hpp"
 
 namespace microtiles {
 
@@ -50,13 +51,6 @@ const RGB8 kText{30, 30, 30};
 const RGB8 kInstancePalette[] = {{230, 159, 0},  {86, 180, 233}, {0, 158, 115},  {240, 228, 66},
                                  {0, 114, 178},  {213, 94, 0},   {204, 121, 167}, {170, 68, 153},
                                  {68, 170, 153}, {136, 34, 85}};
-uint64_t splitmix64(uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
-
 // The colour tiles.ply uses (only needed when a class has no face in tiles.ply).
 RGB8 discrete_colour(int cls) { return tile_colour(TileKind::Discrete, cls); }
 
