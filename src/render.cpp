@@ -18,6 +18,7 @@
 #include <climits>
 #include <cmath>
 #include <cstdlib>
+#include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -172,6 +173,8 @@ std::string slurp(const std::string& path) {
 struct PlyProperty {
   std::string name;
   bool list = false;
+  std::string type;        // scalar type, or the list's item type
+  std::string count_type;  // the list's count type
 };
 struct PlyElement {
   std::string name;
@@ -201,8 +204,18 @@ bool is_tiles_ply(const std::string& path) {
   return false;
 }
 
-// Reads an ASCII PLY with face properties instance/class/red/green/blue (src/export.cpp write_ply);
-// properties are located by name, unknown elements and properties are skipped.
+// Bytes of a PLY scalar type (0: unknown).
+int ply_type_size(const std::string& t) {
+  if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
+  if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
+  if (t == "int" || t == "uint" || t == "int32" || t == "uint32" || t == "float" || t == "float32") return 4;
+  if (t == "double" || t == "float64") return 8;
+  return 0;
+}
+
+// Reads a PLY (ASCII, binary_little_endian or binary_big_endian) with face properties
+// instance/class/red/green/blue (src/export.cpp write_ply writes ASCII; other tools may re-save it
+// in binary); properties are located by name, unknown elements and properties are skipped.
 void read_tiles_ply(const std::string& path, TriangleSoup& soup) {
   const std::string text = slurp(path);
   const std::string where = path + ": ";
@@ -219,7 +232,8 @@ void read_tiles_ply(const std::string& path, TriangleSoup& soup) {
   std::string line;
   if (!next_line(line) || line != "ply") throw InputError(where + "not a PLY file");
   std::vector<PlyElement> elements;
-  bool ascii = false, ended = false;
+  enum class Format { None, Ascii, BinaryLE, BinaryBE } format = Format::None;
+  bool ended = false;
   while (next_line(line)) {
     std::istringstream ls(line);
     std::string w;
@@ -227,7 +241,10 @@ void read_tiles_ply(const std::string& path, TriangleSoup& soup) {
     if (w == "format") {
       std::string f;
       ls >> f;
-      ascii = f == "ascii";
+      format = f == "ascii"                  ? Format::Ascii
+               : f == "binary_little_endian" ? Format::BinaryLE
+               : f == "binary_big_endian"    ? Format::BinaryBE
+                                             : Format::None;
     } else if (w == "element") {
       PlyElement el;
       if (!(ls >> el.name >> el.count) || el.count < 0) throw InputError(where + "bad element line");
@@ -240,10 +257,15 @@ void read_tiles_ply(const std::string& path, TriangleSoup& soup) {
       if (a == "list") {
         ls >> b >> c >> p.name;
         p.list = true;
+        p.count_type = b;
+        p.type = c;
       } else {
+        p.type = a;
         ls >> p.name;
       }
       if (p.name.empty()) throw InputError(where + "bad property line");
+      if (ply_type_size(p.type) == 0 || (p.list && ply_type_size(p.count_type) == 0))
+        throw InputError(where + "unknown property type in '" + line + "'");
       elements.back().props.push_back(p);
     } else if (w == "end_header") {
       ended = true;
@@ -251,17 +273,45 @@ void read_tiles_ply(const std::string& path, TriangleSoup& soup) {
     }
   }
   if (!ended) throw InputError(where + "no end_header");
-  if (!ascii) throw InputError(where + "only ASCII PLY tiles are supported");
+  if (format == Format::None) throw InputError(where + "unknown PLY format");
 
   const char* p = text.c_str() + std::min(pos, text.size());
   const char* end = text.c_str() + text.size();
-  auto number = [&](double& v) {
-    while (p < end && (*p == ' ' || *p == '\t' || *p == '\n' || *p == '\r')) ++p;
-    if (p >= end) throw InputError(where + "truncated data");
-    char* q = nullptr;
-    v = std::strtod(p, &q);
-    if (q == p) throw InputError(where + "unparsable number");
-    p = q;
+  // One value of the given PLY type (ASCII: the next number, whatever the type).
+  auto value = [&](const std::string& type, double& v) {
+    if (format == Format::Ascii) {
+      while (p < end && (*p == ' ' || *p == '\t' || *p == '\n' || *p == '\r')) ++p;
+      if (p >= end) throw InputError(where + "truncated data");
+      char* q = nullptr;
+      v = std::strtod(p, &q);
+      if (q == p) throw InputError(where + "unparsable number");
+      p = q;
+      return;
+    }
+    const int n = ply_type_size(type);
+    if (end - p < n) throw InputError(where + "truncated data");
+    unsigned char b[8];
+    std::memcpy(b, p, size_t(n));
+    p += n;
+    const bool little = format == Format::BinaryLE;
+    uint64_t u = 0;
+    for (int i = 0; i < n; ++i) u |= uint64_t(b[little ? i : n - 1 - i]) << (8 * i);
+    const char c0 = type[0];
+    if (type == "float" || type == "float32") {
+      const uint32_t w = uint32_t(u);
+      float f;
+      std::memcpy(&f, &w, 4);
+      v = f;
+    } else if (type == "double" || type == "float64") {
+      double d;
+      std::memcpy(&d, &u, 8);
+      v = d;
+    } else if (c0 == 'u') {
+      v = double(u);
+    } else {  // signed: sign-extend
+      const uint64_t sign = uint64_t(1) << (8 * n - 1);
+      v = double(int64_t((u ^ sign) - sign));
+    }
   };
   bool have_vertices = false, have_faces = false;
   for (const PlyElement& el : elements) {
@@ -280,10 +330,10 @@ void read_tiles_ply(const std::string& path, TriangleSoup& soup) {
         for (size_t i = 0; i < el.props.size(); ++i) {
           if (el.props[i].list) {
             double cnt;
-            number(cnt);
-            for (long long j = 0; j < (long long)cnt; ++j) number(vals[i]);
+            value(el.props[i].count_type, cnt);
+            for (long long j = 0; j < (long long)cnt; ++j) value(el.props[i].type, vals[i]);
           } else {
-            number(vals[i]);
+            value(el.props[i].type, vals[i]);
           }
         }
         const V3 v{vals[size_t(ix)], vals[size_t(iy)], vals[size_t(iz)]};
@@ -306,19 +356,19 @@ void read_tiles_ply(const std::string& path, TriangleSoup& soup) {
         for (size_t i = 0; i < el.props.size(); ++i) {
           if (el.props[i].list) {
             double cnt;
-            number(cnt);
+            value(el.props[i].count_type, cnt);
             if (cnt < 0 || cnt > 1e6) throw InputError(where + "bad face size");
             std::vector<int> idx(static_cast<size_t>(cnt));
             for (auto& x : idx) {
               double v;
-              number(v);
+              value(el.props[i].type, v);
               if (!(v >= 0 && v < double(soup.vertices.size())) || !have_vertices)
                 throw InputError(where + "face index out of range");
               x = int(v);
             }
             if (int(i) == il) poly = std::move(idx);
           } else {
-            number(vals[i]);
+            value(el.props[i].type, vals[i]);
           }
         }
         auto get = [&](int i, double dflt) { return i < 0 ? dflt : vals[size_t(i)]; };
@@ -337,9 +387,12 @@ void read_tiles_ply(const std::string& path, TriangleSoup& soup) {
       for (long long n = 0; n < el.count; ++n)
         for (const PlyProperty& pr : el.props) {
           double v;
-          number(v);
-          if (pr.list)
-            for (long long j = 0; j < (long long)v; ++j) number(v);
+          value(pr.list ? pr.count_type : pr.type, v);
+          if (pr.list) {
+            if (v < 0 || v > 1e6) throw InputError(where + "bad list size");
+            const long long cnt = (long long)v;
+            for (long long j = 0; j < cnt; ++j) value(pr.type, v);
+          }
         }
     }
   }

@@ -6,11 +6,14 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cstdint>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "microtiles/render.hpp"
 #include "microtiles/scene.hpp"
@@ -224,4 +227,98 @@ TEST_CASE("render: the legend lists the classes of a decomposition; CLI", "[rend
   CHECK(run("render '" + dir.string() + "' -o '" + p1.string() + "' --view sideways") == 2);
   CHECK(run("render '" + (temp_dir() / "nope").string() + "' -o '" + p1.string() + "'") == 2);
   CHECK(run("render '" + (dir / "tiles.ply").string() + "' -o '" + p1.string() + "' --color kind") == 0);
+}
+
+namespace {
+
+// Appends the n low bytes of u, little or big endian.
+void put(std::string& s, uint64_t u, int n, bool little) {
+  for (int i = 0; i < n; ++i) s += char((u >> (8 * (little ? i : n - 1 - i))) & 0xff);
+}
+void put_float(std::string& s, float f, bool little) {
+  uint32_t u;
+  std::memcpy(&u, &f, 4);
+  put(s, u, 4, little);
+}
+void put_double(std::string& s, double d, bool little) {
+  uint64_t u;
+  std::memcpy(&u, &d, 8);
+  put(s, u, 8, little);
+}
+
+// A tiles.ply with 4 vertices (x, y, z and an ignored list), an unknown element with a list
+// property, and 2 faces: a triangle (instance 7, class 2, rgb 10 20 30) and a quad
+// (instance -3 written as a signed short, class 300, rgb 250 128 1) that becomes 2 fan triangles.
+std::string test_ply(const std::string& format) {
+  const bool ascii = format == "ascii", little = format == "binary_little_endian";
+  std::string s = "ply\nformat " + format + " 1.0\ncomment hand-made\n";
+  s += "element vertex 4\nproperty float x\nproperty double y\nproperty float z\n";
+  s += "property list uchar ushort extra\n";
+  s += "element junk 1\nproperty list ushort int stuff\nproperty char tag\n";
+  s += "element face 2\nproperty list uchar int vertex_indices\nproperty short instance\n";
+  s += "property int class\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n";
+  s += "end_header\n";
+  const double V[4][3] = {{0, 0, 0}, {1.5, 0, 0}, {0, 2.25, 0}, {1.5, 2.25, -0.5}};
+  if (ascii) {
+    for (auto& v : V) s += std::to_string(v[0]) + " " + std::to_string(v[1]) + " " + std::to_string(v[2]) + " 2 9 9\n";
+    s += "3 1 2 3 -4\n";
+    s += "3 0 1 2 7 2 10 20 30\n4 1 3 2 0 -3 300 250 128 1\n";
+    return s;
+  }
+  for (auto& v : V) {
+    put_float(s, float(v[0]), little);
+    put_double(s, v[1], little);
+    put_float(s, float(v[2]), little);
+    put(s, 2, 1, little);
+    put(s, 9, 2, little);
+    put(s, 9, 2, little);
+  }
+  put(s, 3, 2, little);
+  for (int k : {1, 2, 3}) put(s, uint64_t(k), 4, little);
+  put(s, uint64_t(int64_t(-4)), 1, little);
+  const int faces[2][4] = {{0, 1, 2, -1}, {1, 3, 2, 0}};
+  const int inst[2] = {7, -3}, cls[2] = {2, 300};
+  const int rgb[2][3] = {{10, 20, 30}, {250, 128, 1}};
+  for (int f = 0; f < 2; ++f) {
+    const int n = f == 0 ? 3 : 4;
+    put(s, uint64_t(n), 1, little);
+    for (int k = 0; k < n; ++k) put(s, uint64_t(faces[f][k]), 4, little);
+    put(s, uint64_t(int64_t(inst[f])), 2, little);
+    put(s, uint64_t(int64_t(cls[f])), 4, little);
+    for (int c : rgb[f]) put(s, uint64_t(c), 1, little);
+  }
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("render: tiles.ply in ASCII, binary little and big endian read alike", "[render]") {
+  std::vector<TriangleSoup> soups;
+  for (const std::string f : {"ascii", "binary_little_endian", "binary_big_endian"}) {
+    const fs::path p = temp_dir() / ("t_" + f + ".ply");
+    std::ofstream(p, std::ios::binary) << test_ply(f);
+    soups.push_back(load_render_input(p.string()));
+  }
+  for (const TriangleSoup& s : soups) {
+    REQUIRE(s.vertices.size() == 4);
+    CHECK(s.vertices[3] == std::array<double, 3>{1.5, 2.25, -0.5});
+    REQUIRE(s.triangles.size() == 3);  // the quad is fanned from its first vertex
+    CHECK(s.triangles[0] == std::array<int, 3>{0, 1, 2});
+    CHECK(s.triangles[1] == std::array<int, 3>{1, 3, 2});
+    CHECK(s.triangles[2] == std::array<int, 3>{1, 2, 0});
+    CHECK(s.instance == std::vector<int>{7, -3, -3});
+    CHECK(s.cls == std::vector<int>{2, 300, 300});
+    CHECK(s.rgb[0] == RGB8{10, 20, 30});
+    CHECK(s.rgb[2] == RGB8{250, 128, 1});
+  }
+  // Truncated binary data and unknown types are input errors.
+  const fs::path cut = temp_dir() / "t_cut.ply";
+  const std::string full = test_ply("binary_little_endian");
+  std::ofstream(cut, std::ios::binary) << full.substr(0, full.size() - 3);
+  CHECK_THROWS_AS(load_render_input(cut.string()), InputError);
+  const fs::path odd = temp_dir() / "t_odd.ply";
+  std::string bad = full;
+  bad.replace(bad.find("property float z"), 16, "property quad  z");
+  std::ofstream(odd, std::ios::binary) << bad;
+  CHECK_THROWS_AS(load_render_input(odd.string()), InputError);
 }
