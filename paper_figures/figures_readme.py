@@ -3,7 +3,8 @@
 
     figures_readme.py MANIFEST README [--no-voxel]
 
-MANIFEST has one tab-separated line per decomposition: figure, scene, r, method, directory, png.
+MANIFEST has one tab-separated line per decomposition: figure, scene, r, method, directory, png,
+extra options (of the voxel baseline).
 Every number in the README is read from the directory's decomposition.json (and, for the Fig. 6
 sculptures, from its tiles.ply); nothing is typed in.
 """
@@ -116,9 +117,9 @@ def main(argv):
     with open(manifest) as f:
         for line in f:
             if line.strip():
-                fig, scene, r, method, directory, png = line.rstrip("\n").split("\t")
+                fig, scene, r, method, directory, png, extra = line.rstrip("\n").split("\t")
                 rows.append(dict(fig=fig, scene=scene, r=r, method=method, dir=directory, png=png,
-                                 s=summary(directory)))
+                                 extra=extra, s=summary(directory)))
     out = []
     out.append("# Paper figures, regenerated")
     out.append("")
@@ -145,7 +146,11 @@ def main(argv):
                                                              s["n_instances"])
             if fig == "Fig. 7" and r["scene"] in voxel:
                 v = voxel[r["scene"]]
-                out.append("| exact: %s | voxel baseline (r = %s) |" % (title, v["r"]))
+                out.append("| exact: %s | voxel baseline (`microtiles voxel --r %s%s`): %d classes, "
+                           "%d instances, %d unassigned |" % (
+                               title, v["r"], (" " + v["extra"]) if v["extra"] else "",
+                               v["s"]["n_classes"], v["s"]["n_instances"],
+                               v["s"]["instances"].get("unassigned", 0)))
                 out.append("|---|---|")
                 out.append("| ![%s](%s) | ![%s voxel](%s) |" % (r["scene"], rel(r["png"], readme),
                                                               r["scene"], rel(v["png"], readme)))
@@ -176,12 +181,20 @@ def main(argv):
     out.append("|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         s = r["s"]
+
+        def by_kind(counts):
+            text = " / ".join(str(counts[k]) for k in KINDS)
+            extra = sorted(k for k in counts if k not in KINDS and counts[k])
+            return text + "".join(" + %d %s" % (counts[k], k) for k in extra)
         out.append("| %s | %s | %s | %d | %s | %d (%s) | %d (%s) | %d | %.1f |" % (
-            r["fig"], r["scene"], s["method"], s["triangles"], s["r"],
-            s["n_classes"], " / ".join(str(s["classes"][k]) for k in KINDS),
-            s["n_instances"], " / ".join(str(s["instances"][k]) for k in KINDS),
-            s["motions"], s["seconds"]))
+            r["fig"], r["scene"], s["method"] + ((" " + r["extra"]) if r["extra"] else ""),
+            s["triangles"], s["r"], s["n_classes"], by_kind(s["classes"]),
+            s["n_instances"], by_kind(s["instances"]), s["motions"], s["seconds"]))
     out.append("")
+    if any(r["method"] == "voxel" for r in rows):
+        out.append("Voxel rows: the baseline of the paper's prototype on the same scene and r; "
+                   "`unassigned` is the grey area the exact engine does not have.")
+        out.append("")
     out.append("`seconds`: the engine's own total wall time (`stats.seconds.total`), on the machine "
                "that ran the script; `motions`: the distinct rigid motions of the decomposition "
                "(`transforms`, the identity included).")

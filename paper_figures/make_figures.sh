@@ -45,24 +45,28 @@ out="$(cd "$out" && pwd)"
 # A `voxel` subcommand exists iff `voxel --help` succeeds and prints the voxel subcommand's own usage
 # (CLI11 answers --help of the main program, exit 0, when it does not know the subcommand).
 has_voxel=0
+voxel_args=()
 if vh="$("$bin" voxel --help 2>&1)" && printf '%s\n' "$vh" | grep -q '^Usage: .* voxel'; then
   has_voxel=1
+  # a coarser grid than the paper's diag/512 keeps tiles.ply small (tens of MB at 512) and fast
+  if printf '%s\n' "$vh" | grep -q -- '--resolution'; then voxel_args=(--resolution 128); fi
 fi
 
 manifest="$out/manifest.tsv"
 : > "$manifest"
 
 # fig  scene  r  [voxel]: decompose, render an iso+top sheet, record one manifest line
-#   manifest columns: figure, scene, r, method, decomposition dir, png
+#   manifest columns: figure, scene, r, method, decomposition dir, png, extra options
 run() {
   local fig="$1" scene="$2" r="$3" method="${4:-exact}"
-  local dir="$out/$scene" png="$out/$scene.png"
+  local dir="$out/$scene" png="$out/$scene.png" extra=""
   if [ "$method" = voxel ]; then
     dir="$out/$scene-voxel"
     png="$out/$scene-voxel.png"
     echo "== $fig: $scene (voxel baseline, r = $r)"
     mkdir -p "$dir"
-    "$bin" voxel "$data/$scene.off" --r "$r" -o "$dir" > "$dir.log" 2>&1 ||
+    extra="${voxel_args[*]}"
+    "$bin" voxel "$data/$scene.off" --r "$r" "${voxel_args[@]}" -o "$dir" > "$dir.log" 2>&1 ||
       { cat "$dir.log" >&2; exit 1; }
   else
     echo "== $fig: $scene (r = $r)"
@@ -71,7 +75,7 @@ run() {
       { cat "$dir.log" >&2; exit 1; }
   fi
   "$bin" render "$dir" -o "$png" --views iso,top --size 960x480 > /dev/null
-  printf '%s\t%s\t%s\t%s\t%s\t%s\n' "$fig" "$scene" "$r" "$method" "$dir" "$png" >> "$manifest"
+  printf '%s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$fig" "$scene" "$r" "$method" "$dir" "$png" "$extra" >> "$manifest"
 }
 
 if [ "$small" = 1 ]; then
