@@ -539,7 +539,10 @@ def scene_spaceship():
 CASCADE = [
     [((0, 0, 0), (4, 3, 1))],                                       # a 4x3x1 slab
     [((0, 0, 0), (4, 3, 1)), ((1, 1, 1), (2, 2, 2))],               # + a cube inside its top
-    [((0, 0, 0), (4, 3, 1)), ((1, 1, 1), (2, 2, 2)), ((3, 0, 1), (4, 1, 2))],  # + a corner cube
+    # + a 2x1x1 bar overhanging the slab's edge x = 4 by 1: at (4,1,1) and (4,2,1) the slab's part
+    # {x <= 4, z <= 1} meets the bar's {y >= 1, z >= 1} in saddle vertices (6 edges, 4 octants),
+    # a local shape that models 1 and 2 do not have
+    [((0, 0, 0), (4, 3, 1)), ((1, 1, 1), (2, 2, 2)), ((3, 1, 1), (5, 2, 2))],
 ]
 
 
@@ -570,7 +573,7 @@ SCENES = [
     ("spaceship", scene_spaceship, "Fig. 8: hull, two wings, cockpit, tail fin"),
     ("cascade1", scene_cascade(0), "Fig. 8 cascade: 4x3x1 slab"),
     ("cascade2", scene_cascade(1), "Fig. 8 cascade: slab + a unit cube inside its top"),
-    ("cascade3", scene_cascade(2), "Fig. 8 cascade: slab + inner cube + a corner cube"),
+    ("cascade3", scene_cascade(2), "Fig. 8 cascade: slab + inner cube + a bar overhanging the slab edge"),
 ]
 
 
