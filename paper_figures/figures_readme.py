@@ -170,6 +170,12 @@ def main(argv):
                         label, len(cls), ", ".join("%s %d" % (k, by[k]) for k in KINDS),
                         ", ".join(str(c) for c in cls)))
                 out.append("")
+        cascade = [r for r in exact if r["scene"].startswith("cascade")]
+        if cascade:
+            out.append("Classes along the cascade: %s; discrete classes: %s." % (
+                " -> ".join("%s %d" % (r["scene"], r["s"]["n_classes"]) for r in cascade),
+                " -> ".join(str(r["s"]["classes"]["discrete"]) for r in cascade)))
+            out.append("")
         if fig == "Fig. 7" and no_voxel:
             out.append("_The voxel baseline panel is added when the CLI has a `voxel` subcommand; this "
                        "build has none._")
