@@ -201,7 +201,7 @@ def main(argv):
         out.append("Voxel rows: the baseline of the paper's prototype on the same scene and r; "
                    "`unassigned` is the grey area the exact engine does not have.")
         out.append("")
-    out.append("`seconds`: the engine's own total wall time (`stats.seconds.total`), on the machine "
+    out.append("`seconds`: the engine's own total wall time (`stats.seconds.total`, so it includes any contention), on the machine "
                "that ran the script; `motions`: the distinct rigid motions of the decomposition "
                "(`transforms`, the identity included).")
     out.append("")
