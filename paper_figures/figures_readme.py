@@ -127,7 +127,7 @@ def main(argv):
                "from the decompositions' `decomposition.json`). Scenes come from `data/generate.py` "
                "(see `data/README.md`); each is decomposed with the exact engine, "
                "`microtiles decompose data/SCENE.off --r R`, unoriented (the paper's convention), proper "
-               "motions only, and drawn with `microtiles render DIR --views iso,top` (colours by class: "
+               "motions only, and drawn with `microtiles render DIR --views iso,top --size 960x480` (the Fig. 6 scenes: `--views iso`; colours by class: "
                "planar tiles grey, extrusion tiles yellow, discrete classes from a fixed palette).")
     out.append("")
     for fig in ORDER:

@@ -55,10 +55,10 @@ fi
 manifest="$out/manifest.tsv"
 : > "$manifest"
 
-# fig  scene  r  [voxel]: decompose, render an iso+top sheet, record one manifest line
+# fig  scene  r  [exact|voxel [VIEWS]]: decompose, render (iso,top unless VIEWS), record one manifest line
 #   manifest columns: figure, scene, r, method, decomposition dir, png, extra options
 run() {
-  local fig="$1" scene="$2" r="$3" method="${4:-exact}"
+  local fig="$1" scene="$2" r="$3" method="${4:-exact}" views="${5:-iso,top}"
   local dir="$out/$scene" png="$out/$scene.png" extra=""
   if [ "$method" = voxel ]; then
     dir="$out/$scene-voxel"
@@ -74,7 +74,7 @@ run() {
     "$bin" decompose "$data/$scene.off" --r "$r" -o "$dir" > "$dir.log" 2>&1 ||
       { cat "$dir.log" >&2; exit 1; }
   fi
-  "$bin" render "$dir" -o "$png" --views iso,top --size 960x480 > /dev/null
+  "$bin" render "$dir" -o "$png" --views "$views" --size 960x480 > /dev/null
   printf '%s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$fig" "$scene" "$r" "$method" "$dir" "$png" "$extra" >> "$manifest"
 }
 
@@ -85,8 +85,8 @@ if [ "$small" = 1 ]; then
 else
   run "Fig. 1" exemplar 0.25
   run "Fig. 2" castle_wing 0.25
-  run "Fig. 6" sculptures 0.25
-  run "Fig. 6" seven_boxes 0.25
+  run "Fig. 6" sculptures 0.25 exact iso    # wide, low scenes: one large iso view
+  run "Fig. 6" seven_boxes 0.25 exact iso
   run "Fig. 7" keep 0.25
   run "Fig. 7" staircase 0.25
   run "Fig. 7" courthouse 0.25
