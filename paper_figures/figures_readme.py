@@ -130,6 +130,9 @@ def main(argv):
                "motions only, and drawn with `microtiles render DIR --views iso,top --size 960x480` (the Fig. 6 scenes: `--views iso`; colours by class: "
                "planar tiles grey, extrusion tiles yellow, discrete classes from a fixed palette).")
     out.append("")
+    out.append("Regenerate: `paper_figures/make_figures.sh [BUILD_BIN]` (or `cmake --build BUILD --target "
+               "paper_figures`); `--small` runs only the smallest scenes (the ctest `paper_figures_small`).")
+    out.append("")
     for fig in ORDER:
         fr = [r for r in rows if r["fig"] == fig]
         if not fr:
