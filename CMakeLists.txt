@@ -64,6 +64,7 @@ if(Catch2_FOUND)
       MICROTILES_TEST_DATA="${CMAKE_SOURCE_DIR}/tests/data"
       MICROTILES_DATA="${CMAKE_SOURCE_DIR}/data"
       MICROTILES_CLI="$<TARGET_FILE:microtiles_cli>")
+    add_dependencies(${name} microtiles_cli)  # the CLI tests run it
     catch_discover_tests(${name})
   endforeach()
 endif()
