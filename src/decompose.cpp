@@ -187,11 +187,7 @@ std::vector<std::array<Vec3, 4>> moved_border(const RigidMotion& T, const std::v
     if (rev) std::swap(a, b);
     img.push_back({c, Vec3(dot(c, a), side, 0), a, b});
   }
-  std::sort(img.begin(), img.end(), [](const auto& x, const auto& y) {
-    for (int k = 0; k < 4; ++k)
-      if (x[k] != y[k]) return x[k] < y[k];
-    return false;
-  });
+  std::sort(img.begin(), img.end());
   return img;
 }
 
@@ -211,23 +207,17 @@ struct MotionRegion {
 // Exact text of a near-input, the cache key of its erosion.
 std::string near_key(const NearInput& in) {
   std::string k;
-  auto put = [&](const Vec3& v) {
-    for (int i = 0; i < 3; ++i) {
-      k += to_string(v[i]);
-      k += ',';
-    }
-  };
   for (const auto& [pl, t] : in.prisms) {
-    put(pl.n);
+    append(k, pl.n);
     k += to_string(pl.d);
     k += ':';
-    for (const Vec3& v : t) put(v);
+    for (const Vec3& v : t) append(k, v);
     k += ';';
   }
   k += '|';
   for (const auto& [a, b] : in.segments) {
-    put(a);
-    put(b);
+    append(k, a);
+    append(k, b);
     k += ';';
   }
   return k;
@@ -438,11 +428,7 @@ const std::vector<std::array<Vec3, 4>>& Engine::local_border(Sheet& cache, const
           out.push_back({ch.plane.n, Vec3(ch.plane.d, Rational(key.side), 0), keep[i], keep[(i + 1) % keep.size()]});
       }
   }
-  std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) {
-    for (int k = 0; k < 4; ++k)
-      if (a[k] != b[k]) return a[k] < b[k];
-    return false;
-  });
+  std::sort(out.begin(), out.end());  // lexicographic on (normal, (d, side, 0), a, b)
   return cache.borders.emplace(q, std::move(out)).first->second;
 }
 
@@ -472,8 +458,8 @@ int Engine::erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vect
       for (const auto& t : ts) out.push_back({ch.to2d(t[0]), ch.to2d(t[1]), ch.to2d(t[2])});
       return RatPolygonSet::from_triangles(out);
     };
-    const RatPolygonSet A = to2(ab.first);
-    RatPolygonSet D = A;
+    const RatPolygonSet mine = to2(ab.first);  // S on this plane near q
+    RatPolygonSet D = mine;
     D.symmetric_difference(to2(ab.second));
     if (D.empty()) continue;
     // Clip to q (everything farther than r from w does not matter).
@@ -486,7 +472,7 @@ int Engine::erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vect
     if (key == own) {
       // The usual failed candidate: Δ covers all of S in the window on this very plane, so the
       // window region (inside S ∩ w) is eroded away without any conic.
-      RatPolygonSet left = A;
+      RatPolygonSet left = mine;
       left.intersect(RatPolygonSet::from_convex(sh.sections[omega_id]));
       left.difference(D);
       if (left.empty()) return -1;
