@@ -9,10 +9,13 @@
 #include <CGAL/General_polygon_set_2.h>
 #include <CGAL/Gps_traits_2.h>
 
+#include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <list>
 #include <set>
 #include <sstream>
+#include <stdexcept>
 
 namespace microtiles {
 
@@ -39,9 +42,44 @@ const Traits& traits() {
 BigRat br(const Rational& q) { return BigRat(q.get_mpq_t()); }
 Alg al(const Rational& q) { return Alg(br(q)); }
 
-// A line a u + b v + c0 + c1 sqrt(q) = 0, half-plane ">= 0".
+// The exact description of a straight border a u + b v + c + k sqrt(q) = 0 (a, b, c, q rational,
+// q >= 0, k in {-1, 0, 1}), scaled so that the first non-zero of (a, b) is 1. CGAL keeps only the
+// algebraic coefficients of a straight arc, so every region remembers the lines its borders lie
+// on; boundaries.json needs them to print a straight arc exactly.
+struct LineKey {
+  Rational a, b, c, q;
+  int k = 0;
+  bool operator<(const LineKey& o) const {
+    if (a != o.a) return a < o.a;
+    if (b != o.b) return b < o.b;
+    if (c != o.c) return c < o.c;
+    if (k != o.k) return k < o.k;
+    return q < o.q;
+  }
+  bool operator==(const LineKey& o) const { return a == o.a && b == o.b && c == o.c && k == o.k && q == o.q; }
+};
+
+LineKey line_key(const Rational& a, const Rational& b, const Rational& c, const Rational& q, int k) {
+  const Rational s = 1 / (sgn(a) != 0 ? a : b);
+  LineKey key{a * s, b * s, c * s, k != 0 ? q * s * s : Rational(0), k != 0 ? k * sgn(s) : 0};
+  if (sgn(key.q) == 0) key.k = 0;
+  return key;
+}
+
+using LineKeys = std::vector<LineKey>;  // sorted, unique
+
+void merge_keys(LineKeys& into, const LineKeys& from) {
+  if (from.empty()) return;
+  LineKeys out;
+  out.reserve(into.size() + from.size());
+  std::set_union(into.begin(), into.end(), from.begin(), from.end(), std::back_inserter(out));
+  into.swap(out);
+}
+
+// A line a u + b v + c0 + k sqrt(q) = 0, half-plane ">= 0".
 struct ELine {
   Alg a, b, c;
+  LineKey key;
 };
 
 struct EPoint {
@@ -66,7 +104,10 @@ ConvexPoly box_poly(const P2& lo, const P2& hi) {
   Alg x0 = al(lo.u), y0 = al(lo.v), x1 = al(hi.u), y1 = al(hi.v);
   p.v = {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}};
   // Edges ccw: bottom (v - y0 >= 0), right (x1 - u >= 0), top (y1 - v >= 0), left (u - x0 >= 0).
-  p.edge = {{Alg(0), Alg(1), -y0}, {Alg(-1), Alg(0), x1}, {Alg(0), Alg(-1), y1}, {Alg(1), Alg(0), -x0}};
+  p.edge = {{Alg(0), Alg(1), -y0, line_key(0, 1, -lo.v, 0, 0)},
+            {Alg(-1), Alg(0), x1, line_key(-1, 0, hi.u, 0, 0)},
+            {Alg(0), Alg(-1), y1, line_key(0, -1, hi.v, 0, 0)},
+            {Alg(1), Alg(0), -x0, line_key(1, 0, -lo.u, 0, 0)}};
   return p;
 }
 
@@ -100,7 +141,7 @@ void clip(ConvexPoly& P, const ELine& h) {
 
 bool same_point(const EPoint& a, const EPoint& b) { return a.x == b.x && a.y == b.y; }
 
-bool to_polygon(const ConvexPoly& P, Polygon* out) {
+bool to_polygon(const ConvexPoly& P, Polygon* out, LineKeys* keys) {
   // Drop repeated vertices (clipping through a vertex).
   std::vector<EPoint> v;
   std::vector<ELine> e;
@@ -121,6 +162,7 @@ bool to_polygon(const ConvexPoly& P, Polygon* out) {
   for (size_t i = 0; i < v.size(); ++i) {
     const EPoint &a = v[i], &b = v[(i + 1) % v.size()];
     pg.push_back(XCurve(e[i].a, e[i].b, e[i].c, Point(a.x, a.y), Point(b.x, b.y)));
+    keys->push_back(e[i].key);
   }
   *out = std::move(pg);
   return true;
@@ -152,22 +194,24 @@ bool ellipse_polygon(const Conic2& c, Polygon* out) {
 
 struct Accumulator {
   std::vector<Pwh> pieces;
+  LineKeys lines;  // unsorted until the end
   void add(const Polygon& p) { pieces.emplace_back(p); }
   void add(const Gps& g) { g.polygons_with_holes(std::back_inserter(pieces)); }
 };
 
-Alg sqrt_alg(const Rational& q) { return CGAL::sqrt(al(q)); }
-
-// Line for the chart linear form a u + b v + c >= 0 with an extra constant k (k irrational ok).
-ELine eline(const Line2& l, const Alg& extra, int sign = 1) {
-  if (sign > 0) return {al(l.a), al(l.b), al(l.c) + extra};
-  return {-al(l.a), -al(l.b), -al(l.c) - extra};
+// The half-plane sign (l + k sqrt(q)) >= 0 of the chart linear form l = a u + b v + c (q >= 0).
+ELine eline(const Line2& l, const Rational& q = 0, int k = 0, int sign = 1) {
+  const Alg root = k == 0 || sgn(q) == 0 ? Alg(0) : Alg(k) * CGAL::sqrt(al(q));
+  const LineKey key = line_key(l.a, l.b, l.c, q, k);
+  if (sign > 0) return {al(l.a), al(l.b), al(l.c) + root, key};
+  return {-al(l.a), -al(l.b), -al(l.c) - root, key};
 }
 
 }  // namespace
 
 struct ConicRegion::Impl {
   Gps set;
+  LineKeys lines;  // the lines of its straight borders (a superset)
 };
 
 struct ConicRegion::Interval {
@@ -197,12 +241,16 @@ ConicRegion ConicRegion::from_rational(const RatPolygonSet& s) {
         // Line through a and b: (ay - by) u + (bx - ax) v + (ax by - bx ay) = 0.
         Rational la = a.v - b.v, lb = b.u - a.u, lc = a.u * b.v - b.u * a.v;
         pg.push_back(XCurve(al(la), al(lb), al(lc), Point(ax, ay), Point(bx, by)));
+        out.impl_->lines.push_back(line_key(la, lb, lc, 0, 0));
       }
       loops.push_back(std::move(pg));
     }
     pieces.emplace_back(loops[0], loops.begin() + 1, loops.end());
   }
   if (!pieces.empty()) out.impl_->set.join(pieces.begin(), pieces.end());
+  auto& keys = out.impl_->lines;
+  std::sort(keys.begin(), keys.end());
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
   return out;
 }
 
@@ -248,14 +296,14 @@ ConicRegion ConicRegion::near(const PlaneChart& ch, const NearInput& in, const R
       if (h2 >= r2) continue;
       Vec3 e = cross(n, d);
       Line2 le = ch.linear(e, -dot(e, p));
-      Alg off = sqrt_alg((r2 - h2) * norm2(e));
+      const Rational off2 = (r2 - h2) * norm2(e);
       ConvexPoly P = box_poly(lo, hi);
-      clip(P, eline(s0, Alg(0)));
-      clip(P, eline(s1, Alg(0)));
-      clip(P, eline(le, off));        // le + off >= 0
-      clip(P, eline(le, -off, -1));   // off - le >= 0
+      clip(P, eline(s0));
+      clip(P, eline(s1));
+      clip(P, eline(le, off2, 1));       // le + off >= 0
+      clip(P, eline(le, off2, -1, -1));  // off - le >= 0
       Polygon pg;
-      if (to_polygon(P, &pg)) acc.add(pg);
+      if (to_polygon(P, &pg, &acc.lines)) acc.add(pg);
     } else if (parallel(d, n)) {
       // Perpendicular segment: a disk where the plane crosses the open segment.
       Rational along = dot(ch.o - p, d);  // (X - p) . d is constant on the plane
@@ -266,10 +314,10 @@ ConicRegion ConicRegion::near(const PlaneChart& ch, const NearInput& in, const R
       Polygon ell;
       if (!ellipse_polygon(cylinder_section(ch, p, d, r2), &ell)) continue;
       ConvexPoly P = box_poly(lo, hi);
-      clip(P, eline(s0, Alg(0)));
-      clip(P, eline(s1, Alg(0)));
+      clip(P, eline(s0));
+      clip(P, eline(s1));
       Polygon strip;
-      if (!to_polygon(P, &strip)) continue;
+      if (!to_polygon(P, &strip, &acc.lines)) continue;
       Gps g(ell);
       g.intersection(strip);
       acc.add(g);
@@ -283,9 +331,9 @@ ConicRegion ConicRegion::near(const PlaneChart& ch, const NearInput& in, const R
     if (sgn(cap.a) == 0 && sgn(cap.b) == 0) {
       if (cap.c * cap.c >= r2 * norm2(pl.n)) continue;  // parallel plane farther than r
     } else {
-      Alg off = sqrt_alg(r2 * norm2(pl.n));
-      clip(P, eline(cap, off));
-      clip(P, eline(cap, -off, -1));
+      const Rational off2 = r2 * norm2(pl.n);
+      clip(P, eline(cap, off2, 1));
+      clip(P, eline(cap, off2, -1, -1));
     }
     bool empty = false;
     for (int i = 0; i < 3 && !empty; ++i) {
@@ -297,21 +345,33 @@ ConicRegion ConicRegion::near(const PlaneChart& ch, const NearInput& in, const R
         if (sgn(side.c) <= 0) empty = true;
         continue;
       }
-      clip(P, eline(side, Alg(0)));
+      clip(P, eline(side));
       if (P.v.size() < 3) empty = true;
     }
     Polygon pg;
-    if (!empty && to_polygon(P, &pg)) acc.add(pg);
+    if (!empty && to_polygon(P, &pg, &acc.lines)) acc.add(pg);
   }
 
   ConicRegion out;
   if (!acc.pieces.empty()) out.impl_->set.join(acc.pieces.begin(), acc.pieces.end());
+  std::sort(acc.lines.begin(), acc.lines.end());
+  acc.lines.erase(std::unique(acc.lines.begin(), acc.lines.end()), acc.lines.end());
+  out.impl_->lines = std::move(acc.lines);
   return out;
 }
 
-void ConicRegion::join(const ConicRegion& o) { impl_->set.join(o.impl_->set); }
-void ConicRegion::intersect(const ConicRegion& o) { impl_->set.intersection(o.impl_->set); }
-void ConicRegion::difference(const ConicRegion& o) { impl_->set.difference(o.impl_->set); }
+void ConicRegion::join(const ConicRegion& o) {
+  impl_->set.join(o.impl_->set);
+  merge_keys(impl_->lines, o.impl_->lines);
+}
+void ConicRegion::intersect(const ConicRegion& o) {
+  impl_->set.intersection(o.impl_->set);
+  merge_keys(impl_->lines, o.impl_->lines);
+}
+void ConicRegion::difference(const ConicRegion& o) {
+  impl_->set.difference(o.impl_->set);
+  merge_keys(impl_->lines, o.impl_->lines);
+}
 bool ConicRegion::do_intersect(const ConicRegion& o) const { return impl_->set.do_intersect(o.impl_->set); }
 bool ConicRegion::empty() const { return impl_->set.is_empty(); }
 
@@ -322,6 +382,7 @@ std::vector<ConicRegion> ConicRegion::components() const {
   for (const Pwh& p : res) {
     ConicRegion c;
     c.impl_->set.insert(p);
+    c.impl_->lines = impl_->lines;
     out.push_back(std::move(c));
   }
   return out;
@@ -391,12 +452,48 @@ namespace {
 // 20 significant digits, evaluated by CORE to that precision (not through a double).
 std::string num(const Alg& x) { return "\"" + x.toString(20, true) + "\""; }
 
-std::string arc_json(const XCurve& c) {
+bool on_line(const LineKey& k, const Point& p) {
+  const Alg root = k.k == 0 ? Alg(0) : Alg(k.k) * CGAL::sqrt(al(k.q));
+  return CGAL::sign(al(k.a) * p.x() + al(k.b) * p.y() + al(k.c) + root) == CGAL::ZERO;
+}
+
+// The line of `keys` holding both end points of the straight arc c, decided exactly; doubles
+// only order the search (the likely line is tried first).
+const LineKey& line_of(const XCurve& c, const LineKeys& keys) {
+  const double sx = CGAL::to_double(c.source().x()), sy = CGAL::to_double(c.source().y());
+  const double tx = CGAL::to_double(c.target().x()), ty = CGAL::to_double(c.target().y());
+  std::vector<std::pair<double, const LineKey*>> order;
+  for (const LineKey& k : keys) {
+    const double a = k.a.get_d(), b = k.b.get_d(), cc = k.c.get_d() + k.k * std::sqrt(k.q.get_d());
+    order.emplace_back(std::fabs(a * sx + b * sy + cc) + std::fabs(a * tx + b * ty + cc), &k);
+  }
+  std::sort(order.begin(), order.end());
+  for (const auto& [miss, k] : order)
+    if (on_line(*k, c.source()) && on_line(*k, c.target())) return *k;
+  throw std::logic_error("internal error: a straight border arc lies on no recorded line");
+}
+
+// A straight arc's exact line a u + b v + c + k sqrt(q) = 0 and the rational conic holding it:
+// the line itself (k = 0) or the line pair (a u + b v + c)^2 = q.
+std::string arc_json(const XCurve& c, const LineKeys& keys) {
   std::ostringstream os;
-  os << "{\"conic\":[\"" << c.r() << "\",\"" << c.s() << "\",\"" << c.t() << "\",\"" << c.u() << "\",\"" << c.v()
-     << "\",\"" << c.w() << "\"],\"orientation\":" << static_cast<int>(c.orientation()) << ",\"source\":["
-     << num(c.source().x()) << "," << num(c.source().y()) << "],\"target\":[" << num(c.target().x()) << ","
-     << num(c.target().y()) << "]}";
+  if (c.orientation() == CGAL::COLLINEAR) {
+    const LineKey& k = line_of(c, keys);
+    auto q = [](const Rational& x) { return "\"" + to_string(x) + "\""; };
+    os << "{\"conic\":[";
+    if (k.k == 0)
+      os << "\"0\",\"0\",\"0\"," << q(k.a) << "," << q(k.b) << "," << q(k.c);
+    else
+      os << q(k.a * k.a) << "," << q(k.b * k.b) << "," << q(2 * k.a * k.b) << "," << q(2 * k.a * k.c) << ","
+         << q(2 * k.b * k.c) << "," << q(k.c * k.c - k.q);
+    os << "],\"line\":{\"a\":" << q(k.a) << ",\"b\":" << q(k.b) << ",\"c\":" << q(k.c) << ",\"sqrt\":" << q(k.q)
+       << ",\"sign\":" << k.k << "}";
+  } else {
+    os << "{\"conic\":[\"" << c.r() << "\",\"" << c.s() << "\",\"" << c.t() << "\",\"" << c.u() << "\",\""
+       << c.v() << "\",\"" << c.w() << "\"]";
+  }
+  os << ",\"orientation\":" << static_cast<int>(c.orientation()) << ",\"source\":[" << num(c.source().x()) << ","
+     << num(c.source().y()) << "],\"target\":[" << num(c.target().x()) << "," << num(c.target().y()) << "]}";
   return os.str();
 }
 }  // namespace
@@ -410,7 +507,7 @@ std::string ConicRegion::exact_boundary_json() const {
     first_poly = false;
     bool first = true;
     for (auto it = pg.curves_begin(); it != pg.curves_end(); ++it) {
-      os << (first ? "" : ",") << arc_json(*it);
+      os << (first ? "" : ",") << arc_json(*it, impl_->lines);
       first = false;
     }
     os << "]}";
@@ -477,6 +574,7 @@ bool ConicRegion::maps_into(const PlaneChart& ca, const RigidMotion& T, const Co
 struct SharedBorder::Impl {
   PlaneChart chart;
   std::vector<XCurve> arcs;  // chart arcs (of_regions)
+  LineKeys lines;            // the lines of both regions' straight borders
   bool on_line = false;      // of_intervals: p + t d, t in [t0, t1]
   Vec3 p, d;
   Alg t0, t1;
@@ -602,6 +700,8 @@ std::unique_ptr<SharedBorder> SharedBorder::of_regions(const ConicRegion& a, con
           if (!out) {
             out.reset(new SharedBorder);
             out->impl_->chart = chart;
+            out->impl_->lines = a.impl_->lines;
+            merge_keys(out->impl_->lines, b.impl_->lines);
           }
           out->impl_->arcs.push_back(*c);
         }
@@ -672,7 +772,7 @@ std::string SharedBorder::exact_json() const {
   const PlaneChart& ch = impl_->chart;
   os << "{\"chart\":{\"o\":" << exact_vec_json(ch.o) << ",\"ea\":" << exact_vec_json(ch.ea)
      << ",\"eb\":" << exact_vec_json(ch.eb) << "},\"arcs\":[";
-  for (size_t i = 0; i < impl_->arcs.size(); ++i) os << (i ? "," : "") << arc_json(impl_->arcs[i]);
+  for (size_t i = 0; i < impl_->arcs.size(); ++i) os << (i ? "," : "") << arc_json(impl_->arcs[i], impl_->lines);
   os << "]}";
   return os.str();
 }

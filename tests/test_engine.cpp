@@ -22,11 +22,14 @@
 //    so each corner gives exactly one instance, and all corner tiles form one class.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <set>
 #include <string>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "microtiles/decompose.hpp"
 #include "microtiles/features.hpp"
@@ -664,4 +667,47 @@ TEST_CASE("wedge, r = 1/4: slippable classes by profile", "[engine][wedge]") {
   CHECK(E.instances == 9);
   CHECK(E.classes == 3);
   CHECK(E.class_sizes == std::vector<int>{1, 1, 7});
+}
+
+// boundaries.json (SPEC §4) prints every straight border exactly: its line a u + b v + c + k sqrt(q)
+// = 0 in the sheet's chart and the rational conic holding it. On the wedge some offsets are
+// irrational: the r-band of the apex edge (direction d = (1,0,0)) on the slanted face z = 2y
+// (normal n = (0,-2,1)) is |(X - p).e| < r |e| with e = n x d = (0,1,2), |e|^2 = 5, an offset
+// r sqrt 5 = sqrt(5/16). Such a line lies on the rational line pair (a u + b v + c)^2 = q.
+TEST_CASE("wedge, r = 1/4: exact straight borders in boundaries.json", "[engine][wedge][boundaries]") {
+  Options o = options("1/4");
+  o.exact_boundaries = true;
+  const Decomposition d = decompose(Scene::load(data_path("wedge.off")), o);
+  const auto b = nlohmann::json::parse(d.boundaries_json);
+  auto rat = [](const nlohmann::json& x) { return *microtiles::parse_rational(x.get<std::string>()); };
+  int straight = 0, irrational = 0;
+  for (const auto& piece : b["pieces"])
+    for (const auto& loop : piece["loops"])
+      for (const auto& arc : loop["arcs"]) {
+        std::vector<Rational> conic;
+        for (const auto& x : arc["conic"]) conic.push_back(rat(x));
+        REQUIRE(conic.size() == 6);
+        CHECK_FALSE(std::all_of(conic.begin(), conic.end(), [](const Rational& x) { return sgn(x) == 0; }));
+        if (arc["orientation"] != 0) continue;  // a conic arc, printed by CGAL's own coefficients
+        ++straight;
+        const auto& L = arc["line"];
+        const Rational a = rat(L["a"]), bb = rat(L["b"]), c = rat(L["c"]), q = rat(L["sqrt"]);
+        const int k = L["sign"];
+        CHECK((a == 1 || (sgn(a) == 0 && bb == 1)));  // normalised
+        if (k == 0) {
+          CHECK(conic == std::vector<Rational>{0, 0, 0, a, bb, c});
+        } else {
+          CHECK(sgn(q) > 0);
+          CHECK(conic == std::vector<Rational>{a * a, bb * bb, 2 * a * bb, 2 * a * c, 2 * bb * c, c * c - q});
+          if (!microtiles::exact_sqrt(q)) ++irrational;
+        }
+        // The 20-digit end points lie on the line (a display check of the printed approximations).
+        const double off = c.get_d() + k * std::sqrt(q.get_d());
+        for (const char* end : {"source", "target"}) {
+          const double u = std::stod(arc[end][0].get<std::string>()), v = std::stod(arc[end][1].get<std::string>());
+          CHECK(std::fabs(a.get_d() * u + bb.get_d() * v + off) < 1e-12);
+        }
+      }
+  CHECK(straight > 0);
+  CHECK(irrational > 0);
 }
