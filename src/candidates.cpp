@@ -8,6 +8,8 @@
 #include <set>
 #include <tuple>
 
+#include "biquadratic.hpp"
+
 namespace microtiles {
 
 bool operator==(const Box3& a, const Box3& b) { return a.lo == b.lo && a.hi == b.hi; }
@@ -129,7 +131,7 @@ struct Builder {
   // Per feature line: the in-face directions (perpendicular to the line) of its adjacent faces,
   // when they are the same along the whole line; empty otherwise.
   std::vector<std::vector<Vec3>> halfplanes;
-  long long irrational = 0, alignments = 0;
+  long long irrational = 0, unresolved = 0, alignments = 0;
   std::map<RigidMotion, std::set<Box3>> found;
 
   // The rotations that align the directions of A with those of B (every sign choice the
@@ -251,10 +253,106 @@ struct Builder {
     return true;
   }
 
+  // An alignment whose rotation is irrational cannot be represented (SPEC §3). It is built in
+  // Q(sqrt alpha, sqrt beta), alpha and beta the squared length ratios, and put through the same
+  // necessary tests as a rational one (rays, foot, element overlaps); only the alignments that
+  // pass might be r-symmetries, and they make the result incomplete.
+  void align_irrational(const Frame& A, const Frame& B) {
+    using F = BiquadraticField;
+    const F K{norm2(A.u[0]) / norm2(B.u[0]), norm2(A.u[1]) / norm2(B.u[1])};
+    const Vec3 w = cross(A.u[0], A.u[1]), r0 = cross(A.u[1], w), r1 = cross(w, A.u[0]), c = cross(B.u[0], B.u[1]);
+    const Rational det = norm2(w);
+    auto flip = [](int m, int s) { return s > 0 ? m : ((m & 1) << 1) | ((m & 2) >> 1); };
+    for (int proper = 1; proper >= (opt.reflections ? 0 : 1); --proper)
+      for (int s0 : {1, -1})
+        for (int s1 : {1, -1}) {
+          if (s0 < 0 && (A.oriented_normal[0] || B.oriented_normal[0])) continue;
+          if (s1 < 0 && (A.oriented_normal[1] || B.oriented_normal[1])) continue;
+          // R u0 = s0 sqrt(alpha) B.u0 and R u1 = s1 sqrt(beta) B.u1 keep the angle only when
+          // s0 s1 sqrt(alpha beta) B.u0.B.u1 = A.u0.A.u1 (the bucket fixes it up to sign).
+          if (K.sign({-dot(A.u[0], A.u[1]), 0, 0, s0 * s1 * dot(B.u[0], B.u[1])}) != 0) continue;
+          // R = (a r0^T + b r1^T + c' w^T) / det as in rotation_mapping, a = s0 sqrt(alpha) B.u0,
+          // b = s1 sqrt(beta) B.u1, c' = +-(a x b).
+          std::array<F::Number, 9> R;
+          for (int i = 0; i < 3; ++i)
+            for (int j = 0; j < 3; ++j)
+              R[3 * i + j] = {0, s0 * B.u[0][i] * r0[j] / det, s1 * B.u[1][i] * r1[j] / det,
+                              (proper ? 1 : -1) * s0 * s1 * c[i] * w[j] / det};
+          auto rotate = [&](const Vec3& v) {
+            F::Vector out;
+            for (int i = 0; i < 3; ++i)
+              out[i] = F::add(F::add(F::scale(v[0], R[3 * i]), F::scale(v[1], R[3 * i + 1])), F::scale(v[2], R[3 * i + 2]));
+            return out;
+          };
+          if (A.kind == 2) {
+            const F::Vector img = rotate(A.u[2]), b2 = F::rational(B.u[2]);
+            if (!K.is_zero(K.cross(img, b2))) continue;
+            if ((A.oriented_normal[2] || B.oriented_normal[2]) && K.sign(K.dot(img, b2)) < 0) continue;
+          }
+          ++irrational;
+          if (A.line[0] >= 0 && (flip(A.rays[0], s0) & B.rays[0]) == 0) continue;
+          if (A.line[1] >= 0 && (flip(A.rays[1], s1) & B.rays[1]) == 0) continue;
+          if (A.kind == 0 && !K.is_zero(F::sub(rotate(A.foot), F::rational(B.foot)))) continue;
+          const F::Vector t = F::sub(F::rational(B.anchor), rotate(A.anchor));
+          if (irrational_elements_overlap(K, A, B, rotate, t)) ++unresolved;
+        }
+  }
+  template <class Rotate>
+  bool irrational_elements_overlap(const BiquadraticField& K, const Frame& A, const Frame& B, const Rotate& rotate,
+                                   const BiquadraticField::Vector& t) const {
+    using F = BiquadraticField;
+    auto less = [&](const F::Number& x, const F::Number& y) { return K.compare(x, y) < 0; };
+    for (int i = 0; i < 2; ++i) {
+      if (A.line[i] < 0) continue;
+      const FeatureLine &a = f.lines[A.line[i]], &b = f.lines[B.line[i]];
+      const F::Vector d = F::rational(b.dir);
+      F::Number a0 = K.dot(F::add(rotate(a.p), t), d), a1 = K.dot(F::add(rotate(a.q), t), d);
+      if (less(a1, a0)) std::swap(a0, a1);
+      Rational b0 = dot(b.p, b.dir), b1 = dot(b.q, b.dir);
+      if (b1 < b0) std::swap(b0, b1);
+      const F::Number lo = less(a0, F::rational(b0)) ? F::rational(b0) : a0;
+      const F::Number hi = less(F::rational(b1), a1) ? F::rational(b1) : a1;
+      if (!less(lo, hi)) return false;
+      const auto &ha = halfplanes[A.line[i]], &hb = halfplanes[B.line[i]];
+      if (ha.empty() || hb.empty()) continue;
+      if (ha.size() != hb.size()) return false;
+      for (const Vec3& h : ha) {
+        const F::Vector img = rotate(h);
+        bool found = false;
+        for (const Vec3& g : hb) {
+          const F::Vector gg = F::rational(g);
+          if (K.is_zero(K.cross(img, gg)) && K.sign(K.dot(img, gg)) > 0) found = true;
+        }
+        if (!found) return false;
+      }
+    }
+    for (int i = 0; i < 3; ++i) {
+      if (A.patch[i] < 0) continue;
+      const Box3 &a = patches[A.patch[i]].box, &o = patches[B.patch[i]].box;
+      int positive = 0;
+      for (int k = 0; k < 3; ++k) {
+        // The k-range of T(box of the patch): over its 8 corners.
+        F::Number lo, hi;
+        for (int corner = 0; corner < 8; ++corner) {
+          const Vec3 p((corner & 1) ? a.hi.x : a.lo.x, (corner & 2) ? a.hi.y : a.lo.y, (corner & 4) ? a.hi.z : a.lo.z);
+          const F::Number x = F::add(rotate(p)[k], t[k]);
+          if (corner == 0 || less(x, lo)) lo = x;
+          if (corner == 0 || less(hi, x)) hi = x;
+        }
+        const F::Number l = less(lo, F::rational(o.lo[k])) ? F::rational(o.lo[k]) : lo;
+        const F::Number h = less(F::rational(o.hi[k]), hi) ? F::rational(o.hi[k]) : hi;
+        if (less(h, l)) return false;
+        if (less(l, h)) ++positive;
+      }
+      if (positive < 2) return false;
+    }
+    return true;
+  }
+
   void align(const Frame& A, const Frame& B) {
     const auto& rots = alignments_of(A, B);
     if (!rots) {
-      irrational += opt.reflections ? 8 : 4;  // every sign choice needs the irrational ratio
+      align_irrational(A, B);
       return;
     }
     // A ray of each source line must land on a ray of its partner (cheap necessary test for the
@@ -480,6 +578,7 @@ CandidateSet generate_candidates(const Scene& scene, const Features& f, const Ca
   }
   out.alignments = builder.alignments;
   out.irrational_alignments = builder.irrational;
+  out.irrational_unresolved = builder.unresolved;
   return out;
 }
 

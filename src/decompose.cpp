@@ -886,10 +886,12 @@ Decomposition Engine::run() {
   for (int i = 0; i < static_cast<int>(C_.motions.size()); ++i) motion_index_[C_.motions[i]] = i;
   D.stats.seconds.candidates = since(t);
   D.irrational_alignments = C_.irrational_alignments;
-  D.complete = C_.irrational_alignments == 0;
+  D.irrational_unresolved = C_.irrational_unresolved;
+  D.complete = C_.irrational_unresolved == 0;
   if (!D.complete)
-    std::cerr << "warning: " << C_.irrational_alignments
-              << " candidate alignment(s) need an irrational rotation; result marked incomplete\n";
+    std::cerr << "warning: " << C_.irrational_unresolved << " of " << C_.irrational_alignments
+              << " candidate alignment(s) need an irrational rotation and pass every exact necessary test; "
+                 "result marked incomplete\n";
 
   t = Clock::now();
   progress("slippage...");

@@ -315,6 +315,7 @@ void write_json(const Decomposition& d, std::ostream& out) {
   j["reflections"] = d.options.reflections;
   j["complete"] = d.complete;
   j["irrational_alignments"] = d.irrational_alignments;
+  j["irrational_unresolved"] = d.irrational_unresolved;
   j["dropped_degenerate"] = d.dropped_degenerate;
   j["method"] = d.method;
   if (!d.h_text.empty()) j["h"] = d.h_text;  // voxel only: the cube side, exact
@@ -471,7 +472,9 @@ void write_summary(const Decomposition& d, std::ostream& out) {
        ", extrusion " + std::to_string(ci.extrusion) + ", discrete " + std::to_string(ci.discrete) +
        (ci.unassigned ? ", unassigned " + std::to_string(ci.unassigned) : std::string()) + ")\n";
   s += std::string("complete:    ") + (d.complete ? "yes" : "no") + "\n";
-  if (!d.complete) s += "INCOMPLETE: " + std::to_string(d.irrational_alignments) + " irrational alignments\n";
+  if (!d.complete)
+    s += "INCOMPLETE: " + std::to_string(d.irrational_unresolved) + " irrational alignments not excluded (of " +
+         std::to_string(d.irrational_alignments) + ")\n";
   if (d.dropped_degenerate > 0)
     s += "dropped:     " + std::to_string(d.dropped_degenerate) + " degenerate triangles\n";
   else
@@ -505,6 +508,7 @@ void write_summary_json(const Decomposition& d, std::ostream& out) {
   j["reflections"] = d.options.reflections;
   j["complete"] = d.complete;
   j["irrational_alignments"] = d.irrational_alignments;
+  j["irrational_unresolved"] = d.irrational_unresolved;
   j["dropped_degenerate"] = d.dropped_degenerate;
   j["triangles"] = d.stats.triangles;
   j["feature_edges"] = d.stats.feature_edges;

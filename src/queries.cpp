@@ -119,6 +119,8 @@ Decomposition parse(const json& j) {
   if (auto it = j.find("complete"); it != j.end() && it->is_boolean()) d.complete = it->get<bool>();
   if (auto it = j.find("irrational_alignments"); it != j.end() && it->is_number_integer())
     d.irrational_alignments = it->get<long long>();
+  if (auto it = j.find("irrational_unresolved"); it != j.end() && it->is_number_integer())
+    d.irrational_unresolved = it->get<long long>();
   if (auto it = j.find("dropped_degenerate"); it != j.end() && it->is_number_integer())
     d.dropped_degenerate = it->get<int>();
   if (auto it = j.find("method"); it != j.end() && it->is_string()) d.method = it->get<std::string>();

@@ -17,7 +17,7 @@ inline void check_json_contract(const std::string& text) {
   const json j = json::parse(text);
   const nlohmann::ordered_json oj = nlohmann::ordered_json::parse(text);
   std::vector<std::string> keys = {"format", "input", "r", "r2", "oriented", "reflections", "complete",
-                                   "irrational_alignments", "dropped_degenerate", "method"};
+                                   "irrational_alignments", "irrational_unresolved", "dropped_degenerate", "method"};
   const bool voxel = j.value("method", "") == "voxel";
   if (voxel) keys.push_back("h");  // voxel only: the cube side, right after "method"
   // Then the one top-level extension (issue 5), always present so that files written before it
@@ -36,6 +36,10 @@ inline void check_json_contract(const std::string& text) {
   CHECK(j["reflections"].is_boolean());
   CHECK(j["complete"].is_boolean());
   CHECK(j["irrational_alignments"].is_number_integer());
+  REQUIRE(j["irrational_unresolved"].is_number_integer());
+  CHECK(j["irrational_unresolved"] <= j["irrational_alignments"]);
+  // Only alignments no exact test excludes can make a result incomplete (SPEC §3).
+  if (j["irrational_unresolved"] == 0 && j["method"] == "exact") CHECK(j["complete"] == true);
   CHECK(j["dropped_degenerate"].is_number_integer());
   CHECK((j["method"] == "exact" || j["method"] == "voxel"));
   if (voxel) {

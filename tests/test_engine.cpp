@@ -588,6 +588,16 @@ TEST_CASE("L-prism, r = 1/4, default (unoriented): 6 classes, 42 instances", "[e
 // (SPEC §3: K is an r-symmetry at its seed, nothing can prove otherwise). Likewise no rational
 // motion can map the plane z=0 onto the plane z=2y.
 //
+// The other irrational alignments fail an exact necessary test in Q(sqrt a, sqrt b) (e.g. the turn
+// about the apex edge carrying (0,1,0) onto (0,1,2)/sqrt 5 maps the bottom face's in-face
+// direction onto the slanted one's but not the slanted one's back onto the bottom's). What is
+// left: K at the apex cones and K' at the top cones (0,2,4) / (6,2,4) (cap, side y=2, slanted;
+// dihedral angles 90, 90, 26.6: mirror-symmetric in the same way), each for both ordered pairs of
+// its cones (x=0 -> 6, 6 -> 0), so 4 anchor pairs. Each is found from every frame at the cone:
+// 3 pairs of its 3 lines, 2 line-plane frames (a cap edge with the lateral face it does not lie
+// in; the extrusion edge is perpendicular to the cap, so it makes none) and 1 plane triple:
+// 4 x (3 + 2 + 1) = 24 alignments not excluded.
+//
 // What is rational and derivable: the octant corners (0,2,0) (edges +x, -y, +z) and (6,2,0)
 // (edges -x, -y, +z) -- cap, bottom, side pairwise orthogonal -- each get the r x r x 3 tile
 // (3/16; the slanted face is >= (4 - 1/4)/sqrt 5 > 1 away from it) with F_o = the 3 + 3
@@ -615,7 +625,8 @@ TEST_CASE("wedge, r = 1/4: irrational alignments, octant corner class, no global
   const Decomposition& d = wedge();
   REQUIRE(!d.motions.empty());
   CHECK(d.motions[0].is_identity());
-  CHECK(d.irrational_alignments > 0);
+  CHECK(d.irrational_unresolved == 24);
+  CHECK(d.irrational_alignments > d.irrational_unresolved);
   CHECK_FALSE(d.complete);
 
   const Scene s = Scene::load(data_path("wedge.off"));

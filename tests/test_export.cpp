@@ -430,11 +430,12 @@ TEST_CASE("summaries", "[export]") {
   CHECK(text.find("INCOMPLETE") == std::string::npos);
 
   d.complete = false;
-  d.irrational_alignments = 3;
+  d.irrational_alignments = 5;
+  d.irrational_unresolved = 3;
   d.options.oriented = true;
   std::ostringstream s3;
   write_summary(d, s3);
-  CHECK(s3.str().find("INCOMPLETE: 3 irrational alignments") != std::string::npos);
+  CHECK(s3.str().find("INCOMPLETE: 3 irrational alignments not excluded (of 5)") != std::string::npos);
   CHECK(s3.str().find("convention:  oriented") != std::string::npos);
 
   std::ostringstream js;
@@ -449,7 +450,8 @@ TEST_CASE("summaries", "[export]") {
     CHECK(j.contains(k));
   CHECK(j["oriented"] == true);
   CHECK(j["complete"] == false);
-  CHECK(j["irrational_alignments"] == 3);
+  CHECK(j["irrational_alignments"] == 5);
+  CHECK(j["irrational_unresolved"] == 3);
   CHECK(j["motions"] == 2);
   CHECK(j["tiles"] == 5);
   CHECK(j["classes"] == 4);

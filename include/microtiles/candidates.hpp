@@ -42,6 +42,7 @@ struct CandidateSet {
   long long frames = 0;                      // frames built (all orderings)
   long long alignments = 0;                  // rational alignments tried (before deduplication)
   long long irrational_alignments = 0;       // alignments whose rotation is not rational
+  long long irrational_unresolved = 0;       // of those, the ones no exact necessary test excludes
 };
 
 CandidateSet generate_candidates(const Scene& scene, const Features& features,

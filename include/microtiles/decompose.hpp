@@ -87,7 +87,8 @@ struct Decomposition {
   std::string h_text;            // voxel: the exact cube side h as "p/q"; empty for exact
   Options options;
   bool complete = true;
-  long long irrational_alignments = 0;
+  long long irrational_alignments = 0;  // candidate alignments needing an irrational rotation
+  long long irrational_unresolved = 0;  // of those, not excluded by exact tests: complete = (0)
   int dropped_degenerate = 0;
   std::vector<RigidMotion> motions;  // motions[0] is the identity
   std::vector<TileInstance> instances;
