@@ -342,7 +342,10 @@ ConicRegion ConicRegion::near(const PlaneChart& ch, const NearInput& in, const R
       if (sgn(dot(m, c - a)) < 0) m = -m;
       Line2 side = ch.linear(m, -dot(m, a));
       if (sgn(side.a) == 0 && sgn(side.b) == 0) {
-        if (sgn(side.c) <= 0) empty = true;
+        // The side plane is parallel to the chart's plane. When it is that plane, the points there
+        // lie over the edge (a, b), within r of it where the cap allows: keep them. The edge may be
+        // a diagonal inside Δ, with no capsule of its own to cover them.
+        if (sgn(side.c) < 0) empty = true;
         continue;
       }
       clip(P, eline(side));

@@ -505,6 +505,28 @@ TEST_CASE("L-prism, r = 1/4, oriented: the concave edge is an extrusion class of
 //   discrete:  4 classes: convex corners (10, |F_o| 30, 3/16), L-cores (2, {id, H}, 5 pi/64),
 //              wings {Q1, Q4} and {Q2, Q3} (2 + 2, |F_o| 4, 1/16 - pi/64)
 //   total 6 classes, 42 instances.
+// The L prism under the quaternion rotation (1, 2, 2, 4) and a translation: the same counts, class
+// sizes and F_o sizes as unrotated. No face is axis-parallel any more, so every motion takes the
+// general route (Δ from the moved faces), which once missed the prism of a Δ triangle whose side
+// plane is the sheet's plane (see test_regions). Hidden like the rotated box: ~2 min in Release.
+TEST_CASE("L-prism under a general rational rotation", "[.][slow][quaternion]") {
+  const RigidMotion rq = quaternion_rotation(1, 2, 2, 4, Vec3(Q(1, 3), Q(-2, 7), Q(5, 2)));
+  const Scene base = Scene::load(data_path("l_prism.off"));
+  std::vector<Vec3> v;
+  for (const Vec3& p : base.vertices()) v.push_back(rq.apply(p));
+  const Decomposition d = decompose(Scene::from_triangles(v, base.triangles()), options("1/4"));
+  const Decomposition& ref = l_prism(false);
+  CHECK(d.complete);
+  for (TileKind k : {TileKind::Planar, TileKind::Extrusion, TileKind::Discrete}) {
+    KindSummary a = summary(ref, k), b = summary(d, k);
+    CHECK(a.classes == b.classes);
+    CHECK(a.instances == b.instances);
+    CHECK(a.class_sizes == b.class_sizes);
+    CHECK(a.fo_sizes == b.fo_sizes);
+    CHECK(max_area_diff(sorted(a.areas), sorted(b.areas)) < 1e-6);
+  }
+}
+
 TEST_CASE("L-prism, r = 1/4, default (unoriented): 6 classes, 42 instances", "[engine][lprism]") {
   const Decomposition& d = l_prism(false);
   check_l_common(d);
