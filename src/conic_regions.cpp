@@ -425,20 +425,61 @@ std::vector<std::array<double, 2>> approx_loop(const Polygon& pg, double tol) {
   return pts;
 }
 
-double shoelace(const std::vector<std::array<double, 2>>& p) {
-  double a = 0;
-  for (size_t i = 0; i < p.size(); ++i) {
-    const auto &u = p[i], &v = p[(i + 1) % p.size()];
-    a += u[0] * v[1] - v[0] * u[1];
+}  // namespace
+
+namespace {
+// (1/2) closed integral of (x dy - y dx) along one arc, source to target, in closed form: for a
+// segment (1/2) X0 x X1; for an arc of the ellipse X = c + M (cos th, sin th) it is
+// (1/2) c x (X1 - X0) + (1/2) det M (th1 - th0). Display only (doubles), but free of the chord
+// error that a polyline leaves at vertical tangents (~1e-7 on a quarter circle of radius 1/4).
+double green_area(const XCurve& c) {
+  const double x0 = CGAL::to_double(c.source().x()), y0 = CGAL::to_double(c.source().y());
+  const double x1 = CGAL::to_double(c.target().x()), y1 = CGAL::to_double(c.target().y());
+  const double chord = 0.5 * (x0 * y1 - x1 * y0);
+  if (c.orientation() == CGAL::COLLINEAR) return chord;
+  // r x^2 + s y^2 + t xy + u x + v y + w = 0, scaled so the largest coefficient is 1.
+  double k[6] = {CGAL::to_double(c.r()), CGAL::to_double(c.s()), CGAL::to_double(c.t()),
+                 CGAL::to_double(c.u()), CGAL::to_double(c.v()), CGAL::to_double(c.w())};
+  double big = 0;
+  for (double x : k) big = std::max(big, std::fabs(x));
+  for (double& x : k) x /= big;
+  const double a = k[0], b = k[2] / 2, d = k[1];  // Q = [[a, b], [b, d]]
+  const double det = a * d - b * b;
+  auto polyline = [&] {
+    std::vector<std::pair<double, double>> ap;
+    c.polyline_approximation(4096, std::back_inserter(ap));
+    if (!c.is_directed_right()) std::reverse(ap.begin(), ap.end());
+    double sum = 0;
+    for (size_t i = 0; i + 1 < ap.size(); ++i) sum += 0.5 * (ap[i].first * ap[i + 1].second - ap[i + 1].first * ap[i].second);
+    return sum;
+  };
+  if (!(det > 0)) return polyline();  // not an ellipse (never built by this module)
+  // Centre: Q c = -(u, v) / 2; then (X - c)^T Q (X - c) = kk with kk = -(w + (u cx + v cy) / 2).
+  const double cx = (-k[3] / 2 * d + k[4] / 2 * b) / det, cy = (-k[4] / 2 * a + k[3] / 2 * b) / det;
+  const double kk = -(k[5] + (k[3] * cx + k[4] * cy) / 2);
+  if (!(kk > 0) || !(a > 0)) return polyline();
+  // Q = L L^T (Cholesky); X - c = sqrt(kk) L^-T e with |e| = 1, det M = kk / sqrt(det Q).
+  const double l11 = std::sqrt(a), l21 = b / l11, l22 = std::sqrt(d - l21 * l21);
+  auto angle = [&](double x, double y) {
+    const double px = x - cx, py = y - cy;  // e ~ L^T (X - c)
+    return std::atan2(l22 * py, l11 * px + l21 * py);
+  };
+  double dth = angle(x1, y1) - angle(x0, y0);
+  const double two_pi = 2 * std::acos(-1.0);
+  if (c.orientation() == CGAL::COUNTERCLOCKWISE) {
+    while (dth <= 0) dth += two_pi;
+  } else {
+    while (dth >= 0) dth -= two_pi;
   }
-  return a / 2;
+  return 0.5 * (cx * (y1 - y0) - cy * (x1 - x0)) + 0.5 * kk / std::sqrt(det) * dth;
 }
 }  // namespace
 
 double ConicRegion::chart_area() const {
   double area = 0;
-  // Fine chords: the area is a display number, but users compare it with pi-terms.
-  for_each_loop(impl_->set, [&](int, const Polygon& pg, bool) { area += shoelace(approx_loop(pg, 1e-12)); });
+  for_each_loop(impl_->set, [&](int, const Polygon& pg, bool) {
+    for (auto it = pg.curves_begin(); it != pg.curves_end(); ++it) area += green_area(*it);
+  });
   return area;
 }
 

@@ -331,16 +331,14 @@ inline std::vector<double> concat(std::initializer_list<std::vector<double>> par
 // Expected areas
 //
 // Polygonal (rational) areas are compared within kExactTol: the engine's double shoelace of exact
-// rational vertices is accurate to ~1e-15. Areas bounded by circular arcs cannot be: the engine
-// (src/conic_regions.cpp, chart_area -> approx_loop) takes the shoelace of a polyline with up to
-// 4096 chords per x-monotone arc, spaced uniformly in x by CGAL's polyline_approximation. On a
-// quarter circle of radius r = 1/4 the chord at the vertical tangent spans an angle of about
-// sqrt(2/4096), losing r^2 (2/4096)^(3/2) / 12 ~ 6e-8, ~1e-7 per quarter circle in all. Our
-// instances have at most 5 quarter-circle borders (<= 5e-7), so arc areas are compared within
-// kArcTol = 1e-6 -- far below the smallest pi term that tells two derivations apart
-// (pi r^2 / 4 ~ 4.9e-2, r^2 - pi r^2 / 4 ~ 1.3e-2).
+// rational vertices is accurate to ~1e-15. Areas bounded by conic arcs are transcendental; the
+// engine (src/conic_regions.cpp, chart_area -> green_area) integrates each arc in closed form
+// (centre, Cholesky factor, angles in doubles), accurate to ~1e-14 here. They are compared within
+// kArcTol = 1e-9: a chord approximation (the former route, ~1e-7 per quarter circle of radius 1/4
+// at its vertical tangent) would fail it, and it is far below the smallest pi term that tells two
+// derivations apart (pi r^2 / 4 ~ 4.9e-2, r^2 - pi r^2 / 4 ~ 1.3e-2).
 constexpr double kExactTol = 1e-9;
-constexpr double kArcTol = 1e-6;
+constexpr double kArcTol = 1e-9;
 
 struct ExpectedArea {
   double value;
