@@ -131,6 +131,7 @@ struct Builder {
   // Per feature line: the in-face directions (perpendicular to the line) of its adjacent faces,
   // when they are the same along the whole line; empty otherwise.
   std::vector<std::vector<Vec3>> halfplanes;
+  Rational r_up;  // rational upper bound of r
   long long irrational = 0, unresolved = 0, alignments = 0;
   std::map<RigidMotion, std::set<Box3>> found;
 
@@ -140,6 +141,7 @@ struct Builder {
   struct Rotation {
     int s0, s1;
     RigidMotion R;
+    bool axis_permuting;  // a signed permutation: rotated boxes of axis-parallel patches stay tight
   };
   std::map<std::pair<int, int>, std::optional<std::vector<Rotation>>> rotations;
   const std::optional<std::vector<Rotation>>& alignments_of(const Frame& A, const Frame& B) {
@@ -164,7 +166,7 @@ struct Builder {
               if (!parallel(img, B.u[2])) continue;
               if ((A.oriented_normal[2] || B.oriented_normal[2]) && sgn(dot(img, B.u[2])) < 0) continue;
             }
-            out->push_back({s0, s1, *m});
+            out->push_back({s0, s1, *m, m->is_signed_permutation()});
           }
     }
     return rotations.emplace(key, std::move(out)).first->second;
@@ -177,6 +179,7 @@ struct Builder {
     Vec3 p[2], q[2];             // line end points
     std::vector<Vec3> half[2];   // line half-plane directions
     Box3 patch[3];               // boxes of the rotated patch boxes
+    std::vector<std::array<Vec3, 3>> faces[3];  // the rotated near_faces of each patch
   };
   const Frame* source = nullptr;
   std::map<const Rotation*, Rotated> rotated;
@@ -205,8 +208,75 @@ struct Builder {
         b = merge(b, box_of(R.rotate(Vec3((c & 1) ? a.hi.x : a.lo.x, (c & 2) ? a.hi.y : a.lo.y,
                                           (c & 4) ? a.hi.z : a.lo.z))));
       x.patch[i] = b;
+      if (!rot.axis_permuting)
+        for (int t : near_faces(A, i)) {
+          const auto& tri = scene.triangles()[t];
+          x.faces[i].push_back({R.rotate(scene.vertices()[tri[0]]), R.rotate(scene.vertices()[tri[1]]),
+                                R.rotate(scene.vertices()[tri[2]])});
+        }
     }
     return rotated.emplace(&rot, std::move(x)).first->second;
+  }
+
+  // The faces of a frame's patch i that a point of its window can see within r (box test): only
+  // they can carry the patch's part of N_r(x). Cached per frame.
+  std::map<std::pair<const Frame*, int>, std::vector<int>> near_face_cache;
+  const std::vector<int>& near_faces(const Frame& F, int i) {
+    auto it = near_face_cache.find({&F, i});
+    if (it != near_face_cache.end()) return it->second;
+    const Box3 reach = inflate(F.window, r_up);
+    std::vector<int> out;
+    for (int t : patches[F.patch[i]].faces) {
+      const auto& tri = scene.triangles()[t];
+      const auto& V = scene.vertices();
+      if (boxes_meet(merge(merge(box_of(V[tri[0]]), box_of(V[tri[1]])), box_of(V[tri[2]])), reach)) out.push_back(t);
+    }
+    return near_face_cache.emplace(std::make_pair(&F, i), std::move(out)).first->second;
+  }
+
+  // Two coplanar triangles (plane normal n) share interior points: no edge normal separates
+  // their projections (touching intervals separate).
+  static bool triangles_overlap(const std::array<Vec3, 3>& P, const std::array<Vec3, 3>& Q, const Vec3& n) {
+    for (const auto* T : {&P, &Q})
+      for (int e = 0; e < 3; ++e) {
+        const Vec3 m = cross((*T)[(e + 1) % 3] - (*T)[e], n);
+        Rational plo = dot(m, P[0]), phi = plo, qlo = dot(m, Q[0]), qhi = qlo;
+        for (int k = 1; k < 3; ++k) {
+          const Rational p = dot(m, P[k]), q = dot(m, Q[k]);
+          if (p < plo) plo = p;
+          if (p > phi) phi = p;
+          if (q < qlo) qlo = q;
+          if (q > qhi) qhi = q;
+        }
+        if (phi <= qlo || qhi <= plo) return false;
+      }
+    return true;
+  }
+  // Exact version of patches_overlap for rotations that are not signed permutations (their
+  // rotated boxes are loose): a near face of A's patch, moved by T, overlaps a near face of B's
+  // partner patch in two dimensions. A motion in F_o(x) maps N_r(x) on the patch's plane onto S,
+  // so some such pair of faces (of the patches actually met there) overlaps.
+  bool faces_overlap(const Frame& A, const Frame& B, const Rotated& x, const Vec3& t) {
+    for (int i = 0; i < 3; ++i) {
+      if (A.patch[i] < 0) continue;
+      const Vec3& n = f.planes[patches[B.patch[i]].plane].n;
+      const std::vector<int>& target = near_faces(B, i);
+      bool found = false;
+      for (const auto& rf : x.faces[i]) {
+        const std::array<Vec3, 3> moved{rf[0] + t, rf[1] + t, rf[2] + t};
+        for (int g : target) {
+          const auto& tri = scene.triangles()[g];
+          const auto& V = scene.vertices();
+          if (triangles_overlap(moved, {V[tri[0]], V[tri[1]], V[tri[2]]}, n)) {
+            found = true;
+            break;
+          }
+        }
+        if (found) break;
+      }
+      if (!found) return false;
+    }
+    return true;
   }
 
   // T(line) and its partner share a piece of positive length (both lie on one line by then).
@@ -365,6 +435,7 @@ struct Builder {
       if (A.kind == 0 && x.foot != B.foot) continue;
       Vec3 t = B.anchor - x.anchor;
       if (!elements_overlap(A, B, x, t)) continue;
+      if (!rot.axis_permuting && !faces_overlap(A, B, x, t)) continue;
       ++alignments;
       RigidMotion m = rot.R;
       m.t = std::move(t);
@@ -562,7 +633,7 @@ CandidateSet generate_candidates(const Scene& scene, const Features& f, const Ca
   }
   std::map<std::vector<Rational>, std::vector<int>> buckets;
   for (int i = 0; i < static_cast<int>(frames.size()); ++i) buckets[frames[i].key].push_back(i);
-  Builder builder{opt, scene, f, out.patches, line_halfplanes(scene, f)};
+  Builder builder{opt, scene, f, out.patches, line_halfplanes(scene, f), r_up};
   for (auto& [key, ids] : buckets)
     for (int a : ids)
       if (frames[a].source)

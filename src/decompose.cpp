@@ -100,20 +100,6 @@ class TriangleGrid {
   std::map<Key, std::vector<int>> cells_;
 };
 
-// R has one non-zero entry +-1 per row: T maps boxes onto boxes.
-bool signed_permutation(const RigidMotion& T) {
-  for (int i = 0; i < 3; ++i) {
-    int nz = 0;
-    for (int j = 0; j < 3; ++j) {
-      const Rational& x = T.R[3 * i + j];
-      if (sgn(x) == 0) continue;
-      if (x != 1 && x != -1) return false;
-      ++nz;
-    }
-    if (nz != 1) return false;
-  }
-  return true;
-}
 
 struct SheetKey {
   int plane;
@@ -568,7 +554,7 @@ MotionRegion Engine::motion_region(int m, int sheet) {
     std::string key;  // cache key of this window's outcome for T
     // Fast exact test: when T carries S ∩ q onto S ∩ T(q) (T(q) is a box for axis-permuting T),
     // S and T^-1 S agree near w and P_T ∩ w is the whole window region.
-    if (signed_permutation(T)) {
+    if (T.is_signed_permutation()) {
       Box3 tq{T.apply(q.lo), T.apply(q.lo)};
       tq = merge(tq, Box3{T.apply(q.hi), T.apply(q.hi)});
       const auto& src = local_border(sh, q);

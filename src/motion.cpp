@@ -37,6 +37,20 @@ Vec3 RigidMotion::rotate(const Vec3& v) const {
 
 bool RigidMotion::is_identity() const { return *this == identity(); }
 
+bool RigidMotion::is_signed_permutation() const {
+  for (int i = 0; i < 3; ++i) {
+    int nz = 0;
+    for (int j = 0; j < 3; ++j) {
+      const Rational& x = R[3 * i + j];
+      if (sgn(x) == 0) continue;
+      if (x != 1 && x != -1) return false;
+      ++nz;
+    }
+    if (nz != 1) return false;
+  }
+  return true;
+}
+
 bool RigidMotion::is_orthogonal() const {
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) {

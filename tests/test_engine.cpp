@@ -199,10 +199,9 @@ TEST_CASE("box 2x3x5: other triangulations and rational rigid motions give the s
 
 // The same box under the rotation of the quaternion (1, 2, 2, 4) (matrix entries p/25; no face
 // plane stays axis-parallel) and the translation (-3/2, 7/5, 1/9). Same expectations as above.
-// Hidden (not run by ctest) because it is slow: ~65 s for this 12-triangle box (against ~19 s for
-// the 3/5-4/5 rotation about z and < 1 s unrotated), which would push test_engine past its
-// 3-minute budget. Run it with: test_engine "[quaternion]".
-TEST_CASE("box 2x3x5 under a general rational rotation", "[.][slow][quaternion]") {
+// Slow for a 12-triangle box (~10 s in Release against < 1 s unrotated): no motion is a signed
+// permutation, so every window takes the general route.
+TEST_CASE("box 2x3x5 under a general rational rotation", "[engine][slow][quaternion]") {
   const RigidMotion rq = quaternion_rotation(1, 2, 2, 4, Vec3(Q(-3, 2), Q(7, 5), Q(1, 9)));
   REQUIRE(rq.is_orthogonal());
   REQUIRE(rq.det() == 1);
@@ -508,8 +507,8 @@ TEST_CASE("L-prism, r = 1/4, oriented: the concave edge is an extrusion class of
 // The L prism under the quaternion rotation (1, 2, 2, 4) and a translation: the same counts, class
 // sizes and F_o sizes as unrotated. No face is axis-parallel any more, so every motion takes the
 // general route (Δ from the moved faces), which once missed the prism of a Δ triangle whose side
-// plane is the sheet's plane (see test_regions). Hidden like the rotated box: ~2 min in Release.
-TEST_CASE("L-prism under a general rational rotation", "[.][slow][quaternion]") {
+// plane is the sheet's plane (see test_regions). ~25 s in Release.
+TEST_CASE("L-prism under a general rational rotation", "[engine][lprism][slow][quaternion]") {
   const RigidMotion rq = quaternion_rotation(1, 2, 2, 4, Vec3(Q(1, 3), Q(-2, 7), Q(5, 2)));
   const Scene base = Scene::load(data_path("l_prism.off"));
   std::vector<Vec3> v;

@@ -18,6 +18,8 @@ struct RigidMotion {
   RigidMotion inverse() const;
   bool is_identity() const;
   bool is_orthogonal() const;  // R^T R = I, exactly
+  // R has one non-zero entry +-1 per row: T maps axis-parallel boxes onto axis-parallel boxes.
+  bool is_signed_permutation() const;
   Rational det() const;
 };
 
