@@ -113,7 +113,7 @@ int cmd_decompose(const DecomposeArgs& a) {
 struct VoxelArgs {
   std::string mesh, r, r_rel = "0.016", out = "out-voxel", h;
   int resolution = 0, threads = 1, min_cubes = 32;
-  bool no_merge = false, json = false;
+  bool no_merge = false, json = false, oriented = false, reflections = false, no_prune = false;
 };
 
 VoxelOptions voxel_options(const Scene& s, const VoxelArgs& a) {
@@ -132,14 +132,43 @@ VoxelOptions voxel_options(const Scene& s, const VoxelArgs& a) {
   o.threads = a.threads;
   o.min_class_cubes = a.min_cubes;
   o.merge_small = !a.no_merge;
+  o.oriented = a.oriented;
+  o.reflections = a.reflections;
+  o.prune = !a.no_prune;
   return o;
 }
 
+nlohmann::ordered_json pruning_json(bool enabled, const VoxelPruning& p) {
+  return {{"enabled", enabled}, {"generated", p.generated}, {"corner", p.corner}, {"line", p.line}};
+}
+
+// The App. B pruning is recorded as "pruning" in the stats of decomposition.json and of the --json
+// summary (the Decomposition value type has no place for it; SPEC §4 leaves stats open).
 int cmd_voxel(const VoxelArgs& a) {
   Scene s = Scene::load(a.mesh);
-  Decomposition d = voxel_decompose(s, voxel_options(s, a));
+  const VoxelOptions o = voxel_options(s, a);
+  VoxelPruning pruning;
+  Decomposition d = voxel_decompose(s, o, &pruning);
   write_outputs(d, a.out);
-  print_summary(d, a.json);
+  {
+    const std::string path = a.out + "/decomposition.json";
+    std::ifstream in(path);
+    nlohmann::ordered_json j = nlohmann::ordered_json::parse(in);
+    in.close();
+    j["stats"]["pruning"] = pruning_json(o.prune, pruning);
+    std::ofstream(path) << j.dump(1) << '\n';
+  }
+  if (a.json) {
+    std::ostringstream summary;
+    write_summary_json(d, summary);
+    nlohmann::ordered_json j = nlohmann::ordered_json::parse(summary.str());
+    j["pruning"] = pruning_json(o.prune, pruning);
+    std::cout << j.dump() << '\n';
+  } else {
+    write_summary(d, std::cout);
+    std::cout << "pruning:     " << (o.prune ? "App. B" : "off") << ", " << pruning.generated << " generated, "
+              << pruning.corner << " at corners, " << pruning.line << " along lines\n";
+  }
   return 0;
 }
 
@@ -601,6 +630,9 @@ int main(int argc, char** argv) {
   vox->add_option("--threads", va.threads, "worker threads");
   vox->add_option("--min-class-cubes", va.min_cubes, "classes only for tiles of more cubes (default 32)");
   vox->add_flag("--no-merge", va.no_merge, "skip the App. B small-tile merge filter");
+  vox->add_flag("--no-prune", va.no_prune, "keep every candidate motion (no App. B pruning)");
+  vox->add_flag("--oriented", va.oriented, "neighbourhoods carry the outward side");
+  vox->add_flag("--reflections", va.reflections, "admit improper motions");
   vox->add_flag("--json", va.json, "print the summary as JSON");
 
   CompareArgs ca;

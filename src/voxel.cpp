@@ -2,11 +2,12 @@
 //  1. occupancy: cubes [o + h i, o + h (i+1)] (closed) met by a triangle, by an exact separating-
 //     axis test in integer grid units (thresholds are floors/ceilings of exact rationals);
 //  2. slippage per cube centre by the SPEC §1 rules, with exact rational distances;
-//  3. per candidate motion T (the exact engine's generator, App. A/B pruning) and window W:
-//     mismatch cubes b with occ(b) != occ(round(T b)) (both directions of Δ_T at cube level), an
-//     exact squared Euclidean distance transform over W grown by r, and T annotated on the
-//     occupied discrete cubes of W whose squared distance to every mismatch is >= (r/h)^2;
-//  4. tiles by region growing (26-neighbours, equal labels), App. B small-tile merge, classes by
+//  3. the exact engine's candidate motions, pruned as in App. B (prune_candidates);
+//  4. per kept motion T and window W: mismatch cubes b with occ(b) != occ(round(T b)) (both
+//     directions of Δ_T at cube level; under --oriented also the outward normals through the
+//     cubes), an exact squared Euclidean distance transform over W grown by r, and T annotated on
+//     the occupied discrete cubes of W whose squared distance to every mismatch is >= (r/h)^2;
+//  5. tiles by region growing (26-neighbours, equal labels), App. B small-tile merge, classes by
 //     voting over the cubes a tile's motions carry it onto; tiles of <= 32 cubes are unassigned.
 #include "microtiles/voxel.hpp"
 
@@ -138,7 +139,7 @@ struct CubeSlip {
   CubeKind kind = CubeKind::Discrete;
   int dir = -1;              // planar: its normal, extrusion: d; index into VoxelEngine::dirs_
   int config = -1;           // planar: parallel sheets within r; index into VoxelEngine::configs_
-  std::vector<int> planes;   // planar, until interned: own plane first, then the other near planes
+  std::vector<int> planes;   // planar, until interned: own sheet first, then the other near sheets
   Vec3 d;                    // extrusion, until interned
   std::vector<int> lines;    // extrusion: the d-parallel feature lines within r
 };
@@ -153,7 +154,7 @@ struct Tile {
 class VoxelEngine {
  public:
   VoxelEngine(const Scene& s, const VoxelOptions& o) : scene_(s), opt_(o) {}
-  Decomposition run();
+  Decomposition run(VoxelPruning* pruning);
 
  private:
   const Scene& scene_;
@@ -173,6 +174,13 @@ class VoxelEngine {
   std::vector<std::vector<Rational>> configs_;  // planar sheet configurations
   std::vector<std::vector<Vec3>> events_;
   std::vector<std::vector<int>> fo_;        // per cube: annotated motions (discrete cubes)
+  // --oriented: the outward normals (primitive integer vectors) and, per cube, the set of those of
+  // the triangles through it (an index into normal_sets_, each sorted).
+  std::vector<Vec3> normals_;
+  std::map<Vec3, int> normal_id_;
+  std::vector<std::vector<int>> normal_sets_;
+  std::vector<int> cube_normals_;
+  std::vector<std::vector<int>> line_cubes_;  // per feature line: the extrusion cubes along it
 
   Vec3 centre(const Idx& c) const {
     return origin_ + opt_.h * Vec3(Rational(2 * c[0] + 1, 2), Rational(2 * c[1] + 1, 2), Rational(2 * c[2] + 1, 2));
@@ -192,6 +200,9 @@ class VoxelEngine {
     bool permutation = false;        // R a signed permutation: T b = R b + shift exactly
     bool lattice = false;            // ... and tau integral: T maps cubes onto cubes
     std::array<i128, 3> shift{};
+    // --oriented: normal id -> id of R n (normal_image) and of R^T n (normal_preimage), -1 when
+    // no triangle has that outward normal; normal set -> set of the rotated normals, or -1.
+    std::vector<int> normal_image, normal_preimage, set_image;
     Idx operator()(const Idx& c) const;
     Idx preimage(const Idx& img) const {  // permutation only: R^T (img - shift)
       Idx b{0, 0, 0};
@@ -215,6 +226,12 @@ class VoxelEngine {
       }
   }
   CubeMap cube_map(const RigidMotion& T) const;
+  // b is a cube of Δ_T at cube level (see annotate); the one test of annotation and pruning.
+  bool mismatch(const CubeMap& T, const Idx& b) const;
+  // Every normal of the set, carried by `image` (normal_image or normal_preimage), is the
+  // outward normal of a triangle through an occupied cube of the 3x3x3 block around `centre`.
+  bool block_carries(const Idx& centre, int set, const std::vector<int>& image) const;
+  VoxelPruning prune_candidates();
 };
 
 Idx VoxelEngine::CubeMap::operator()(const Idx& c) const {
@@ -278,7 +295,65 @@ VoxelEngine::CubeMap VoxelEngine::cube_map(const RigidMotion& T) const {
     for (int r = 0; r < 3; ++r) cm.t[r] = cm.shift[r];
     cm.lattice = cm.tau[0].get_den() == 1 && cm.tau[1].get_den() == 1 && cm.tau[2].get_den() == 1;
   }
+  if (opt_.oriented) {
+    const RigidMotion inv = T.inverse();
+    auto id_of = [&](const Vec3& v) {
+      const Vec3 c = canonical_direction(v);
+      auto it = normal_id_.find(sgn(dot(c, v)) < 0 ? -c : c);
+      return it == normal_id_.end() ? -1 : it->second;
+    };
+    for (const Vec3& n : normals_) {
+      cm.normal_image.push_back(id_of(T.rotate(n)));
+      cm.normal_preimage.push_back(id_of(inv.rotate(n)));
+    }
+    for (const std::vector<int>& set : normal_sets_) {
+      std::vector<int> img;
+      for (int n : set) img.push_back(cm.normal_image[n]);
+      std::sort(img.begin(), img.end());
+      auto it = std::lower_bound(normal_sets_.begin(), normal_sets_.end(), img);
+      cm.set_image.push_back(!img.empty() && img[0] >= 0 && it != normal_sets_.end() && *it == img
+                                 ? static_cast<int>(it - normal_sets_.begin())
+                                 : -1);
+    }
+  }
   return cm;
+}
+
+bool VoxelEngine::block_carries(const Idx& centre, int set, const std::vector<int>& image) const {
+  for (int n : normal_sets_[set]) {
+    const int m = image[n];
+    bool found = false;
+    for (int a = -1; a <= 1 && !found && m >= 0; ++a)
+      for (int b = -1; b <= 1 && !found; ++b)
+        for (int e = -1; e <= 1 && !found; ++e) {
+          const int ci = table_.find(Idx{centre[0] + a, centre[1] + b, centre[2] + e});
+          if (ci >= 0) found = std::binary_search(normal_sets_[cube_normals_[ci]].begin(),
+                                                  normal_sets_[cube_normals_[ci]].end(), m);
+        }
+    if (!found) return false;
+  }
+  return true;
+}
+
+// Δ_T at cube level: b is a mismatch when b is occupied and round(T b) is not, or the other way
+// round. Off the lattice (T not mapping cubes onto cubes), nearest-cube rounding moves a centre by
+// up to h/2 per axis, so an image may miss the image surface's cubes by one: there "not occupied"
+// means no occupied cube in the 3x3x3 block (a plane through a cube reaches the block around its
+// rounded image: both offsets along the normal n are at most h |n|_1 / 2, the block reaches
+// 3 h |n|_1 / 2). On the lattice the test is exact occupancy. Under --oriented the surface carries
+// its outward side: on the lattice the rotated normal set of b must be the set of T b; off it,
+// every rotated normal must occur in the block (the same one-cube tolerance).
+bool VoxelEngine::mismatch(const CubeMap& T, const Idx& b) const {
+  const Idx img = T(b);
+  const int here = table_.find(b), there = table_.find(img);
+  if (here < 0 && there < 0) return false;
+  if (!opt_.oriented) {
+    const CubeTable& match = T.lattice ? table_ : near_table_;
+    return (here >= 0 && match.find(img) < 0) || (there >= 0 && match.find(b) < 0);
+  }
+  if (T.lattice) return here < 0 || there < 0 || T.set_image[cube_normals_[here]] != cube_normals_[there];
+  return (here >= 0 && !block_carries(img, cube_normals_[here], T.normal_image)) ||
+         (there >= 0 && !block_carries(b, cube_normals_[there], T.normal_preimage));
 }
 
 void VoxelEngine::occupancy() {
@@ -368,6 +443,26 @@ void VoxelEngine::occupancy() {
   }
   tri_start_.push_back(static_cast<int>(tri_list_.size()));
   table_.build(keys_);
+  if (opt_.oriented) {
+    std::vector<int> tri_normal(scene_.triangles().size());
+    for (size_t t = 0; t < tri_normal.size(); ++t) {
+      const Vec3 n = Rational(F_.face_side[t]) * F_.planes[F_.face_plane[t]].n;
+      auto it = normal_id_.emplace(n, static_cast<int>(normals_.size()));
+      if (it.second) normals_.push_back(n);
+      tri_normal[t] = it.first->second;
+    }
+    std::vector<std::vector<int>> sets(keys_.size());
+    for (size_t ci = 0; ci < keys_.size(); ++ci) {
+      for (int j = tri_start_[ci]; j < tri_start_[ci + 1]; ++j) sets[ci].push_back(tri_normal[tri_list_[j]]);
+      std::sort(sets[ci].begin(), sets[ci].end());
+      sets[ci].erase(std::unique(sets[ci].begin(), sets[ci].end()), sets[ci].end());
+    }
+    normal_sets_ = sets;
+    std::sort(normal_sets_.begin(), normal_sets_.end());
+    normal_sets_.erase(std::unique(normal_sets_.begin(), normal_sets_.end()), normal_sets_.end());
+    for (const auto& set : sets)
+      cube_normals_.push_back(static_cast<int>(std::lower_bound(normal_sets_.begin(), normal_sets_.end(), set) - normal_sets_.begin()));
+  }
   std::vector<uint64_t> near;
   for (uint64_t k : keys_) {
     const Idx c = unpack(k);
@@ -516,6 +611,8 @@ void VoxelEngine::slippage() {
     const int64_t m = 2 * (n[0] * c[0] + n[1] * c[1] + n[2] * c[2]) + n[0] + n[1] + n[2];
     return m >= plane_hi[t] || m <= plane_lo[t];
   };
+  // A sheet: a plane, and under --oriented one side of it (2 plane + 1 for side -1).
+  auto sheet_of = [&](int t) { return 2 * F_.face_plane[t] + (opt_.oriented && F_.face_side[t] < 0 ? 1 : 0); };
   static const std::vector<int> none;
   auto list = [&](const std::unordered_map<uint64_t, std::vector<int>>& m, uint64_t key) -> const std::vector<int>& {
     auto it = m.find(key);
@@ -536,13 +633,13 @@ void VoxelEngine::slippage() {
         if (!centre_point) centre_point = centre(c);
         return *centre_point;
       };
-      // The cube's own triangles always count; other faces of their planes change nothing (same
-      // normal, same offset), so only faces of other planes are tested.
+      // The cube's own triangles always count; other faces of their sheets change nothing (same
+      // normal, same offset, same side), so only faces of other sheets are tested.
       std::vector<int> faces(tri_list_.begin() + tri_start_[ci], tri_list_.begin() + tri_start_[ci + 1]);
-      std::vector<int> own_planes;
-      for (int t : faces) own_planes.push_back(F_.face_plane[t]);
+      std::vector<int> own_sheets;
+      for (int t : faces) own_sheets.push_back(sheet_of(t));
       for (int t : list(bucket_tris, bk)) {
-        if (std::find(own_planes.begin(), own_planes.end(), F_.face_plane[t]) != own_planes.end()) continue;
+        if (std::find(own_sheets.begin(), own_sheets.end(), sheet_of(t)) != own_sheets.end()) continue;
         if (box_far(c, tri_lo[t], tri_hi[t]) || plane_far(c, t)) continue;
         if (triangle_near(X(), tri[t], nrm[t], opt_.r2)) faces.push_back(t);
       }
@@ -557,10 +654,10 @@ void VoxelEngine::slippage() {
         if (pclass[F_.face_plane[t]] != pclass[F_.face_plane[faces[0]]]) all_parallel = false;
       if (all_parallel && edges.empty()) {
         s.kind = CubeKind::Planar;
-        const int own = F_.face_plane[tri_list_[tri_start_[ci]]];
+        const int own = sheet_of(tri_list_[tri_start_[ci]]);
         s.planes.push_back(own);
         for (int t : faces)
-          if (F_.face_plane[t] != own) s.planes.push_back(F_.face_plane[t]);
+          if (sheet_of(t) != own) s.planes.push_back(sheet_of(t));
         std::sort(s.planes.begin() + 1, s.planes.end());
         s.planes.erase(std::unique(s.planes.begin() + 1, s.planes.end()), s.planes.end());
         continue;
@@ -601,7 +698,8 @@ void VoxelEngine::slippage() {
   });
   // Intern directions and planar configurations (serially, so ids are deterministic). A planar
   // configuration lists the parallel sheets within r as signed squared offsets from the cube's own
-  // sheet, up to the flip of the normal (a single sheet: empty).
+  // sheet, up to the flip of the normal (a single sheet: empty); under --oriented each offset
+  // carries the sheet's side relative to the own one (as the exact engine's configuration).
   std::map<Vec3, int> dir_id;
   std::map<std::vector<Rational>, int> config_id;
   std::map<std::vector<int>, std::pair<int, int>> planar_memo;
@@ -618,19 +716,27 @@ void VoxelEngine::slippage() {
       auto memo = planar_memo.find(s.planes);
       if (memo == planar_memo.end()) {
         // Offsets along the canonical normal n: a point p of plane P has n . p = P.d (n . P.n) / |P.n|^2.
-        const Vec3 n = canonical_direction(F_.planes[s.planes[0]].n);
+        const Vec3 n = canonical_direction(F_.planes[s.planes[0] / 2].n);
         auto offset = [&](const Plane& P) -> Rational { return P.d * dot(n, P.n) / norm2(P.n); };
-        const Rational d_own = offset(F_.planes[s.planes[0]]);
-        std::vector<Rational> k1, k2;
+        const Rational d_own = offset(F_.planes[s.planes[0] / 2]);
+        std::vector<std::pair<Rational, int>> offs;
         for (size_t i = 1; i < s.planes.size(); ++i) {
-          const Rational dd = offset(F_.planes[s.planes[i]]) - d_own;
+          const Rational dd = offset(F_.planes[s.planes[i] / 2]) - d_own;
           const Rational q = dd * dd / norm2(n);
-          k1.push_back(sgn(dd) < 0 ? Rational(-q) : q);
-          k2.push_back(-k1.back());
+          offs.emplace_back(sgn(dd) < 0 ? Rational(-q) : q, (s.planes[i] % 2 == s.planes[0] % 2) ? 1 : -1);
         }
-        std::sort(k1.begin(), k1.end());
-        std::sort(k2.begin(), k2.end());
-        const std::vector<Rational> key = std::min(k1, k2);
+        auto encode = [&](int flip) {
+          std::vector<std::pair<Rational, int>> v = offs;
+          for (auto& o : v) o.first *= flip;
+          std::sort(v.begin(), v.end());
+          std::vector<Rational> out;
+          for (const auto& [o, side] : v) {
+            out.push_back(o);
+            if (opt_.oriented) out.push_back(side);
+          }
+          return out;
+        };
+        const std::vector<Rational> key = std::min(encode(1), encode(-1));
         auto c = config_id.emplace(key, static_cast<int>(configs_.size()));
         if (c.second) configs_.push_back(key);
         memo = planar_memo.emplace(s.planes, std::make_pair(intern_dir(n), c.first->second)).first;
@@ -726,18 +832,11 @@ std::vector<int> VoxelEngine::annotate(int m) const {
         if (b[k] < blo[k] || b[k] >= blo[k] + dim[k]) return false;
       return true;
     };
-    // Δ_T at cube level: b is a mismatch when b is occupied and round(T b) is not, or the other
-    // way round. Off the lattice (T not mapping cubes onto cubes), nearest-cube rounding moves a
-    // centre by up to h/2 per axis, so an image may miss the image surface's cubes by one: there
-    // "not occupied" means no occupied cube in the 3x3x3 block (a plane through a cube reaches
-    // the block around its rounded image: both offsets along the normal n are at most h |n|_1 / 2,
-    // the block reaches 3 h |n|_1 / 2). On the lattice the test is exact occupancy.
-    const CubeTable& match = T.lattice ? table_ : near_table_;
     if (T.permutation && !opt_.dense_scan) {
-      // T b = P b + s is a bijection of the grid: visit only occupied cubes of B (their image
-      // empty) and occupied cubes of T(B) (their preimage empty).
+      // T b = P b + s is a bijection of the grid, and a mismatch has b or T b occupied: visit only
+      // occupied cubes of B and occupied cubes of T(B) (through their preimages).
       for_occupied(blo, dim, [&](const Idx& b) {
-        if (match.find(T(b)) < 0) f[cell(b)] = 0, any = true;
+        if (mismatch(T, b)) f[cell(b)] = 0, any = true;
       });
       Idx ilo, idim;
       for (int r = 0; r < 3; ++r) {
@@ -748,17 +847,13 @@ std::vector<int> VoxelEngine::annotate(int m) const {
       }
       for_occupied(ilo, idim, [&](const Idx& img) {
         const Idx b = T.preimage(img);
-        if (inside(b) && match.find(b) < 0) f[cell(b)] = 0, any = true;
+        if (inside(b) && mismatch(T, b)) f[cell(b)] = 0, any = true;
       });
     } else {
       for (c[0] = blo[0]; c[0] < blo[0] + dim[0]; ++c[0])
         for (c[1] = blo[1]; c[1] < blo[1] + dim[1]; ++c[1])
           for (c[2] = blo[2]; c[2] < blo[2] + dim[2]; ++c[2])
-          {
-            const Idx img = T(c);
-            const bool here = table_.find(c) >= 0, there = table_.find(img) >= 0;
-            if ((here && match.find(img) < 0) || (there && match.find(c) < 0)) f[cell(c)] = 0, any = true;
-          }
+            if (mismatch(T, c)) f[cell(c)] = 0, any = true;
     }
     if (any) {
       std::vector<int64_t> g(vol);
@@ -793,6 +888,247 @@ std::vector<int> VoxelEngine::annotate(int m) const {
   return out;
 }
 
+
+// Exact squared distance between segments [p0,p1] and [q0,q1] (as the candidate generator's).
+Rational clamp01(const Rational& x) { return x < 0 ? Rational(0) : (x > 1 ? Rational(1) : x); }
+Rational segment_distance2(const Vec3& p0, const Vec3& p1, const Vec3& q0, const Vec3& q1) {
+  const Vec3 u = p1 - p0, v = q1 - q0, w = p0 - q0;
+  const Rational a = dot(u, u), b = dot(u, v), c = dot(v, v), d = dot(u, w), e = dot(v, w);
+  const Rational den = a * c - b * b;
+  auto at = [&](const Rational& s, const Rational& t) { return norm2((p0 + s * u) - (q0 + t * v)); };
+  if (sgn(den) != 0) {
+    const Rational s = (b * e - c * d) / den, t = (a * e - b * d) / den;
+    if (s >= 0 && s <= 1 && t >= 0 && t <= 1) return at(s, t);
+  }
+  Rational best = -1;
+  for (int k = 0; k < 2; ++k) {  // otherwise the minimum lies on the border of the parameter square
+    const Rational x(k);
+    for (const Rational& dd : {at(x, clamp01((b * x + e) / c)), at(clamp01((b * x - d) / a), x)})
+      if (best < 0 || dd < best) best = dd;
+  }
+  return best;
+}
+
+bool on_triangle(const Vec3& x, const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 n = cross(b - a, c - a);
+  if (sgn(dot(n, x - a)) != 0) return false;
+  return sgn(dot(cross(b - a, x - a), n)) >= 0 && sgn(dot(cross(c - b, x - b), n)) >= 0 &&
+         sgn(dot(cross(a - c, x - c), n)) >= 0;
+}
+
+// A frame of the candidate generator (SPEC §2.3), rebuilt for the App. B pruning: the generator
+// reports motions, not the frames that produced them. kind 0: two lines (anchor: the midpoint of
+// their common perpendicular), 1: a line and a plane patch (their intersection), 2: three patches
+// (their common point); u: the ordered directions (lines, then normals, signed under --oriented).
+struct CandidateFrame {
+  int kind = 0;
+  Vec3 anchor;
+  std::array<Vec3, 3> u;
+  int dirs = 2;
+  std::array<int, 2> line{-1, -1};
+};
+
+// App. B: "We discard duplicate transformations, and those that map corner points that are not
+// r-symmetric. If a transformation matches two line features, we only consider it as a valid
+// candidate if all 1-slippable voxels along the shorter feature are mapped to symmetric
+// (1-slippable) voxels along the longer feature." A motion T is attributed the frame pairs (A, B)
+// it aligns: T maps A's anchor onto B's, A's ordered directions onto B's (normals with their sign
+// under --oriented), and each line of A onto B's partner line with a piece of positive length.
+// A pair is valid when
+//  (a) A's anchor, if it is a corner (a point of |S|), has its cube r-symmetric under T: no
+//      mismatch cube (the annotation's own test) at squared cube distance < (r/h)^2; and
+//  (b) for each line pair (L, L') of the frames, with S the shorter and G the longer (S = L when
+//      equally long), every extrusion cube along S is carried by T (by T^-1 when S = L') onto an
+//      extrusion cube along G; off the lattice onto one in the 3x3x3 block around the rounded
+//      image, the annotation's tolerance. "Along" a line: the cube's centre is within r of it,
+//      i.e. the line is one of those its slippage was decided by, so the test reads the same
+//      neighbourhoods as the extrusion classes.
+// T is kept when some pair is valid (a duplicate is one motion: any of its frames may vouch for
+// it), and when no pair is found (nothing to judge). An anchor off the surface (skew lines, a line
+// meeting a plane outside its faces) is no corner point, so only (b) applies to its frames.
+// Not sound in general, like the paper: a corner's r-ball may see features that the points T
+// serves do not, and then T is lost there; --no-prune keeps every motion.
+VoxelPruning VoxelEngine::prune_candidates() {
+  VoxelPruning out;
+  out.generated = static_cast<int>(C_.motions.size());
+  const auto& L = F_.lines;
+  const auto& P = C_.patches;
+  const auto& V = scene_.vertices();
+  const Rational two_r_up = 2 * sqrt_upper(opt_.r2), four_r2 = 4 * opt_.r2;
+  std::vector<CandidateFrame> frames;
+  std::vector<char> source;  // one ordering of each element set (every target ordering is tried)
+  auto line_box = [&](int i) { return inflate(merge(box_of(L[i].p), box_of(L[i].q)), two_r_up); };
+  for (int i = 0; i < static_cast<int>(L.size()); ++i)
+    for (int j = 0; j < static_cast<int>(L.size()); ++j) {
+      if (i == j || parallel(L[i].dir, L[j].dir) || segment_distance2(L[i].p, L[i].q, L[j].p, L[j].q) > four_r2) continue;
+      const Vec3 &u = L[i].dir, &v = L[j].dir, w = L[i].p - L[j].p;
+      const Rational a = dot(u, u), b = dot(u, v), c = dot(v, v), d = dot(u, w), e = dot(v, w), den = a * c - b * b;
+      CandidateFrame f;
+      f.anchor = Rational(1, 2) * ((L[i].p + ((b * e - c * d) / den) * u) + (L[j].p + ((a * e - b * d) / den) * v));
+      f.u = {u, v, Vec3()};
+      f.line = {i, j};
+      frames.push_back(f);
+      source.push_back(i < j);
+    }
+  for (int i = 0; i < static_cast<int>(L.size()); ++i)
+    for (const PlanePatch& pp : P) {
+      const Plane& pl = F_.planes[pp.plane];
+      if (!boxes_meet(line_box(i), pp.box) || sgn(dot(L[i].dir, pl.n)) == 0 || parallel(L[i].dir, pl.n)) continue;
+      CandidateFrame f;
+      f.kind = 1;
+      f.anchor = L[i].p + ((pl.d - dot(pl.n, L[i].p)) / dot(pl.n, L[i].dir)) * L[i].dir;
+      f.u = {L[i].dir, pp.side < 0 ? -pl.n : pl.n, Vec3()};
+      f.line = {i, -1};
+      frames.push_back(f);
+      source.push_back(1);
+    }
+  std::vector<std::vector<int>> near(P.size());
+  for (size_t a = 0; a < P.size(); ++a)
+    for (size_t b = 0; b < P.size(); ++b)
+      if (a != b && boxes_meet(inflate(P[a].box, two_r_up), P[b].box) &&
+          !parallel(F_.planes[P[a].plane].n, F_.planes[P[b].plane].n))
+        near[a].push_back(static_cast<int>(b));
+  auto normal = [&](int k) { return P[k].side < 0 ? -F_.planes[P[k].plane].n : F_.planes[P[k].plane].n; };
+  for (int a = 0; a < static_cast<int>(P.size()); ++a)
+    for (int b : near[a])
+      for (int c : near[a]) {
+        if (b == c || !std::binary_search(near[b].begin(), near[b].end(), c)) continue;
+        const Plane &pa = F_.planes[P[a].plane], &pb = F_.planes[P[b].plane], &pc = F_.planes[P[c].plane];
+        const Rational det = dot(pa.n, cross(pb.n, pc.n));
+        if (sgn(det) == 0) continue;
+        CandidateFrame f;
+        f.kind = 2;
+        f.dirs = 3;
+        f.anchor = (1 / det) * (pa.d * cross(pb.n, pc.n) + pb.d * cross(pc.n, pa.n) + pc.d * cross(pa.n, pb.n));
+        f.u = {normal(a), normal(b), normal(c)};
+        frames.push_back(f);
+        source.push_back(a < b && b < c);
+      }
+  std::map<Vec3, std::vector<int>> at;  // anchor -> frames there
+  for (int f = 0; f < static_cast<int>(frames.size()); ++f) at[frames[f].anchor].push_back(f);
+  std::vector<Rational> anchor_x;  // a cheap first filter before the exact lookup of T(a)
+  for (const auto& [a, fs] : at) anchor_x.push_back(a.x);
+  anchor_x.erase(std::unique(anchor_x.begin(), anchor_x.end()), anchor_x.end());
+  struct Source {
+    Vec3 anchor;
+    Idx cube;
+    bool corner = false;
+    std::vector<int> frames;
+  };
+  std::vector<Source> sources;
+  for (const auto& [a, fs] : at) {
+    Source s;
+    s.anchor = a;
+    for (int k = 0; k < 3; ++k) s.cube[k] = int(floor_q(grid(a[k], k)).get_si());
+    for (int f : fs)
+      if (source[f]) s.frames.push_back(f);
+    if (s.frames.empty()) continue;
+    const int ci = table_.find(s.cube);
+    for (int j = ci < 0 ? 0 : tri_start_[ci]; ci >= 0 && j < tri_start_[ci + 1] && !s.corner; ++j) {
+      const auto& tr = scene_.triangles()[tri_list_[j]];
+      s.corner = on_triangle(a, V[tr[0]], V[tr[1]], V[tr[2]]);
+    }
+    sources.push_back(std::move(s));
+  }
+  std::vector<Idx> ball;  // cube offsets at squared distance < (r/h)^2
+  for (int i = -reach_; i <= reach_; ++i)
+    for (int j = -reach_; j <= reach_; ++j)
+      for (int k = -reach_; k <= reach_; ++k)
+        if (int64_t(i) * i + int64_t(j) * j + int64_t(k) * k < rho2_ceil_) ball.push_back({i, j, k});
+  line_cubes_.assign(L.size(), {});
+  for (int ci = 0; ci < static_cast<int>(slip_.size()); ++ci)
+    if (slip_[ci].kind == CubeKind::Extrusion)
+      for (int l : slip_[ci].lines) line_cubes_[l].push_back(ci);
+  auto along = [&](const Idx& c, int line) {
+    const int ci = table_.find(c);
+    return ci >= 0 && slip_[ci].kind == CubeKind::Extrusion &&
+           std::binary_search(slip_[ci].lines.begin(), slip_[ci].lines.end(), line);
+  };
+
+  enum Verdict : uint8_t { Keep, CornerFails, LineFails };
+  const int nm = static_cast<int>(C_.motions.size());
+  std::vector<uint8_t> verdict(nm, Keep);
+  parallel_for(nm - 1, opt_.threads, [&](int i) {
+    const RigidMotion& T = C_.motions[i + 1];
+    const CubeMap fwd = cube_map(T);
+    std::optional<CubeMap> bwd;
+    auto corner_symmetric = [&](const Source& s) {
+      for (const Idx& d : ball)
+        if (mismatch(fwd, {s.cube[0] + d[0], s.cube[1] + d[1], s.cube[2] + d[2]})) return false;
+      return true;
+    };
+    auto lines_match = [&](int la, int lb) {
+      const bool forward = norm2(L[la].q - L[la].p) <= norm2(L[lb].q - L[lb].p);
+      if (!forward && !bwd) bwd = cube_map(T.inverse());
+      const CubeMap& U = forward ? fwd : *bwd;
+      const int S = forward ? la : lb, G = forward ? lb : la;
+      for (int ci : line_cubes_[S]) {
+        const Idx img = U(unpack(keys_[ci]));
+        bool ok = along(img, G);
+        for (int a = -1; a <= 1 && !ok && !U.lattice; ++a)
+          for (int b = -1; b <= 1 && !ok; ++b)
+            for (int e = -1; e <= 1 && !ok; ++e) ok = along({img[0] + a, img[1] + b, img[2] + e}, G);
+        if (!ok) return false;
+      }
+      return true;
+    };
+    // T maps line la onto line lb (same supporting line, overlap of positive length).
+    auto onto = [&](int la, int lb) {
+      const Vec3 p = T.apply(L[la].p), q = T.apply(L[la].q), &d = L[lb].dir;
+      if (!cross(p - L[lb].p, d).is_zero()) return false;
+      Rational a0 = dot(p, d), a1 = dot(q, d), b0 = dot(L[lb].p, d), b1 = dot(L[lb].q, d);
+      if (a1 < a0) std::swap(a0, a1);
+      if (b1 < b0) std::swap(b0, b1);
+      return std::max(a0, b0) < std::min(a1, b1);
+    };
+    bool aligned = false, some_corner_passes = false;
+    for (const Source& s : sources) {
+      if (!std::binary_search(anchor_x.begin(), anchor_x.end(), T.R[0] * s.anchor.x + T.R[1] * s.anchor.y + T.R[2] * s.anchor.z + T.t.x))
+        continue;
+      auto targets = at.find(T.apply(s.anchor));
+      if (targets == at.end()) continue;
+      int corner = -1;  // unknown, 0 fails, 1 passes
+      for (int fa : s.frames) {
+        const CandidateFrame& A = frames[fa];
+        std::array<Vec3, 3> img;
+        for (int k = 0; k < A.dirs; ++k) img[k] = T.rotate(A.u[k]);
+        for (int fb : targets->second) {
+          const CandidateFrame& B = frames[fb];
+          if (B.kind != A.kind) continue;
+          bool ok = true;
+          for (int k = 0; k < A.dirs && ok; ++k) {
+            const bool is_normal = A.kind == 2 || (A.kind == 1 && k == 1);
+            ok = parallel(img[k], B.u[k]) && (!is_normal || !opt_.oriented || sgn(dot(img[k], B.u[k])) > 0);
+          }
+          for (int k = 0; k < 2 && ok; ++k)
+            if (A.line[k] >= 0) ok = onto(A.line[k], B.line[k]);
+          if (!ok) continue;
+          aligned = true;
+          if (s.corner && corner < 0) corner = corner_symmetric(s) ? 1 : 0;
+          if (corner == 0) break;
+          some_corner_passes = true;
+          bool lines_ok = true;
+          for (int k = 0; k < 2 && lines_ok; ++k)
+            if (A.line[k] >= 0) lines_ok = lines_match(A.line[k], B.line[k]);
+          if (lines_ok) return;  // a valid pair: T stays
+        }
+        if (corner == 0) break;
+      }
+    }
+    if (aligned) verdict[i + 1] = some_corner_passes ? LineFails : CornerFails;
+  });
+  CandidateSet kept;
+  for (int m = 0; m < nm; ++m) {
+    if (verdict[m] == CornerFails) ++out.corner;
+    if (verdict[m] == LineFails) ++out.line;
+    if (verdict[m] != Keep) continue;
+    kept.motions.push_back(C_.motions[m]);
+    kept.windows.push_back(C_.windows[m]);
+  }
+  C_.motions.swap(kept.motions);
+  C_.windows.swap(kept.windows);
+  return out;
+}
 
 // Sutherland-Hodgman clip of a triangle by an axis box (display geometry only).
 using D3 = std::array<double, 3>;
@@ -830,7 +1166,7 @@ double polygon_area(const std::vector<D3>& p) {
   return 0.5 * std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
 }
 
-Decomposition VoxelEngine::run() {
+Decomposition VoxelEngine::run(VoxelPruning* pruning) {
   const auto t_start = Clock::now();
   if (sgn(opt_.r2) <= 0) throw InputError("r must be > 0");
   if (sgn(opt_.h) <= 0) throw InputError("h must be > 0");
@@ -842,11 +1178,15 @@ Decomposition VoxelEngine::run() {
   D.options.r2 = opt_.r2;
   D.options.r_text = opt_.r_text;
   D.options.threads = opt_.threads;
+  D.options.oriented = opt_.oriented;
+  D.options.reflections = opt_.reflections;
   D.dropped_degenerate = scene_.dropped_degenerate();
 
   auto t = Clock::now();
   F_ = extract_features(scene_);
-  events_ = feature_line_events(scene_, F_, false);
+  if (opt_.oriented && !F_.consistently_oriented)
+    throw InputError(scene_.path() + ": --oriented needs a consistently oriented mesh");
+  events_ = feature_line_events(scene_, F_, opt_.oriented);
   D.stats.seconds.features = since(t);
   const Rational half_h = opt_.h / 2;
   origin_ = F_.bbox_min - Vec3(half_h, half_h, half_h);  // faces on bbox planes cut cube centres
@@ -865,7 +1205,7 @@ Decomposition VoxelEngine::run() {
   }
 
   t = Clock::now();
-  C_ = generate_candidates(scene_, F_, {opt_.r2, false, false});
+  C_ = generate_candidates(scene_, F_, {opt_.r2, opt_.oriented, opt_.reflections});
   D.stats.seconds.candidates = since(t);
   D.irrational_alignments = C_.irrational_alignments;
   D.complete = C_.irrational_alignments == 0;
@@ -879,6 +1219,12 @@ Decomposition VoxelEngine::run() {
   t = Clock::now();
   slippage();
   D.stats.seconds.slippage = since(t);
+  t = Clock::now();
+  VoxelPruning pruned;
+  pruned.generated = static_cast<int>(C_.motions.size());
+  if (opt_.prune) pruned = prune_candidates();
+  if (pruning) *pruning = pruned;
+  D.stats.seconds.candidates += since(t);
 
   // Per-motion annotation, in parallel; merged in motion order so F_o lists come out sorted.
   t = Clock::now();
@@ -1068,7 +1414,9 @@ Decomposition VoxelEngine::run() {
   }
   // Slippable classes: planar by sheet configuration, extrusion by the cross-section profile of
   // the d-parallel lines near the tile (faces around each line as signed squared cosines of
-  // their in-face directions, pairwise squared line distances).
+  // their in-face directions, under --oriented also of each outward normal against the other
+  // faces' in-face directions, which tells a convex edge from a concave one; pairwise squared
+  // line distances).
   std::map<std::vector<Rational>, int> planar_class, extrusion_class;
   int unassigned_rep = -1;
   for (const Tile& tl : tiles) {
@@ -1083,14 +1431,22 @@ Decomposition VoxelEngine::run() {
       std::vector<std::vector<Rational>> per_line;
       for (int l : lines) {
         const FeatureEdge& E = F_.edges[F_.lines[l].edges[0]];
-        std::vector<Vec3> dirs;
-        for (int f : E.faces) dirs.push_back(in_face_direction(scene_, E, f));
+        std::vector<Vec3> dirs, outward;
+        for (int f : E.faces) {
+          dirs.push_back(in_face_direction(scene_, E, f));
+          outward.push_back(Rational(F_.face_side[f]) * F_.planes[F_.face_plane[f]].n);
+        }
         std::vector<Rational> key{Rational(static_cast<long>(dirs.size()))};
-        std::vector<Rational> cs;
+        std::vector<Rational> cs, ns;
         for (size_t a = 0; a < dirs.size(); ++a)
-          for (size_t b = a + 1; b < dirs.size(); ++b) cs.push_back(signed_cos2(dirs[a], dirs[b]));
+          for (size_t b = 0; b < dirs.size(); ++b) {
+            if (a < b) cs.push_back(signed_cos2(dirs[a], dirs[b]));
+            if (a != b && opt_.oriented) ns.push_back(signed_cos2(outward[a], dirs[b]));
+          }
         std::sort(cs.begin(), cs.end());
+        std::sort(ns.begin(), ns.end());
         key.insert(key.end(), cs.begin(), cs.end());
+        key.insert(key.end(), ns.begin(), ns.end());
         per_line.push_back(key);
       }
       std::sort(per_line.begin(), per_line.end());
@@ -1124,9 +1480,9 @@ Decomposition VoxelEngine::run() {
 
 }  // namespace
 
-Decomposition voxel_decompose(const Scene& scene, const VoxelOptions& options) {
+Decomposition voxel_decompose(const Scene& scene, const VoxelOptions& options, VoxelPruning* pruning) {
   VoxelEngine e(scene, options);
-  return e.run();
+  return e.run(pruning);
 }
 
 }  // namespace microtiles

@@ -17,6 +17,9 @@ struct VoxelOptions {
   int min_class_cubes = 32;  // classes only for tiles of more cubes (paper Sec. 8); others unassigned
   bool merge_small = true;   // App. B filter: small tiles near borders merge into a neighbour
   int threads = 1;
+  bool oriented = false;     // SPEC §1 --oriented: a match needs the outward normals carried along
+  bool reflections = false;  // admit improper motions (--reflections)
+  bool prune = true;         // App. B candidate pruning at corners and along lines (see voxel.cpp)
   // Find mismatch cubes by scanning every cube of each window box, also for signed-permutation
   // motions (which otherwise visit only occupied cubes); the same result, for differential tests.
   bool dense_scan = false;
@@ -28,11 +31,20 @@ struct VoxelOptions {
 // Throws InputError for N <= 0.
 Rational voxel_side_for_resolution(const Rational& diag2, int resolution);
 
+// What the App. B pruning did with the generator's motions (identity included in `generated`; it is
+// never pruned). Decomposition::motions holds the generated motions minus the pruned ones.
+struct VoxelPruning {
+  int generated = 0;
+  int corner = 0;  // no corner the motion was generated at is r-symmetric under it at cube level
+  int line = 0;    // a corner passes, but every such frame fails the line-to-line test
+};
+
 // The voxel decomposition in the SPEC §4 value type, with method = "voxel" and h_text set.
 // Instances are cube-level tiles (pieces: the mesh triangles cut by their cubes, convex); kinds
 // planar / extrusion / discrete / unassigned, one "unassigned" class holding the tiles of at most
-// min_class_cubes cubes. Stats seconds: features, candidates, regions (occupancy), slippage (per
-// cube), overlay (per-motion annotation), classes. Throws InputError for r <= 0 or h <= 0.
-Decomposition voxel_decompose(const Scene& scene, const VoxelOptions& options);
+// min_class_cubes cubes. Stats seconds: features, candidates (generation and pruning), regions
+// (occupancy), slippage (per cube), overlay (per-motion annotation), classes. Throws InputError
+// for r <= 0, h <= 0, and inconsistently oriented input under `oriented`.
+Decomposition voxel_decompose(const Scene& scene, const VoxelOptions& options, VoxelPruning* pruning = nullptr);
 
 }  // namespace microtiles
