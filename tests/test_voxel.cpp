@@ -9,6 +9,18 @@
 // One class each: a single sheet, one 90-degree edge profile, and the corners are congruent by
 // signed permutations, each corner's F_o holding the 8 x 3 = 24 proper motions that carry its
 // right-angled trihedron onto one of the 8 (3 rotations about the corner's diagonal per target).
+//
+// App. B pruning prunes nothing on this box: every frame of the generator is anchored at a box
+// vertex (the non-parallel edges meet there or are >= 2 > 2r apart; no edge is oblique to a face
+// plane; three pairwise near faces with independent normals meet at a vertex), so every motion is
+// generated at corners and maps a vertex onto a vertex, trihedron onto trihedron. The r-ball of a
+// vertex grown by a cube diagonal still holds only its trihedron (edges >= 2 = 8r), and T carries
+// it onto the other trihedron exactly: on the lattice occupancy is mapped cube for cube, off it the
+// image of a surface point of a cube lies in the 3x3x3 block around the rounded image (within
+// h/2 + sqrt(3) h/2 < 3h/2 per axis), so no mismatch cube lies near the corner: (a) passes. Along
+// an edge the extrusion cubes are those within r of it and beyond r of its ends; T maps the
+// shorter of two matched edges into the longer from the common vertex, so they land on extrusion
+// cubes of the longer ((b) passes, up to the same one-cube tolerance off the lattice).
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -53,7 +65,7 @@ std::string json_text(const Decomposition& d) {
 
 VoxelOptions voxel_options(const Scene& s, int resolution, int threads = 1) {
   VoxelOptions o;
-  o.r2 = Q(1, 16);
+  o.r2 = Q(1, 16);  // r = 1/4
   o.r_text = "0.25";
   o.h = voxel_side_for_resolution(extract_features(s).diag2, resolution);
   o.threads = threads;
@@ -115,13 +127,18 @@ TEST_CASE("box 2x3x5, r = 1/4: voxel at 64, 128, 256 against exact", "[voxel][co
   std::map<int, CompareResult> result;
   for (int n : {64, 128, 256}) {
     INFO("resolution " << n);
-    const Decomposition v = voxel_decompose(s, voxel_options(s, n));
+    VoxelPruning pruning;
+    const Decomposition v = voxel_decompose(s, voxel_options(s, n), &pruning);
     CHECK(v.method == "voxel");
+    // Nothing prunable (see the top of this file).
+    CHECK(pruning.generated == static_cast<int>(exact.motions.size()));
+    CHECK(pruning.corner == 0);
+    CHECK(pruning.line == 0);
     CHECK(v.h_text == to_string(voxel_side_for_resolution(Q(38), n)));
     check_json_contract(json_text(v));
     // The pieces are the mesh triangles cut by the occupied cubes: they tessellate |S|.
     CHECK(total_area(v) == Approx(62).epsilon(1e-12));
-    // Same candidate generator as the exact engine.
+    // Same candidate generator as the exact engine, and nothing pruned.
     CHECK(v.motions == exact.motions);
     const KindSummary planar = summary(v, TileKind::Planar), extrusion = summary(v, TileKind::Extrusion),
                       discrete = summary(v, TileKind::Discrete), unassigned = summary(v, TileKind::Unassigned);
@@ -257,12 +274,16 @@ TEST_CASE("voxel: sparse mismatch enumeration equals the dense scan", "[voxel][d
   // window and of its image finds exactly the cubes b with occ(b) != occ(T b) that the scan of
   // every cube finds.
   const Scene s = to_scene(merged({box_mesh(Q(2), Q(3), Q(5)), box_mesh(Q(1), Q(1), Q(1), QuadSplit::Diagonal, 4, Vec3(Q(3), Q(0), Q(0)))}));
-  VoxelOptions o = voxel_options(s, 64);
-  Decomposition a = voxel_decompose(s, o);
-  o.dense_scan = true;
-  Decomposition b = voxel_decompose(s, o);
-  a.stats.seconds = b.stats.seconds = StageSeconds{};
-  CHECK(json_text(a) == json_text(b));
+  for (bool oriented : {false, true}) {  // under --oriented the normal sets decide as well
+    INFO("oriented " << oriented);
+    VoxelOptions o = voxel_options(s, 64);
+    o.oriented = oriented;
+    Decomposition a = voxel_decompose(s, o);
+    o.dense_scan = true;
+    Decomposition b = voxel_decompose(s, o);
+    a.stats.seconds = b.stats.seconds = StageSeconds{};
+    CHECK(json_text(a) == json_text(b));
+  }
 }
 
 TEST_CASE("voxel: box 2x3x5 turned about z by (3/5, 4/5): off-lattice motions", "[voxel][rotated]") {
@@ -326,6 +347,13 @@ TEST_CASE("CLI voxel / compare / validate", "[voxel][cli]") {
   const std::string text = cli_test::slurp(out + "/v64/decomposition.json");
   check_json_contract(text);
   CHECK(json::parse(text)["h"] == "3157/32768");  // diag/64 = sqrt(38)/64 = 0.09632..., 12 bits up
+  // The App. B pruning is recorded in the stats: the box's 116 motions, none pruned (see the top).
+  const json pruning = json::parse(text)["stats"]["pruning"];
+  CHECK(pruning == json::parse(R"({"enabled": true, "generated": 116, "corner": 0, "line": 0})"));
+  const auto np = run({"voxel", box, "--r", "0.25", "--resolution", "64", "--no-prune", "--json", "-o", out + "/v64np"});
+  REQUIRE(np.code == 0);
+  CHECK(json::parse(np.out)["pruning"]["enabled"] == false);
+  CHECK(json::parse(cli_test::slurp(out + "/v64np/decomposition.json"))["stats"]["pruning"]["enabled"] == false);
 
   // validate: exact once, voxel at 64 and 128 (2 and 3 classes, see the box case above).
   const auto val = run({"validate", box, "--r", "0.25", "--resolutions", "64,128", "-o", out + "/val"});
@@ -352,4 +380,157 @@ TEST_CASE("CLI voxel / compare / validate", "[voxel][cli]") {
   CHECK(cmp.out.find("class agreement") != std::string::npos);
   const std::string csv = cli_test::slurp(out + "/cmp.csv");
   CHECK(std::count(csv.begin(), csv.end(), '\n') == 2);
+}
+
+// data/l_prism.off at r = 1/4: the exact counts and their derivations are in tests/test_engine.cpp
+// (default: 6 classes, 42 instances, the wings gaining the half-turns G1..G4; --oriented: 5
+// classes, 38 instances, the concave edge an extrusion class of its own).
+namespace {
+
+VoxelOptions l_prism_options(const Scene& s, int resolution) {
+  VoxelOptions o = voxel_options(s, resolution, 2);
+  return o;
+}
+// The half-turns of the L-corner wings (tests/test_engine.cpp): G1 (x,y,z) -> (3-z, 2-y, 3-x),
+// G2 = sigma G1 sigma (sigma: x <-> y), G3 = H G2 H, G4 = H G1 H, H (x,y,z) -> (y, x, 2-z).
+std::vector<RigidMotion> wing_half_turns() {
+  const RigidMotion H = make_motion({0, 1, 0, 1, 0, 0, 0, 0, -1}, Vec3(0, 0, 2));
+  const RigidMotion G1 = make_motion({0, 0, -1, 0, -1, 0, -1, 0, 0}, Vec3(3, 2, 3));
+  const RigidMotion G2 = make_motion({-1, 0, 0, 0, 0, -1, 0, -1, 0}, Vec3(2, 3, 3));
+  return {G1, G2, H * G2 * H, H * G1 * H};
+}
+bool has_motion(const Decomposition& d, const RigidMotion& m) {
+  return std::find(d.motions.begin(), d.motions.end(), m) != d.motions.end();
+}
+
+}  // namespace
+
+// App. B pruning on the L prism. G1 fixes C_t and maps corners onto corners only at C_t -> C_t,
+// (3,1,2) -> C_b, C_b -> (3,1,2) and (3,1,0) -> (3,1,0) (the other vertices map off the vertex set;
+// the prism has no skew line pairs within 2r and no line oblique to a plane, so every anchor is a
+// vertex). None of these corners is r-symmetric under G1: Delta_G1 passes through C_t and through
+// (3,1,0) (G1 swaps the bottom face there with the plane x = 3 beyond the face's edge), and an
+// octant and an L-corner are not congruent. So G1 is pruned at corners although it is in F_o of
+// the Q1 wing (farther than r from C_t) -- the paper's pruning is not sound there. G2..G4 are its
+// conjugates by symmetries of the prism, which map corners onto corners: pruned as well. The
+// wings then keep F_o = {id, H}, the cores' set, and merge with them: the L-corner tile is the
+// whole 3/4 disc + 2 squares as under --oriented, and
+//   planar 1 class (8), extrusion 1 class (18, convex and concave edges congruent), discrete 2
+//   classes (10 octants, 2 L-corners): 4 classes, 38 instances.
+// H and the octant motions stay (corners that do not interact: every edge is >= 4r long).
+// Without pruning at resolution 256 the voxel result is the exact one (6 classes, 42 instances;
+// the wings, 1/16 - pi/64 ~ 0.0134 each, cover ~ 0.0134 / h^2 ~ 40 > 32 cubes, h ~ 0.0183).
+TEST_CASE("voxel: App. B pruning on the L prism drops the wing half-turns", "[voxel][prune][lprism]") {
+  const Scene s = Scene::load(data_path("l_prism.off"));
+  VoxelPruning pruning;
+  const Decomposition v = voxel_decompose(s, l_prism_options(s, 128), &pruning);
+  VoxelOptions keep_all = l_prism_options(s, 128);
+  keep_all.prune = false;
+  VoxelPruning none;
+  const Decomposition u = voxel_decompose(s, keep_all, &none);
+  CHECK(none.generated == static_cast<int>(u.motions.size()));
+  CHECK(none.corner + none.line == 0);
+  CHECK(pruning.generated == none.generated);
+  CHECK(static_cast<int>(v.motions.size()) == pruning.generated - pruning.corner - pruning.line);
+  for (const RigidMotion& g : wing_half_turns()) {
+    CHECK(has_motion(u, g));
+    CHECK(!has_motion(v, g));
+  }
+  CHECK(pruning.corner >= 4);
+  CHECK(has_motion(v, make_motion({0, 1, 0, 1, 0, 0, 0, 0, -1}, Vec3(0, 0, 2))));  // H
+  CHECK(v.classes.size() == 4);
+  CHECK(v.instances.size() == 38);
+  const KindSummary E = summary(v, TileKind::Extrusion), D = summary(v, TileKind::Discrete);
+  CHECK(E.classes == 1);
+  CHECK(D.class_sizes == std::vector<int>{2, 10});
+  CHECK(summary(v, TileKind::Unassigned).instances == 0);
+
+  const Decomposition w = voxel_decompose(s, [&] {
+    VoxelOptions o = l_prism_options(s, 256);
+    o.prune = false;
+    return o;
+  }());
+  CHECK(w.classes.size() == 6);
+  CHECK(w.instances.size() == 42);
+  CHECK(summary(w, TileKind::Discrete).class_sizes == std::vector<int>{2, 2, 2, 10});
+}
+
+// --oriented: the exact engine's 5 classes and 38 instances (1 planar, 2 extrusion of 17 convex
+// edges and the concave one, 2 discrete of 10 octants and 2 L-corners with F_o = {id, H}); the
+// side-flipping G1..G4 are no candidates at all. Resolution 128 suffices: the smallest tiles are
+// the octants' 3/16 (~ 140 cubes of h ~ 0.0366).
+TEST_CASE("voxel --oriented on the L prism: the exact oriented classes", "[voxel][oriented][lprism]") {
+  const Scene s = Scene::load(data_path("l_prism.off"));
+  VoxelOptions o = l_prism_options(s, 128);
+  o.oriented = true;
+  const Decomposition v = voxel_decompose(s, o);
+  CHECK(v.options.oriented);
+  CHECK(json::parse(json_text(v))["oriented"] == true);
+  check_json_contract(json_text(v));
+  CHECK(v.classes.size() == 5);
+  CHECK(v.instances.size() == 38);
+  const KindSummary E = summary(v, TileKind::Extrusion), D = summary(v, TileKind::Discrete);
+  CHECK(E.class_sizes == std::vector<int>{1, 17});
+  CHECK(D.class_sizes == std::vector<int>{2, 10});
+  for (const RigidMotion& g : wing_half_turns()) CHECK(!has_motion(v, g));
+  for (const auto& inst : v.instances)
+    if (inst.kind == TileKind::Discrete) CHECK((inst.motions.size() == 2 || inst.motions.size() == 30));
+  // The default convention at the same resolution: convex and concave edges in one class.
+  o.oriented = false;
+  CHECK(summary(voxel_decompose(s, o), TileKind::Extrusion).classes == 1);
+}
+
+TEST_CASE("voxel --oriented rejects an inconsistently oriented mesh", "[voxel][oriented]") {
+  scenes::Mesh m = box_mesh(Q(2), Q(3), Q(5));
+  std::swap(m.t[0][1], m.t[0][2]);  // one triangle turned over
+  const Scene s = to_scene(m);
+  VoxelOptions o = voxel_options(s, 32);
+  CHECK_NOTHROW(voxel_decompose(s, o));
+  o.oriented = true;
+  CHECK_THROWS_AS(voxel_decompose(s, o), InputError);
+
+  const fs::path path = cli_test::temp_dir() / "vox_flipped.off";
+  {
+    std::ofstream f(path);
+    f << "OFF\n" << m.v.size() << " " << m.t.size() << " 0\n";
+    for (const Vec3& p : m.v) f << p.x << " " << p.y << " " << p.z << "\n";
+    for (const auto& t : m.t) f << "3 " << t[0] << " " << t[1] << " " << t[2] << "\n";
+  }
+  const auto r = cli_test::run({"voxel", path.string(), "--oriented", "--resolution", "32", "-o",
+                                (cli_test::temp_dir() / "vox_flipped").string()});
+  CHECK(r.code == 2);
+  CHECK(r.err.rfind("error: ", 0) == 0);
+  CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
+  CHECK(r.err.find("consistently oriented") != std::string::npos);
+}
+
+// --reflections on the box: the generator adds the improper alignments (the exact engine's motion
+// list, 232 against 116), and each corner's F_o doubles to 8 x 6 = 48 (the 6 isometries of a
+// right-angled trihedron per target corner), 24 of them improper; still 3 classes. Nothing is
+// pruned (the argument at the top of this file holds for improper motions word for word).
+TEST_CASE("voxel --reflections on the box: improper motions join F_o", "[voxel][reflections][box]") {
+  const Scene s = to_scene(box_mesh(Q(2), Q(3), Q(5)));
+  Options eo = options("0.25");
+  eo.reflections = true;
+  const Decomposition exact = decompose(s, eo);
+  VoxelOptions o = voxel_options(s, 128, 2);
+  o.reflections = true;
+  VoxelPruning pruning;
+  const Decomposition v = voxel_decompose(s, o, &pruning);
+  CHECK(v.options.reflections);
+  CHECK(json::parse(json_text(v))["reflections"] == true);
+  CHECK(v.motions == exact.motions);
+  CHECK(v.motions.size() == 2 * exact_box().motions.size());
+  CHECK(pruning.corner + pruning.line == 0);
+  CHECK(v.classes.size() == 3);
+  int corners = 0;
+  for (const auto& inst : v.instances)
+    if (inst.kind == TileKind::Discrete) {
+      ++corners;
+      CHECK(inst.motions.size() == 48);
+      int improper = 0;
+      for (int m : inst.motions) improper += v.motions[m].det() == -1;
+      CHECK(improper == 24);
+    }
+  CHECK(corners == 8);
 }
