@@ -16,6 +16,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <iostream>
 #include <limits>
 #include <map>
@@ -1130,6 +1131,88 @@ VoxelPruning VoxelEngine::prune_candidates() {
   return out;
 }
 
+// The cross-section profile of an extrusion tile: the d-parallel feature lines within r of its
+// cubes, each with the in-face directions of its faces and, under --oriented, their outward
+// normals (zero otherwise).
+struct Profile {
+  Vec3 d;
+  std::vector<Vec3> points;
+  std::vector<std::vector<std::pair<Vec3, Vec3>>> faces;
+};
+
+// Two profiles are congruent when a motion maps lines onto lines and faces onto faces: the
+// paper's line-to-line transformations (App. A), with the slide along d left free. Decided like
+// the exact engine's profiles (src/decompose.cpp), on the Gram data of the configuration
+// (positions relative to the first line by dot products, directions by signed squared cosines),
+// so irrational rotations are fine; mirror images count (a half-turn about an axis ⟂ d mirrors
+// the cross-section). Line orders are tried for up to 6 lines.
+bool congruent(const Profile& A, const Profile& B) {
+  const size_t n = A.points.size();
+  if (n != B.points.size()) return false;
+  if (n == 0) return true;
+  auto perp = [](const Vec3& v, const Vec3& d) { return v - (dot(v, d) / norm2(d)) * d; };
+  auto mixed = [](const Vec3& x, const Vec3& u) {  // sgn(x.u) (x.u)^2 / |u|^2
+    const Rational c = dot(x, u);
+    return Rational(sgn(c) * c * c / norm2(u));
+  };
+  auto flatten = [&](const Profile& P, const std::vector<int>& order, const std::vector<std::vector<int>>& face_order,
+                     std::vector<Vec3>* pos, std::vector<Vec3>* dirs) {
+    pos->clear();
+    dirs->clear();
+    for (size_t i = 0; i < order.size(); ++i) {
+      const int l = order[i];
+      if (i > 0) pos->push_back(perp(P.points[l] - P.points[order[0]], P.d));
+      for (int k : face_order[i]) {
+        dirs->push_back(P.faces[l][k].first);
+        if (!P.faces[l][k].second.is_zero()) dirs->push_back(P.faces[l][k].second);
+      }
+    }
+  };
+  std::vector<int> ia(n);
+  std::iota(ia.begin(), ia.end(), 0);
+  std::vector<std::vector<int>> fa(n);
+  for (size_t i = 0; i < n; ++i) {
+    fa[i].resize(A.faces[i].size());
+    std::iota(fa[i].begin(), fa[i].end(), 0);
+  }
+  std::vector<Vec3> pa, da, pb, db;
+  flatten(A, ia, fa, &pa, &da);
+  std::vector<int> ib = ia;
+  do {
+    bool sizes = true;
+    for (size_t i = 0; i < n; ++i) sizes = sizes && A.faces[i].size() == B.faces[ib[i]].size();
+    if (!sizes) continue;
+    std::vector<std::vector<int>> fb(n);  // every combination of face orders (faces per line are few)
+    for (size_t i = 0; i < n; ++i) {
+      fb[i].resize(B.faces[ib[i]].size());
+      std::iota(fb[i].begin(), fb[i].end(), 0);
+    }
+    std::function<bool(size_t)> search = [&](size_t i) -> bool {
+      if (i == n) {
+        flatten(B, ib, fb, &pb, &db);
+        if (da.size() != db.size()) return false;
+        for (size_t x = 0; x < pa.size(); ++x) {
+          for (size_t y = x; y < pa.size(); ++y)
+            if (dot(pa[x], pa[y]) != dot(pb[x], pb[y])) return false;
+          for (size_t u = 0; u < da.size(); ++u)
+            if (mixed(pa[x], da[u]) != mixed(pb[x], db[u])) return false;
+        }
+        for (size_t u = 0; u < da.size(); ++u)
+          for (size_t v = u + 1; v < da.size(); ++v)
+            if (signed_cos2(da[u], da[v]) != signed_cos2(db[u], db[v])) return false;
+        return true;
+      }
+      std::sort(fb[i].begin(), fb[i].end());
+      do {
+        if (search(i + 1)) return true;
+      } while (std::next_permutation(fb[i].begin(), fb[i].end()));
+      return false;
+    };
+    if (search(0)) return true;
+  } while (n <= 6 && std::next_permutation(ib.begin(), ib.end()));
+  return false;
+}
+
 // Sutherland-Hodgman clip of a triangle by an axis box (display geometry only).
 using D3 = std::array<double, 3>;
 std::vector<D3> clip_to_box(std::vector<D3> poly, const D3& lo, const D3& hi) {
@@ -1412,12 +1495,14 @@ Decomposition VoxelEngine::run(VoxelPruning* pruning) {
       if (best >= 0) cuf.unite(inst.id, best);
     }
   }
-  // Slippable classes: planar by sheet configuration, extrusion by the cross-section profile of
-  // the d-parallel lines near the tile (faces around each line as signed squared cosines of
-  // their in-face directions, under --oriented also of each outward normal against the other
-  // faces' in-face directions, which tells a convex edge from a concave one; pairwise squared
-  // line distances).
-  std::map<std::vector<Rational>, int> planar_class, extrusion_class;
+  // Slippable classes: planar by sheet configuration; extrusion by exact congruence of the
+  // cross-section profile of the d-parallel lines near the tile (see congruent), with a key that
+  // congruent profiles share as a first filter: faces around each line as signed squared cosines
+  // of their in-face directions (under --oriented also of each outward normal against the other
+  // faces' in-face directions, which tells a convex edge from a concave one), pairwise squared
+  // line distances.
+  std::map<std::vector<Rational>, int> planar_class;
+  std::map<std::vector<Rational>, std::vector<std::pair<int, Profile>>> extrusion_class;
   int unassigned_rep = -1;
   for (const Tile& tl : tiles) {
     if (tl.cubes.empty()) continue;
@@ -1429,12 +1514,17 @@ Decomposition VoxelEngine::run(VoxelPruning* pruning) {
       std::set<int> lines;
       for (int ci : tl.cubes) lines.insert(slip_[ci].lines.begin(), slip_[ci].lines.end());
       std::vector<std::vector<Rational>> per_line;
+      Profile profile;
+      profile.d = *inst.direction;
       for (int l : lines) {
         const FeatureEdge& E = F_.edges[F_.lines[l].edges[0]];
         std::vector<Vec3> dirs, outward;
+        profile.points.push_back(F_.lines[l].p);
+        profile.faces.emplace_back();
         for (int f : E.faces) {
           dirs.push_back(in_face_direction(scene_, E, f));
           outward.push_back(Rational(F_.face_side[f]) * F_.planes[F_.face_plane[f]].n);
+          profile.faces.back().emplace_back(dirs.back(), opt_.oriented ? outward.back() : Vec3());
         }
         std::vector<Rational> key{Rational(static_cast<long>(dirs.size()))};
         std::vector<Rational> cs, ns;
@@ -1462,8 +1552,12 @@ Decomposition VoxelEngine::run(VoxelPruning* pruning) {
         }
       std::sort(dist.begin(), dist.end());
       key.insert(key.end(), dist.begin(), dist.end());
-      auto it = extrusion_class.emplace(key, inst.id);
-      if (!it.second) cuf.unite(inst.id, it.first->second);
+      auto& reps = extrusion_class[key];
+      auto same = std::find_if(reps.begin(), reps.end(), [&](const auto& r) { return congruent(r.second, profile); });
+      if (same != reps.end())
+        cuf.unite(inst.id, same->first);
+      else
+        reps.emplace_back(inst.id, std::move(profile));
     } else if (inst.kind == TileKind::Unassigned) {
       if (unassigned_rep < 0) unassigned_rep = inst.id;
       cuf.unite(inst.id, unassigned_rep);

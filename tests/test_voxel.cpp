@@ -534,3 +534,58 @@ TEST_CASE("voxel --reflections on the box: improper motions join F_o", "[voxel][
     }
   CHECK(corners == 8);
 }
+
+namespace {
+
+// A prism over a polygon in the (x, z) plane, y in [0, length], moved by dx along x: the outline
+// (with every vertex the caps use, so no T-junctions) and the caps as convex quads of it.
+Mesh extruded(const std::vector<std::array<Rational, 2>>& outline, const std::vector<std::array<int, 4>>& caps,
+              const Rational& length, const Rational& dx) {
+  Mesh m;
+  const int n = static_cast<int>(outline.size());
+  auto at = [&](int i, const Rational& y) { return Vec3(outline[i][0] + dx, y, outline[i][1]); };
+  for (int i = 0; i < n; ++i) {
+    const int j = (i + 1) % n;
+    m.tri(at(i, 0), at(j, 0), at(j, length));
+    m.tri(at(i, 0), at(j, length), at(i, length));
+  }
+  for (const auto& q : caps) {
+    m.tri(at(q[0], 0), at(q[2], 0), at(q[1], 0));
+    m.tri(at(q[0], 0), at(q[3], 0), at(q[2], 0));
+    m.tri(at(q[0], length), at(q[1], length), at(q[2], length));
+    m.tri(at(q[0], length), at(q[2], length), at(q[3], length));
+  }
+  return m;
+}
+
+}  // namespace
+
+// Extrusion classes by exact profile congruence, not by the key alone. Two prisms along y, r = 1/4:
+// a step (cross-section [0,4]x[0,1] with [2,4]x[1,9/8] on top) and a fin ([0,4]x[0,1] with a wall
+// [2,17/8]x[1,2], moved by 10 along x). Near the step the profile is a "Z": a concave and a convex
+// 90-degree line 1/8 apart, sharing the riser, their other faces going opposite ways. Near the fin
+// top it is a cap: two convex lines 1/8 apart sharing the top, both walls going the same way (so
+// are the fin's two vertical cap edge pairs at y = 0 and y = 4). At the fin base each side sees
+// both concave lines, its floor going away from the other one. All of them have the same key (two
+// 90-degree lines at squared distance 1/64), but no motion maps one kind onto another (the face
+// shared by the two lines, or its absence, and the sides the other faces go to are kept by
+// motions), so the exact engine has 4 extrusion classes, of 1 (step), 2 (fin base), 3 (fin top and
+// cap edges) and 28 instances (the plain convex edges; computed once with `decompose`, 47 s, too
+// slow for this suite). The key alone put the 6 into one class. Resolution 256 gives the exact
+// classes (at 128 short edges fall below the class threshold).
+TEST_CASE("voxel: extrusion classes by profile congruence (step and fin)", "[voxel][extrusion]") {
+  const Rational e = Q(9, 8), w = Q(17, 8);
+  const Mesh step = extruded({{Q(0), Q(0)}, {Q(2), Q(0)}, {Q(4), Q(0)}, {Q(4), Q(1)}, {Q(4), e}, {Q(2), e}, {Q(2), Q(1)}, {Q(0), Q(1)}},
+                             {{{0, 1, 6, 7}}, {{1, 2, 3, 6}}, {{6, 3, 4, 5}}}, Q(4), Q(0));
+  const Mesh fin = extruded({{Q(0), Q(0)}, {Q(2), Q(0)}, {w, Q(0)}, {Q(4), Q(0)}, {Q(4), Q(1)}, {w, Q(1)}, {w, Q(2)}, {Q(2), Q(2)},
+                             {Q(2), Q(1)}, {Q(0), Q(1)}},
+                            {{{0, 1, 8, 9}}, {{1, 2, 5, 8}}, {{2, 3, 4, 5}}, {{8, 5, 6, 7}}}, Q(4), Q(10));
+  const Scene s = to_scene(merged({step, fin}));
+  const Features f = extract_features(s);
+  REQUIRE(f.closed);
+  REQUIRE(f.components == 2);
+  const Decomposition v = voxel_decompose(s, voxel_options(s, 256, 2));
+  const KindSummary E = summary(v, TileKind::Extrusion);
+  CHECK(E.instances == 34);
+  CHECK(E.class_sizes == std::vector<int>{1, 2, 3, 28});
+}
