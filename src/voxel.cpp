@@ -958,10 +958,16 @@ VoxelPruning VoxelEngine::prune_candidates() {
   const Rational two_r_up = 2 * sqrt_upper(opt_.r2), four_r2 = 4 * opt_.r2;
   std::vector<CandidateFrame> frames;
   std::vector<char> source;  // one ordering of each element set (every target ordering is tried)
-  auto line_box = [&](int i) { return inflate(merge(box_of(L[i].p), box_of(L[i].q)), two_r_up); };
+  std::vector<Box3> line_box, line_2r;  // a line's box, and grown by 2r: a cheap filter first
+  for (const FeatureLine& l : L) {
+    line_box.push_back(merge(box_of(l.p), box_of(l.q)));
+    line_2r.push_back(inflate(line_box.back(), two_r_up));
+  }
   for (int i = 0; i < static_cast<int>(L.size()); ++i)
     for (int j = 0; j < static_cast<int>(L.size()); ++j) {
-      if (i == j || parallel(L[i].dir, L[j].dir) || segment_distance2(L[i].p, L[i].q, L[j].p, L[j].q) > four_r2) continue;
+      if (i == j || !boxes_meet(line_2r[i], line_box[j]) || parallel(L[i].dir, L[j].dir) ||
+          segment_distance2(L[i].p, L[i].q, L[j].p, L[j].q) > four_r2)
+        continue;
       const Vec3 &u = L[i].dir, &v = L[j].dir, w = L[i].p - L[j].p;
       const Rational a = dot(u, u), b = dot(u, v), c = dot(v, v), d = dot(u, w), e = dot(v, w), den = a * c - b * b;
       CandidateFrame f;
@@ -974,7 +980,7 @@ VoxelPruning VoxelEngine::prune_candidates() {
   for (int i = 0; i < static_cast<int>(L.size()); ++i)
     for (const PlanePatch& pp : P) {
       const Plane& pl = F_.planes[pp.plane];
-      if (!boxes_meet(line_box(i), pp.box) || sgn(dot(L[i].dir, pl.n)) == 0 || parallel(L[i].dir, pl.n)) continue;
+      if (!boxes_meet(line_2r[i], pp.box) || sgn(dot(L[i].dir, pl.n)) == 0 || parallel(L[i].dir, pl.n)) continue;
       CandidateFrame f;
       f.kind = 1;
       f.anchor = L[i].p + ((pl.d - dot(pl.n, L[i].p)) / dot(pl.n, L[i].dir)) * L[i].dir;
@@ -1036,6 +1042,9 @@ VoxelPruning VoxelEngine::prune_candidates() {
     for (int j = -reach_; j <= reach_; ++j)
       for (int k = -reach_; k <= reach_; ++k)
         if (int64_t(i) * i + int64_t(j) * j + int64_t(k) * k < rho2_ceil_) ball.push_back({i, j, k});
+  std::stable_sort(ball.begin(), ball.end(), [](const Idx& a, const Idx& b) {  // a mismatch shows early
+    return a[0] * a[0] + a[1] * a[1] + a[2] * a[2] < b[0] * b[0] + b[1] * b[1] + b[2] * b[2];
+  });
   line_cubes_.assign(L.size(), {});
   for (int ci = 0; ci < static_cast<int>(slip_.size()); ++ci)
     if (slip_[ci].kind == CubeKind::Extrusion)
@@ -1046,77 +1055,128 @@ VoxelPruning VoxelEngine::prune_candidates() {
            std::binary_search(slip_[ci].lines.begin(), slip_[ci].lines.end(), line);
   };
 
+  // Frames by kind and directions up to sign: A and B can be aligned by R only if R carries A's
+  // class onto B's.
+  std::map<std::array<Vec3, 4>, int> direction_class;
+  auto class_of = [&](int kind, const std::array<Vec3, 3>& u, int dirs, bool insert) {
+    std::array<Vec3, 4> key{Vec3(kind, 0, 0), Vec3(), Vec3(), Vec3()};
+    for (int k = 0; k < dirs; ++k) key[k + 1] = canonical_direction(u[k]);
+    auto it = direction_class.find(key);
+    if (it == direction_class.end() && insert)
+      it = direction_class.emplace(key, static_cast<int>(direction_class.size())).first;
+    return it == direction_class.end() ? -1 : it->second;
+  };
+  std::vector<int> frame_class;
+  for (const CandidateFrame& f : frames) frame_class.push_back(class_of(f.kind, f.u, f.dirs, true));
+
   enum Verdict : uint8_t { Keep, CornerFails, LineFails };
   const int nm = static_cast<int>(C_.motions.size());
   std::vector<uint8_t> verdict(nm, Keep);
-  parallel_for(nm - 1, opt_.threads, [&](int i) {
-    const RigidMotion& T = C_.motions[i + 1];
-    const CubeMap fwd = cube_map(T);
-    std::optional<CubeMap> bwd;
-    auto corner_symmetric = [&](const Source& s) {
-      for (const Idx& d : ball)
-        if (mismatch(fwd, {s.cube[0] + d[0], s.cube[1] + d[1], s.cube[2] + d[2]})) return false;
-      return true;
-    };
-    auto lines_match = [&](int la, int lb) {
-      const bool forward = norm2(L[la].q - L[la].p) <= norm2(L[lb].q - L[lb].p);
-      if (!forward && !bwd) bwd = cube_map(T.inverse());
-      const CubeMap& U = forward ? fwd : *bwd;
-      const int S = forward ? la : lb, G = forward ? lb : la;
-      for (int ci : line_cubes_[S]) {
-        const Idx img = U(unpack(keys_[ci]));
-        bool ok = along(img, G);
-        for (int a = -1; a <= 1 && !ok && !U.lattice; ++a)
-          for (int b = -1; b <= 1 && !ok; ++b)
-            for (int e = -1; e <= 1 && !ok; ++e) ok = along({img[0] + a, img[1] + b, img[2] + e}, G);
-        if (!ok) return false;
-      }
-      return true;
-    };
-    // T maps line la onto line lb (same supporting line, overlap of positive length).
-    auto onto = [&](int la, int lb) {
-      const Vec3 p = T.apply(L[la].p), q = T.apply(L[la].q), &d = L[lb].dir;
-      if (!cross(p - L[lb].p, d).is_zero()) return false;
-      Rational a0 = dot(p, d), a1 = dot(q, d), b0 = dot(L[lb].p, d), b1 = dot(L[lb].q, d);
-      if (a1 < a0) std::swap(a0, a1);
-      if (b1 < b0) std::swap(b0, b1);
-      return std::max(a0, b0) < std::min(a1, b1);
-    };
-    bool aligned = false, some_corner_passes = false;
-    for (const Source& s : sources) {
-      if (!std::binary_search(anchor_x.begin(), anchor_x.end(), T.R[0] * s.anchor.x + T.R[1] * s.anchor.y + T.R[2] * s.anchor.z + T.t.x))
-        continue;
-      auto targets = at.find(T.apply(s.anchor));
-      if (targets == at.end()) continue;
-      int corner = -1;  // unknown, 0 fails, 1 passes
+  // The generator's motions come sorted by rotation: what depends on R alone (rotated anchors and
+  // frame directions) is computed once per chunk of motions with one R.
+  std::vector<std::pair<int, int>> chunks;
+  for (int m = 1; m < nm; ++m)
+    if (chunks.empty() || C_.motions[m].R != C_.motions[m - 1].R || m - chunks.back().first >= 64)
+      chunks.emplace_back(m, m + 1);
+    else
+      chunks.back().second = m + 1;
+  parallel_for(static_cast<int>(chunks.size()), opt_.threads, [&](int chunk) {
+    const RigidMotion rotation{C_.motions[chunks[chunk].first].R, Vec3()};
+    std::vector<Vec3> rotated_anchor;
+    for (const Source& s : sources) rotated_anchor.push_back(rotation.rotate(s.anchor));
+    std::vector<int> rotated_class(frames.size(), -1);
+    std::vector<std::array<Vec3, 3>> rotated_u(frames.size());
+    for (const Source& s : sources)
       for (int fa : s.frames) {
-        const CandidateFrame& A = frames[fa];
-        std::array<Vec3, 3> img;
-        for (int k = 0; k < A.dirs; ++k) img[k] = T.rotate(A.u[k]);
-        for (int fb : targets->second) {
-          const CandidateFrame& B = frames[fb];
-          if (B.kind != A.kind) continue;
-          bool ok = true;
-          for (int k = 0; k < A.dirs && ok; ++k) {
-            const bool is_normal = A.kind == 2 || (A.kind == 1 && k == 1);
-            ok = parallel(img[k], B.u[k]) && (!is_normal || !opt_.oriented || sgn(dot(img[k], B.u[k])) > 0);
-          }
-          for (int k = 0; k < 2 && ok; ++k)
-            if (A.line[k] >= 0) ok = onto(A.line[k], B.line[k]);
-          if (!ok) continue;
-          aligned = true;
-          if (s.corner && corner < 0) corner = corner_symmetric(s) ? 1 : 0;
-          if (corner == 0) break;
-          some_corner_passes = true;
-          bool lines_ok = true;
-          for (int k = 0; k < 2 && lines_ok; ++k)
-            if (A.line[k] >= 0) lines_ok = lines_match(A.line[k], B.line[k]);
-          if (lines_ok) return;  // a valid pair: T stays
-        }
-        if (corner == 0) break;
+        for (int k = 0; k < frames[fa].dirs; ++k) rotated_u[fa][k] = rotation.rotate(frames[fa].u[k]);
+        rotated_class[fa] = class_of(frames[fa].kind, rotated_u[fa], frames[fa].dirs, false);
       }
+    for (int m = chunks[chunk].first; m < chunks[chunk].second; ++m) {
+      const RigidMotion& T = C_.motions[m];
+      const CubeMap fwd = cube_map(T);
+      std::optional<CubeMap> bwd;
+      auto corner_symmetric = [&](const Source& s) {
+        for (const Idx& d : ball)
+          if (mismatch(fwd, {s.cube[0] + d[0], s.cube[1] + d[1], s.cube[2] + d[2]})) return false;
+        return true;
+      };
+      auto lines_match = [&](int la, int lb) {
+        const bool forward = norm2(L[la].q - L[la].p) <= norm2(L[lb].q - L[lb].p);
+        if (!forward && !bwd) bwd = cube_map(T.inverse());
+        const CubeMap& U = forward ? fwd : *bwd;
+        const int S = forward ? la : lb, G = forward ? lb : la;
+        for (int ci : line_cubes_[S]) {
+          const Idx img = U(unpack(keys_[ci]));
+          bool ok = along(img, G);
+          for (int a = -1; a <= 1 && !ok && !U.lattice; ++a)
+            for (int b = -1; b <= 1 && !ok; ++b)
+              for (int e = -1; e <= 1 && !ok; ++e) ok = along({img[0] + a, img[1] + b, img[2] + e}, G);
+          if (!ok) return false;
+        }
+        return true;
+      };
+      // T maps line la onto line lb (same supporting line, overlap of positive length).
+      auto onto = [&](int la, int lb) {
+        const Vec3 p = T.apply(L[la].p), q = T.apply(L[la].q), &d = L[lb].dir;
+        if (!cross(p - L[lb].p, d).is_zero()) return false;
+        Rational a0 = dot(p, d), a1 = dot(q, d), b0 = dot(L[lb].p, d), b1 = dot(L[lb].q, d);
+        if (a1 < a0) std::swap(a0, a1);
+        if (b1 < b0) std::swap(b0, b1);
+        return std::max(a0, b0) < std::min(a1, b1);
+      };
+      // Whether some frame pair T aligns at source si is valid; `aligned`: whether T aligns any.
+      bool aligned = false, some_corner_passes = false;
+      auto valid_at = [&](size_t si) {
+        const Source& s = sources[si];
+        if (!std::binary_search(anchor_x.begin(), anchor_x.end(), Rational(rotated_anchor[si].x + T.t.x))) return false;
+        auto targets = at.find(rotated_anchor[si] + T.t);
+        if (targets == at.end()) return false;
+        int corner = -1;  // unknown, 0 fails, 1 passes
+        for (int fa : s.frames) {
+          const CandidateFrame& A = frames[fa];
+          if (rotated_class[fa] < 0) continue;
+          for (int fb : targets->second) {
+            const CandidateFrame& B = frames[fb];
+            if (frame_class[fb] != rotated_class[fa]) continue;
+            bool ok = true;
+            for (int k = 0; k < A.dirs && ok && opt_.oriented; ++k)
+              if (A.kind == 2 || (A.kind == 1 && k == 1)) ok = sgn(dot(rotated_u[fa][k], B.u[k])) > 0;
+            for (int k = 0; k < 2 && ok; ++k)
+              if (A.line[k] >= 0) ok = onto(A.line[k], B.line[k]);
+            if (!ok) continue;
+            aligned = true;
+            if (s.corner && corner < 0) corner = corner_symmetric(s) ? 1 : 0;
+            if (corner == 0) return false;
+            some_corner_passes = true;
+            bool lines_ok = true;
+            for (int k = 0; k < 2 && lines_ok; ++k)
+              if (A.line[k] >= 0) lines_ok = lines_match(A.line[k], B.line[k]);
+            if (lines_ok) return true;
+          }
+        }
+        return false;
+      };
+      // Sources in T's windows first (the generating corners lie there; sources are sorted by
+      // anchor, so a window's x range is one run), then the rest: the order only saves time.
+      auto valid_pair = [&]() {
+        std::vector<char> tried(sources.size(), 0);
+        for (const Box3& w : C_.windows[m]) {
+          auto first = std::lower_bound(sources.begin(), sources.end(), w.lo.x,
+                                        [](const Source& s, const Rational& x) { return s.anchor.x < x; });
+          for (auto it = first; it != sources.end() && it->anchor.x <= w.hi.x; ++it) {
+            const size_t si = it - sources.begin();
+            if (tried[si] || it->anchor.y < w.lo.y || it->anchor.y > w.hi.y || it->anchor.z < w.lo.z || it->anchor.z > w.hi.z)
+              continue;
+            tried[si] = 1;
+            if (valid_at(si)) return true;
+          }
+        }
+        for (size_t si = 0; si < sources.size(); ++si)
+          if (!tried[si] && valid_at(si)) return true;
+        return false;
+      };
+      if (!valid_pair() && aligned) verdict[m] = some_corner_passes ? LineFails : CornerFails;
     }
-    if (aligned) verdict[i + 1] = some_corner_passes ? LineFails : CornerFails;
   });
   CandidateSet kept;
   for (int m = 0; m < nm; ++m) {
