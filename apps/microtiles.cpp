@@ -138,37 +138,12 @@ VoxelOptions voxel_options(const Scene& s, const VoxelArgs& a) {
   return o;
 }
 
-nlohmann::ordered_json pruning_json(bool enabled, const VoxelPruning& p) {
-  return {{"enabled", enabled}, {"generated", p.generated}, {"corner", p.corner}, {"line", p.line}};
-}
-
-// The App. B pruning is recorded as "pruning" in the stats of decomposition.json and of the --json
-// summary (the Decomposition value type has no place for it; SPEC §4 leaves stats open).
 int cmd_voxel(const VoxelArgs& a) {
   Scene s = Scene::load(a.mesh);
   const VoxelOptions o = voxel_options(s, a);
-  VoxelPruning pruning;
-  Decomposition d = voxel_decompose(s, o, &pruning);
+  Decomposition d = voxel_decompose(s, o);
   write_outputs(d, a.out);
-  {
-    const std::string path = a.out + "/decomposition.json";
-    std::ifstream in(path);
-    nlohmann::ordered_json j = nlohmann::ordered_json::parse(in);
-    in.close();
-    j["stats"]["pruning"] = pruning_json(o.prune, pruning);
-    std::ofstream(path) << j.dump(1) << '\n';
-  }
-  if (a.json) {
-    std::ostringstream summary;
-    write_summary_json(d, summary);
-    nlohmann::ordered_json j = nlohmann::ordered_json::parse(summary.str());
-    j["pruning"] = pruning_json(o.prune, pruning);
-    std::cout << j.dump() << '\n';
-  } else {
-    write_summary(d, std::cout);
-    std::cout << "pruning:     " << (o.prune ? "App. B" : "off") << ", " << pruning.generated << " generated, "
-              << pruning.corner << " at corners, " << pruning.line << " along lines\n";
-  }
+  print_summary(d, a.json);
   return 0;
 }
 

@@ -44,6 +44,10 @@ using ojson = nlohmann::ordered_json;
 
 ojson exact_vec(const Vec3& v) { return ojson::array({to_string(v.x), to_string(v.y), to_string(v.z)}); }
 
+ojson pruning_json(const PruningStats& p) {
+  return {{"enabled", p.enabled}, {"generated", p.generated}, {"corner", p.corner}, {"line", p.line}};
+}
+
 ojson seconds_json(const StageSeconds& s) {
   ojson j;
   j["read"] = s.read;
@@ -378,6 +382,7 @@ void write_json(const Decomposition& d, std::ostream& out) {
   st["tiles"] = d.instances.size();
   st["classes"] = d.classes.size();
   if (d.method == "voxel") st["cubes"] = s.cubes;
+  if (s.pruning) st["pruning"] = pruning_json(*s.pruning);
   st["seconds"] = seconds_json(s.seconds);
   j["stats"] = std::move(st);
 
@@ -491,6 +496,9 @@ void write_summary(const Decomposition& d, std::ostream& out) {
     if (groups.size() > shown)
       s += "  ... " + std::to_string(groups.size() - shown) + " more in decomposition.json\n";
   }
+  if (const auto& p = d.stats.pruning)
+    s += std::string("pruning:     ") + (p->enabled ? "App. B" : "off") + ", " + std::to_string(p->generated) +
+         " generated, " + std::to_string(p->corner) + " at corners, " + std::to_string(p->line) + " along lines\n";
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.3f", d.stats.seconds.total);
   s += std::string("time:        ") + buf + " s\n";
@@ -525,6 +533,7 @@ void write_summary_json(const Decomposition& d, std::ostream& out) {
     j["classes_by_kind"]["unassigned"] = cc.unassigned;
     j["instances_by_kind"]["unassigned"] = ci.unassigned;
   }
+  if (d.stats.pruning) j["pruning"] = pruning_json(*d.stats.pruning);
   j["seconds"] = seconds_json(d.stats.seconds);
   out << j.dump() << '\n';
 }

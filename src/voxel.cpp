@@ -1351,10 +1351,12 @@ Decomposition VoxelEngine::run(VoxelPruning* pruning) {
   C_ = generate_candidates(scene_, F_, {opt_.r2, opt_.oriented, opt_.reflections});
   D.stats.seconds.candidates = since(t);
   D.irrational_alignments = C_.irrational_alignments;
-  D.complete = C_.irrational_alignments == 0;
+  D.irrational_unresolved = C_.irrational_unresolved;
+  D.complete = C_.irrational_unresolved == 0;
   if (!D.complete)
-    std::cerr << "warning: " << C_.irrational_alignments
-              << " candidate alignment(s) need an irrational rotation; result marked incomplete\n";
+    std::cerr << "warning: " << C_.irrational_unresolved << " of " << C_.irrational_alignments
+              << " candidate alignment(s) need an irrational rotation and pass every exact necessary test; "
+                 "result marked incomplete\n";
 
   t = Clock::now();
   occupancy();
@@ -1366,6 +1368,8 @@ Decomposition VoxelEngine::run(VoxelPruning* pruning) {
   VoxelPruning pruned;
   pruned.generated = static_cast<int>(C_.motions.size());
   if (opt_.prune) pruned = prune_candidates();
+  pruned.enabled = opt_.prune;
+  D.stats.pruning = pruned;
   if (pruning) *pruning = pruned;
   D.stats.seconds.candidates += since(t);
 

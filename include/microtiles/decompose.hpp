@@ -73,11 +73,21 @@ struct StageSeconds {
   double adjacency = 0;  // part of classes: shared borders and docking images (after total: aggregate init)
 };
 
+// What the voxel method's App. B pruning did with the generator's motions (identity included in
+// `generated`; it is never pruned).
+struct PruningStats {
+  bool enabled = false;
+  int generated = 0;
+  int corner = 0;  // no corner the motion was generated at is r-symmetric under it at cube level
+  int line = 0;    // a corner passes, but every such frame fails the line-to-line test
+};
+
 struct Stats {
   int triangles = 0, vertices = 0, planes = 0, feature_edges = 0, feature_lines = 0;
   long long frames = 0, candidates = 0;
   int motions = 0;
   long long cubes = 0;  // voxel method: occupied cubes
+  std::optional<PruningStats> pruning;  // voxel method
   StageSeconds seconds;
 };
 

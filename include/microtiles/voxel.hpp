@@ -31,13 +31,9 @@ struct VoxelOptions {
 // Throws InputError for N <= 0.
 Rational voxel_side_for_resolution(const Rational& diag2, int resolution);
 
-// What the App. B pruning did with the generator's motions (identity included in `generated`; it is
-// never pruned). Decomposition::motions holds the generated motions minus the pruned ones.
-struct VoxelPruning {
-  int generated = 0;
-  int corner = 0;  // no corner the motion was generated at is r-symmetric under it at cube level
-  int line = 0;    // a corner passes, but every such frame fails the line-to-line test
-};
+// Decomposition::motions holds the generated motions minus the pruned ones; the counts are also in
+// Decomposition::stats.pruning.
+using VoxelPruning = PruningStats;
 
 // The voxel decomposition in the SPEC §4 value type, with method = "voxel" and h_text set.
 // Instances are cube-level tiles (pieces: the mesh triangles cut by their cubes, convex); kinds
