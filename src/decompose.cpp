@@ -250,15 +250,8 @@ class Engine {
   std::vector<std::pair<int, std::shared_ptr<ConicRegion::Interval>>> line_intervals(const std::vector<Piece>& P,
                                                                                      const FeatureLine& L) const;
 
-  // The d-parallel feature lines within r of an extrusion instance, each with the in-face
-  // directions of its adjacent faces (oriented: with the outward normals).
-  struct Profile {
-    Vec3 d;
-    std::vector<Vec3> points;
-    std::vector<std::vector<std::pair<Vec3, Vec3>>> faces;  // (in-face direction, normal or 0)
-  };
+  // The d-parallel feature lines within r of an extrusion instance (see Profile).
   Profile extrusion_profile(const std::vector<Piece>& P, const std::vector<int>& pieces, const Vec3& d);
-  bool congruent(const Profile& a, const Profile& b) const;
   std::vector<Rational> sheet_configuration(const std::vector<Piece>& P, const std::vector<int>& pieces);
 };
 
@@ -699,7 +692,7 @@ void Engine::connect(std::vector<Piece>& P, UnionFind& uf) {
   }
 }
 
-Engine::Profile Engine::extrusion_profile(const std::vector<Piece>& P, const std::vector<int>& pieces,
+Profile Engine::extrusion_profile(const std::vector<Piece>& P, const std::vector<int>& pieces,
                                           const Vec3& d) {
   Profile pr;
   pr.d = d;
@@ -734,83 +727,6 @@ Engine::Profile Engine::extrusion_profile(const std::vector<Piece>& P, const std
   return pr;
 }
 
-// Exact congruence of two cross-section profiles under isometries of the plane perpendicular to
-// d (reflections included: a half-turn about an axis perpendicular to d mirrors the profile).
-// Decided on the Gram data of the configuration, so irrational rotations are fine: positions
-// (relative to the first line) by dot products, directions by signed squared cosines.
-bool Engine::congruent(const Profile& A, const Profile& B) const {
-  const size_t n = A.points.size();
-  if (n != B.points.size()) return false;
-  if (n == 0) return true;  // bare d-parallel planes: one class (see the closing note)
-  auto perp = [](const Vec3& v, const Vec3& d) { return v - (dot(v, d) / norm2(d)) * d; };
-  auto scos = [](const Vec3& u, const Vec3& v) {  // sgn(u.v) (u.v)^2 / |u|^2 |v|^2
-    Rational c = dot(u, v);
-    return Rational(sgn(c) * c * c / (norm2(u) * norm2(v)));
-  };
-  auto mixed = [](const Vec3& x, const Vec3& u) {  // sgn(x.u) (x.u)^2 / |u|^2
-    Rational c = dot(x, u);
-    return Rational(sgn(c) * c * c / norm2(u));
-  };
-  // Flattened configuration of a profile under a line order and per-line face orders.
-  auto flatten = [&](const Profile& P, const std::vector<int>& order,
-                     const std::vector<std::vector<int>>& face_order, std::vector<Vec3>* pos,
-                     std::vector<Vec3>* dirs) {
-    pos->clear();
-    dirs->clear();
-    for (size_t i = 0; i < order.size(); ++i) {
-      int l = order[i];
-      if (i > 0) pos->push_back(perp(P.points[l] - P.points[order[0]], P.d));
-      for (int k : face_order[i]) {
-        dirs->push_back(P.faces[l][k].first);
-        if (!P.faces[l][k].second.is_zero()) dirs->push_back(P.faces[l][k].second);
-      }
-    }
-  };
-  std::vector<int> ia(n);
-  std::iota(ia.begin(), ia.end(), 0);
-  std::vector<std::vector<int>> fa(n);
-  for (size_t i = 0; i < n; ++i) {
-    fa[i].resize(A.faces[i].size());
-    std::iota(fa[i].begin(), fa[i].end(), 0);
-  }
-  std::vector<Vec3> pa, da, pb, db;
-  flatten(A, ia, fa, &pa, &da);
-  std::vector<int> ib = ia;
-  do {
-    bool sizes = true;
-    for (size_t i = 0; i < n; ++i) sizes = sizes && A.faces[i].size() == B.faces[ib[i]].size();
-    if (!sizes) continue;
-    // Every combination of face orders (faces per line are few).
-    std::vector<std::vector<int>> fb(n);
-    for (size_t i = 0; i < n; ++i) {
-      fb[i].resize(B.faces[ib[i]].size());
-      std::iota(fb[i].begin(), fb[i].end(), 0);
-    }
-    std::function<bool(size_t)> search = [&](size_t i) -> bool {
-      if (i == n) {
-        flatten(B, ib, fb, &pb, &db);
-        if (da.size() != db.size()) return false;
-        for (size_t x = 0; x < pa.size(); ++x) {
-          for (size_t y = x; y < pa.size(); ++y)
-            if (dot(pa[x], pa[y]) != dot(pb[x], pb[y])) return false;
-          for (size_t u = 0; u < da.size(); ++u)
-            if (mixed(pa[x], da[u]) != mixed(pb[x], db[u])) return false;
-        }
-        for (size_t u = 0; u < da.size(); ++u)
-          for (size_t v = u + 1; v < da.size(); ++v)
-            if (scos(da[u], da[v]) != scos(db[u], db[v])) return false;
-        return true;
-      }
-      std::sort(fb[i].begin(), fb[i].end());
-      do {
-        if (search(i + 1)) return true;
-      } while (std::next_permutation(fb[i].begin(), fb[i].end()));
-      return false;
-    };
-    if (search(0)) return true;
-  } while (n <= 6 && std::next_permutation(ib.begin(), ib.end()));
-  return false;
-}
 
 // Signed squared offsets of the parallel sheets within r of a planar instance, up to the flip
 // of the normal; under `oriented` each offset carries the sheet's side relative to ours.

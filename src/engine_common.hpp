@@ -1,7 +1,9 @@
 // Pieces shared by the exact engine and the voxel method (private header): union-find, class
-// numbering from union-find roots, and the scene statistics of a Decomposition.
+// numbering from union-find roots, the scene statistics of a Decomposition, and the exact
+// congruence of extrusion profiles.
 #pragma once
 #include <numeric>
+#include <utility>
 #include <vector>
 
 #include "microtiles/candidates.hpp"
@@ -23,5 +25,19 @@ void number_classes(Decomposition& D, UnionFind& classes);
 
 // Motions (the candidates) and the scene/candidate counts of D.stats.
 void fill_scene_stats(Decomposition& D, const Scene& scene, const Features& F, const CandidateSet& C);
+
+// The cross-section profile of an extrusion tile (SPEC §1): the d-parallel feature lines within r
+// of it (a point of each), each with the in-face directions of its adjacent faces and, under
+// --oriented, their outward normals (zero otherwise).
+struct Profile {
+  Vec3 d;
+  std::vector<Vec3> points;
+  std::vector<std::vector<std::pair<Vec3, Vec3>>> faces;  // (in-face direction, normal or 0)
+};
+
+// Two profiles are congruent when a motion maps lines onto lines and faces onto faces (the
+// paper's line-to-line transformations, App. A, with the slide along d left free). Line orders
+// are tried for up to 6 lines.
+bool congruent(const Profile& a, const Profile& b);
 
 }  // namespace microtiles
