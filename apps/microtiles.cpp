@@ -169,6 +169,7 @@ int cmd_compare(const CompareArgs& a) {
 struct ValidateArgs {
   std::string mesh, r, r_rel = "0.016", out = "out-validate", resolutions = "64,128,256,512", csv;
   int threads = 1;
+  bool oriented = false, reflections = false, no_prune = false;  // both methods (pruning: voxel)
 };
 
 int cmd_validate(const ValidateArgs& a) {
@@ -182,6 +183,8 @@ int cmd_validate(const ValidateArgs& a) {
   Options o;
   radius_options(s, a.r, a.r_rel, &o.r2, &o.r_text);
   o.threads = a.threads;
+  o.oriented = a.oriented;
+  o.reflections = a.reflections;
   auto t = Clock::now();
   Decomposition exact = decompose(s, o);
   const double exact_s = seconds(t);
@@ -196,6 +199,9 @@ int cmd_validate(const ValidateArgs& a) {
     va.r_rel = a.r_rel;
     va.resolution = n;
     va.threads = a.threads;
+    va.oriented = a.oriented;
+    va.reflections = a.reflections;
+    va.no_prune = a.no_prune;
     t = Clock::now();
     Decomposition v = voxel_decompose(s, voxel_options(s, va));
     voxel_s.push_back(seconds(t));
@@ -625,6 +631,9 @@ int main(int argc, char** argv) {
   val->add_option("-o,--output", vla.out, "directory for the exact and voxel outputs (default out-validate)");
   val->add_option("--threads", vla.threads, "worker threads");
   val->add_option("--csv", vla.csv, "also write the table as CSV");
+  val->add_flag("--oriented", vla.oriented, "both methods: neighbourhoods carry the outward side");
+  val->add_flag("--reflections", vla.reflections, "both methods: admit improper motions");
+  val->add_flag("--no-prune", vla.no_prune, "voxel: keep every candidate motion (no App. B pruning)");
 
   RenderArgs ra;
   auto* ren = app.add_subcommand("render", "draw a decomposition (DIR or tiles.ply) or a mesh as a PNG");

@@ -380,6 +380,16 @@ TEST_CASE("CLI voxel / compare / validate", "[voxel][cli]") {
   CHECK(cmp.out.find("class agreement") != std::string::npos);
   const std::string csv = cli_test::slurp(out + "/cmp.csv");
   CHECK(std::count(csv.begin(), csv.end(), '\n') == 2);
+
+  // validate passes the convention to both methods: with --reflections the box's exact motion set
+  // doubles (116 proper + 116 improper, see "--reflections on the box") and both outputs say so.
+  const auto valr = run({"validate", box, "--r", "0.25", "--resolutions", "64", "--reflections", "-o", out + "/valr"});
+  REQUIRE(valr.code == 0);
+  const json ex = json::parse(cli_test::slurp(out + "/valr/exact/decomposition.json"));
+  const json vx = json::parse(cli_test::slurp(out + "/valr/voxel-64/decomposition.json"));
+  CHECK(ex["reflections"] == true);
+  CHECK(vx["reflections"] == true);
+  CHECK(ex["transforms"].size() == 232);
 }
 
 // data/l_prism.off at r = 1/4: the exact counts and their derivations are in tests/test_engine.cpp
