@@ -313,6 +313,19 @@ inline double max_area_diff(const std::vector<double>& a, const std::vector<doub
   return m;
 }
 
+// Two decompositions of one point set (re-triangulated or moved): per kind the same class and
+// instance counts, class sizes, F_o sizes and areas (arc areas are closed-form, see kArcTol).
+inline void check_same_summaries(const Decomposition& ref, const Decomposition& d) {
+  for (TileKind k : {TileKind::Planar, TileKind::Extrusion, TileKind::Discrete}) {
+    KindSummary a = summary(ref, k), b = summary(d, k);
+    CHECK(a.classes == b.classes);
+    CHECK(a.instances == b.instances);
+    CHECK(a.class_sizes == b.class_sizes);
+    CHECK(a.fo_sizes == b.fo_sizes);
+    CHECK(max_area_diff(a.areas, b.areas) <= 1e-9);
+  }
+}
+
 inline std::vector<double> sorted(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   return v;

@@ -185,14 +185,7 @@ TEST_CASE("box 2x3x5: other triangulations and rational rigid motions give the s
     DYNAMIC_SECTION(v.name) {
       Decomposition d = decompose(to_scene(v.mesh), options("1/4"));
       check_box(d, v.M);
-      for (TileKind k : {TileKind::Planar, TileKind::Extrusion, TileKind::Discrete}) {
-        KindSummary a = summary(ref, k), b = summary(d, k);
-        CHECK(a.classes == b.classes);
-        CHECK(a.instances == b.instances);
-        CHECK(a.class_sizes == b.class_sizes);
-        CHECK(a.fo_sizes == b.fo_sizes);
-        CHECK(max_area_diff(a.areas, b.areas) <= 1e-9);
-      }
+      check_same_summaries(ref, d);
     }
   }
 }
@@ -516,14 +509,7 @@ TEST_CASE("L-prism under a general rational rotation", "[engine][lprism][slow][q
   const Decomposition d = decompose(Scene::from_triangles(v, base.triangles()), options("1/4"));
   const Decomposition& ref = l_prism(false);
   CHECK(d.complete);
-  for (TileKind k : {TileKind::Planar, TileKind::Extrusion, TileKind::Discrete}) {
-    KindSummary a = summary(ref, k), b = summary(d, k);
-    CHECK(a.classes == b.classes);
-    CHECK(a.instances == b.instances);
-    CHECK(a.class_sizes == b.class_sizes);
-    CHECK(a.fo_sizes == b.fo_sizes);
-    CHECK(max_area_diff(sorted(a.areas), sorted(b.areas)) < 1e-6);
-  }
+  check_same_summaries(ref, d);
 }
 
 TEST_CASE("L-prism, r = 1/4, default (unoriented): 6 classes, 42 instances", "[engine][lprism]") {
