@@ -787,13 +787,7 @@ Decomposition Engine::run() {
   progress(std::to_string(C_.frames) + " frames, " + std::to_string(C_.motions.size()) + " motions");
   for (int i = 0; i < static_cast<int>(C_.motions.size()); ++i) motion_index_[C_.motions[i]] = i;
   D.stats.seconds.candidates = since(t);
-  D.irrational_alignments = C_.irrational_alignments;
-  D.irrational_unresolved = C_.irrational_unresolved;
-  D.complete = C_.irrational_unresolved == 0;
-  if (!D.complete)
-    std::cerr << "warning: " << C_.irrational_unresolved << " of " << C_.irrational_alignments
-              << " candidate alignment(s) need an irrational rotation and pass every exact necessary test; "
-                 "result marked incomplete\n";
+  record_irrational_alignments(D, C_);
 
   t = Clock::now();
   progress("slippage...");

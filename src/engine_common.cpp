@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <functional>
+#include <iostream>
 #include <map>
 #include <numeric>
 
@@ -107,6 +108,16 @@ bool congruent(const Profile& A, const Profile& B) {
     if (search(0)) return true;
   } while (n <= 6 && std::next_permutation(ib.begin(), ib.end()));
   return false;
+}
+
+void record_irrational_alignments(Decomposition& D, const CandidateSet& C) {
+  D.irrational_alignments = C.irrational_alignments;
+  D.irrational_unresolved = C.irrational_unresolved;
+  D.complete = C.irrational_unresolved == 0;
+  if (!D.complete)
+    std::cerr << "warning: " << C.irrational_unresolved << " of " << C.irrational_alignments
+              << " candidate alignment(s) need an irrational rotation and pass every exact necessary test; "
+                 "result marked incomplete\n";
 }
 
 }  // namespace microtiles

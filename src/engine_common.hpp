@@ -26,6 +26,10 @@ void number_classes(Decomposition& D, UnionFind& classes);
 // Motions (the candidates) and the scene/candidate counts of D.stats.
 void fill_scene_stats(Decomposition& D, const Scene& scene, const Features& F, const CandidateSet& C);
 
+// The irrational alignment counts of C in D; D is incomplete (with a warning on stderr) when some
+// of them pass every exact necessary test (SPEC §3).
+void record_irrational_alignments(Decomposition& D, const CandidateSet& C);
+
 // The cross-section profile of an extrusion tile (SPEC §1): the d-parallel feature lines within r
 // of it (a point of each), each with the in-face directions of its adjacent faces and, under
 // --oriented, their outward normals (zero otherwise).

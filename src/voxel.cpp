@@ -1269,13 +1269,7 @@ Decomposition VoxelEngine::run(VoxelPruning* pruning) {
   t = Clock::now();
   C_ = generate_candidates(scene_, F_, {opt_.r2, opt_.oriented, opt_.reflections});
   D.stats.seconds.candidates = since(t);
-  D.irrational_alignments = C_.irrational_alignments;
-  D.irrational_unresolved = C_.irrational_unresolved;
-  D.complete = C_.irrational_unresolved == 0;
-  if (!D.complete)
-    std::cerr << "warning: " << C_.irrational_unresolved << " of " << C_.irrational_alignments
-              << " candidate alignment(s) need an irrational rotation and pass every exact necessary test; "
-                 "result marked incomplete\n";
+  record_irrational_alignments(D, C_);
 
   t = Clock::now();
   occupancy();

@@ -82,6 +82,14 @@ def counts(directory):
     return d, classes, instances
 
 
+def corner_classes(out, scene, n):
+    """Discrete classes of the scene with exactly n instances, each an r x r x 3 corner of area 3/16."""
+    d, _, _ = counts(os.path.join(out, scene))
+    inst = {i["id"]: i for i in d["instances"]}
+    return len([c for c in d["classes"] if c["kind"] == "discrete" and len(c["instances"]) == n
+                and all(abs(inst[i]["area"] - 3.0 / 16) < 1e-9 for i in c["instances"])])
+
+
 def main(argv):
     cli, out = argv[1], argv[2]
     readme = os.path.join(out, "README.md")
@@ -142,18 +150,12 @@ def main(argv):
     check(parsed.get("box_2x3x5") == ((3, 1, 1, 1), (26, 6, 12, 8)), "box_2x3x5 hand counts: %s" % (parsed.get("box_2x3x5"),))
     ex = parsed.get("exemplar")
     check(ex is not None and ex[0][1:3] == (1, 1) and ex[1][1:3] == (10, 24), "exemplar planar/extrusion: %s" % (ex,))
-    d, _, _ = counts(os.path.join(out, "exemplar"))
-    inst = {i["id"]: i for i in d["instances"]}
-    twelve = [c for c in d["classes"] if c["kind"] == "discrete" and len(c["instances"]) == 12
-              and all(abs(inst[i]["area"] - 3.0 / 16) < 1e-9 for i in c["instances"])]
-    check(len(twelve) == 1, "exemplar: %d discrete classes of 12 corners of area 3/16, want 1" % len(twelve))
+    check(corner_classes(out, "exemplar", 12) == 1, "exemplar: %d discrete classes of 12 corners of area 3/16, want 1"
+          % corner_classes(out, "exemplar", 12))
     lp = parsed.get("l_prism")
     check(lp is not None and lp[0][1:3] == (1, 1) and lp[1][1:3] == (8, 18), "l_prism planar/extrusion: %s" % (lp,))
-    d, _, _ = counts(os.path.join(out, "l_prism"))
-    inst = {i["id"]: i for i in d["instances"]}
-    ten = [c for c in d["classes"] if c["kind"] == "discrete" and len(c["instances"]) == 10
-           and all(abs(inst[i]["area"] - 3.0 / 16) < 1e-9 for i in c["instances"])]
-    check(len(ten) == 1, "l_prism: %d discrete classes of 10 corners of area 3/16, want 1" % len(ten))
+    check(corner_classes(out, "l_prism", 10) == 1, "l_prism: %d discrete classes of 10 corners of area 3/16, want 1"
+          % corner_classes(out, "l_prism", 10))
 
     print("%d failure(s)" % len(failures))
     return 1 if failures else 0
