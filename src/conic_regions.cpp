@@ -442,6 +442,7 @@ double green_area(const XCurve& c) {
                  CGAL::to_double(c.u()), CGAL::to_double(c.v()), CGAL::to_double(c.w())};
   double big = 0;
   for (double x : k) big = std::max(big, std::fabs(x));
+  if (k[0] < 0) big = -big;  // the same conic with a positive definite Q (CGAL may store -Q)
   for (double& x : k) x /= big;
   const double a = k[0], b = k[2] / 2, d = k[1];  // Q = [[a, b], [b, d]]
   const double det = a * d - b * b;
@@ -541,6 +542,40 @@ std::string arc_json(const XCurve& c, const LineKeys& keys) {
   return os.str();
 }
 }  // namespace
+
+ConicRegion ConicRegion::translated(const Rational& du, const Rational& dv) const {
+  const Alg adu = al(du), adv = al(dv);
+  const BigRat rdu = br(du), rdv = br(dv);
+  auto move = [&](const Point& p) { return Point(p.x() + adu, p.y() + adv); };
+  auto move_curve = [&](const XCurve& c) {
+    if (c.orientation() == CGAL::COLLINEAR) {
+      const LineKey& k = line_of(c, impl_->lines);
+      const Alg root = k.k == 0 ? Alg(0) : Alg(k.k) * CGAL::sqrt(al(k.q));
+      return XCurve(al(k.a), al(k.b), al(k.c - k.a * du - k.b * dv) + root, move(c.source()), move(c.target()));
+    }
+    // r (u - du)^2 + s (v - dv)^2 + t (u - du)(v - dv) + p (u - du) + q (v - dv) + w.
+    const BigRat r(c.r()), s(c.s()), t(c.t()), p(c.u()), q(c.v()), w(c.w());
+    const BigRat p2 = p - 2 * r * rdu - t * rdv, q2 = q - 2 * s * rdv - t * rdu;
+    const BigRat w2 = w + r * rdu * rdu + s * rdv * rdv + t * rdu * rdv - p * rdu - q * rdv;
+    return XCurve(Curve(r, s, t, p2, q2, w2, c.orientation(), move(c.source()), move(c.target())));
+  };
+  auto move_polygon = [&](const Polygon& pg) {
+    Polygon out;
+    for (auto it = pg.curves_begin(); it != pg.curves_end(); ++it) out.push_back(move_curve(*it));
+    return out;
+  };
+  ConicRegion out;
+  std::list<Pwh> res;
+  impl_->set.polygons_with_holes(std::back_inserter(res));
+  for (const Pwh& p : res) {
+    std::vector<Polygon> holes;
+    for (auto h = p.holes_begin(); h != p.holes_end(); ++h) holes.push_back(move_polygon(*h));
+    out.impl_->set.insert(Pwh(move_polygon(p.outer_boundary()), holes.begin(), holes.end()));
+  }
+  for (const LineKey& k : impl_->lines) out.impl_->lines.push_back({k.a, k.b, k.c - k.a * du - k.b * dv, k.q, k.k});
+  std::sort(out.impl_->lines.begin(), out.impl_->lines.end());
+  return out;
+}
 
 std::string ConicRegion::exact_boundary_json() const {
   std::ostringstream os;

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <iostream>
 #include <map>
+#include <mutex>
 #include <numeric>
 #include <set>
 #include <unistd.h>
@@ -126,9 +127,15 @@ struct Sheet {
   // repetitive scenes give thousands of motions with the same partial match near one window.
   std::map<std::string, int> eroded_ids;
   std::vector<ConicRegion> eroded;
-  std::map<std::string, int> window_outcomes;  // window + T^-1 S faces near it -> erode_window()
-  // Canonical border of S ∩ box for boxes seen from this sheet (see Engine::local_border)
-  std::map<Box3, std::vector<std::array<Vec3, 4>>> borders;
+  std::map<std::string, int> window_outcomes;  // other motions: window + T^-1 S faces near it -> erode_window()
+  // The same, relative to the window: congruent windows (repetitive scenes) give translates of
+  // one eroded region. Shape key -> (id into eroded or -1, the window corner it was computed at).
+  std::map<std::string, std::pair<int, Vec3>> eroded_shapes;
+  int translated = 0;  // erosions found as translates (empty ones included)
+  // Signed permutations: (rotation, shape of S ∩ q, shape of S ∩ T(q)) -> T maps one onto the
+  // other; (omega, rotation, shape of S ∩ T(q)) -> erode_window() outcome (see LocalBorder).
+  std::map<std::array<int, 3>, bool> clean_shapes;
+  std::map<std::array<int, 3>, int> shape_outcomes;
 };
 
 struct Piece {
@@ -160,14 +167,17 @@ void append(std::string& key, const Vec3& v) {
   }
 }
 
-// A canonical border list (Engine::local_border) moved by T, in canonical form again.
+// A canonical border list (Engine::local_border) moved by the signed permutation T, in canonical
+// form again: T maps the primitive integer normals onto primitive integer vectors, so only the sign
+// of each normal needs fixing (no gcd).
 std::vector<std::array<Vec3, 4>> moved_border(const RigidMotion& T, const std::vector<std::array<Vec3, 4>>& border) {
   std::vector<std::array<Vec3, 4>> img;
   img.reserve(border.size());
   for (const auto& e : border) {
-    Vec3 n2 = T.rotate(e[0]);
-    Vec3 c = canonical_direction(n2);
-    bool rev = sgn(dot(c, n2)) < 0;
+    Vec3 c = T.rotate(e[0]);
+    const int lead = sgn(c.x) != 0 ? sgn(c.x) : (sgn(c.y) != 0 ? sgn(c.y) : sgn(c.z));
+    const bool rev = lead < 0;
+    if (rev) c = -c;
     Rational side = rev ? -e[1].y : e[1].y;
     Vec3 a = T.apply(e[2]), b = T.apply(e[3]);
     if (rev) std::swap(a, b);
@@ -209,6 +219,13 @@ std::string near_key(const NearInput& in) {
   return k;
 }
 
+// The border of S ∩ q (Engine::local_border) and its shape: the border relative to the box's lower
+// corner together with the box's size. Boxes with one shape hold translates of one piece of S.
+struct LocalBorder {
+  std::vector<std::array<Vec3, 4>> edges;
+  int shape = -1;
+};
+
 class Engine {
  public:
   Engine(const Scene& s, const Options& o) : scene_(s), opt_(o) {}
@@ -241,7 +258,12 @@ class Engine {
   NearInput faces_input(const std::vector<int>& faces) const;
   MotionRegion motion_region(int m, int sheet);
   int erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vector<std::array<Vec3, 3>>& moved);
-  const std::vector<std::array<Vec3, 4>>& local_border(Sheet& cache, const Box3& q);
+  const LocalBorder& local_border(const Box3& q);
+  // Shared by the sheets (guarded): S ∩ q is a 3D notion, every sheet asks for the same boxes.
+  std::mutex border_mutex_;
+  std::map<Box3, LocalBorder> borders_;
+  std::map<std::vector<std::array<Vec3, 4>>, int> shapes_;
+  std::vector<int> rotation_id_;  // per motion: index of its rotation among the distinct ones
   std::vector<double> overlay_seconds_;  // per sheet: time spent splitting cells
   void overlay(int sheet);
   std::vector<Piece> pieces();
@@ -374,9 +396,12 @@ void Engine::slippage(Sheet& sh) {
 // with S ∩ q on their left seen from the canonical normal, collinear runs merged. Two boxes hold
 // congruent pieces of S under T exactly when T maps one list onto the other; it does not depend on
 // the triangulation.
-const std::vector<std::array<Vec3, 4>>& Engine::local_border(Sheet& cache, const Box3& q) {
-  auto hit = cache.borders.find(q);
-  if (hit != cache.borders.end()) return hit->second;
+const LocalBorder& Engine::local_border(const Box3& q) {
+  {
+    std::lock_guard<std::mutex> lock(border_mutex_);
+    auto hit = borders_.find(q);
+    if (hit != borders_.end()) return hit->second;
+  }
   std::map<SheetKey, std::vector<std::array<P2, 3>>> by_sheet;
   for (int f : grid_->query(q)) {
     const int side = opt_.oriented ? F_.face_side[f] : 0;
@@ -408,7 +433,14 @@ const std::vector<std::array<Vec3, 4>>& Engine::local_border(Sheet& cache, const
       }
   }
   std::sort(out.begin(), out.end());  // lexicographic on (normal, (d, side, 0), a, b)
-  return cache.borders.emplace(q, std::move(out)).first->second;
+  std::vector<std::array<Vec3, 4>> rel;
+  rel.reserve(out.size() + 1);
+  rel.push_back({q.hi - q.lo, Vec3(), Vec3(), Vec3()});
+  for (const auto& e : out)
+    rel.push_back({e[0], Vec3(e[1].x - dot(e[0], q.lo), e[1].y, 0), e[2] - q.lo, e[3] - q.lo});
+  std::lock_guard<std::mutex> lock(border_mutex_);
+  const int shape = shapes_.emplace(std::move(rel), static_cast<int>(shapes_.size())).first->second;
+  return borders_.emplace(q, LocalBorder{std::move(out), shape}).first->second;
 }
 
 // Disc ∩ W \ (Δ ⊕ B_r) for the window w (Sheet::omegas[omega_id]) and the faces `moved` of
@@ -472,6 +504,41 @@ int Engine::erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vect
   std::string key = std::to_string(omega_id) + "#" + near_key(in);
   auto known = sh.eroded_ids.find(key);
   if (known != sh.eroded_ids.end()) return known->second;
+  // Disc ∩ w \ (Δ ⊕ B_r) is determined by S near w (the discrete region there is local), the
+  // sheet's plane, w and Δ; the same data moved by t gives the region moved by t.
+  const Vec3& o = q.lo;
+  std::string shape;
+  {
+    append(shape, w.lo - o);
+    append(shape, w.hi - o);
+    shape += to_string(sh.chart.plane.d - dot(sh.chart.plane.n, o));
+    shape += '|';
+    const Box3 around = inflate(w, 2 * r_up_);  // S there, relative to its corner o - 2 r_up
+    shape += std::to_string(local_border(around).shape) + '|';
+    NearInput rel = in;
+    for (auto& [pl, tri] : rel.prisms) {
+      pl.d -= dot(pl.n, o);
+      for (Vec3& v : tri) v = v - o;
+    }
+    for (auto& [a, b] : rel.segments) {
+      a = a - o;
+      b = b - o;
+    }
+    shape += near_key(rel);
+  }
+  auto congruent = sh.eroded_shapes.find(shape);
+  if (congruent != sh.eroded_shapes.end()) {
+    const auto& [src, src_o] = congruent->second;
+    int id = -1;
+    ++sh.translated;
+    if (src >= 0) {
+      const P2 a = sh.chart.to2d(src_o), b = sh.chart.to2d(o);  // chart shift of the in-plane o - src_o
+      id = static_cast<int>(sh.eroded.size());
+      sh.eroded.push_back(sh.eroded[src].translated(b.u - a.u, b.v - a.v));
+    }
+    sh.eroded_ids.emplace(std::move(key), id);
+    return id;
+  }
   ConicRegion omega = sh.omegas[omega_id];
   {
     const std::vector<P2>& poly = sh.sections[omega_id];
@@ -490,6 +557,7 @@ int Engine::erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vect
     sh.eroded.push_back(std::move(omega));
   }
   sh.eroded_ids.emplace(std::move(key), id);
+  sh.eroded_shapes.emplace(std::move(shape), std::make_pair(id, o));
   return id;
 }
 
@@ -544,28 +612,41 @@ MotionRegion Engine::motion_region(int m, int sheet) {
     if (sh.omegas[omega_id].empty()) continue;
     const std::vector<P2>& poly = sh.sections[omega_id];
     Box3 q = inflate(w, r_up_);
-    std::string key;  // cache key of this window's outcome for T
     // Fast exact test: when T carries S ∩ q onto S ∩ T(q) (T(q) is a box for axis-permuting T),
-    // S and T^-1 S agree near w and P_T ∩ w is the whole window region.
+    // S and T^-1 S agree near w and P_T ∩ w is the whole window region. Whether it does depends
+    // only on the rotation and the two shapes; T^-1 S ∩ q, hence the window's outcome, only on
+    // the window, the rotation and the shape of S ∩ T(q).
+    std::array<int, 3> shape_key{-1, -1, -1};
+    Box3 tq;
     if (T.is_signed_permutation()) {
-      Box3 tq{T.apply(q.lo), T.apply(q.lo)};
-      tq = merge(tq, Box3{T.apply(q.hi), T.apply(q.hi)});
-      const auto& src = local_border(sh, q);
-      const auto& dst = local_border(sh, tq);
-      if (src.size() == dst.size() && moved_border(T, src) == dst) {
+      tq = merge(Box3{T.apply(q.lo), T.apply(q.lo)}, Box3{T.apply(q.hi), T.apply(q.hi)});
+      const LocalBorder& src = local_border(q);
+      const LocalBorder& dst = local_border(tq);
+      const std::array<int, 3> pair{rotation_id_[m], src.shape, dst.shape};
+      auto known = sh.clean_shapes.find(pair);
+      if (known == sh.clean_shapes.end())
+        known = sh.clean_shapes.emplace(pair, src.edges.size() == dst.edges.size() && moved_border(T, src.edges) == dst.edges).first;
+      if (known->second) {
         result.clean.push_back(omega_id);
         continue;
       }
-      // T^-1 S ∩ q exactly: motions that bring the same border here have the same Δ near w,
-      // hence the same window region.
-      key = std::to_string(omega_id) + "$";
-      for (const auto& e : moved_border(Ti, dst))
-        for (const Vec3& v : e) append(key, v);
+      shape_key = {omega_id, rotation_id_[m], dst.shape};
     }
-    // T^-1 S near q as a sorted triangle list (a sound key for any T, cheaper than Δ; erode_window
-    // needs these faces anyway).
-    std::vector<std::array<Vec3, 3>> moved;
-    {
+    auto record = [&](int outcome) {
+      if (outcome == kCleanWindow) result.clean.push_back(omega_id);
+      if (outcome >= 0) result.eroded.push_back(outcome);
+    };
+    if (shape_key[0] >= 0) {
+      auto done = sh.shape_outcomes.find(shape_key);
+      if (done != sh.shape_outcomes.end()) {
+        record(done->second);
+        continue;
+      }
+    }
+    // T^-1 S near q as a sorted triangle list (a sound key for any other T, cheaper than Δ;
+    // erode_window needs these faces anyway).
+    auto moved_faces = [&] {
+      std::vector<std::array<Vec3, 3>> moved;
       Box3 tq;
       for (int c = 0; c < 8; ++c) {
         Vec3 p((c & 1) ? q.hi.x : q.lo.x, (c & 2) ? q.hi.y : q.lo.y, (c & 4) ? q.hi.z : q.lo.z);
@@ -579,17 +660,28 @@ MotionRegion Engine::motion_region(int m, int sheet) {
         moved.push_back(t);
       }
       std::sort(moved.begin(), moved.end());
-    }
-    if (key.empty()) {
+      return moved;
+    };
+    // Otherwise the exact T^-1 S ∩ q names the outcome: many motions bring the same faces here.
+    std::string key;
+    std::vector<std::array<Vec3, 3>> moved;
+    if (shape_key[0] >= 0) {
+      key = std::to_string(omega_id) + "$";
+      for (const auto& e : moved_border(Ti, local_border(tq).edges))
+        for (const Vec3& v : e) append(key, v);
+    } else {
+      moved = moved_faces();
       key = std::to_string(omega_id) + "@";
       for (const auto& t : moved)
         for (const Vec3& v : t) append(key, v);
     }
     auto known = sh.window_outcomes.find(key);
-    const int outcome = known != sh.window_outcomes.end() ? known->second : erode_window(sh, omega_id, w, moved);
-    if (known == sh.window_outcomes.end()) sh.window_outcomes.emplace(std::move(key), outcome);
-    if (outcome == kCleanWindow) result.clean.push_back(omega_id);
-    if (outcome >= 0) result.eroded.push_back(outcome);
+    if (known == sh.window_outcomes.end()) {
+      if (shape_key[0] >= 0) moved = moved_faces();
+      known = sh.window_outcomes.emplace(std::move(key), erode_window(sh, omega_id, w, moved)).first;
+    }
+    if (shape_key[0] >= 0) sh.shape_outcomes.emplace(shape_key, known->second);
+    record(known->second);
   }
   for (auto* ids : {&result.clean, &result.eroded}) {
     std::sort(ids->begin(), ids->end());
@@ -645,7 +737,7 @@ void Engine::overlay(int sheet) {
   overlay_seconds_[sheet] += since(t_split);
   progress("sheet " + std::to_string(sheet) + ": " + std::to_string(sheet_motions_[sheet].size()) +
            " motions, " + std::to_string(groups.size()) + " groups (" + std::to_string(eroded_groups) +
-           " with eroded windows, " + std::to_string(sh.eroded.size()) + " distinct), " +
+           " with eroded windows, " + std::to_string(sh.eroded.size()) + " distinct, " + std::to_string(sh.translated) + " as translates), " +
            std::to_string(sh.cells.size()) + " cells");
 }
 
@@ -786,6 +878,11 @@ Decomposition Engine::run() {
   C_ = generate_candidates(scene_, F_, {opt_.r2, opt_.oriented, opt_.reflections});
   progress(std::to_string(C_.frames) + " frames, " + std::to_string(C_.motions.size()) + " motions");
   for (int i = 0; i < static_cast<int>(C_.motions.size()); ++i) motion_index_[C_.motions[i]] = i;
+  {
+    std::map<std::array<Rational, 9>, int> rotations;
+    for (const RigidMotion& T : C_.motions)
+      rotation_id_.push_back(rotations.emplace(T.R, static_cast<int>(rotations.size())).first->second);
+  }
   D.stats.seconds.candidates = since(t);
   record_irrational_alignments(D, C_);
 

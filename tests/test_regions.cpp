@@ -2,6 +2,9 @@
 // points ConicRegion::near covers, decided by exact intersection with tiny rational triangles.
 #include <catch2/catch.hpp>
 
+#include <cmath>
+#include <iomanip>
+
 #include "../src/conic_regions.hpp"
 
 using namespace microtiles;
@@ -51,4 +54,46 @@ TEST_CASE("near: the slab of a perpendicular triangle cut by the chart plane", "
   CHECK(covers(near, q(1, 5), q(1, 2)));
   CHECK_FALSE(covers(near, q(1, 5), q(3, 2)));  // over no point of the triangle
   CHECK_FALSE(covers(near, q(3, 10), q(1, 2)));
+}
+
+// ConicRegion::translated against a second route: the r-neighbourhood of the moved input. Exact
+// point-set equality (both differences empty) on an input with every kind of border: a circle (a
+// ball cut by the chart plane), an ellipse (an oblique capsule), lines with irrational offsets
+// (a segment parallel to the plane at height 1/5, r^2 = 1/8) and a prism's slab, in the chart of
+// the axis plane z = 0 and of the tilted plane x + 2y + 2z = 0 (drop axis y, (u, v) = (z, x)).
+TEST_CASE("translated: equals the neighbourhood of the translated input", "[regions]") {
+  struct Case {
+    Plane plane;
+    Vec3 t;  // in the plane's direction space
+  };
+  const Case cases[] = {{Plane{Vec3(0, 0, 1), 0}, Vec3(q(3, 7), q(-5, 3), 0)},
+                        {Plane{Vec3(1, 2, 2), 0}, Vec3(2, 0, -1)}};
+  for (const Case& c : cases) {
+    const PlaneChart chart(c.plane);
+    REQUIRE(dot(c.plane.n, c.t) == 0);
+    auto input = [&](const Vec3& t) {
+      NearInput in;
+      in.points.push_back(Vec3(1, 1, q(1, 10)) + t);
+      in.segments.push_back({Vec3(0, 0, q(1, 5)) + t, Vec3(2, 0, q(1, 5)) + t});
+      in.segments.push_back({Vec3(0, 2, 0) + t, Vec3(1, 3, 1) + t});
+      in.prisms.push_back({Plane{Vec3(1, 0, 0), t.x}, {Vec3(0, 0, -1) + t, Vec3(0, 3, -1) + t, Vec3(0, 0, 2) + t}});
+      return in;
+    };
+    const P2 s0 = chart.to2d(Vec3()), s1 = chart.to2d(c.t);
+    const Rational du = s1.u - s0.u, dv = s1.v - s0.v;
+    const ConicRegion a = ConicRegion::near(chart, input(Vec3()), q(1, 8), P2{-4, -4}, P2{4, 4});
+    const ConicRegion b = ConicRegion::near(chart, input(c.t), q(1, 8), P2{-4 + du, -4 + dv}, P2{4 + du, 4 + dv});
+    REQUIRE_FALSE(a.empty());
+    const ConicRegion moved = a.translated(du, dv);
+    ConicRegion extra = moved, missing = b;
+    extra.difference(b);
+    missing.difference(moved);
+    CHECK(extra.empty());
+    CHECK(missing.empty());
+    INFO("areas " << std::setprecision(15) << a.chart_area() << " " << moved.chart_area() << " " << b.chart_area());
+    CHECK(std::fabs(moved.chart_area() - a.chart_area()) < 1e-12 * a.chart_area());
+    // Every straight border of the translate still lies on a recorded exact line.
+    CHECK_NOTHROW(moved.exact_boundary_json());
+    CHECK_FALSE(a.translated(0, 0).do_intersect(a.translated(10, 0)));
+  }
 }
