@@ -133,7 +133,48 @@ struct Builder {
   std::vector<std::vector<Vec3>> halfplanes;
   Rational r_up;  // rational upper bound of r
   long long irrational = 0, unresolved = 0, alignments = 0;
-  std::map<RigidMotion, std::set<Box3>> found;
+  // Found motions as (rotation id, translation) -> the source frames generating them.
+  std::vector<RigidMotion> rotation_table;
+  std::map<std::array<Rational, 9>, int> rotation_ids;
+  std::map<std::pair<int, Vec3>, std::vector<int>> found;
+  const std::vector<Frame>* all_frames = nullptr;
+
+  // Everything the pair tests compare, relative to the frame's anchor: a motion aligning A with B
+  // has translation B.anchor - R A.anchor, so "R X + t against Y" becomes "R X - R A.anchor
+  // against Y - B.anchor" and a pair is decided by comparisons alone. Directions and half-plane
+  // sets are interned.
+  std::map<Vec3, int> vector_ids;
+  std::map<std::vector<int>, int> set_ids;
+  int vector_id(const Vec3& v, bool insert) {
+    auto it = vector_ids.find(v);
+    if (it != vector_ids.end()) return it->second;
+    if (!insert) return -2;
+    return vector_ids.emplace(v, static_cast<int>(vector_ids.size())).first->second;
+  }
+  // Id of a set of (normalised) half-plane directions; -1 for the empty set (no constraint), -2
+  // when the set occurs on no frame.
+  int halfplane_set(const std::vector<Vec3>& dirs, bool insert) {
+    if (dirs.empty()) return -1;
+    std::vector<int> ids;
+    for (const Vec3& d : dirs) {
+      const Vec3 c = canonical_direction(d);
+      const int id = vector_id(sgn(dot(c, d)) < 0 ? -c : c, insert);
+      if (id < 0) return -2;
+      ids.push_back(id);
+    }
+    std::sort(ids.begin(), ids.end());
+    auto it = set_ids.find(ids);
+    if (it != set_ids.end()) return it->second;
+    if (!insert) return -2;
+    return set_ids.emplace(std::move(ids), static_cast<int>(set_ids.size())).first->second;
+  }
+  struct Relative {
+    Rational lo[2], hi[2];  // line extents along the (partner) line direction
+    int half[2] = {-1, -1};
+    Box3 patch[3];
+    int foot = -1;
+  };
+  std::vector<Relative> targets;  // per frame, as the target of an alignment
 
   // The rotations that align the directions of A with those of B (every sign choice the
   // orientation allows), cached: repetitive scenes have a few direction sets and thousands of
@@ -142,6 +183,7 @@ struct Builder {
     int s0, s1;
     RigidMotion R;
     bool axis_permuting;  // a signed permutation: rotated boxes of axis-parallel patches stay tight
+    int id;               // into rotation_table
   };
   std::map<std::pair<int, int>, std::optional<std::vector<Rotation>>> rotations;
   const std::optional<std::vector<Rotation>>& alignments_of(const Frame& A, const Frame& B) {
@@ -166,7 +208,9 @@ struct Builder {
               if (!parallel(img, B.u[2])) continue;
               if ((A.oriented_normal[2] || B.oriented_normal[2]) && sgn(dot(img, B.u[2])) < 0) continue;
             }
-            out->push_back({s0, s1, *m, m->is_signed_permutation()});
+            const int id = rotation_ids.emplace(m->R, static_cast<int>(rotation_table.size())).first->second;
+            if (id == static_cast<int>(rotation_table.size())) rotation_table.push_back(*m);
+            out->push_back({s0, s1, *m, m->is_signed_permutation(), id});
           }
     }
     return rotations.emplace(key, std::move(out)).first->second;
@@ -180,10 +224,11 @@ struct Builder {
     std::vector<Vec3> half[2];   // line half-plane directions
     Box3 patch[3];               // boxes of the rotated patch boxes
     std::vector<std::array<Vec3, 3>> faces[3];  // the rotated near_faces of each patch
+    Relative rel;  // the rotated elements relative to the rotated anchor, against B's directions
   };
   const Frame* source = nullptr;
   std::map<const Rotation*, Rotated> rotated;
-  const Rotated& rotated_source(const Frame& A, const Rotation& rot) {
+  const Rotated& rotated_source(const Frame& A, const Frame& B, const Rotation& rot) {
     if (source != &A) {
       rotated.clear();
       source = &A;
@@ -215,7 +260,61 @@ struct Builder {
                                 R.rotate(scene.vertices()[tri[2]])});
         }
     }
+    // B stands for every target of this rotation: they share its directions.
+    for (int i = 0; i < 2; ++i) {
+      if (A.line[i] < 0) continue;
+      const Vec3& d = f.lines[B.line[i]].dir;
+      extent(dot(x.p[i] - x.anchor, d), dot(x.q[i] - x.anchor, d), &x.rel.lo[i], &x.rel.hi[i]);
+      x.rel.half[i] = halfplane_set(x.half[i], false);
+    }
+    for (int i = 0; i < 3; ++i)
+      if (A.patch[i] >= 0) x.rel.patch[i] = {x.patch[i].lo - x.anchor, x.patch[i].hi - x.anchor};
+    if (A.kind == 0) x.rel.foot = vector_id(x.foot, false);
     return rotated.emplace(&rot, std::move(x)).first->second;
+  }
+  static void extent(Rational a, Rational b, Rational* lo, Rational* hi) {
+    if (b < a) std::swap(a, b);
+    *lo = std::move(a);
+    *hi = std::move(b);
+  }
+  Relative target_data(const Frame& B) {
+    Relative r;
+    for (int i = 0; i < 2; ++i) {
+      if (B.line[i] < 0) continue;
+      const FeatureLine& L = f.lines[B.line[i]];
+      const Rational a = dot(B.anchor, L.dir);
+      extent(dot(L.p, L.dir) - a, dot(L.q, L.dir) - a, &r.lo[i], &r.hi[i]);
+      r.half[i] = halfplane_set(halfplanes[B.line[i]], true);
+    }
+    for (int i = 0; i < 3; ++i)
+      if (B.patch[i] >= 0) r.patch[i] = {patches[B.patch[i]].box.lo - B.anchor, patches[B.patch[i]].box.hi - B.anchor};
+    if (B.kind == 0) r.foot = vector_id(B.foot, true);
+    return r;
+  }
+  // The element tests of a pair on relative data: T(line) and its partner share a piece of
+  // positive length, T maps the line's half-planes onto its partner's, and the box of T(patch)
+  // (the rotated box of the patch's box) meets the partner's box in two dimensions (necessary
+  // for a 2D overlap).
+  static bool relative_overlap(const Frame& A, const Relative& a, const Relative& b) {
+    for (int i = 0; i < 2; ++i) {
+      if (A.line[i] < 0) continue;
+      const Rational& lo = a.lo[i] > b.lo[i] ? a.lo[i] : b.lo[i];
+      const Rational& hi = a.hi[i] < b.hi[i] ? a.hi[i] : b.hi[i];
+      if (!(lo < hi)) return false;
+      if (a.half[i] != -1 && b.half[i] != -1 && a.half[i] != b.half[i]) return false;
+    }
+    for (int i = 0; i < 3; ++i) {
+      if (A.patch[i] < 0) continue;
+      int positive = 0;
+      for (int c = 0; c < 3; ++c) {
+        const Rational& lo = a.patch[i].lo[c] > b.patch[i].lo[c] ? a.patch[i].lo[c] : b.patch[i].lo[c];
+        const Rational& hi = a.patch[i].hi[c] < b.patch[i].hi[c] ? a.patch[i].hi[c] : b.patch[i].hi[c];
+        if (lo > hi) return false;
+        if (lo < hi) ++positive;
+      }
+      if (positive < 2) return false;
+    }
+    return true;
   }
 
   // The faces of a frame's patch i that a point of its window can see within r (box test): only
@@ -276,50 +375,6 @@ struct Builder {
       }
       if (!found) return false;
     }
-    return true;
-  }
-
-  // T(line) and its partner share a piece of positive length (both lie on one line by then).
-  bool lines_overlap(const Vec3& rp, const Vec3& rq, const Vec3& t, int lb) const {
-    const FeatureLine& B = f.lines[lb];
-    const Vec3& d = B.dir;
-    const Rational td = dot(t, d);
-    Rational a0 = dot(rp, d) + td, a1 = dot(rq, d) + td;
-    if (a1 < a0) std::swap(a0, a1);
-    Rational b0 = dot(B.p, d), b1 = dot(B.q, d);
-    if (b1 < b0) std::swap(b0, b1);
-    return (a0 > b0 ? a0 : b0) < (a1 < b1 ? a1 : b1);
-  }
-  // The boxes of T(patch) and its partner overlap in two dimensions (necessary for a 2D
-  // overlap). T(patch) is bounded by the rotated box of the patch's box, moved by t.
-  bool patches_overlap(const Box3& rotated_box, const Vec3& t, int pb) const {
-    const Box3& o = patches[pb].box;
-    int positive = 0;
-    for (int c = 0; c < 3; ++c) {
-      Rational blo = rotated_box.lo[c] + t[c], bhi = rotated_box.hi[c] + t[c];
-      const Rational& lo = blo > o.lo[c] ? blo : o.lo[c];
-      const Rational& hi = bhi < o.hi[c] ? bhi : o.hi[c];
-      if (lo > hi) return false;
-      if (lo < hi) ++positive;
-    }
-    return positive >= 2;
-  }
-  bool elements_overlap(const Frame& A, const Frame& B, const Rotated& x, const Vec3& t) const {
-    for (int i = 0; i < 2; ++i) {
-      if (A.line[i] < 0) continue;
-      if (!lines_overlap(x.p[i], x.q[i], t, B.line[i])) return false;
-      const auto &ha = x.half[i], &hb = halfplanes[B.line[i]];
-      if (ha.empty() || hb.empty()) continue;
-      if (ha.size() != hb.size()) return false;
-      for (const Vec3& img : ha) {
-        bool found = false;
-        for (const Vec3& g : hb)
-          if (parallel(img, g) && sgn(dot(img, g)) > 0) found = true;
-        if (!found) return false;
-      }
-    }
-    for (int i = 0; i < 3; ++i)
-      if (A.patch[i] >= 0 && !patches_overlap(x.patch[i], t, B.patch[i])) return false;
     return true;
   }
 
@@ -419,27 +474,34 @@ struct Builder {
     return true;
   }
 
-  void align(const Frame& A, const Frame& B) {
-    const auto& rots = alignments_of(A, B);
+  // Every alignment of source frame a with the frames `group` (one direction id, one bucket).
+  void align(int a, const std::vector<int>& group) {
+    const std::vector<Frame>& frames = *all_frames;
+    const Frame& A = frames[a];
+    const auto& rots = alignments_of(A, frames[group[0]]);
     if (!rots) {
-      align_irrational(A, B);
+      for (int b : group) align_irrational(A, frames[b]);
       return;
     }
     // A ray of each source line must land on a ray of its partner (cheap necessary test for the
-    // overlap checked below).
+    // overlaps checked next).
     auto flip = [](int m, int s) { return s > 0 ? m : ((m & 1) << 1) | ((m & 2) >> 1); };
     for (const Rotation& rot : *rots) {
-      if (A.line[0] >= 0 && (flip(A.rays[0], rot.s0) & B.rays[0]) == 0) continue;
-      if (A.line[1] >= 0 && (flip(A.rays[1], rot.s1) & B.rays[1]) == 0) continue;
-      const Rotated& x = rotated_source(A, rot);
-      if (A.kind == 0 && x.foot != B.foot) continue;
-      Vec3 t = B.anchor - x.anchor;
-      if (!elements_overlap(A, B, x, t)) continue;
-      if (!rot.axis_permuting && !faces_overlap(A, B, x, t)) continue;
-      ++alignments;
-      RigidMotion m = rot.R;
-      m.t = std::move(t);
-      found[m].insert(A.window);
+      const int ray0 = A.line[0] >= 0 ? flip(A.rays[0], rot.s0) : 3, ray1 = A.line[1] >= 0 ? flip(A.rays[1], rot.s1) : 3;
+      const Rotated* x = nullptr;
+      for (int b : group) {
+        const Frame& B = frames[b];
+        if (A.line[0] >= 0 && (ray0 & B.rays[0]) == 0) continue;
+        if (A.line[1] >= 0 && (ray1 & B.rays[1]) == 0) continue;
+        if (!x) x = &rotated_source(A, B, rot);
+        const Relative& tb = targets[b];
+        if (A.kind == 0 && x->rel.foot != tb.foot) continue;
+        if (!relative_overlap(A, x->rel, tb)) continue;
+        Vec3 t = B.anchor - x->anchor;
+        if (!rot.axis_permuting && !faces_overlap(A, B, *x, t)) continue;
+        ++alignments;
+        found[{rot.id, std::move(t)}].push_back(a);
+      }
     }
   }
 };
@@ -634,18 +696,32 @@ CandidateSet generate_candidates(const Scene& scene, const Features& f, const Ca
   std::map<std::vector<Rational>, std::vector<int>> buckets;
   for (int i = 0; i < static_cast<int>(frames.size()); ++i) buckets[frames[i].key].push_back(i);
   Builder builder{opt, scene, f, out.patches, line_halfplanes(scene, f), r_up};
-  for (auto& [key, ids] : buckets)
+  builder.all_frames = &frames;
+  for (const Frame& fr : frames) builder.targets.push_back(builder.target_data(fr));
+  for (auto& [key, ids] : buckets) {
+    std::map<int, std::vector<int>> groups;  // by direction id: one set of aligning rotations each
+    for (int b : ids) groups[frames[b].direction].push_back(b);
     for (int a : ids)
       if (frames[a].source)
-        for (int b : ids) builder.align(frames[a], frames[b]);
+        for (const auto& [direction, group] : groups) builder.align(a, group);
+  }
 
-  RigidMotion id = RigidMotion::identity();
+  const RigidMotion id = RigidMotion::identity();
+  std::vector<std::pair<RigidMotion, std::vector<Box3>>> found;
+  for (auto& [key, sources] : builder.found) {
+    RigidMotion m = builder.rotation_table[key.first];
+    m.t = key.second;
+    if (m == id) continue;
+    std::set<Box3> boxes;
+    for (int a : sources) boxes.insert(frames[a].window);
+    found.emplace_back(std::move(m), std::vector<Box3>(boxes.begin(), boxes.end()));
+  }
+  std::sort(found.begin(), found.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
   out.motions.push_back(id);
   out.windows.emplace_back();
-  for (auto& [m, boxes] : builder.found) {
-    if (m == id) continue;
-    out.motions.push_back(m);
-    out.windows.emplace_back(boxes.begin(), boxes.end());
+  for (auto& [m, boxes] : found) {
+    out.motions.push_back(std::move(m));
+    out.windows.push_back(std::move(boxes));
   }
   out.alignments = builder.alignments;
   out.irrational_alignments = builder.irrational;
