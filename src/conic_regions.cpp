@@ -13,6 +13,7 @@
 #include <cmath>
 #include <iterator>
 #include <list>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -212,6 +213,10 @@ ELine eline(const Line2& l, const Rational& q = 0, int k = 0, int sign = 1) {
 struct ConicRegion::Impl {
   Gps set;
   LineKeys lines;  // the lines of its straight borders (a superset)
+  // The exact u-range of the set (x extremes of x-monotone arcs are end points), computed on
+  // demand for point tests; reset by every change of the set.
+  mutable std::optional<std::pair<Alg, Alg>> u_extent;
+  const std::optional<std::pair<Alg, Alg>>& u_range() const;
 };
 
 struct ConicRegion::Interval {
@@ -365,14 +370,17 @@ ConicRegion ConicRegion::near(const PlaneChart& ch, const NearInput& in, const R
 
 void ConicRegion::join(const ConicRegion& o) {
   impl_->set.join(o.impl_->set);
+  impl_->u_extent.reset();
   merge_keys(impl_->lines, o.impl_->lines);
 }
 void ConicRegion::intersect(const ConicRegion& o) {
   impl_->set.intersection(o.impl_->set);
+  impl_->u_extent.reset();
   merge_keys(impl_->lines, o.impl_->lines);
 }
 void ConicRegion::difference(const ConicRegion& o) {
   impl_->set.difference(o.impl_->set);
+  impl_->u_extent.reset();
   merge_keys(impl_->lines, o.impl_->lines);
 }
 bool ConicRegion::do_intersect(const ConicRegion& o) const { return impl_->set.do_intersect(o.impl_->set); }
@@ -749,6 +757,15 @@ std::array<Alg, 3> SharedBorder::Impl::site_point() const {
   return X;
 }
 
+const std::optional<std::pair<Alg, Alg>>& ConicRegion::Impl::u_range() const {
+  if (!u_extent) {
+    const std::vector<XCurve> cs = border_curves(set);
+    u_extent.emplace();
+    if (!cs.empty()) x_range(cs, &u_extent->first, &u_extent->second);
+  }
+  return u_extent;
+}
+
 std::shared_ptr<ConicRegion::Interval> ConicRegion::u_range() const {
   const std::vector<XCurve> cs = border_curves(impl_->set);
   if (cs.empty()) return nullptr;
@@ -864,8 +881,15 @@ bool SharedBorder::maps_into(const RigidMotion& T, const ConicRegion& region, co
   }
   if (!impl_->has_moved || !(impl_->moved_by == T)) {
     const std::array<Alg, 3>& X = impl_->site;
-    for (int k = 0; k < 3; ++k)
-      impl_->moved[k] = al(T.R[3 * k]) * X[0] + al(T.R[3 * k + 1]) * X[1] + al(T.R[3 * k + 2]) * X[2] + al(T.t[k]);
+    for (int k = 0; k < 3; ++k) {
+      Alg y = al(T.t[k]);  // zero and unit entries skipped: shallower CORE expressions
+      for (int j = 0; j < 3; ++j) {
+        const Rational& r = T.R[3 * k + j];
+        if (sgn(r) == 0) continue;
+        y = r == 1 ? y + X[j] : (r == -1 ? y - X[j] : y + al(r) * X[j]);
+      }
+      impl_->moved[k] = y;
+    }
     impl_->moved_by = T;
     impl_->has_moved = true;
     impl_->on_plane.clear();
@@ -876,11 +900,25 @@ bool SharedBorder::maps_into(const RigidMotion& T, const ConicRegion& region, co
   for (const auto& [q, on] : impl_->on_plane)
     if (q.n == pl.n && q.d == pl.d) known = on;
   if (known < 0) {
-    known = CGAL::sign(al(pl.n.x) * Y[0] + al(pl.n.y) * Y[1] + al(pl.n.z) * Y[2] - al(pl.d)) == CGAL::ZERO;
+    // Decided on the rational carrier of the site where possible: T(carrier) inside the plane, or
+    // parallel to it and off it. Otherwise the exact sign at the moved site.
+    auto on = [&](const Vec3& x) { return dot(pl.n, T.apply(x)) == pl.d; };
+    const Vec3 dir = impl_->on_line ? T.rotate(impl_->d) : Vec3();
+    if (impl_->on_line && on(impl_->p) && on(impl_->p + impl_->d))
+      known = 1;
+    else if (impl_->on_line && sgn(dot(pl.n, dir)) == 0)
+      known = 0;
+    else if (!impl_->on_line && parallel(T.rotate(impl_->chart.plane.n), pl.n))
+      known = on(impl_->chart.o) ? 1 : 0;
+    else
+      known = CGAL::sign(al(pl.n.x) * Y[0] + al(pl.n.y) * Y[1] + al(pl.n.z) * Y[2] - al(pl.d)) == CGAL::ZERO;
     impl_->on_plane.emplace_back(pl, known == 1);
   }
   if (!known) return false;
   const int iu = (cb.drop + 1) % 3, iv = (cb.drop + 2) % 3;
+  // Outside the region's exact u-range: no point location needed (most candidates are far).
+  const auto& range = region.impl_->u_range();
+  if (region.impl_->set.is_empty() || Y[iu] < range->first || Y[iu] > range->second) return false;
   return region.impl_->set.oriented_side(Point(Y[iu], Y[iv])) != CGAL::ON_NEGATIVE_SIDE;
 }
 
