@@ -265,6 +265,7 @@ class Engine {
   std::map<std::vector<std::array<Vec3, 4>>, int> shapes_;
   std::vector<int> rotation_id_;  // per motion: index of its rotation among the distinct ones
   std::vector<double> overlay_seconds_;  // per sheet: time spent splitting cells
+  std::vector<double> sheet_seconds_;    // per sheet: all of overlay(), regions included
   void overlay(int sheet);
   std::vector<Piece> pieces();
   void connect(std::vector<Piece>& pieces, UnionFind& uf);
@@ -693,6 +694,11 @@ MotionRegion Engine::motion_region(int m, int sheet) {
 // Splits the sheet's cells by every P_T. Motions whose P_T is the same union of cached window
 // regions are applied together (repetitive scenes have thousands of them).
 void Engine::overlay(int sheet) {
+  struct Timer {
+    double& total;
+    Clock::time_point start;
+    ~Timer() { total += since(start); }
+  } timer{sheet_seconds_[sheet], Clock::now()};
   Sheet& sh = sheets_[sheet];
   if (sh.discrete.empty()) return;
   sh.cells.push_back({sh.discrete, {0}});
@@ -911,14 +917,21 @@ Decomposition Engine::run() {
     }
   }
   overlay_seconds_.assign(sheets_.size(), 0);
+  sheet_seconds_.assign(sheets_.size(), 0);
   // Sheets are independent here; each is computed sequentially, so the result does not depend
   // on the number of threads.
   progress("regions and overlay on " + std::to_string(sheets_.size()) + " sheets...");
+  const auto t_sheets = Clock::now();
   parallel_for(static_cast<int>(sheets_.size()), opt_.threads, [&](int i) { overlay(i); });
-  double split = 0;
-  for (double x : overlay_seconds_) split += x;
-  D.stats.seconds.overlay = split;
-  D.stats.seconds.regions = since(t) - split;
+  // Wall time of the parallel stage, split between regions and overlay in proportion to the
+  // per-sheet times (their sums exceed the wall time with several threads).
+  double split = 0, all = 0;
+  for (size_t i = 0; i < sheets_.size(); ++i) {
+    split += overlay_seconds_[i];
+    all += sheet_seconds_[i];
+  }
+  D.stats.seconds.overlay = all > 0 ? since(t_sheets) * split / all : 0;
+  D.stats.seconds.regions = since(t) - D.stats.seconds.overlay;
 
   // Instances.
   t = Clock::now();
