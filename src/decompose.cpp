@@ -136,6 +136,11 @@ struct Sheet {
   // other; (omega, rotation, shape of S ∩ T(q)) -> erode_window() outcome (see LocalBorder).
   std::map<std::array<int, 3>, bool> clean_shapes;
   std::map<std::array<int, 3>, int> shape_outcomes;
+  // T^-1 (S ∩ T(q)) relative to q's corner depends only on (rotation, shape of S ∩ T(q)): interned,
+  // it names T^-1 S ∩ q with q, so (window, pull-back id) -> outcome merges rotations.
+  std::map<std::array<int, 2>, int> pullback_of;
+  std::map<std::vector<std::array<Vec3, 4>>, int> pullback_ids;
+  std::map<std::array<int, 2>, int> pullback_outcomes;
 };
 
 struct Piece {
@@ -664,24 +669,31 @@ MotionRegion Engine::motion_region(int m, int sheet) {
       return moved;
     };
     // Otherwise the exact T^-1 S ∩ q names the outcome: many motions bring the same faces here.
-    std::string key;
-    std::vector<std::array<Vec3, 3>> moved;
     if (shape_key[0] >= 0) {
-      key = std::to_string(omega_id) + "$";
-      for (const auto& e : moved_border(Ti, local_border(tq).edges))
-        for (const Vec3& v : e) append(key, v);
-    } else {
-      moved = moved_faces();
-      key = std::to_string(omega_id) + "@";
-      for (const auto& t : moved)
-        for (const Vec3& v : t) append(key, v);
+      const std::array<int, 2> pb{shape_key[1], shape_key[2]};
+      auto id = sh.pullback_of.find(pb);
+      if (id == sh.pullback_of.end()) {
+        std::vector<std::array<Vec3, 4>> rel;
+        for (const auto& e : moved_border(Ti, local_border(tq).edges))
+          rel.push_back({e[0], Vec3(e[1].x - dot(e[0], q.lo), e[1].y, 0), e[2] - q.lo, e[3] - q.lo});
+        const int fresh = static_cast<int>(sh.pullback_ids.size());
+        id = sh.pullback_of.emplace(pb, sh.pullback_ids.emplace(std::move(rel), fresh).first->second).first;
+      }
+      const std::array<int, 2> window_key{omega_id, id->second};
+      auto known = sh.pullback_outcomes.find(window_key);
+      if (known == sh.pullback_outcomes.end())
+        known = sh.pullback_outcomes.emplace(window_key, erode_window(sh, omega_id, w, moved_faces())).first;
+      sh.shape_outcomes.emplace(shape_key, known->second);
+      record(known->second);
+      continue;
     }
+    const std::vector<std::array<Vec3, 3>> moved = moved_faces();
+    std::string key = std::to_string(omega_id) + "@";
+    for (const auto& t : moved)
+      for (const Vec3& v : t) append(key, v);
     auto known = sh.window_outcomes.find(key);
-    if (known == sh.window_outcomes.end()) {
-      if (shape_key[0] >= 0) moved = moved_faces();
+    if (known == sh.window_outcomes.end())
       known = sh.window_outcomes.emplace(std::move(key), erode_window(sh, omega_id, w, moved)).first;
-    }
-    if (shape_key[0] >= 0) sh.shape_outcomes.emplace(shape_key, known->second);
     record(known->second);
   }
   for (auto* ids : {&result.clean, &result.eroded}) {
