@@ -133,9 +133,8 @@ struct Sheet {
   std::map<std::string, std::pair<int, Vec3>> eroded_shapes;
   int translated = 0;  // erosions found as translates (empty ones included)
   // Signed permutations: (rotation, shape of S ∩ q, shape of S ∩ T(q)) -> T maps one onto the
-  // other; (omega, rotation, shape of S ∩ T(q)) -> erode_window() outcome (see LocalBorder).
+  // other (see LocalBorder).
   std::map<std::array<int, 3>, bool> clean_shapes;
-  std::map<std::array<int, 3>, int> shape_outcomes;
   // T^-1 (S ∩ T(q)) relative to q's corner depends only on (rotation, shape of S ∩ T(q)): interned,
   // it names T^-1 S ∩ q with q, so (window, pull-back id) -> outcome merges rotations.
   std::map<std::array<int, 2>, int> pullback_of;
@@ -230,6 +229,13 @@ struct LocalBorder {
   std::vector<std::array<Vec3, 4>> edges;
   int shape = -1;
 };
+
+// A border list moved by -corner (plane offsets included), appended to `out`.
+void append_relative(const std::vector<std::array<Vec3, 4>>& border, const Vec3& corner,
+                     std::vector<std::array<Vec3, 4>>& out) {
+  for (const auto& e : border)
+    out.push_back({e[0], Vec3(e[1].x - dot(e[0], corner), e[1].y, 0), e[2] - corner, e[3] - corner});
+}
 
 class Engine {
  public:
@@ -442,8 +448,7 @@ const LocalBorder& Engine::local_border(const Box3& q) {
   std::vector<std::array<Vec3, 4>> rel;
   rel.reserve(out.size() + 1);
   rel.push_back({q.hi - q.lo, Vec3(), Vec3(), Vec3()});
-  for (const auto& e : out)
-    rel.push_back({e[0], Vec3(e[1].x - dot(e[0], q.lo), e[1].y, 0), e[2] - q.lo, e[3] - q.lo});
+  append_relative(out, q.lo, rel);
   std::lock_guard<std::mutex> lock(border_mutex_);
   const int shape = shapes_.emplace(std::move(rel), static_cast<int>(shapes_.size())).first->second;
   return borders_.emplace(q, LocalBorder{std::move(out), shape}).first->second;
@@ -616,13 +621,12 @@ MotionRegion Engine::motion_region(int m, int sheet) {
     }
     const int omega_id = cached->second;
     if (sh.omegas[omega_id].empty()) continue;
-    const std::vector<P2>& poly = sh.sections[omega_id];
     Box3 q = inflate(w, r_up_);
     // Fast exact test: when T carries S ∩ q onto S ∩ T(q) (T(q) is a box for axis-permuting T),
     // S and T^-1 S agree near w and P_T ∩ w is the whole window region. Whether it does depends
     // only on the rotation and the two shapes; T^-1 S ∩ q, hence the window's outcome, only on
-    // the window, the rotation and the shape of S ∩ T(q).
-    std::array<int, 3> shape_key{-1, -1, -1};
+    // the window and the pull-back of S ∩ T(q).
+    std::array<int, 2> pullback{-1, -1};  // (rotation, shape of S ∩ T(q)) for signed permutations
     Box3 tq;
     if (T.is_signed_permutation()) {
       tq = merge(Box3{T.apply(q.lo), T.apply(q.lo)}, Box3{T.apply(q.hi), T.apply(q.hi)});
@@ -636,19 +640,12 @@ MotionRegion Engine::motion_region(int m, int sheet) {
         result.clean.push_back(omega_id);
         continue;
       }
-      shape_key = {omega_id, rotation_id_[m], dst.shape};
+      pullback = {rotation_id_[m], dst.shape};
     }
     auto record = [&](int outcome) {
       if (outcome == kCleanWindow) result.clean.push_back(omega_id);
       if (outcome >= 0) result.eroded.push_back(outcome);
     };
-    if (shape_key[0] >= 0) {
-      auto done = sh.shape_outcomes.find(shape_key);
-      if (done != sh.shape_outcomes.end()) {
-        record(done->second);
-        continue;
-      }
-    }
     // T^-1 S near q as a sorted triangle list (a sound key for any other T, cheaper than Δ;
     // erode_window needs these faces anyway).
     auto moved_faces = [&] {
@@ -669,21 +666,18 @@ MotionRegion Engine::motion_region(int m, int sheet) {
       return moved;
     };
     // Otherwise the exact T^-1 S ∩ q names the outcome: many motions bring the same faces here.
-    if (shape_key[0] >= 0) {
-      const std::array<int, 2> pb{shape_key[1], shape_key[2]};
-      auto id = sh.pullback_of.find(pb);
+    if (pullback[0] >= 0) {
+      auto id = sh.pullback_of.find(pullback);
       if (id == sh.pullback_of.end()) {
         std::vector<std::array<Vec3, 4>> rel;
-        for (const auto& e : moved_border(Ti, local_border(tq).edges))
-          rel.push_back({e[0], Vec3(e[1].x - dot(e[0], q.lo), e[1].y, 0), e[2] - q.lo, e[3] - q.lo});
+        append_relative(moved_border(Ti, local_border(tq).edges), q.lo, rel);
         const int fresh = static_cast<int>(sh.pullback_ids.size());
-        id = sh.pullback_of.emplace(pb, sh.pullback_ids.emplace(std::move(rel), fresh).first->second).first;
+        id = sh.pullback_of.emplace(pullback, sh.pullback_ids.emplace(std::move(rel), fresh).first->second).first;
       }
       const std::array<int, 2> window_key{omega_id, id->second};
       auto known = sh.pullback_outcomes.find(window_key);
       if (known == sh.pullback_outcomes.end())
         known = sh.pullback_outcomes.emplace(window_key, erode_window(sh, omega_id, w, moved_faces())).first;
-      sh.shape_outcomes.emplace(shape_key, known->second);
       record(known->second);
       continue;
     }
