@@ -219,10 +219,7 @@ struct Builder {
   // A source frame's elements rotated by one of its aligning rotations (no translation yet):
   // computed once per source frame and rotation, then tested against every target frame.
   struct Rotated {
-    Vec3 anchor, foot;
-    Vec3 p[2], q[2];             // line end points
-    std::vector<Vec3> half[2];   // line half-plane directions
-    Box3 patch[3];               // boxes of the rotated patch boxes
+    Vec3 anchor;
     std::vector<std::array<Vec3, 3>> faces[3];  // the rotated near_faces of each patch
     Relative rel;  // the rotated elements relative to the rotated anchor, against B's directions
   };
@@ -238,21 +235,24 @@ struct Builder {
     const RigidMotion& R = rot.R;
     Rotated x;
     x.anchor = R.rotate(A.anchor);
-    if (A.kind == 0) x.foot = R.rotate(A.foot);
+    // B stands for every target of this rotation: they share its directions.
     for (int i = 0; i < 2; ++i) {
       if (A.line[i] < 0) continue;
-      x.p[i] = R.rotate(f.lines[A.line[i]].p);
-      x.q[i] = R.rotate(f.lines[A.line[i]].q);
-      for (const Vec3& h : halfplanes[A.line[i]]) x.half[i].push_back(R.rotate(h));
+      const FeatureLine& L = f.lines[A.line[i]];
+      const Vec3& d = f.lines[B.line[i]].dir;
+      extent(dot(R.rotate(L.p) - x.anchor, d), dot(R.rotate(L.q) - x.anchor, d), &x.rel.lo[i], &x.rel.hi[i]);
+      std::vector<Vec3> half;
+      for (const Vec3& h : halfplanes[A.line[i]]) half.push_back(R.rotate(h));
+      x.rel.half[i] = halfplane_set(half, false);
     }
     for (int i = 0; i < 3; ++i) {
       if (A.patch[i] < 0) continue;
-      const Box3& a = patches[A.patch[i]].box;
+      const Box3& a = patches[A.patch[i]].box;  // bounded by the rotated box of the patch's box
       Box3 b = box_of(R.rotate(a.lo));
       for (int c = 1; c < 8; ++c)
         b = merge(b, box_of(R.rotate(Vec3((c & 1) ? a.hi.x : a.lo.x, (c & 2) ? a.hi.y : a.lo.y,
                                           (c & 4) ? a.hi.z : a.lo.z))));
-      x.patch[i] = b;
+      x.rel.patch[i] = {b.lo - x.anchor, b.hi - x.anchor};
       if (!rot.axis_permuting)
         for (int t : near_faces(A, i)) {
           const auto& tri = scene.triangles()[t];
@@ -260,16 +260,7 @@ struct Builder {
                                 R.rotate(scene.vertices()[tri[2]])});
         }
     }
-    // B stands for every target of this rotation: they share its directions.
-    for (int i = 0; i < 2; ++i) {
-      if (A.line[i] < 0) continue;
-      const Vec3& d = f.lines[B.line[i]].dir;
-      extent(dot(x.p[i] - x.anchor, d), dot(x.q[i] - x.anchor, d), &x.rel.lo[i], &x.rel.hi[i]);
-      x.rel.half[i] = halfplane_set(x.half[i], false);
-    }
-    for (int i = 0; i < 3; ++i)
-      if (A.patch[i] >= 0) x.rel.patch[i] = {x.patch[i].lo - x.anchor, x.patch[i].hi - x.anchor};
-    if (A.kind == 0) x.rel.foot = vector_id(x.foot, false);
+    if (A.kind == 0) x.rel.foot = vector_id(R.rotate(A.foot), false);
     return rotated.emplace(&rot, std::move(x)).first->second;
   }
   static void extent(Rational a, Rational b, Rational* lo, Rational* hi) {
