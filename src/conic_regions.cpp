@@ -215,8 +215,10 @@ struct ConicRegion::Impl {
   LineKeys lines;  // the lines of its straight borders (a superset)
   // The exact u-range of the set (x extremes of x-monotone arcs are end points), computed on
   // demand for point tests; reset by every change of the set.
-  mutable std::optional<std::pair<Alg, Alg>> u_extent;
+  mutable bool u_known = false;
+  mutable std::optional<std::pair<Alg, Alg>> u_extent;  // nullopt for the empty set
   const std::optional<std::pair<Alg, Alg>>& u_range() const;
+  void changed() { u_known = false; }
 };
 
 struct ConicRegion::Interval {
@@ -370,17 +372,17 @@ ConicRegion ConicRegion::near(const PlaneChart& ch, const NearInput& in, const R
 
 void ConicRegion::join(const ConicRegion& o) {
   impl_->set.join(o.impl_->set);
-  impl_->u_extent.reset();
+  impl_->changed();
   merge_keys(impl_->lines, o.impl_->lines);
 }
 void ConicRegion::intersect(const ConicRegion& o) {
   impl_->set.intersection(o.impl_->set);
-  impl_->u_extent.reset();
+  impl_->changed();
   merge_keys(impl_->lines, o.impl_->lines);
 }
 void ConicRegion::difference(const ConicRegion& o) {
   impl_->set.difference(o.impl_->set);
-  impl_->u_extent.reset();
+  impl_->changed();
   merge_keys(impl_->lines, o.impl_->lines);
 }
 bool ConicRegion::do_intersect(const ConicRegion& o) const { return impl_->set.do_intersect(o.impl_->set); }
@@ -631,6 +633,23 @@ bool intervals_overlap(const ConicRegion::Interval& a, const ConicRegion::Interv
   return lo < hi;
 }
 
+namespace {
+// T X for an algebraic point X; zero and unit entries of R are skipped (shallower CORE expressions).
+std::array<Alg, 3> moved_point(const RigidMotion& T, const std::array<Alg, 3>& X) {
+  std::array<Alg, 3> Y;
+  for (int k = 0; k < 3; ++k) {
+    Alg y = al(T.t[k]);
+    for (int j = 0; j < 3; ++j) {
+      const Rational& r = T.R[3 * k + j];
+      if (sgn(r) == 0) continue;
+      y = r == 1 ? y + X[j] : (r == -1 ? y - X[j] : y + al(r) * X[j]);
+    }
+    Y[k] = y;
+  }
+  return Y;
+}
+}  // namespace
+
 bool ConicRegion::maps_into(const PlaneChart& ca, const RigidMotion& T, const ConicRegion& other,
                             const PlaneChart& cb) const {
   std::list<Pwh> res;
@@ -640,11 +659,9 @@ bool ConicRegion::maps_into(const PlaneChart& ca, const RigidMotion& T, const Co
   int tested = 0;
   for (auto it = outer.curves_begin(); it != outer.curves_end() && tested < 3; ++it, ++tested) {
     const Point& s = it->source();
-    Alg X[3];
+    std::array<Alg, 3> X;
     for (int k = 0; k < 3; ++k) X[k] = al(ca.o[k]) + s.x() * al(ca.ea[k]) + s.y() * al(ca.eb[k]);
-    Alg Y[3];
-    for (int k = 0; k < 3; ++k)
-      Y[k] = al(T.R[3 * k]) * X[0] + al(T.R[3 * k + 1]) * X[1] + al(T.R[3 * k + 2]) * X[2] + al(T.t[k]);
+    const std::array<Alg, 3> Y = moved_point(T, X);
     // The image must lie on the other region's plane before its chart coordinates mean anything.
     const Plane& pl = cb.plane;
     if (CGAL::sign(al(pl.n.x) * Y[0] + al(pl.n.y) * Y[1] + al(pl.n.z) * Y[2] - al(pl.d)) != CGAL::ZERO)
@@ -758,20 +775,22 @@ std::array<Alg, 3> SharedBorder::Impl::site_point() const {
 }
 
 const std::optional<std::pair<Alg, Alg>>& ConicRegion::Impl::u_range() const {
-  if (!u_extent) {
+  if (!u_known) {
     const std::vector<XCurve> cs = border_curves(set);
-    u_extent.emplace();
-    if (!cs.empty()) x_range(cs, &u_extent->first, &u_extent->second);
+    u_extent.reset();
+    if (!cs.empty()) {
+      u_extent.emplace();
+      x_range(cs, &u_extent->first, &u_extent->second);
+    }
+    u_known = true;
   }
   return u_extent;
 }
 
 std::shared_ptr<ConicRegion::Interval> ConicRegion::u_range() const {
-  const std::vector<XCurve> cs = border_curves(impl_->set);
-  if (cs.empty()) return nullptr;
-  auto out = std::make_shared<Interval>();
-  x_range(cs, &out->lo, &out->hi);
-  return out;
+  const auto& range = impl_->u_range();
+  if (!range) return nullptr;
+  return std::make_shared<Interval>(Interval{range->first, range->second});
 }
 
 bool interval_lo_less(const ConicRegion::Interval& a, const ConicRegion::Interval& b) { return a.lo < b.lo; }
@@ -880,16 +899,7 @@ bool SharedBorder::maps_into(const RigidMotion& T, const ConicRegion& region, co
     impl_->has_site = true;
   }
   if (!impl_->has_moved || !(impl_->moved_by == T)) {
-    const std::array<Alg, 3>& X = impl_->site;
-    for (int k = 0; k < 3; ++k) {
-      Alg y = al(T.t[k]);  // zero and unit entries skipped: shallower CORE expressions
-      for (int j = 0; j < 3; ++j) {
-        const Rational& r = T.R[3 * k + j];
-        if (sgn(r) == 0) continue;
-        y = r == 1 ? y + X[j] : (r == -1 ? y - X[j] : y + al(r) * X[j]);
-      }
-      impl_->moved[k] = y;
-    }
+    impl_->moved = moved_point(T, impl_->site);
     impl_->moved_by = T;
     impl_->has_moved = true;
     impl_->on_plane.clear();
@@ -918,7 +928,7 @@ bool SharedBorder::maps_into(const RigidMotion& T, const ConicRegion& region, co
   const int iu = (cb.drop + 1) % 3, iv = (cb.drop + 2) % 3;
   // Outside the region's exact u-range: no point location needed (most candidates are far).
   const auto& range = region.impl_->u_range();
-  if (region.impl_->set.is_empty() || Y[iu] < range->first || Y[iu] > range->second) return false;
+  if (!range || Y[iu] < range->first || Y[iu] > range->second) return false;
   return region.impl_->set.oriented_side(Point(Y[iu], Y[iv])) != CGAL::ON_NEGATIVE_SIDE;
 }
 
