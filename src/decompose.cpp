@@ -127,6 +127,7 @@ struct Sheet {
   // repetitive scenes give thousands of motions with the same partial match near one window.
   std::map<std::string, int> eroded_ids;
   std::vector<ConicRegion> eroded;
+  std::vector<int> eroded_omega;  // per eroded region: the window (omega id) it lies in
   std::map<std::string, int> window_outcomes;  // other motions: window + T^-1 S faces near it -> erode_window()
   // The same, relative to the window: congruent windows (repetitive scenes) give translates of
   // one eroded region. Shape key -> (id into eroded or -1, the window corner it was computed at).
@@ -162,6 +163,33 @@ std::vector<P2> box_section(const PlaneChart& ch, const Box3& b, const P2& lo, c
   }
   if (poly.size() < 3) poly.clear();
   return poly;
+}
+
+// An axis box of a chart; regions inside boxes with disjoint interiors cannot meet.
+struct ChartBox {
+  P2 lo, hi;
+  bool interiors_meet(const ChartBox& o) const {
+    return lo.u < o.hi.u && o.lo.u < hi.u && lo.v < o.hi.v && o.lo.v < hi.v;
+  }
+  ChartBox meet(const ChartBox& o) const {
+    ChartBox b = *this;
+    if (o.lo.u > b.lo.u) b.lo.u = o.lo.u;
+    if (o.lo.v > b.lo.v) b.lo.v = o.lo.v;
+    if (o.hi.u < b.hi.u) b.hi.u = o.hi.u;
+    if (o.hi.v < b.hi.v) b.hi.v = o.hi.v;
+    return b;
+  }
+};
+
+ChartBox chart_box(const std::vector<P2>& poly) {
+  ChartBox b{poly[0], poly[0]};
+  for (const P2& p : poly) {
+    if (p.u < b.lo.u) b.lo.u = p.u;
+    if (p.v < b.lo.v) b.lo.v = p.v;
+    if (p.u > b.hi.u) b.hi.u = p.u;
+    if (p.v > b.hi.v) b.hi.v = p.v;
+  }
+  return b;
 }
 
 void append(std::string& key, const Vec3& v) {
@@ -546,26 +574,21 @@ int Engine::erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vect
       const P2 a = sh.chart.to2d(src_o), b = sh.chart.to2d(o);  // chart shift of the in-plane o - src_o
       id = static_cast<int>(sh.eroded.size());
       sh.eroded.push_back(sh.eroded[src].translated(b.u - a.u, b.v - a.v));
+      sh.eroded_omega.push_back(omega_id);
     }
     sh.eroded_ids.emplace(std::move(key), id);
     return id;
   }
   ConicRegion omega = sh.omegas[omega_id];
   {
-    const std::vector<P2>& poly = sh.sections[omega_id];
-    P2 lo = poly[0], hi = poly[0];
-    for (const P2& p : poly) {
-      if (p.u < lo.u) lo.u = p.u;
-      if (p.v < lo.v) lo.v = p.v;
-      if (p.u > hi.u) hi.u = p.u;
-      if (p.v > hi.v) hi.v = p.v;
-    }
-    omega.difference(ConicRegion::near(sh.chart, in, opt_.r2, lo, hi, &w));
+    const ChartBox b = chart_box(sh.sections[omega_id]);
+    omega.difference(ConicRegion::near(sh.chart, in, opt_.r2, b.lo, b.hi, &w));
   }
   int id = -1;
   if (!omega.empty()) {
     id = static_cast<int>(sh.eroded.size());
     sh.eroded.push_back(std::move(omega));
+    sh.eroded_omega.push_back(omega_id);
   }
   sh.eroded_ids.emplace(std::move(key), id);
   sh.eroded_shapes.emplace(std::move(shape), std::make_pair(id, o));
@@ -697,8 +720,11 @@ MotionRegion Engine::motion_region(int m, int sheet) {
   return result;
 }
 
-// Splits the sheet's cells by every P_T. Motions whose P_T is the same union of cached window
-// regions are applied together (repetitive scenes have thousands of them).
+// The cells of a sheet: its discrete region split by label set, T being a label where x ∈ P_T.
+// Every P_T is a union of cached window regions (Sheet::omegas, Sheet::eroded), so the sheet is
+// first cut into the atoms of the overlay of the distinct regions (each region cuts once, however
+// many motions use it; SPEC §2.7), an atom's labels are the motions using one of its regions, and
+// atoms with equal labels are joined.
 void Engine::overlay(int sheet) {
   struct Timer {
     double& total;
@@ -707,50 +733,76 @@ void Engine::overlay(int sheet) {
   } timer{sheet_seconds_[sheet], Clock::now()};
   Sheet& sh = sheets_[sheet];
   if (sh.discrete.empty()) return;
-  sh.cells.push_back({sh.discrete, {0}});
   std::map<MotionRegion, std::vector<int>> groups;  // P_T by its window ids -> motions
   for (int m : sheet_motions_[sheet]) {
     MotionRegion mr = motion_region(m, sheet);
     if (!mr.clean.empty() || !mr.eroded.empty()) groups[mr].push_back(m);
   }
-  std::vector<std::pair<ConicRegion, std::vector<int>>> regions;
+  // Region k: omega k, or eroded k - omegas.size(); the groups (by index) using it.
+  const int n_omega = static_cast<int>(sh.omegas.size());
+  std::vector<std::vector<int>> users(n_omega + sh.eroded.size());
+  std::vector<const std::vector<int>*> group_motions;
   int eroded_groups = 0;
-  for (auto& [ids, motions] : groups) {
-    ConicRegion r;
-    for (int id : ids.clean) r.join(sh.omegas[id]);
-    for (int id : ids.eroded) r.join(sh.eroded[id]);
+  for (const auto& [ids, motions] : groups) {
+    const int g = static_cast<int>(group_motions.size());
+    for (int id : ids.clean) users[id].push_back(g);
+    for (int id : ids.eroded) users[n_omega + id].push_back(g);
+    group_motions.push_back(&motions);
     eroded_groups += !ids.eroded.empty();
-    regions.push_back({std::move(r), motions});
   }
-  std::sort(regions.begin(), regions.end(),
-            [](const auto& a, const auto& b) { return a.second[0] < b.second[0]; });
   auto t_split = Clock::now();
-  for (auto& [P, motions] : regions) {
+  struct Atom {
+    ConicRegion region;
+    ChartBox box;             // a chart box holding it
+    std::vector<int> inside;  // the regions holding it
+  };
+  std::vector<Atom> atoms;
+  atoms.push_back({sh.discrete, ChartBox{sh.lo, sh.hi}, {}});
+  for (int k = 0; k < static_cast<int>(users.size()); ++k) {
+    if (users[k].empty()) continue;
+    const ConicRegion& P = k < n_omega ? sh.omegas[k] : sh.eroded[k - n_omega];
     if (P.empty()) continue;
-    std::vector<std::pair<ConicRegion, std::vector<int>>> next;
-    for (auto& [cell, labels] : sh.cells) {
-      if (!cell.do_intersect(P)) {
-        next.emplace_back(std::move(cell), std::move(labels));
+    const ChartBox pbox = chart_box(sh.sections[k < n_omega ? k : sh.eroded_omega[k - n_omega]]);
+    std::vector<Atom> next;
+    for (Atom& a : atoms) {
+      if (!a.box.interiors_meet(pbox) || !a.region.do_intersect(P)) {
+        next.push_back(std::move(a));
         continue;
       }
-      ConicRegion in = cell, out = cell;
-      in.intersect(P);
-      out.difference(P);
-      if (!out.empty()) next.emplace_back(std::move(out), labels);
-      if (!in.empty()) {
-        std::vector<int> l2 = labels;
-        l2.insert(l2.end(), motions.begin(), motions.end());
-        next.emplace_back(std::move(in), std::move(l2));
-      }
+      Atom in{a.region, a.box.meet(pbox), a.inside};
+      in.region.intersect(P);
+      in.inside.push_back(k);
+      a.region.difference(P);
+      if (!a.region.empty()) next.push_back(std::move(a));
+      if (!in.region.empty()) next.push_back(std::move(in));
     }
-    sh.cells = std::move(next);
+    atoms = std::move(next);
   }
-  for (auto& [cell, labels] : sh.cells) std::sort(labels.begin(), labels.end());
+  const size_t n_atoms = atoms.size();
+  std::vector<size_t> seen(group_motions.size(), n_atoms);
+  std::map<std::vector<int>, size_t> cell_of;
+  for (size_t a = 0; a < atoms.size(); ++a) {
+    std::vector<int> labels{0};
+    for (int k : atoms[a].inside)
+      for (int g : users[k])
+        if (seen[g] != a) {
+          seen[g] = a;
+          labels.insert(labels.end(), group_motions[g]->begin(), group_motions[g]->end());
+        }
+    std::sort(labels.begin(), labels.end());
+    auto it = cell_of.emplace(std::move(labels), sh.cells.size());
+    if (it.second)
+      sh.cells.push_back({std::move(atoms[a].region), it.first->first});
+    else
+      sh.cells[it.first->second].first.join(atoms[a].region);
+  }
+  // A canonical order (by labels), whatever order the regions cut in.
+  std::sort(sh.cells.begin(), sh.cells.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
   overlay_seconds_[sheet] += since(t_split);
   progress("sheet " + std::to_string(sheet) + ": " + std::to_string(sheet_motions_[sheet].size()) +
            " motions, " + std::to_string(groups.size()) + " groups (" + std::to_string(eroded_groups) +
            " with eroded windows, " + std::to_string(sh.eroded.size()) + " distinct, " + std::to_string(sh.translated) + " as translates), " +
-           std::to_string(sh.cells.size()) + " cells");
+           std::to_string(n_atoms) + " atoms, " + std::to_string(sh.cells.size()) + " cells");
 }
 
 std::vector<Piece> Engine::pieces() {
