@@ -45,9 +45,23 @@ if(MICROTILES_CHECKED)
   target_compile_options(microtiles PRIVATE -UNDEBUG)
 endif()
 
+# GMP and CORE allocate and free small numbers all the time (a quarter of all samples in glibc's
+# malloc); tcmalloc's thread caches make the engine ~20 % faster. Only the programs link it.
+option(MICROTILES_TCMALLOC "Link the programs with tcmalloc (Debian: libtcmalloc-minimal4)" ON)
+add_library(microtiles_malloc INTERFACE)
+if(MICROTILES_TCMALLOC)
+  find_library(TCMALLOC_LIB NAMES tcmalloc_minimal libtcmalloc_minimal.so.4)
+  if(TCMALLOC_LIB)
+    # --no-as-needed: nothing calls tcmalloc by name, it replaces malloc by being loaded.
+    target_link_libraries(microtiles_malloc INTERFACE -Wl,--push-state,--no-as-needed ${TCMALLOC_LIB} -Wl,--pop-state)
+  else()
+    message(STATUS "tcmalloc not found: the programs use the system malloc")
+  endif()
+endif()
+
 add_executable(microtiles_cli apps/microtiles.cpp)
 set_target_properties(microtiles_cli PROPERTIES OUTPUT_NAME microtiles)
-target_link_libraries(microtiles_cli PRIVATE microtiles nlohmann_json::nlohmann_json)
+target_link_libraries(microtiles_cli PRIVATE microtiles microtiles_malloc nlohmann_json::nlohmann_json)
 if(TARGET CLI11::CLI11)
   target_link_libraries(microtiles_cli PRIVATE CLI11::CLI11)
 endif()
@@ -59,7 +73,7 @@ if(Catch2_FOUND)
   foreach(src ${TEST_SOURCES})
     get_filename_component(name ${src} NAME_WE)
     add_executable(${name} ${src})
-    target_link_libraries(${name} PRIVATE microtiles Catch2::Catch2WithMain nlohmann_json::nlohmann_json)
+    target_link_libraries(${name} PRIVATE microtiles microtiles_malloc Catch2::Catch2WithMain nlohmann_json::nlohmann_json)
     target_compile_definitions(${name} PRIVATE
       MICROTILES_TEST_DATA="${CMAKE_SOURCE_DIR}/tests/data"
       MICROTILES_DATA="${CMAKE_SOURCE_DIR}/data"

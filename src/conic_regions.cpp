@@ -627,6 +627,10 @@ std::vector<std::shared_ptr<ConicRegion::Interval>> ConicRegion::border_on_line(
   return out;
 }
 
+std::shared_ptr<ConicRegion::Interval> rational_interval(const Rational& lo, const Rational& hi) {
+  return std::make_shared<ConicRegion::Interval>(ConicRegion::Interval{al(lo), al(hi)});
+}
+
 bool intervals_overlap(const ConicRegion::Interval& a, const ConicRegion::Interval& b) {
   const Alg& lo = a.lo > b.lo ? a.lo : b.lo;
   const Alg& hi = a.hi < b.hi ? a.hi : b.hi;

@@ -76,6 +76,8 @@ class ConicRegion {
   std::unique_ptr<Impl> impl_;
 };
 
+// The interval [lo, hi] of rationals (lo <= hi).
+std::shared_ptr<ConicRegion::Interval> rational_interval(const Rational& lo, const Rational& hi);
 // Positive-length overlap of two border intervals.
 bool intervals_overlap(const ConicRegion::Interval& a, const ConicRegion::Interval& b);
 // a.lo < b.lo, and a.hi < b.lo (exact).

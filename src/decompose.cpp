@@ -152,6 +152,9 @@ struct Piece {
   int instance = -1;
 };
 
+// Per feature line: the border intervals (piece, interval) of the pieces whose plane holds it.
+using LineBorders = std::vector<std::vector<std::pair<int, std::shared_ptr<ConicRegion::Interval>>>>;
+
 // The convex polygon box(3D) ∩ plane, in chart coordinates (empty vector when empty).
 std::vector<P2> box_section(const PlaneChart& ch, const Box3& b, const P2& lo, const P2& hi) {
   std::vector<P2> poly = {{lo.u, lo.v}, {hi.u, lo.v}, {hi.u, hi.v}, {lo.u, hi.v}};
@@ -190,6 +193,18 @@ ChartBox chart_box(const std::vector<P2>& poly) {
     if (p.v > b.hi.v) b.hi.v = p.v;
   }
   return b;
+}
+
+// The chart u-range that points within r of the box b can have: u is the 3D coordinate
+// (drop + 1) % 3, so it moves by at most the distance (r <= r_up).
+std::shared_ptr<ConicRegion::Interval> u_reach(const PlaneChart& ch, const Box3& b, const Rational& r_up) {
+  const int iu = (ch.drop + 1) % 3;
+  return rational_interval(b.lo[iu] - r_up, b.hi[iu] + r_up);
+}
+
+// Exact u-ranges that share no interior point: the regions behind them cannot meet.
+bool u_apart(const ConicRegion::Interval& a, const ConicRegion::Interval& b) {
+  return interval_ends_before(a, b) || interval_ends_before(b, a);
 }
 
 void append(std::string& key, const Vec3& v) {
@@ -307,13 +322,12 @@ class Engine {
   std::vector<double> sheet_seconds_;    // per sheet: all of overlay(), regions included
   void overlay(int sheet);
   std::vector<Piece> pieces();
-  void connect(std::vector<Piece>& pieces, UnionFind& uf);
-  // The border intervals of the pieces on the line L (pieces whose plane contains L).
-  std::vector<std::pair<int, std::shared_ptr<ConicRegion::Interval>>> line_intervals(const std::vector<Piece>& P,
-                                                                                     const FeatureLine& L) const;
+  void connect(const std::vector<Piece>& pieces, const LineBorders& on_lines, UnionFind& uf);
+  LineBorders line_borders(const std::vector<Piece>& P) const;
 
   // The d-parallel feature lines within r of an extrusion instance (see Profile).
-  Profile extrusion_profile(const std::vector<Piece>& P, const std::vector<int>& pieces, const Vec3& d);
+  Profile extrusion_profile(const std::vector<Piece>& P, const LineBorders& on_lines, const std::vector<int>& pieces,
+                            const Vec3& d);
   std::vector<Rational> sheet_configuration(const std::vector<Piece>& P, const std::vector<int>& pieces);
 };
 
@@ -820,21 +834,22 @@ std::vector<Piece> Engine::pieces() {
 
 // Pieces of different sheets that share a border segment of positive length on a feature line and
 // carry the same labels are one instance (connectivity across feature edges).
-std::vector<std::pair<int, std::shared_ptr<ConicRegion::Interval>>> Engine::line_intervals(
-    const std::vector<Piece>& P, const FeatureLine& L) const {
-  const Vec3 d = L.q - L.p;
-  std::vector<std::pair<int, std::shared_ptr<ConicRegion::Interval>>> iv;
-  for (int i = 0; i < static_cast<int>(P.size()); ++i) {
-    const Plane& pl = sheets_[P[i].sheet].chart.plane;
-    if (dot(pl.n, L.p) != pl.d || dot(pl.n, L.q) != pl.d) continue;
-    for (auto& x : P[i].region.border_on_line(sheets_[P[i].sheet].chart, L.p, d)) iv.emplace_back(i, x);
+LineBorders Engine::line_borders(const std::vector<Piece>& P) const {
+  LineBorders out(F_.lines.size());
+  for (size_t l = 0; l < F_.lines.size(); ++l) {
+    const FeatureLine& L = F_.lines[l];
+    const Vec3 d = L.q - L.p;
+    for (int i = 0; i < static_cast<int>(P.size()); ++i) {
+      const Plane& pl = sheets_[P[i].sheet].chart.plane;
+      if (dot(pl.n, L.p) != pl.d || dot(pl.n, L.q) != pl.d) continue;
+      for (auto& x : P[i].region.border_on_line(sheets_[P[i].sheet].chart, L.p, d)) out[l].emplace_back(i, x);
+    }
   }
-  return iv;
+  return out;
 }
 
-void Engine::connect(std::vector<Piece>& P, UnionFind& uf) {
-  for (const FeatureLine& L : F_.lines) {
-    const auto iv = line_intervals(P, L);
+void Engine::connect(const std::vector<Piece>& P, const LineBorders& on_lines, UnionFind& uf) {
+  for (const auto& iv : on_lines) {
     for (size_t a = 0; a < iv.size(); ++a)
       for (size_t b = a + 1; b < iv.size(); ++b) {
         const Piece &A = P[iv[a].first], &B = P[iv[b].first];
@@ -848,27 +863,31 @@ void Engine::connect(std::vector<Piece>& P, UnionFind& uf) {
   }
 }
 
-Profile Engine::extrusion_profile(const std::vector<Piece>& P, const std::vector<int>& pieces,
-                                          const Vec3& d) {
+Profile Engine::extrusion_profile(const std::vector<Piece>& P, const LineBorders& on_lines,
+                                  const std::vector<int>& pieces, const Vec3& d) {
   Profile pr;
   pr.d = d;
+  const auto unit = rational_interval(0, 1);  // the line's segment p + t (q - p)
   for (size_t l = 0; l < F_.lines.size(); ++l) {
     const FeatureLine& L = F_.lines[l];
     if (!parallel(L.dir, d)) continue;
+    // A piece bordering the segment along a positive length has points arbitrarily close to it.
     bool near = false;
-    for (int pi : pieces) {
+    for (const auto& [pi, iv] : on_lines[l])
+      if (std::find(pieces.begin(), pieces.end(), pi) != pieces.end() && intervals_overlap(*iv, *unit)) near = true;
+    for (size_t k = 0; k < pieces.size() && !near; ++k) {
+      const int pi = pieces[k];
       const Sheet& sh = sheets_[P[pi].sheet];
       const Plane& pl = sh.chart.plane;
       Rational h = dot(pl.n, L.p) - pl.d;  // the line is parallel to the sheet: constant height
       if (h * h >= opt_.r2 * norm2(pl.n)) continue;
       Box3 lb = tri_box({L.p, L.q, L.p});
       if (!boxes_meet(inflate(lb, r_up_), sh.box)) continue;
+      const auto range = P[pi].region.u_range();
+      if (!range || u_apart(*range, *u_reach(sh.chart, lb, r_up_))) continue;
       NearInput in;
       in.segments.push_back({L.p, L.q});
-      if (P[pi].region.do_intersect(ConicRegion::near(sh.chart, in, opt_.r2, sh.lo, sh.hi))) {
-        near = true;
-        break;
-      }
+      near = P[pi].region.do_intersect(ConicRegion::near(sh.chart, in, opt_.r2, sh.lo, sh.hi));
     }
     if (!near) continue;
     std::vector<std::pair<Vec3, Vec3>> faces;
@@ -900,10 +919,14 @@ std::vector<Rational> Engine::sheet_configuration(const std::vector<Piece>& P, c
     Rational d2 = delta * delta / norm2(pl.n);
     if (d2 >= opt_.r2 && delta != 0) continue;
     if (!boxes_meet(inflate(other.box, r_up_), sh.box)) continue;
-    NearInput in = faces_input(other.faces);
-    bool near = false;
+    const auto reach = u_reach(sh.chart, other.box, r_up_);
+    std::vector<int> close;
     for (int pi : pieces)
-      if (P[pi].region.do_intersect(ConicRegion::near(sh.chart, in, opt_.r2, sh.lo, sh.hi))) near = true;
+      if (auto range = P[pi].region.u_range(); range && !u_apart(*range, *reach)) close.push_back(pi);
+    if (close.empty()) continue;
+    const ConicRegion around = ConicRegion::near(sh.chart, faces_input(other.faces), opt_.r2, sh.lo, sh.hi);
+    bool near = false;
+    for (int pi : close) near = near || P[pi].region.do_intersect(around);
     if (!near) continue;
     offs.push_back({sgn(delta) * d2, other.key.side * sh.key.side});
   }
@@ -954,7 +977,8 @@ Decomposition Engine::run() {
   progress("slippage...");
   build_sheets();
   compute_events();
-  for (Sheet& sh : sheets_) slippage(sh);
+  // Sheets are independent (each owns its exact numbers: CORE's are not shared across threads).
+  parallel_for(static_cast<int>(sheets_.size()), opt_.threads, [&](int i) { slippage(sheets_[i]); });
   D.stats.seconds.slippage = since(t);
 
   // Per-motion regions and the per-sheet overlay (cells split by each P_T).
@@ -997,7 +1021,8 @@ Decomposition Engine::run() {
   std::vector<Piece> P = pieces();
   UnionFind uf(static_cast<int>(P.size()));
   progress(std::to_string(P.size()) + " pieces; connecting across feature edges...");
-  connect(P, uf);
+  const LineBorders on_lines = line_borders(P);
+  connect(P, on_lines, uf);
   progress("areas and polylines...");
   std::map<int, int> root_instance;
   for (int i = 0; i < static_cast<int>(P.size()); ++i) {
@@ -1061,9 +1086,10 @@ Decomposition Engine::run() {
           add(i, j, SharedBorder::of_regions(P[i].region, P[j].region, sheets_[s].chart));
         }
     }
-    for (const FeatureLine& L : F_.lines) {
+    for (size_t l = 0; l < F_.lines.size(); ++l) {
+      const FeatureLine& L = F_.lines[l];
       const Vec3 d = L.q - L.p;
-      const auto iv = line_intervals(P, L);
+      const auto& iv = on_lines[l];
       for (size_t a = 0; a < iv.size(); ++a)
         for (size_t b = a + 1; b < iv.size(); ++b) {
           const int i = iv[a].first, j = iv[b].first;
@@ -1115,8 +1141,10 @@ Decomposition Engine::run() {
   for (auto& inst : D.instances) {
     const Piece& piece = P[inst_pieces[inst.id][0]];
     const Sheet& sh = sheets_[piece.sheet];
+    const auto range = piece.region.u_range();
     for (int f : sh.faces) {
       const auto& t = tris_[f];
+      if (!range || u_apart(*range, *u_reach(sh.chart, tri_boxes_[f], 0))) continue;
       RatPolygonSet tri = RatPolygonSet::from_triangles({{sh.chart.to2d(t[0]), sh.chart.to2d(t[1]), sh.chart.to2d(t[2])}});
       if (piece.region.do_intersect(ConicRegion::from_rational(tri))) {
         inst.face = f;
@@ -1241,7 +1269,7 @@ Decomposition Engine::run() {
   }
   {
     std::vector<Profile> profiles;
-    for (int id : extrusion_ids) profiles.push_back(extrusion_profile(P, inst_pieces[id], *D.instances[id].direction));
+    for (int id : extrusion_ids) profiles.push_back(extrusion_profile(P, on_lines, inst_pieces[id], *D.instances[id].direction));
     std::vector<int> reps;  // one instance per class found so far
     for (size_t i = 0; i < extrusion_ids.size(); ++i) {
       bool placed = false;

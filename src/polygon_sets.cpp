@@ -3,8 +3,10 @@
 #include "cdt_domains.hpp"
 
 #include <CGAL/Constrained_Delaunay_triangulation_2.h>
-#include <CGAL/Exact_predicates_exact_constructions_kernel.h>
+#include <CGAL/Filtered_kernel.h>
 #include <CGAL/Polygon_set_2.h>
+#include <CGAL/Simple_cartesian.h>
+#include <CGAL/mpq_class.h>
 #include <CGAL/Triangulation_face_base_with_info_2.h>
 
 #include <list>
@@ -12,22 +14,16 @@
 namespace microtiles {
 
 namespace {
-using K = CGAL::Epeck;
+// Plain rationals with filtered predicates, not Epeck: every result is read back exactly, and
+// Epeck's lazy exact() is a std::call_once per number (a futex syscall each time).
+using K = CGAL::Filtered_kernel<CGAL::Simple_cartesian<mpq_class>>;
 using Point = K::Point_2;
 using Polygon = CGAL::Polygon_2<K>;
 using Pwh = CGAL::Polygon_with_holes_2<K>;
 using PSet = CGAL::Polygon_set_2<K>;
 
-// Epeck's exact type is a GMP rational: mpq_class when gmpxx is seen first, otherwise
-// boost::multiprecision's gmp_rational. Both expose the mpq_t.
-using ET = K::FT::Exact_type;
-inline mpq_srcptr raw(const mpq_class& x) { return x.get_mpq_t(); }
-template <class T>
-mpq_srcptr raw(const T& x) { return x.backend().data(); }
-K::FT gq(const Rational& q) { return K::FT(ET(q.get_mpq_t())); }
-Rational rq(const K::FT& q) { return Rational(raw(CGAL::exact(q))); }
-Point pt(const P2& p) { return Point(gq(p.u), gq(p.v)); }
-P2 p2(const Point& p) { return {rq(p.x()), rq(p.y())}; }
+Point pt(const P2& p) { return Point(p.u, p.v); }
+P2 p2(const Point& p) { return {p.x(), p.y()}; }
 
 std::vector<P2> loop_of(const Polygon& poly) {
   std::vector<P2> out;
