@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cmath>
 #include <iterator>
+#include <functional>
 #include <list>
 #include <optional>
 #include <set>
@@ -193,11 +194,27 @@ bool ellipse_polygon(const Conic2& c, Polygon* out) {
   return true;
 }
 
+// The pieces of an r-neighbourhood as they are built. A consumer may take each piece as it comes
+// and say when no more are wanted (done).
 struct Accumulator {
-  std::vector<Pwh> pieces;
-  LineKeys lines;  // unsorted until the end
-  void add(const Polygon& p) { pieces.emplace_back(p); }
-  void add(const Gps& g) { g.polygons_with_holes(std::back_inserter(pieces)); }
+  std::vector<Pwh> pieces;  // the pieces not consumed
+  LineKeys lines;           // unsorted until the end
+  std::function<bool(const Pwh&)> consume;
+  bool done = false;
+  void add(Pwh p) {
+    if (done) return;
+    if (!consume || !consume(p)) pieces.push_back(std::move(p));
+  }
+  void add(const Polygon& p) { add(Pwh(p)); }
+  void add(const Gps& g) {
+    std::vector<Pwh> v;
+    g.polygons_with_holes(std::back_inserter(v));
+    for (Pwh& p : v) add(std::move(p));
+  }
+  void sort_lines() {
+    std::sort(lines.begin(), lines.end());
+    lines.erase(std::unique(lines.begin(), lines.end()), lines.end());
+  }
 };
 
 // The half-plane sign (l + k sqrt(q)) >= 0 of the chart linear form l = a u + b v + c (q >= 0).
@@ -261,15 +278,48 @@ ConicRegion ConicRegion::from_rational(const RatPolygonSet& s) {
   return out;
 }
 
-ConicRegion ConicRegion::near(const PlaneChart& ch, const NearInput& in, const Rational& r2,
-                              const P2& lo, const P2& hi, const Box3* reach) {
-  Accumulator acc;
+namespace {
+void collect_near(const PlaneChart& ch, const NearInput& in, const Rational& r2, const P2& lo, const P2& hi,
+                  const Box3* reach, Accumulator& acc) {
   const Vec3& n = ch.plane.n;
   const Rational nn = norm2(n);
   auto height2 = [&](const Vec3& x) -> Rational {  // squared distance of x to the chart's plane
     Rational e = dot(n, x) - ch.plane.d;
     return e * e / nn;
   };
+
+  // Prisms of flat triangles: inside the three side planes, |n_s . X - d_s| < r |n_s|.
+  // First: when a consumer stops early (subtract_near), a slab has usually covered everything.
+  for (const auto& [pl, tri] : in.prisms) {
+    if (acc.done) return;
+    Line2 cap = ch.linear(pl.n, -pl.d);
+    ConvexPoly P = box_poly(lo, hi);
+    if (sgn(cap.a) == 0 && sgn(cap.b) == 0) {
+      if (cap.c * cap.c >= r2 * norm2(pl.n)) continue;  // parallel plane farther than r
+    } else {
+      const Rational off2 = r2 * norm2(pl.n);
+      clip(P, eline(cap, off2, 1));
+      clip(P, eline(cap, off2, -1, -1));
+    }
+    bool empty = false;
+    for (int i = 0; i < 3 && !empty; ++i) {
+      const Vec3 &a = tri[i], &b = tri[(i + 1) % 3], &c = tri[(i + 2) % 3];
+      Vec3 m = cross(b - a, pl.n);
+      if (sgn(dot(m, c - a)) < 0) m = -m;
+      Line2 side = ch.linear(m, -dot(m, a));
+      if (sgn(side.a) == 0 && sgn(side.b) == 0) {
+        // The side plane is parallel to the chart's plane. When it is that plane, the points there
+        // lie over the edge (a, b), within r of it where the cap allows: keep them. The edge may be
+        // a diagonal inside Δ, with no capsule of its own to cover them.
+        if (sgn(side.c) < 0) empty = true;
+        continue;
+      }
+      clip(P, eline(side));
+      if (P.v.size() < 3) empty = true;
+    }
+    Polygon pg;
+    if (!empty && to_polygon(P, &pg, &acc.lines)) acc.add(pg);
+  }
 
   // Balls, each centre once (segments share their end points).
   std::set<Vec3> centres;
@@ -291,6 +341,7 @@ ConicRegion ConicRegion::near(const PlaneChart& ch, const NearInput& in, const R
 
   // Capsules: the cylinder part between the end planes, plus the end balls.
   for (const auto& [p, q] : in.segments) {
+    if (acc.done) return;
     ball(p);
     ball(q);
     Vec3 d = q - p;
@@ -330,44 +381,44 @@ ConicRegion ConicRegion::near(const PlaneChart& ch, const NearInput& in, const R
       acc.add(g);
     }
   }
+}
+}  // namespace
 
-  // Prisms of flat triangles: inside the three side planes, |n_s . X - d_s| < r |n_s|.
-  for (const auto& [pl, tri] : in.prisms) {
-    Line2 cap = ch.linear(pl.n, -pl.d);
-    ConvexPoly P = box_poly(lo, hi);
-    if (sgn(cap.a) == 0 && sgn(cap.b) == 0) {
-      if (cap.c * cap.c >= r2 * norm2(pl.n)) continue;  // parallel plane farther than r
-    } else {
-      const Rational off2 = r2 * norm2(pl.n);
-      clip(P, eline(cap, off2, 1));
-      clip(P, eline(cap, off2, -1, -1));
-    }
-    bool empty = false;
-    for (int i = 0; i < 3 && !empty; ++i) {
-      const Vec3 &a = tri[i], &b = tri[(i + 1) % 3], &c = tri[(i + 2) % 3];
-      Vec3 m = cross(b - a, pl.n);
-      if (sgn(dot(m, c - a)) < 0) m = -m;
-      Line2 side = ch.linear(m, -dot(m, a));
-      if (sgn(side.a) == 0 && sgn(side.b) == 0) {
-        // The side plane is parallel to the chart's plane. When it is that plane, the points there
-        // lie over the edge (a, b), within r of it where the cap allows: keep them. The edge may be
-        // a diagonal inside Δ, with no capsule of its own to cover them.
-        if (sgn(side.c) < 0) empty = true;
-        continue;
-      }
-      clip(P, eline(side));
-      if (P.v.size() < 3) empty = true;
-    }
-    Polygon pg;
-    if (!empty && to_polygon(P, &pg, &acc.lines)) acc.add(pg);
-  }
-
+ConicRegion ConicRegion::near(const PlaneChart& ch, const NearInput& in, const Rational& r2,
+                              const P2& lo, const P2& hi, const Box3* reach) {
+  Accumulator acc;
+  collect_near(ch, in, r2, lo, hi, reach, acc);
   ConicRegion out;
   if (!acc.pieces.empty()) out.impl_->set.join(acc.pieces.begin(), acc.pieces.end());
-  std::sort(acc.lines.begin(), acc.lines.end());
-  acc.lines.erase(std::unique(acc.lines.begin(), acc.lines.end()), acc.lines.end());
+  acc.sort_lines();
   out.impl_->lines = std::move(acc.lines);
   return out;
+}
+
+void ConicRegion::subtract_near(const PlaneChart& ch, const NearInput& in, const Rational& r2, const P2& lo,
+                                const P2& hi, const Box3* reach) {
+  // this \ (A_1 ∪ ... ∪ A_n) = ((this \ A_1) \ A_2) ...: the first pieces one by one (the region of a
+  // failed motion's window is usually gone after one or two slabs, and the rest is never built),
+  // then the union of the others at once.
+  constexpr int kOneByOne = 3;
+  int taken = 0;
+  Accumulator acc;
+  acc.consume = [&](const Pwh& p) {
+    if (taken == kOneByOne) return false;
+    ++taken;
+    impl_->set.difference(p);
+    acc.done = impl_->set.is_empty();
+    return true;
+  };
+  collect_near(ch, in, r2, lo, hi, reach, acc);
+  if (!acc.done && !acc.pieces.empty()) {
+    Gps u;
+    u.join(acc.pieces.begin(), acc.pieces.end());
+    impl_->set.difference(u);
+  }
+  acc.sort_lines();
+  merge_keys(impl_->lines, acc.lines);
+  impl_->changed();
 }
 
 void ConicRegion::join(const ConicRegion& o) {

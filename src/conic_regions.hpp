@@ -37,6 +37,11 @@ class ConicRegion {
   static ConicRegion near(const PlaneChart& chart, const NearInput& input, const Rational& r2,
                           const P2& lo, const P2& hi, const Box3* reach = nullptr);
 
+  // this \ near(chart, input, r2, lo, hi, reach), the same set; cheaper when the straight pieces
+  // of the neighbourhood already cover this region.
+  void subtract_near(const PlaneChart& chart, const NearInput& input, const Rational& r2, const P2& lo, const P2& hi,
+                     const Box3* reach = nullptr);
+
   // The region moved by (du, dv) in chart coordinates; exact (straight borders keep their exact
   // lines, conic arcs get the translated rational conic).
   ConicRegion translated(const Rational& du, const Rational& dv) const;

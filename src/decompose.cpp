@@ -14,6 +14,7 @@
 #include <set>
 #include <unistd.h>
 #include <sstream>
+#include <tuple>
 
 #include "chart.hpp"
 #include "engine_common.hpp"
@@ -141,6 +142,10 @@ struct Sheet {
   std::map<std::array<int, 2>, int> pullback_of;
   std::map<std::vector<std::array<Vec3, 4>>, int> pullback_ids;
   std::map<std::array<int, 2>, int> pullback_outcomes;
+  // (window size, sheet offset, shape of S around the window, pull-back id), all relative to the
+  // corner of q = the window grown by r_up -> (outcome, that corner): congruent windows.
+  using WindowShape = std::tuple<Vec3, Rational, int, int>;
+  std::map<WindowShape, std::pair<int, Vec3>> window_shapes;
 };
 
 struct Piece {
@@ -312,6 +317,7 @@ class Engine {
   NearInput faces_input(const std::vector<int>& faces) const;
   MotionRegion motion_region(int m, int sheet);
   int erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vector<std::array<Vec3, 3>>& moved);
+  int translated_outcome(Sheet& sh, int src, const Vec3& src_o, const Vec3& o, int omega_id);
   const LocalBorder& local_border(const Box3& q);
   // Shared by the sheets (guarded): S ∩ q is a 3D notion, every sheet asks for the same boxes.
   std::mutex border_mutex_;
@@ -581,22 +587,14 @@ int Engine::erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vect
   }
   auto congruent = sh.eroded_shapes.find(shape);
   if (congruent != sh.eroded_shapes.end()) {
-    const auto& [src, src_o] = congruent->second;
-    int id = -1;
-    ++sh.translated;
-    if (src >= 0) {
-      const P2 a = sh.chart.to2d(src_o), b = sh.chart.to2d(o);  // chart shift of the in-plane o - src_o
-      id = static_cast<int>(sh.eroded.size());
-      sh.eroded.push_back(sh.eroded[src].translated(b.u - a.u, b.v - a.v));
-      sh.eroded_omega.push_back(omega_id);
-    }
+    const int id = translated_outcome(sh, congruent->second.first, congruent->second.second, o, omega_id);
     sh.eroded_ids.emplace(std::move(key), id);
     return id;
   }
   ConicRegion omega = sh.omegas[omega_id];
   {
     const ChartBox b = chart_box(sh.sections[omega_id]);
-    omega.difference(ConicRegion::near(sh.chart, in, opt_.r2, b.lo, b.hi, &w));
+    omega.subtract_near(sh.chart, in, opt_.r2, b.lo, b.hi, &w);
   }
   int id = -1;
   if (!omega.empty()) {
@@ -607,6 +605,17 @@ int Engine::erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vect
   sh.eroded_ids.emplace(std::move(key), id);
   sh.eroded_shapes.emplace(std::move(shape), std::make_pair(id, o));
   return id;
+}
+
+// The outcome `src` of a window with corner src_o, moved to the congruent window omega_id with
+// corner o (the in-plane shift o - src_o): a new eroded region when src is one.
+int Engine::translated_outcome(Sheet& sh, int src, const Vec3& src_o, const Vec3& o, int omega_id) {
+  ++sh.translated;
+  if (src < 0) return src;
+  const P2 a = sh.chart.to2d(src_o), b = sh.chart.to2d(o);
+  sh.eroded.push_back(sh.eroded[src].translated(b.u - a.u, b.v - a.v));
+  sh.eroded_omega.push_back(omega_id);
+  return static_cast<int>(sh.eroded.size()) - 1;
 }
 
 // P_T restricted to the discrete region of a sheet and to the windows of T.
@@ -713,8 +722,22 @@ MotionRegion Engine::motion_region(int m, int sheet) {
       }
       const std::array<int, 2> window_key{omega_id, id->second};
       auto known = sh.pullback_outcomes.find(window_key);
-      if (known == sh.pullback_outcomes.end())
-        known = sh.pullback_outcomes.emplace(window_key, erode_window(sh, omega_id, w, moved_faces())).first;
+      if (known == sh.pullback_outcomes.end()) {
+        // The outcome depends on the window only through S near it (within 2 r_up), the sheet's
+        // offset and the pull-back, all relative to q's corner: congruent windows get translates.
+        const Box3 around = inflate(w, 2 * r_up_);
+        const Sheet::WindowShape shape{w.hi - w.lo, sh.chart.plane.d - dot(sh.chart.plane.n, q.lo),
+                                       local_border(around).shape, id->second};
+        auto seen = sh.window_shapes.find(shape);
+        int outcome;
+        if (seen != sh.window_shapes.end()) {
+          outcome = translated_outcome(sh, seen->second.first, seen->second.second, q.lo, omega_id);
+        } else {
+          outcome = erode_window(sh, omega_id, w, moved_faces());
+          sh.window_shapes.emplace(shape, std::make_pair(outcome, q.lo));
+        }
+        known = sh.pullback_outcomes.emplace(window_key, outcome).first;
+      }
       record(known->second);
       continue;
     }

@@ -97,3 +97,40 @@ TEST_CASE("translated: equals the neighbourhood of the translated input", "[regi
     CHECK_FALSE(a.translated(0, 0).do_intersect(a.translated(10, 0)));
   }
 }
+
+// ConicRegion::subtract_near against difference(near()): exact point-set equality on a square
+// window minus an input with a slab, an irrational-offset strip, an oblique capsule and a ball,
+// three cases: the slab covers the whole window (subtract_near stops after it), it covers part
+// of it (more than kOneByOne pieces, so the tail is joined), and nothing covers it at all.
+TEST_CASE("subtract_near: equals the difference with the whole neighbourhood", "[regions]") {
+  const PlaneChart chart(Plane{Vec3(0, 0, 1), 0});
+  auto square = [](const Rational& a, const Rational& b) {
+    return ConicRegion::from_rational(RatPolygonSet::from_convex({P2{a, a}, P2{b, a}, P2{b, b}, P2{a, b}}));
+  };
+  NearInput in;
+  in.prisms.push_back({Plane{Vec3(1, 0, 0), 0}, {Vec3(0, -3, -1), Vec3(0, 3, -1), Vec3(0, 0, 2)}});
+  in.segments.push_back({Vec3(-2, 1, q(1, 5)), Vec3(2, 1, q(1, 5))});
+  in.segments.push_back({Vec3(1, -2, 0), Vec3(2, -1, 1)});
+  in.segments.push_back({Vec3(-1, -1, 0), Vec3(-1, -1, 1)});
+  in.points.push_back(Vec3(q(3, 2), q(3, 2), q(1, 10)));
+  const Rational r2 = q(1, 8);
+  struct Case {
+    ConicRegion window;
+    bool emptied;
+  };
+  const Case cases[] = {{square(q(-1, 5), q(1, 5)), true},  // inside the slab |x| < r = 0.35...
+                        {square(-2, 2), false},
+                        {square(5, 6), false}};
+  for (const Case& c : cases) {
+    ConicRegion a = c.window, b = c.window;
+    a.subtract_near(chart, in, r2, P2{-8, -8}, P2{8, 8});
+    b.difference(ConicRegion::near(chart, in, r2, P2{-8, -8}, P2{8, 8}));
+    CHECK(a.empty() == c.emptied);
+    ConicRegion extra = a, missing = b;
+    extra.difference(b);
+    missing.difference(a);
+    CHECK(extra.empty());
+    CHECK(missing.empty());
+    CHECK_NOTHROW(a.exact_boundary_json());
+  }
+}
