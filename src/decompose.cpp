@@ -801,6 +801,7 @@ void Engine::overlay(int sheet) {
     if (P.empty()) continue;
     const ChartBox pbox = chart_box(sh.sections[k < n_omega ? k : sh.eroded_omega[k - n_omega]]);
     std::vector<Atom> next;
+    next.reserve(2 * atoms.size());  // Atom's move may throw (mpq_class), so growth would copy regions
     for (Atom& a : atoms) {
       if (!a.box.interiors_meet(pbox) || !a.region.do_intersect(P)) {
         next.push_back(std::move(a));
@@ -843,15 +844,30 @@ void Engine::overlay(int sheet) {
 }
 
 std::vector<Piece> Engine::pieces() {
-  std::vector<Piece> out;
+  // Piece's move may throw (mpq_class members), so a growing vector would copy every region:
+  // collect the components first and reserve.
+  struct Source {
+    int sheet;
+    TileKind kind;
+    const std::vector<int>* labels;
+    const Vec3* dir;
+    std::vector<ConicRegion> parts;
+  };
+  std::vector<Source> sources;
+  size_t total = 0;
   for (int s = 0; s < static_cast<int>(sheets_.size()); ++s) {
     Sheet& sh = sheets_[s];
-    for (auto& [reg, labels] : sh.cells)
-      for (auto& c : reg.components()) out.push_back({s, TileKind::Discrete, labels, Vec3(), std::move(c)});
-    for (auto& c : sh.planar.components()) out.push_back({s, TileKind::Planar, {}, Vec3(), std::move(c)});
-    for (auto& [d, reg] : sh.extrusion)
-      for (auto& c : reg.components()) out.push_back({s, TileKind::Extrusion, {}, d, std::move(c)});
+    for (auto& [reg, labels] : sh.cells) sources.push_back({s, TileKind::Discrete, &labels, nullptr, reg.components()});
+    sources.push_back({s, TileKind::Planar, nullptr, nullptr, sh.planar.components()});
+    for (auto& [d, reg] : sh.extrusion) sources.push_back({s, TileKind::Extrusion, nullptr, &d, reg.components()});
   }
+  for (const Source& src : sources) total += src.parts.size();
+  std::vector<Piece> out;
+  out.reserve(total);
+  for (Source& src : sources)
+    for (ConicRegion& c : src.parts)
+      out.push_back({src.sheet, src.kind, src.labels ? *src.labels : std::vector<int>{}, src.dir ? *src.dir : Vec3(),
+                     std::move(c)});
   return out;
 }
 
