@@ -730,6 +730,25 @@ bool ConicRegion::maps_into(const PlaneChart& ca, const RigidMotion& T, const Co
 // ---------------------------------------------------------------------------------------------
 // Shared borders (adjacency between tiles).
 
+namespace {
+// The curve a border piece lies on, exactly, in one chart: a line (straight pieces, with any
+// rational square root folded into c) or a proper conic F = r u^2 + s v^2 + t uv + p u + q v + w
+// (rational; the letters as CGAL names them). An x-monotone conic arc lies on one of the two
+// branches over its x-range: `branch` is the sign of dF/dv inside it.
+struct CurveSupport {
+  bool straight = false;
+  LineKey line;
+  std::array<Rational, 6> conic;
+  int branch = 0;
+};
+
+// A straight support as the 3D line base + sqrt(q) off + s dir (off = 0 when the line holds
+// rational points; otherwise q is not a square, so x + sqrt(q) y = 0 only for x = y = 0).
+struct Line3 {
+  Vec3 base, off, dir;
+};
+}  // namespace
+
 struct SharedBorder::Impl {
   PlaneChart chart;
   std::vector<XCurve> arcs;  // chart arcs (of_regions)
@@ -739,13 +758,28 @@ struct SharedBorder::Impl {
   Alg t0, t1;
   bool has_site = false;  // the interior point used by maps_into, computed once
   std::array<Alg, 3> site;
-  std::array<Alg, 3> site_point() const;
-  // maps_into is called for one motion with many regions in a row: its image of the site and the
-  // planes it was found on / off, for the last motion.
+  Alg site_t;             // on_line: the site's parameter
+  std::array<Alg, 3> site_point();
+  // maps_into and site_on are called for one motion with many regions or borders in a row: what
+  // they found for the last motion (the moved site only computed when needed, the planes the site
+  // was found on / off, the moved supporting curve).
   bool has_moved = false;
   RigidMotion moved_by;
+  bool y_known = false;
   std::array<Alg, 3> moved;
-  std::vector<std::pair<Plane, bool>> on_plane;
+  std::vector<std::pair<Plane, bool>> on_plane;      // maps_into
+  std::vector<std::pair<Plane, int>> plane_verdict;  // site_on: -1 off it, 0 Unknown, 1 on it
+  Vec3 moved_p, moved_d;                              // on_line: T(p), R d
+  Vec3 moved_n, moved_o;                              // in a sheet: R n and T(o) of the chart
+  Line3 moved_line;                                   // in a sheet, straight site: T(its line)
+  bool has_moved_support = false;
+  Plane moved_support_plane;
+  CurveSupport moved_support;
+  void move_to(const RigidMotion& T);
+  const std::array<Alg, 3>& moved_site();
+  // site_on: the supporting curve of every piece, found once (the site's is that of piece 0).
+  std::vector<CurveSupport> supports;
+  const CurveSupport& support(size_t i);
 };
 
 SharedBorder::SharedBorder() : impl_(new Impl) {}
@@ -812,11 +846,11 @@ std::string exact_vec_json(const Vec3& v) {
 
 // The midpoint of the first piece (of the segment or interval; for a curved arc the point above
 // the midpoint of its x-range), never an endpoint.
-std::array<Alg, 3> SharedBorder::Impl::site_point() const {
+std::array<Alg, 3> SharedBorder::Impl::site_point() {
   std::array<Alg, 3> X;
   if (on_line) {
-    const Alg t = (t0 + t1) / Alg(2);
-    for (int k = 0; k < 3; ++k) X[k] = al(p[k]) + t * al(d[k]);
+    site_t = (t0 + t1) / Alg(2);
+    for (int k = 0; k < 3; ++k) X[k] = al(p[k]) + site_t * al(d[k]);
   } else {
     const XCurve& c = arcs.front();
     if (c.is_vertical() || c.orientation() == CGAL::COLLINEAR) {
@@ -947,19 +981,22 @@ std::string SharedBorder::exact_json() const {
   return os.str();
 }
 
+const std::array<Alg, 3>& SharedBorder::Impl::moved_site() {
+  if (!has_site) {
+    site = site_point();
+    has_site = true;
+  }
+  if (!y_known) {
+    moved = moved_point(moved_by, site);
+    y_known = true;
+  }
+  return moved;
+}
+
 bool SharedBorder::maps_into(const RigidMotion& T, const ConicRegion& region, const PlaneChart& cb) const {
-  if (!impl_->has_site) {
-    if (!impl_->on_line && impl_->arcs.empty()) return false;
-    impl_->site = impl_->site_point();
-    impl_->has_site = true;
-  }
-  if (!impl_->has_moved || !(impl_->moved_by == T)) {
-    impl_->moved = moved_point(T, impl_->site);
-    impl_->moved_by = T;
-    impl_->has_moved = true;
-    impl_->on_plane.clear();
-  }
-  const std::array<Alg, 3>& Y = impl_->moved;
+  if (!impl_->on_line && impl_->arcs.empty()) return false;
+  impl_->move_to(T);
+  const std::array<Alg, 3>& Y = impl_->moved_site();
   const Plane& pl = cb.plane;
   int known = -1;
   for (const auto& [q, on] : impl_->on_plane)
@@ -988,5 +1025,213 @@ bool SharedBorder::maps_into(const RigidMotion& T, const ConicRegion& region, co
 }
 
 
+
+
+// ---------------------------------------------------------------------------------------------
+// Docking sites on supporting curves (SharedBorder::site_on).
+
+namespace {
+
+Rational to_rational(const CORE::BigInt& z) { return Rational(mpz_class(z.get_mp())); }
+
+// c + k sqrt(q) folded into c when q is the square of a rational, so that equal lines have
+// equal keys.
+LineKey folded(LineKey key) {
+  if (key.k == 0) return key;
+  const mpz_class num(key.q.get_num()), den(key.q.get_den());
+  if (mpz_perfect_square_p(num.get_mpz_t()) && mpz_perfect_square_p(den.get_mpz_t())) {
+    mpz_class rn, rd;
+    mpz_sqrt(rn.get_mpz_t(), num.get_mpz_t());
+    mpz_sqrt(rd.get_mpz_t(), den.get_mpz_t());
+    key.c += key.k * Rational(rn, rd);
+    key.k = 0;
+    key.q = 0;
+  }
+  return key;
+}
+
+CurveSupport support_of(const XCurve& c, const LineKeys& keys) {
+  CurveSupport out;
+  if (c.orientation() == CGAL::COLLINEAR) {
+    out.straight = true;
+    out.line = folded(line_of(c, keys));
+    return out;
+  }
+  out.conic = {to_rational(c.r()), to_rational(c.s()), to_rational(c.t()),
+               to_rational(c.u()), to_rational(c.v()), to_rational(c.w())};
+  const Point m = c.point_at_x(Point((c.left().x() + c.right().x()) / Alg(2), Alg(0)));
+  out.branch = CGAL::sign(Alg(2) * al(out.conic[1]) * m.y() + al(out.conic[2]) * m.x() + al(out.conic[4]));
+  return out;
+}
+
+// The line through two rational chart points, as a key (the same key for either order).
+LineKey line_through(const P2& a, const P2& b) {
+  return folded(line_key(b.v - a.v, a.u - b.u, (b.u - a.u) * a.v - (b.v - a.v) * a.u, 0, 0));
+}
+
+// s (a support in chart A) seen in chart B, for a motion T with T(plane A) = plane B.
+CurveSupport moved_support(const CurveSupport& s, const PlaneChart& A, const RigidMotion& T, const PlaneChart& B) {
+  // (u, v) in A of the point T^-1 X_B(u', v'): u = a1 u' + b1 v' + e1, v = a2 u' + b2 v' + e2.
+  const RigidMotion Ti = T.inverse();
+  const P2 e = A.to2d(Ti.apply(B.o)), cu = A.to2d(Ti.rotate(B.ea)), cv = A.to2d(Ti.rotate(B.eb));
+  const Rational &a1 = cu.u, &b1 = cv.u, &e1 = e.u, &a2 = cu.v, &b2 = cv.v, &e2 = e.v;
+  CurveSupport out;
+  out.straight = s.straight;
+  if (s.straight) {
+    const LineKey& k = s.line;
+    out.line = folded(line_key(k.a * a1 + k.b * a2, k.a * b1 + k.b * b2, k.a * e1 + k.b * e2 + k.c, k.q, k.k));
+    return out;
+  }
+  const Rational &r = s.conic[0], &ss = s.conic[1], &t = s.conic[2], &p = s.conic[3], &q = s.conic[4], &w = s.conic[5];
+  out.conic = {r * a1 * a1 + ss * a2 * a2 + t * a1 * a2,
+               r * b1 * b1 + ss * b2 * b2 + t * b1 * b2,
+               2 * r * a1 * b1 + 2 * ss * a2 * b2 + t * (a1 * b2 + a2 * b1),
+               2 * r * a1 * e1 + 2 * ss * a2 * e2 + t * (a1 * e2 + a2 * e1) + p * a1 + q * a2,
+               2 * r * b1 * e1 + 2 * ss * b2 * e2 + t * (b1 * e2 + b2 * e1) + p * b1 + q * b2,
+               r * e1 * e1 + ss * e2 * e2 + t * e1 * e2 + p * e1 + q * e2 + w};
+  return out;
+}
+
+bool same_curve(const CurveSupport& a, const CurveSupport& b) {
+  if (a.straight != b.straight) return false;
+  if (a.straight) return a.line == b.line;
+  for (int i = 0; i < 6; ++i)
+    for (int j = i + 1; j < 6; ++j)
+      if (a.conic[i] * b.conic[j] != a.conic[j] * b.conic[i]) return false;
+  return true;
+}
+
+using SiteVerdict = SharedBorder::SiteVerdict;
+
+// lo < x < hi: Yes; x outside [lo, hi]: No; x at an end: Unknown.
+SiteVerdict strictly_between(const Alg& x, const Alg& lo, const Alg& hi) {
+  const CGAL::Comparison_result a = CGAL::compare(x, lo);
+  if (a == CGAL::SMALLER) return SiteVerdict::No;
+  if (a == CGAL::EQUAL) return SiteVerdict::Unknown;
+  const CGAL::Comparison_result b = CGAL::compare(x, hi);
+  if (b == CGAL::LARGER) return SiteVerdict::No;
+  return b == CGAL::SMALLER ? SiteVerdict::Yes : SiteVerdict::Unknown;
+}
+
+bool on_plane(const Plane& pl, const Vec3& x) { return dot(pl.n, x) == pl.d; }
+
+Line3 line3(const LineKey& k, const PlaneChart& A) {
+  Line3 out;
+  out.dir = k.b * A.ea - k.a * A.eb;
+  const Rational g = sgn(k.a) != 0 ? k.a : k.b;
+  const Vec3& e = sgn(k.a) != 0 ? A.ea : A.eb;  // a u + b v + c + k sqrt(q) = 0 at the point (u or v) e
+  out.base = A.o - (k.c / g) * e;
+  if (k.k != 0) out.off = (Rational(-k.k) / g) * e;
+  return out;
+}
+
+}  // namespace
+
+const CurveSupport& SharedBorder::Impl::support(size_t i) {
+  if (supports.empty()) {
+    supports.reserve(arcs.size());
+    for (const XCurve& c : arcs) supports.push_back(support_of(c, lines));
+  }
+  return supports[i];
+}
+
+void SharedBorder::Impl::move_to(const RigidMotion& T) {
+  if (has_moved && moved_by == T) return;
+  moved_by = T;
+  has_moved = true;
+  y_known = false;
+  has_moved_support = false;
+  on_plane.clear();
+  plane_verdict.clear();
+  if (on_line) {
+    moved_p = T.apply(p);
+    moved_d = T.rotate(d);
+  } else if (!arcs.empty()) {
+    moved_n = T.rotate(chart.plane.n);
+    moved_o = T.apply(chart.o);
+    const CurveSupport& own = support(0);
+    if (own.straight) {
+      const Line3 l = line3(own.line, chart);
+      moved_line = {T.apply(l.base), T.rotate(l.off), T.rotate(l.dir)};
+    }
+  }
+}
+
+SharedBorder::SiteVerdict SharedBorder::site_on(const RigidMotion& T, const SharedBorder& target) const {
+  Impl& S = *impl_;
+  Impl& B = *target.impl_;
+  if (!S.on_line && S.arcs.empty()) return SiteVerdict::No;
+  S.move_to(T);
+  if (B.on_line) {
+    // The same line when T moves the site's line (a feature line, or a straight arc) onto it.
+    Alg t;
+    if (S.on_line) {
+      if (!parallel(S.moved_d, B.d) || !parallel(S.moved_p - B.p, B.d)) return SiteVerdict::No;
+      t = (al(dot(S.moved_p - B.p, B.d)) + S.site_t * al(dot(S.moved_d, B.d))) / al(norm2(B.d));
+    } else {
+      const Line3& l = S.moved_line;
+      if (!S.support(0).straight || !parallel(l.dir, B.d) || !parallel(l.base - B.p, B.d) || !parallel(l.off, B.d))
+        return SiteVerdict::No;
+      const std::array<Alg, 3>& Y = S.moved_site();
+      t = Alg(0);
+      for (int k = 0; k < 3; ++k) t += (Y[k] - al(B.p[k])) * al(B.d[k]);
+      t = t / al(norm2(B.d));
+    }
+    return strictly_between(t, B.t0, B.t1);
+  }
+  // A piece of a sheet: first how T moves the site's curve relative to its plane (once per plane).
+  const Plane& pl = B.chart.plane;
+  int where = 2;
+  for (const auto& [q, w] : S.plane_verdict)
+    if (q.n == pl.n && q.d == pl.d) where = w;
+  if (where == 2) {
+    if (S.on_line) {
+      where = sgn(dot(pl.n, S.moved_d)) == 0 && on_plane(pl, S.moved_p) ? 1 : -1;  // else it meets the plane once
+    } else if (parallel(S.moved_n, pl.n)) {
+      where = on_plane(pl, S.moved_o) ? 1 : -1;
+    } else {
+      // Planes that meet in a line: only a straight site moved onto that line could lie there.
+      const Line3& l = S.moved_line;
+      where = S.support(0).straight && sgn(dot(pl.n, l.dir)) == 0 && on_plane(pl, l.base) && sgn(dot(pl.n, l.off)) == 0
+                  ? 0 : -1;
+    }
+    S.plane_verdict.emplace_back(pl, where);
+  }
+  if (where < 0) return SiteVerdict::No;
+  if (where == 0) return SiteVerdict::Unknown;
+  if (!S.has_moved_support || !(S.moved_support_plane.n == pl.n && S.moved_support_plane.d == pl.d)) {
+    if (S.on_line)
+      S.moved_support = {true, line_through(B.chart.to2d(S.moved_p), B.chart.to2d(S.moved_p + S.moved_d)), {}, 0};
+    else
+      S.moved_support = moved_support(S.support(0), S.chart, T, B.chart);
+    S.moved_support_plane = pl;
+    S.has_moved_support = true;
+  }
+  const CurveSupport& moved = S.moved_support;
+  SiteVerdict verdict = SiteVerdict::No;
+  for (size_t i = 0; i < B.arcs.size() && verdict != SiteVerdict::Yes; ++i) {
+    const CurveSupport& sup = B.support(i);
+    if (!same_curve(moved, sup)) continue;
+    const std::array<Alg, 3>& Y = S.moved_site();
+    const Alg& u = Y[(B.chart.drop + 1) % 3];
+    const Alg& v = Y[(B.chart.drop + 2) % 3];
+    const XCurve& c = B.arcs[i];
+    SiteVerdict w;
+    if (c.is_vertical())
+      w = strictly_between(v, CGAL::min(c.source().y(), c.target().y()), CGAL::max(c.source().y(), c.target().y()));
+    else
+      w = strictly_between(u, c.left().x(), c.right().x());
+    if (w == SiteVerdict::Yes && !sup.straight) {
+      // Over the open x-range the conic has two points; the arc holds the one on its branch.
+      const int side = CGAL::sign(Alg(2) * al(sup.conic[1]) * v + al(sup.conic[2]) * u + al(sup.conic[4]));
+      if (side == 0 || sup.branch == 0)
+        w = SiteVerdict::Unknown;
+      else if (side != sup.branch)
+        w = SiteVerdict::No;
+    }
+    if (w != SiteVerdict::No) verdict = w;
+  }
+  return verdict;
+}
 
 }  // namespace microtiles

@@ -112,6 +112,14 @@ class SharedBorder {
   // endpoint) into the closure of `region` (on the plane of `chart`). Exact.
   bool maps_into(const RigidMotion& T, const ConicRegion& region, const PlaneChart& chart) const;
 
+  // Whether T maps that same point onto `target`, decided on the supporting curves (no point
+  // location): Yes only when it does. No when it does not, or when it lies on a curve of `target`
+  // that crosses T's image of the site's curve there, which cannot happen where T maps the tile of
+  // this border onto the tile of `target`. Unknown when the curves do not tell (an endpoint, or a
+  // straight site moved onto the line where two planes meet): ask maps_into.
+  enum class SiteVerdict { No, Yes, Unknown };
+  SiteVerdict site_on(const RigidMotion& T, const SharedBorder& target) const;
+
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;

@@ -14,6 +14,7 @@
 #include <set>
 #include <unistd.h>
 #include <sstream>
+#include <stdexcept>
 #include <tuple>
 
 #include "chart.hpp"
@@ -1277,15 +1278,45 @@ Decomposition Engine::run() {
           continue;
         }
         if (img < 0) continue;
+        const RigidMotion& T = C_.motions[m];
+        // T(p) lies on the border of T(τ), so it is in the closure of a neighbour c exactly when it
+        // lies on a border T(τ) shares with c; those are compared curve by curve. Only when that
+        // does not tell, or finds nothing, the closures are searched with point locations.
         int found = -1, count = 0;
-        for (int c : neighbours[img])
-          for (int pi : inst_pieces[c])
-            if (site.maps_into(C_.motions[m], P[pi].region, sheets_[P[pi].sheet].chart)) {
-              found = c;
-              ++count;
-              break;
-            }
+        bool unsure = false;
+        for (int c : neighbours[img]) {
+          bool on = false;
+          for (const auto& b : shared.at({std::min(img, c), std::max(img, c)})) {
+            const SharedBorder::SiteVerdict v = site.site_on(T, *b);
+            on = v == SharedBorder::SiteVerdict::Yes;
+            unsure |= v == SharedBorder::SiteVerdict::Unknown;
+            if (on) break;
+          }
+          if (on) {
+            found = c;
+            ++count;
+          }
+        }
+        auto by_closures = [&] {
+          int hit = -1, hits = 0;
+          for (int c : neighbours[img])
+            for (int pi : inst_pieces[c])
+              if (site.maps_into(T, P[pi].region, sheets_[P[pi].sheet].chart)) {
+                hit = c;
+                ++hits;
+                break;
+              }
+          return hits == 1 ? hit : -1;
+        };
+        if (unsure || count == 0) {
+          adj.images[k] = by_closures();
+          continue;
+        }
         adj.images[k] = count == 1 ? found : -1;
+#ifndef NDEBUG
+        if (adj.images[k] != by_closures())
+          throw std::logic_error("internal error: docking image by shared borders differs from the point test");
+#endif
       }
     }
     D.stats.seconds.adjacency += since(t_adj);
