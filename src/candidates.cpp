@@ -9,6 +9,7 @@
 #include <tuple>
 
 #include "biquadratic.hpp"
+#include "parallel.hpp"
 
 namespace microtiles {
 
@@ -689,34 +690,46 @@ CandidateSet generate_candidates(const Scene& scene, const Features& f, const Ca
   Builder builder{opt, scene, f, out.patches, line_halfplanes(scene, f), r_up};
   builder.all_frames = &frames;
   for (const Frame& fr : frames) builder.targets.push_back(builder.target_data(fr));
+  // The source frames and their target groups (by direction id: one set of aligning rotations
+  // each), dealt out round-robin to one Builder per thread (GMP numbers only, no CORE: each copy
+  // owns its caches); the found motions are merged by value, so the result does not depend on
+  // the number of threads.
+  std::vector<std::pair<int, const std::vector<int>*>> jobs;
+  std::vector<std::map<int, std::vector<int>>> groups;
+  groups.reserve(buckets.size());
   for (auto& [key, ids] : buckets) {
-    std::map<int, std::vector<int>> groups;  // by direction id: one set of aligning rotations each
-    for (int b : ids) groups[frames[b].direction].push_back(b);
+    groups.emplace_back();
+    for (int b : ids) groups.back()[frames[b].direction].push_back(b);
     for (int a : ids)
       if (frames[a].source)
-        for (const auto& [direction, group] : groups) builder.align(a, group);
+        for (const auto& [direction, group] : groups.back()) jobs.emplace_back(a, &group);
   }
+  const int parts = std::max(1, std::min(opt.threads, static_cast<int>(jobs.size())));
+  std::vector<Builder> workers(parts, builder);
+  parallel_for(parts, parts, [&](int w) {
+    for (size_t j = w; j < jobs.size(); j += parts) workers[w].align(jobs[j].first, *jobs[j].second);
+  });
 
   const RigidMotion id = RigidMotion::identity();
-  std::vector<std::pair<RigidMotion, std::vector<Box3>>> found;
-  for (auto& [key, sources] : builder.found) {
-    RigidMotion m = builder.rotation_table[key.first];
-    m.t = key.second;
-    if (m == id) continue;
-    std::set<Box3> boxes;
-    for (int a : sources) boxes.insert(frames[a].window);
-    found.emplace_back(std::move(m), std::vector<Box3>(boxes.begin(), boxes.end()));
+  std::map<RigidMotion, std::set<Box3>> found;
+  for (const Builder& b : workers) {
+    for (const auto& [key, sources] : b.found) {
+      RigidMotion m = b.rotation_table[key.first];
+      m.t = key.second;
+      if (m == id) continue;
+      std::set<Box3>& boxes = found[m];
+      for (int a : sources) boxes.insert(frames[a].window);
+    }
+    out.alignments += b.alignments;
+    out.irrational_alignments += b.irrational;
+    out.irrational_unresolved += b.unresolved;
   }
-  std::sort(found.begin(), found.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
   out.motions.push_back(id);
   out.windows.emplace_back();
   for (auto& [m, boxes] : found) {
-    out.motions.push_back(std::move(m));
-    out.windows.push_back(std::move(boxes));
+    out.motions.push_back(m);
+    out.windows.emplace_back(boxes.begin(), boxes.end());
   }
-  out.alignments = builder.alignments;
-  out.irrational_alignments = builder.irrational;
-  out.irrational_unresolved = builder.unresolved;
   return out;
 }
 

@@ -1002,7 +1002,7 @@ Decomposition Engine::run() {
 
   t = Clock::now();
   progress("candidates...");
-  C_ = generate_candidates(scene_, F_, {opt_.r2, opt_.oriented, opt_.reflections});
+  C_ = generate_candidates(scene_, F_, {opt_.r2, opt_.oriented, opt_.reflections, opt_.threads});
   progress(std::to_string(C_.frames) + " frames, " + std::to_string(C_.motions.size()) + " motions");
   for (int i = 0; i < static_cast<int>(C_.motions.size()); ++i) motion_index_[C_.motions[i]] = i;
   {

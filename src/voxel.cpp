@@ -1267,7 +1267,7 @@ Decomposition VoxelEngine::run(VoxelPruning* pruning) {
   }
 
   t = Clock::now();
-  C_ = generate_candidates(scene_, F_, {opt_.r2, opt_.oriented, opt_.reflections});
+  C_ = generate_candidates(scene_, F_, {opt_.r2, opt_.oriented, opt_.reflections, opt_.threads});
   D.stats.seconds.candidates = since(t);
   record_irrational_alignments(D, C_);
 

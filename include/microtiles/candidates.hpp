@@ -31,6 +31,7 @@ struct CandidateOptions {
   Rational r2;
   bool oriented = false;
   bool reflections = false;
+  int threads = 1;  // the alignments are tested on this many threads; the result is the same
 };
 
 struct CandidateSet {
