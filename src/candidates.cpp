@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <functional>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <optional>
@@ -124,6 +125,29 @@ Rational cos2(const Vec3& a, const Vec3& b) {
   return d * d / (norm2(a) * norm2(b));
 }
 
+// floor and ceil of x * 2^24, or the whole range when that does not fit: exact integer bounds
+// that decide most comparisons of two numbers without GMP (see less()).
+struct Fix {
+  long lo = std::numeric_limits<long>::min(), hi = std::numeric_limits<long>::max();
+};
+Fix fix_of(const Rational& x) {
+  mpz_class n(x.get_num()), q, r;
+  mpz_mul_2exp(n.get_mpz_t(), n.get_mpz_t(), 24);
+  mpz_fdiv_qr(q.get_mpz_t(), r.get_mpz_t(), n.get_mpz_t(), x.get_den_mpz_t());
+  Fix f;
+  if (mpz_sizeinbase(q.get_mpz_t(), 2) < 62) {
+    f.lo = q.get_si();
+    f.hi = f.lo + (sgn(r) != 0 ? 1 : 0);
+  }
+  return f;
+}
+// x < y, exactly: on the bounds when they separate x and y, otherwise on the rationals.
+inline bool less(const Fix& fx, const Rational& x, const Fix& fy, const Rational& y) {
+  if (fx.hi < fy.lo) return true;
+  if (fx.lo >= fy.hi) return false;
+  return x < y;
+}
+
 struct Builder {
   const CandidateOptions& opt;
   const Scene& scene;
@@ -174,6 +198,19 @@ struct Builder {
     int half[2] = {-1, -1};
     Box3 patch[3];
     int foot = -1;
+    // Integer bounds of the same numbers: most pairs are decided on them (see less()).
+    Fix flo[2], fhi[2], fpatch_lo[3][3], fpatch_hi[3][3];
+    void fix_bounds() {
+      for (int i = 0; i < 2; ++i) {
+        flo[i] = fix_of(lo[i]);
+        fhi[i] = fix_of(hi[i]);
+      }
+      for (int i = 0; i < 3; ++i)
+        for (int c = 0; c < 3; ++c) {
+          fpatch_lo[i][c] = fix_of(patch[i].lo[c]);
+          fpatch_hi[i][c] = fix_of(patch[i].hi[c]);
+        }
+    }
   };
   std::vector<Relative> targets;  // per frame, as the target of an alignment
 
@@ -262,6 +299,7 @@ struct Builder {
         }
     }
     if (A.kind == 0) x.rel.foot = vector_id(R.rotate(A.foot), false);
+    x.rel.fix_bounds();
     return rotated.emplace(&rot, std::move(x)).first->second;
   }
   static void extent(Rational a, Rational b, Rational* lo, Rational* hi) {
@@ -281,6 +319,7 @@ struct Builder {
     for (int i = 0; i < 3; ++i)
       if (B.patch[i] >= 0) r.patch[i] = {patches[B.patch[i]].box.lo - B.anchor, patches[B.patch[i]].box.hi - B.anchor};
     if (B.kind == 0) r.foot = vector_id(B.foot, true);
+    r.fix_bounds();
     return r;
   }
   // The element tests of a pair on relative data: T(line) and its partner share a piece of
@@ -290,19 +329,22 @@ struct Builder {
   static bool relative_overlap(const Frame& A, const Relative& a, const Relative& b) {
     for (int i = 0; i < 2; ++i) {
       if (A.line[i] < 0) continue;
-      const Rational& lo = a.lo[i] > b.lo[i] ? a.lo[i] : b.lo[i];
-      const Rational& hi = a.hi[i] < b.hi[i] ? a.hi[i] : b.hi[i];
-      if (!(lo < hi)) return false;
       if (a.half[i] != -1 && b.half[i] != -1 && a.half[i] != b.half[i]) return false;
+      // max(lo) < min(hi), each extent being lo <= hi.
+      if (!less(a.flo[i], a.lo[i], b.fhi[i], b.hi[i]) || !less(b.flo[i], b.lo[i], a.fhi[i], a.hi[i]) ||
+          !less(a.flo[i], a.lo[i], a.fhi[i], a.hi[i]) || !less(b.flo[i], b.lo[i], b.fhi[i], b.hi[i]))
+        return false;
     }
     for (int i = 0; i < 3; ++i) {
       if (A.patch[i] < 0) continue;
       int positive = 0;
       for (int c = 0; c < 3; ++c) {
-        const Rational& lo = a.patch[i].lo[c] > b.patch[i].lo[c] ? a.patch[i].lo[c] : b.patch[i].lo[c];
-        const Rational& hi = a.patch[i].hi[c] < b.patch[i].hi[c] ? a.patch[i].hi[c] : b.patch[i].hi[c];
-        if (lo > hi) return false;
-        if (lo < hi) ++positive;
+        const Fix &fal = a.fpatch_lo[i][c], &fah = a.fpatch_hi[i][c], &fbl = b.fpatch_lo[i][c], &fbh = b.fpatch_hi[i][c];
+        const Rational &al = a.patch[i].lo[c], &ah = a.patch[i].hi[c], &bl = b.patch[i].lo[c], &bh = b.patch[i].hi[c];
+        // The boxes' sides [al, ah] and [bl, bh] (al <= ah, bl <= bh) meet, in more than a point?
+        if (less(fbh, bh, fal, al) || less(fah, ah, fbl, bl)) return false;
+        if (less(fal, al, fbh, bh) && less(fbl, bl, fah, ah) && less(fal, al, fah, ah) && less(fbl, bl, fbh, bh))
+          ++positive;
       }
       if (positive < 2) return false;
     }
