@@ -143,7 +143,7 @@ void clip(ConvexPoly& P, const ELine& h) {
 
 bool same_point(const EPoint& a, const EPoint& b) { return a.x == b.x && a.y == b.y; }
 
-bool to_polygon(const ConvexPoly& P, Polygon* out, LineKeys* keys) {
+bool to_polygon(const ConvexPoly& P, Polygon* out, LineKeys* keys, LineKeys* cycle = nullptr) {
   // Drop repeated vertices (clipping through a vertex).
   std::vector<EPoint> v;
   std::vector<ELine> e;
@@ -167,6 +167,13 @@ bool to_polygon(const ConvexPoly& P, Polygon* out, LineKeys* keys) {
     keys->push_back(e[i].key);
   }
   *out = std::move(pg);
+  if (cycle) {
+    // The lines of the edges in ccw order, from the least: consecutive lines meet in the
+    // vertices, so equal cycles are equal polygons.
+    cycle->clear();
+    for (const ELine& l : e) cycle->push_back(l.key);
+    std::rotate(cycle->begin(), std::min_element(cycle->begin(), cycle->end()), cycle->end());
+  }
   return true;
 }
 
@@ -206,6 +213,15 @@ struct Accumulator {
     if (!consume || !consume(p)) pieces.push_back(std::move(p));
   }
   void add(const Polygon& p) { add(Pwh(p)); }
+  // A convex piece, once: the prism of a face's triangle at its border edge and that edge's
+  // capsule often give the very same strip, and a union gains nothing from a copy (CGAL pays
+  // for every overlapping curve with exact zero tests).
+  std::set<LineKeys> convex_seen;
+  void add_convex(const ConvexPoly& P) {
+    Polygon pg;
+    LineKeys cycle;
+    if (to_polygon(P, &pg, &lines, &cycle) && convex_seen.insert(std::move(cycle)).second) add(pg);
+  }
   void add(const Gps& g) {
     std::vector<Pwh> v;
     g.polygons_with_holes(std::back_inserter(v));
@@ -317,8 +333,7 @@ void collect_near(const PlaneChart& ch, const NearInput& in, const Rational& r2,
       clip(P, eline(side));
       if (P.v.size() < 3) empty = true;
     }
-    Polygon pg;
-    if (!empty && to_polygon(P, &pg, &acc.lines)) acc.add(pg);
+    if (!empty) acc.add_convex(P);
   }
 
   // Balls, each centre once (segments share their end points).
@@ -360,8 +375,7 @@ void collect_near(const PlaneChart& ch, const NearInput& in, const Rational& r2,
       clip(P, eline(s1));
       clip(P, eline(le, off2, 1));       // le + off >= 0
       clip(P, eline(le, off2, -1, -1));  // off - le >= 0
-      Polygon pg;
-      if (to_polygon(P, &pg, &acc.lines)) acc.add(pg);
+      acc.add_convex(P);
     } else if (parallel(d, n)) {
       // Perpendicular segment: a disk where the plane crosses the open segment.
       Rational along = dot(ch.o - p, d);  // (X - p) . d is constant on the plane
