@@ -774,6 +774,7 @@ struct SharedBorder::Impl {
   std::array<Alg, 3> site;
   Alg site_t;             // on_line: the site's parameter
   std::array<Alg, 3> site_point();
+  void ensure_site();     // site and site_t
   // maps_into and site_on are called for one motion with many regions or borders in a row: what
   // they found for the last motion (the moved site only computed when needed, the planes the site
   // was found on / off, the moved supporting curve).
@@ -995,11 +996,15 @@ std::string SharedBorder::exact_json() const {
   return os.str();
 }
 
-const std::array<Alg, 3>& SharedBorder::Impl::moved_site() {
+void SharedBorder::Impl::ensure_site() {
   if (!has_site) {
     site = site_point();
     has_site = true;
   }
+}
+
+const std::array<Alg, 3>& SharedBorder::Impl::moved_site() {
+  ensure_site();
   if (!y_known) {
     moved = moved_point(moved_by, site);
     y_known = true;
@@ -1038,9 +1043,6 @@ bool SharedBorder::maps_into(const RigidMotion& T, const ConicRegion& region, co
   return region.impl_->set.oriented_side(Point(Y[iu], Y[iv])) != CGAL::ON_NEGATIVE_SIDE;
 }
 
-
-
-
 // ---------------------------------------------------------------------------------------------
 // Docking sites on supporting curves (SharedBorder::site_on).
 
@@ -1052,12 +1054,8 @@ Rational to_rational(const CORE::BigInt& z) { return Rational(mpz_class(z.get_mp
 // equal keys.
 LineKey folded(LineKey key) {
   if (key.k == 0) return key;
-  const mpz_class num(key.q.get_num()), den(key.q.get_den());
-  if (mpz_perfect_square_p(num.get_mpz_t()) && mpz_perfect_square_p(den.get_mpz_t())) {
-    mpz_class rn, rd;
-    mpz_sqrt(rn.get_mpz_t(), num.get_mpz_t());
-    mpz_sqrt(rd.get_mpz_t(), den.get_mpz_t());
-    key.c += key.k * Rational(rn, rd);
+  if (const auto root = exact_sqrt(key.q)) {
+    key.c += key.k * *root;
     key.k = 0;
     key.q = 0;
   }
@@ -1158,6 +1156,7 @@ void SharedBorder::Impl::move_to(const RigidMotion& T) {
   on_plane.clear();
   plane_verdict.clear();
   if (on_line) {
+    ensure_site();  // site_on reads site_t
     moved_p = T.apply(p);
     moved_d = T.rotate(d);
   } else if (!arcs.empty()) {
