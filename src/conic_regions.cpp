@@ -752,7 +752,7 @@ namespace {
 struct CurveSupport {
   bool straight = false;
   LineKey line;
-  std::array<Rational, 6> conic;
+  std::array<Rational, 6> conic;  // scaled so that its first non-zero coefficient is 1
   int branch = 0;
 };
 
@@ -786,7 +786,9 @@ struct SharedBorder::Impl {
   std::vector<std::pair<Plane, int>> plane_verdict;  // site_on: -1 off it, 0 Unknown, 1 on it
   Vec3 moved_p, moved_d;                              // on_line: T(p), R d
   Vec3 moved_n, moved_o;                              // in a sheet: R n and T(o) of the chart
-  Line3 moved_line;                                   // in a sheet, straight site: T(its line)
+  Line3 own_line;                                     // in a sheet, straight site: its line
+  Line3 moved_line;                                   // ... and T(its line)
+  RigidMotion moved_inverse;                          // T^-1 (moved_support)
   bool has_moved_support = false;
   Plane moved_support_plane;
   CurveSupport moved_support;
@@ -1062,6 +1064,15 @@ LineKey folded(LineKey key) {
   return key;
 }
 
+// F scaled so that its first non-zero coefficient is 1: one curve, one coefficient list.
+void normalize(std::array<Rational, 6>& F) {
+  size_t i = 0;
+  while (i < F.size() && sgn(F[i]) == 0) ++i;
+  if (i == F.size() || F[i] == 1) return;
+  const Rational s = 1 / F[i];
+  for (size_t j = i; j < F.size(); ++j) F[j] *= s;
+}
+
 CurveSupport support_of(const XCurve& c, const LineKeys& keys) {
   CurveSupport out;
   if (c.orientation() == CGAL::COLLINEAR) {
@@ -1071,6 +1082,7 @@ CurveSupport support_of(const XCurve& c, const LineKeys& keys) {
   }
   out.conic = {to_rational(c.r()), to_rational(c.s()), to_rational(c.t()),
                to_rational(c.u()), to_rational(c.v()), to_rational(c.w())};
+  normalize(out.conic);  // before the branch: dF/dv changes sign with F
   const Point m = c.point_at_x(Point((c.left().x() + c.right().x()) / Alg(2), Alg(0)));
   out.branch = CGAL::sign(Alg(2) * al(out.conic[1]) * m.y() + al(out.conic[2]) * m.x() + al(out.conic[4]));
   return out;
@@ -1081,10 +1093,9 @@ LineKey line_through(const P2& a, const P2& b) {
   return folded(line_key(b.v - a.v, a.u - b.u, (b.u - a.u) * a.v - (b.v - a.v) * a.u, 0, 0));
 }
 
-// s (a support in chart A) seen in chart B, for a motion T with T(plane A) = plane B.
-CurveSupport moved_support(const CurveSupport& s, const PlaneChart& A, const RigidMotion& T, const PlaneChart& B) {
+// s (a support in chart A) seen in chart B, for a motion T (inverse Ti) with T(plane A) = plane B.
+CurveSupport moved_support(const CurveSupport& s, const PlaneChart& A, const RigidMotion& Ti, const PlaneChart& B) {
   // (u, v) in A of the point T^-1 X_B(u', v'): u = a1 u' + b1 v' + e1, v = a2 u' + b2 v' + e2.
-  const RigidMotion Ti = T.inverse();
   const P2 e = A.to2d(Ti.apply(B.o)), cu = A.to2d(Ti.rotate(B.ea)), cv = A.to2d(Ti.rotate(B.eb));
   const Rational &a1 = cu.u, &b1 = cv.u, &e1 = e.u, &a2 = cu.v, &b2 = cv.v, &e2 = e.v;
   CurveSupport out;
@@ -1101,16 +1112,13 @@ CurveSupport moved_support(const CurveSupport& s, const PlaneChart& A, const Rig
                2 * r * a1 * e1 + 2 * ss * a2 * e2 + t * (a1 * e2 + a2 * e1) + p * a1 + q * a2,
                2 * r * b1 * e1 + 2 * ss * b2 * e2 + t * (b1 * e2 + b2 * e1) + p * b1 + q * b2,
                r * e1 * e1 + ss * e2 * e2 + t * e1 * e2 + p * e1 + q * e2 + w};
+  normalize(out.conic);
   return out;
 }
 
 bool same_curve(const CurveSupport& a, const CurveSupport& b) {
   if (a.straight != b.straight) return false;
-  if (a.straight) return a.line == b.line;
-  for (int i = 0; i < 6; ++i)
-    for (int j = i + 1; j < 6; ++j)
-      if (a.conic[i] * b.conic[j] != a.conic[j] * b.conic[i]) return false;
-  return true;
+  return a.straight ? a.line == b.line : a.conic == b.conic;  // both normalized
 }
 
 using SiteVerdict = SharedBorder::SiteVerdict;
@@ -1162,9 +1170,11 @@ void SharedBorder::Impl::move_to(const RigidMotion& T) {
   } else if (!arcs.empty()) {
     moved_n = T.rotate(chart.plane.n);
     moved_o = T.apply(chart.o);
+    moved_inverse = T.inverse();
     const CurveSupport& own = support(0);
     if (own.straight) {
-      const Line3 l = line3(own.line, chart);
+      if (own_line.dir.is_zero()) own_line = line3(own.line, chart);  // dir = (b, -a) in the chart, never 0
+      const Line3& l = own_line;
       moved_line = {T.apply(l.base), T.rotate(l.off), T.rotate(l.dir)};
     }
   }
@@ -1216,7 +1226,7 @@ SharedBorder::SiteVerdict SharedBorder::site_on(const RigidMotion& T, const Shar
     if (S.on_line)
       S.moved_support = {true, line_through(B.chart.to2d(S.moved_p), B.chart.to2d(S.moved_p + S.moved_d)), {}, 0};
     else
-      S.moved_support = moved_support(S.support(0), S.chart, T, B.chart);
+      S.moved_support = moved_support(S.support(0), S.chart, S.moved_inverse, B.chart);
     S.moved_support_plane = pl;
     S.has_moved_support = true;
   }
