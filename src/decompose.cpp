@@ -335,6 +335,8 @@ class Engine {
   // The d-parallel feature lines within r of an extrusion instance (see Profile).
   Profile extrusion_profile(const std::vector<Piece>& P, const LineBorders& on_lines, const std::vector<int>& pieces,
                             const Vec3& d);
+  // The r-neighbourhood of feature line l on sheet s, by (s, l): the instances of a sheet share it.
+  std::map<std::pair<int, int>, ConicRegion> line_strips_;
   std::vector<Rational> sheet_configuration(const std::vector<Piece>& P, const std::vector<int>& pieces);
 };
 
@@ -925,9 +927,14 @@ Profile Engine::extrusion_profile(const std::vector<Piece>& P, const LineBorders
       if (!boxes_meet(inflate(lb, r_up_), sh.box)) continue;
       const auto range = P[pi].region.u_range();
       if (!range || u_apart(*range, *u_reach(sh.chart, lb, r_up_))) continue;
-      NearInput in;
-      in.segments.push_back({L.p, L.q});
-      near = P[pi].region.do_intersect(ConicRegion::near(sh.chart, in, opt_.r2, sh.lo, sh.hi));
+      auto strip = line_strips_.find({P[pi].sheet, static_cast<int>(l)});
+      if (strip == line_strips_.end()) {
+        NearInput in;
+        in.segments.push_back({L.p, L.q});
+        strip = line_strips_.emplace(std::make_pair(P[pi].sheet, static_cast<int>(l)),
+                                     ConicRegion::near(sh.chart, in, opt_.r2, sh.lo, sh.hi)).first;
+      }
+      near = P[pi].region.do_intersect(strip->second);
     }
     if (!near) continue;
     std::vector<std::pair<Vec3, Vec3>> faces;
@@ -1113,7 +1120,9 @@ Decomposition Engine::run() {
     };
     std::vector<std::vector<int>> on_sheet(sheets_.size());
     for (int i = 0; i < static_cast<int>(P.size()); ++i) on_sheet[P[i].sheet].push_back(i);
-    for (size_t s = 0; s < sheets_.size(); ++s) {
+    // One job per sheet: a sheet's pieces share exact numbers only with each other (as in overlay()).
+    std::vector<std::vector<std::tuple<int, int, std::unique_ptr<SharedBorder>>>> in_sheet(sheets_.size());
+    parallel_for(static_cast<int>(sheets_.size()), opt_.threads, [&](int s) {
       // Sweep over the chart's u axis: only pieces whose exact u-ranges meet can share a border.
       std::vector<std::pair<int, std::shared_ptr<ConicRegion::Interval>>> xr;
       for (int i : on_sheet[s])
@@ -1123,9 +1132,11 @@ Decomposition Engine::run() {
         for (size_t y = x + 1; y < xr.size() && !interval_ends_before(*xr[x].second, *xr[y].second); ++y) {
           const int i = xr[x].first, j = xr[y].first;
           if (P[i].instance == P[j].instance) continue;
-          add(i, j, SharedBorder::of_regions(P[i].region, P[j].region, sheets_[s].chart));
+          in_sheet[s].emplace_back(i, j, SharedBorder::of_regions(P[i].region, P[j].region, sheets_[s].chart));
         }
-    }
+    });
+    for (auto& found : in_sheet)
+      for (auto& [i, j, b] : found) add(i, j, std::move(b));
     for (size_t l = 0; l < F_.lines.size(); ++l) {
       const FeatureLine& L = F_.lines[l];
       const Vec3 d = L.q - L.p;
@@ -1178,27 +1189,38 @@ Decomposition Engine::run() {
   UnionFind cuf(ni);
   std::vector<std::vector<int>> inst_pieces(ni);
   for (int i = 0; i < static_cast<int>(P.size()); ++i) inst_pieces[P[i].instance].push_back(i);
-  for (auto& inst : D.instances) {
-    const Piece& piece = P[inst_pieces[inst.id][0]];
-    const Sheet& sh = sheets_[piece.sheet];
-    const auto range = piece.region.u_range();
-    for (int f : sh.faces) {
-      const auto& t = tris_[f];
-      if (!range || u_apart(*range, *u_reach(sh.chart, tri_boxes_[f], 0))) continue;
-      RatPolygonSet tri = RatPolygonSet::from_triangles({{sh.chart.to2d(t[0]), sh.chart.to2d(t[1]), sh.chart.to2d(t[2])}});
-      if (piece.region.do_intersect(ConicRegion::from_rational(tri))) {
-        inst.face = f;
-        break;
+  // A face under each instance's first piece, one job per sheet (see the shared borders above).
+  std::vector<std::vector<int>> first_on_sheet(sheets_.size());
+  for (const auto& inst : D.instances) first_on_sheet[P[inst_pieces[inst.id][0]].sheet].push_back(inst.id);
+  parallel_for(static_cast<int>(sheets_.size()), opt_.threads, [&](int s) {
+    const Sheet& sh = sheets_[s];
+    for (int id : first_on_sheet[s]) {
+      const Piece& piece = P[inst_pieces[id][0]];
+      const auto range = piece.region.u_range();
+      for (int f : sh.faces) {
+        const auto& t = tris_[f];
+        if (!range || u_apart(*range, *u_reach(sh.chart, tri_boxes_[f], 0))) continue;
+        RatPolygonSet tri = RatPolygonSet::from_triangles({{sh.chart.to2d(t[0]), sh.chart.to2d(t[1]), sh.chart.to2d(t[2])}});
+        if (piece.region.do_intersect(ConicRegion::from_rational(tri))) {
+          D.instances[id].face = f;
+          break;
+        }
       }
     }
-  }
+  });
+  progress("motion images of discrete instances...");
   // Instances holding a motion: T(tau) has T^-1 in its F_o, which narrows the search at once.
   std::vector<std::vector<int>> holders(C_.motions.size());
   for (const auto& inst : D.instances)
     for (int m : inst.motions) holders[m].push_back(inst.id);
-  long long inconsistent = 0;
-  for (auto& inst : D.instances) {
-    if (inst.kind != TileKind::Discrete) continue;
+  // Candidates narrowed on the thread pool (rational motions and lookups only); the rare ties are
+  // settled afterwards by exact point location, in instance order.
+  std::vector<int> discrete_ids;
+  for (const auto& inst : D.instances)
+    if (inst.kind == TileKind::Discrete) discrete_ids.push_back(inst.id);
+  std::vector<std::vector<std::pair<size_t, std::vector<int>>>> ties(ni);  // (motion slot, candidates)
+  parallel_for(static_cast<int>(discrete_ids.size()), opt_.threads, [&](int n) {
+    TileInstance& inst = D.instances[discrete_ids[n]];
     inst.images.assign(inst.motions.size(), -1);
     for (size_t mk = 0; mk < inst.motions.size(); ++mk) {
       const int m = inst.motions[mk];
@@ -1208,13 +1230,12 @@ Decomposition Engine::run() {
       }
       RigidMotion Ti = C_.motions[m].inverse();
       auto inv = motion_index_.find(Ti);
-      std::vector<int> cand;
+      std::vector<int> same;
       if (inv != motion_index_.end())
         for (int j : holders[inv->second])
-          if (D.instances[j].motions.size() == inst.motions.size()) cand.push_back(j);
+          if (D.instances[j].motions.size() == inst.motions.size()) same.push_back(j);
       // Narrow the candidates to those whose F_o holds U T^-1 for the labels U of tau, one label at
       // a time, until at most one is left (the image's F_o is exactly F_o(tau) T^-1).
-      std::vector<int> same = cand;
       for (size_t k = 0; k < inst.motions.size() && same.size() > 1; ++k) {
         auto it = motion_index_.find(C_.motions[inst.motions[k]] * Ti);
         if (it == motion_index_.end()) {
@@ -1227,27 +1248,36 @@ Decomposition Engine::run() {
             keep.push_back(j);
         same.swap(keep);
       }
-      int match = -1;
-      if (same.size() == 1) {
-        match = same[0];
-      } else {
-        const Piece& src = P[inst_pieces[inst.id][0]];
-        for (int j : same) {
+      if (same.size() == 1)
+        inst.images[mk] = same[0];
+      else if (!same.empty())
+        ties[inst.id].emplace_back(mk, std::move(same));
+    }
+  });
+  long long inconsistent = 0;
+  for (int id : discrete_ids) {
+    TileInstance& inst = D.instances[id];
+    auto tie = ties[id].begin();
+    for (size_t mk = 0; mk < inst.motions.size(); ++mk) {
+      if (inst.motions[mk] == 0) continue;
+      if (tie != ties[id].end() && tie->first == mk) {
+        const Piece& src = P[inst_pieces[id][0]];
+        for (int j : tie->second) {
           for (int pi : inst_pieces[j])
-            if (src.region.maps_into(sheets_[src.sheet].chart, C_.motions[m], P[pi].region,
+            if (src.region.maps_into(sheets_[src.sheet].chart, C_.motions[inst.motions[mk]], P[pi].region,
                                      sheets_[P[pi].sheet].chart)) {
-              match = j;
+              inst.images[mk] = j;
               break;
             }
-          if (match >= 0) break;
+          if (inst.images[mk] >= 0) break;
         }
+        ++tie;
       }
-      if (match < 0) {
+      if (inst.images[mk] < 0) {
         ++inconsistent;
         continue;
       }
-      inst.images[mk] = match;
-      cuf.unite(inst.id, match);
+      cuf.unite(id, inst.images[mk]);
     }
   }
   if (inconsistent > 0) {
@@ -1255,6 +1285,7 @@ Decomposition Engine::run() {
               << " motion image(s) of instances not found; result marked incomplete\n";
     D.complete = false;
   }
+  progress("docking images...");
   // Docking images of the adjacencies with exactly one discrete end τ: where each T in F_o(τ)
   // sends the docking site, found among the neighbours of T(τ) by an exact point test.
   {
@@ -1353,6 +1384,7 @@ Decomposition Engine::run() {
     }
   }
   number_classes(D, cuf);
+  progress("classes done");
   D.stats.seconds.classes = since(t);
 
   fill_scene_stats(D, scene_, F_, C_);
