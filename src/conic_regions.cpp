@@ -1045,6 +1045,17 @@ bool SharedBorder::maps_into(const RigidMotion& T, const ConicRegion& region, co
   return region.impl_->set.oriented_side(Point(Y[iu], Y[iv])) != CGAL::ON_NEGATIVE_SIDE;
 }
 
+bool SharedBorder::site_maps_to(const RigidMotion& T, const SharedBorder& other) const {
+  const auto has_point = [](const Impl& b) { return b.on_line || !b.arcs.empty(); };
+  if (!has_point(*impl_) || !has_point(*other.impl_)) return false;
+  impl_->move_to(T);
+  const std::array<Alg, 3>& Y = impl_->moved_site();
+  other.impl_->ensure_site();
+  for (int k = 0; k < 3; ++k)
+    if (Y[k] != other.impl_->site[k]) return false;
+  return true;
+}
+
 // ---------------------------------------------------------------------------------------------
 // Docking sites on supporting curves (SharedBorder::site_on).
 

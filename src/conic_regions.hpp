@@ -119,6 +119,9 @@ class SharedBorder {
   // straight site moved onto the line where two planes meet): ask maps_into.
   enum class SiteVerdict { No, Yes, Unknown };
   SiteVerdict site_on(const RigidMotion& T, const SharedBorder& target) const;
+  // T maps that point exactly onto the same point of `other`: then a question about T(other's
+  // point) has the answer found for this one (docking images carried over within a class).
+  bool site_maps_to(const RigidMotion& T, const SharedBorder& other) const;
 
  private:
   struct Impl;

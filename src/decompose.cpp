@@ -1290,64 +1290,118 @@ Decomposition Engine::run() {
   // sends the docking site, found among the neighbours of T(τ) by an exact point test.
   {
     std::vector<std::vector<int>> neighbours(ni);
-    for (const TileAdjacency& adj : D.adjacency) {
+    std::vector<std::vector<int>> docked(ni);  // per discrete τ: its adjacencies with a slippable end
+    for (size_t a = 0; a < D.adjacency.size(); ++a) {
+      const TileAdjacency& adj = D.adjacency[a];
       neighbours[adj.a].push_back(adj.b);
       neighbours[adj.b].push_back(adj.a);
+      const bool da = D.instances[adj.a].kind == TileKind::Discrete, db = D.instances[adj.b].kind == TileKind::Discrete;
+      if (da != db) docked[da ? adj.a : adj.b].push_back(static_cast<int>(a));
     }
     t_adj = Clock::now();
-    for (TileAdjacency& adj : D.adjacency) {
-      const bool da = D.instances[adj.a].kind == TileKind::Discrete, db = D.instances[adj.b].kind == TileKind::Discrete;
-      if (da == db) continue;
-      const TileInstance& tau = D.instances[da ? adj.a : adj.b];
-      const int other = da ? adj.b : adj.a;
-      const SharedBorder& site = *shared.at({adj.a, adj.b}).front();
-      adj.images.assign(tau.motions.size(), -1);
-      for (size_t k = 0; k < tau.motions.size(); ++k) {
-        const int m = tau.motions[k], img = tau.images[k];
-        if (m == 0) {
-          adj.images[k] = other;
-          continue;
+    auto site_of = [&](const TileAdjacency& adj) -> const SharedBorder& { return *shared.at({adj.a, adj.b}).front(); };
+    // The neighbour of T(τ) = img (T = motions[k] of τ) whose closure holds T(site), -1 if not one.
+    auto dock = [&](const TileAdjacency& adj, const TileInstance& tau, size_t k) {
+      const int m = tau.motions[k], img = tau.images[k];
+      if (m == 0) return tau.id == adj.a ? adj.b : adj.a;
+      if (img < 0) return -1;
+      const SharedBorder& site = site_of(adj);
+      const RigidMotion& T = C_.motions[m];
+      // T(p) lies on the border of T(τ), so it is in the closure of a neighbour c exactly when it
+      // lies on a border T(τ) shares with c; those are compared curve by curve. Only when that
+      // does not tell, or finds nothing, the closures are searched with point locations.
+      int found = -1, count = 0;
+      bool unsure = false;
+      for (int c : neighbours[img]) {
+        bool on = false;
+        for (const auto& b : shared.at({std::min(img, c), std::max(img, c)})) {
+          const SharedBorder::SiteVerdict v = site.site_on(T, *b);
+          on = v == SharedBorder::SiteVerdict::Yes;
+          unsure |= v == SharedBorder::SiteVerdict::Unknown;
+          if (on) break;
         }
-        if (img < 0) continue;
-        const RigidMotion& T = C_.motions[m];
-        // T(p) lies on the border of T(τ), so it is in the closure of a neighbour c exactly when it
-        // lies on a border T(τ) shares with c; those are compared curve by curve. Only when that
-        // does not tell, or finds nothing, the closures are searched with point locations.
-        int found = -1, count = 0;
-        bool unsure = false;
-        for (int c : neighbours[img]) {
-          bool on = false;
-          for (const auto& b : shared.at({std::min(img, c), std::max(img, c)})) {
-            const SharedBorder::SiteVerdict v = site.site_on(T, *b);
-            on = v == SharedBorder::SiteVerdict::Yes;
-            unsure |= v == SharedBorder::SiteVerdict::Unknown;
-            if (on) break;
-          }
-          if (on) {
-            found = c;
-            ++count;
-          }
+        if (on) {
+          found = c;
+          ++count;
         }
-        auto by_closures = [&] {
-          int hit = -1, hits = 0;
-          for (int c : neighbours[img])
-            for (int pi : inst_pieces[c])
-              if (site.maps_into(T, P[pi].region, sheets_[P[pi].sheet].chart)) {
-                hit = c;
-                ++hits;
-                break;
-              }
-          return hits == 1 ? hit : -1;
-        };
-        if (unsure || count == 0) {
-          adj.images[k] = by_closures();
-          continue;
-        }
-        adj.images[k] = count == 1 ? found : -1;
+      }
+      auto by_closures = [&] {
+        int hit = -1, hits = 0;
+        for (int c : neighbours[img])
+          for (int pi : inst_pieces[c])
+            if (site.maps_into(T, P[pi].region, sheets_[P[pi].sheet].chart)) {
+              hit = c;
+              ++hits;
+              break;
+            }
+        return hits == 1 ? hit : -1;
+      };
+      if (unsure || count == 0) return by_closures();
 #ifndef NDEBUG
-        if (adj.images[k] != by_closures())
-          throw std::logic_error("internal error: docking image by shared borders differs from the point test");
+      if ((count == 1 ? found : -1) != by_closures())
+        throw std::logic_error("internal error: docking image by shared borders differs from the point test");
 #endif
+      return count == 1 ? found : -1;
+    };
+    // Within a class the answers carry over. Let σ = S(ρ) for S = motions[j] of the class's first
+    // instance ρ, and let S map the site p of an adjacency of ρ exactly onto the site of one of σ.
+    // For U in F_o(σ) with V = U S in F_o(ρ) and U(σ) = V(ρ), U sends σ's site to V(p) on the same
+    // instance: the question asked for ρ. Every other slot is computed.
+    std::map<int, int> first_of_class;  // union-find root -> first discrete instance
+    for (const auto& inst : D.instances)
+      if (inst.kind == TileKind::Discrete) first_of_class.emplace(cuf.find(inst.id), inst.id);
+    std::vector<char> done(D.adjacency.size(), 0);
+    for (const auto& [root, rho] : first_of_class)
+      for (int a : docked[rho]) {
+        TileAdjacency& adj = D.adjacency[a];
+        adj.images.resize(D.instances[rho].motions.size());
+        for (size_t k = 0; k < adj.images.size(); ++k) adj.images[k] = dock(adj, D.instances[rho], k);
+        done[a] = 1;
+      }
+    for (const auto& sigma : D.instances) {
+      if (sigma.kind != TileKind::Discrete || docked[sigma.id].empty()) continue;
+      const TileInstance& rho = D.instances[first_of_class.at(cuf.find(sigma.id))];
+      std::vector<int> slot;  // slot[k']: the slot of V = U S in F_o(ρ), -1 when not carried over
+      int j = -1;
+      if (rho.id != sigma.id)
+        for (size_t k = 0; k < rho.images.size() && j < 0; ++k)
+          if (rho.images[k] == sigma.id && rho.motions[k] != 0) j = static_cast<int>(k);
+      for (int a : docked[sigma.id]) {
+        if (done[a]) continue;
+        TileAdjacency& adj = D.adjacency[a];
+        const TileAdjacency* from = nullptr;
+        if (j >= 0)
+          for (int b : docked[rho.id])
+            if (site_of(D.adjacency[b]).site_maps_to(C_.motions[rho.motions[j]], site_of(adj))) {
+              from = &D.adjacency[b];
+              break;
+            }
+        if (from && slot.empty()) {
+          const RigidMotion& S = C_.motions[rho.motions[j]];
+          for (int u : sigma.motions) {
+            int k = -1;
+            auto v = motion_index_.find(C_.motions[u] * S);
+            if (u != 0 && v != motion_index_.end()) {
+              auto it = std::lower_bound(rho.motions.begin(), rho.motions.end(), v->second);
+              if (it != rho.motions.end() && *it == v->second) k = static_cast<int>(it - rho.motions.begin());
+            }
+            slot.push_back(k);
+          }
+        }
+        adj.images.resize(sigma.motions.size());
+        for (size_t k = 0; k < adj.images.size(); ++k) {
+          const int v = from ? slot[k] : -1;
+          if (v >= 0 && rho.motions[v] != 0 && sigma.images[k] >= 0 && sigma.images[k] == rho.images[v]) {
+            adj.images[k] = from->images[v];
+#ifndef NDEBUG
+            if (adj.images[k] != dock(adj, sigma, k))
+              throw std::logic_error("internal error: a docking image carried over within a class differs");
+#endif
+          } else {
+            adj.images[k] = dock(adj, sigma, k);
+          }
+        }
+        done[a] = 1;
       }
     }
     D.stats.seconds.adjacency += since(t_adj);
