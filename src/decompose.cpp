@@ -1343,56 +1343,60 @@ Decomposition Engine::run() {
 #endif
       return count == 1 ? found : -1;
     };
-    // Within a class the answers carry over. Let σ = S(ρ) for S = motions[j] of the class's first
-    // instance ρ, and let S map the site p of an adjacency of ρ exactly onto the site of one of σ.
-    // For U in F_o(σ) with V = U S in F_o(ρ) and U(σ) = V(ρ), U sends σ's site to V(p) on the same
-    // instance: the question asked for ρ. Every other slot is computed.
+    // Within a class the answers carry over. Let ρ be the first instance of the class and
+    // σ = S(ρ) with S in F_o(ρ); an adjacency of σ with site p asks, for each U in F_o(σ), for the
+    // neighbour of U(σ) holding U(p). With V = U S in F_o(ρ) and U(σ) = V(ρ) that is the neighbour of
+    // V(ρ) holding V(x), x = S^-1(p): one question per point x of ρ, whatever σ asks it. A carrier
+    // keeps the answers for one x by the slot of V in F_o(ρ) (-2: not known); a site that maps
+    // exactly onto a carrier's x copies them, any other slot is computed (and its site becomes a
+    // carrier).
+    struct Carrier {
+      int adjacency;
+      RigidMotion S_inverse;  // x = S^-1(site of the adjacency)
+      std::vector<int> answer;
+    };
     std::map<int, int> first_of_class;  // union-find root -> first discrete instance
     for (const auto& inst : D.instances)
       if (inst.kind == TileKind::Discrete) first_of_class.emplace(cuf.find(inst.id), inst.id);
-    std::vector<char> done(D.adjacency.size(), 0);
-    for (const auto& [root, rho] : first_of_class)
-      for (int a : docked[rho]) {
-        TileAdjacency& adj = D.adjacency[a];
-        adj.images.resize(D.instances[rho].motions.size());
-        for (size_t k = 0; k < adj.images.size(); ++k) adj.images[k] = dock(adj, D.instances[rho], k);
-        done[a] = 1;
-      }
+    std::map<int, std::vector<Carrier>> carriers;  // by ρ
     for (const auto& sigma : D.instances) {
       if (sigma.kind != TileKind::Discrete || docked[sigma.id].empty()) continue;
       const TileInstance& rho = D.instances[first_of_class.at(cuf.find(sigma.id))];
-      std::vector<int> slot;  // slot[k']: the slot of V = U S in F_o(ρ), -1 when not carried over
-      int j = -1;
-      if (rho.id != sigma.id)
-        for (size_t k = 0; k < rho.images.size() && j < 0; ++k)
-          if (rho.images[k] == sigma.id && rho.motions[k] != 0) j = static_cast<int>(k);
+      int j = -1;  // the slot of S in F_o(ρ)
+      for (size_t k = 0; k < rho.images.size() && j < 0; ++k)
+        if (rho.images[k] == sigma.id) j = static_cast<int>(k);
+      std::vector<int> slot;  // slot[k]: that of V = U S in F_o(ρ) for U = motions[k] of σ, or -1
+      if (j >= 0) {
+        const RigidMotion& S = C_.motions[rho.motions[j]];
+        for (size_t k = 0; k < sigma.motions.size(); ++k) {
+          int v = -1;
+          auto V = motion_index_.find(C_.motions[sigma.motions[k]] * S);
+          if (V != motion_index_.end()) {
+            auto it = std::lower_bound(rho.motions.begin(), rho.motions.end(), V->second);
+            if (it != rho.motions.end() && *it == V->second) v = static_cast<int>(it - rho.motions.begin());
+          }
+          // Identities answer by definition (the adjacency's other end), not by the point test.
+          if (v >= 0 && (sigma.motions[k] == 0 || rho.motions[v] == 0 || sigma.images[k] < 0 ||
+                         sigma.images[k] != rho.images[v]))
+            v = -1;
+          slot.push_back(v);
+        }
+      }
+      std::vector<Carrier>& known = carriers[rho.id];
       for (int a : docked[sigma.id]) {
-        if (done[a]) continue;
         TileAdjacency& adj = D.adjacency[a];
-        const TileAdjacency* from = nullptr;
+        const Carrier* from = nullptr;
         if (j >= 0)
-          for (int b : docked[rho.id])
-            if (site_of(D.adjacency[b]).site_maps_to(C_.motions[rho.motions[j]], site_of(adj))) {
-              from = &D.adjacency[b];
+          for (const Carrier& c : known)
+            if (site_of(D.adjacency[c.adjacency]).site_maps_to(C_.motions[rho.motions[j]] * c.S_inverse, site_of(adj))) {
+              from = &c;
               break;
             }
-        if (from && slot.empty()) {
-          const RigidMotion& S = C_.motions[rho.motions[j]];
-          for (int u : sigma.motions) {
-            int k = -1;
-            auto v = motion_index_.find(C_.motions[u] * S);
-            if (u != 0 && v != motion_index_.end()) {
-              auto it = std::lower_bound(rho.motions.begin(), rho.motions.end(), v->second);
-              if (it != rho.motions.end() && *it == v->second) k = static_cast<int>(it - rho.motions.begin());
-            }
-            slot.push_back(k);
-          }
-        }
         adj.images.resize(sigma.motions.size());
         for (size_t k = 0; k < adj.images.size(); ++k) {
-          const int v = from ? slot[k] : -1;
-          if (v >= 0 && rho.motions[v] != 0 && sigma.images[k] >= 0 && sigma.images[k] == rho.images[v]) {
-            adj.images[k] = from->images[v];
+          const int v = slot.empty() ? -1 : slot[k];
+          if (from && v >= 0 && from->answer[v] != -2) {
+            adj.images[k] = from->answer[v];
 #ifndef NDEBUG
             if (adj.images[k] != dock(adj, sigma, k))
               throw std::logic_error("internal error: a docking image carried over within a class differs");
@@ -1401,7 +1405,12 @@ Decomposition Engine::run() {
             adj.images[k] = dock(adj, sigma, k);
           }
         }
-        done[a] = 1;
+        if (!from && j >= 0) {
+          Carrier c{a, C_.motions[rho.motions[j]].inverse(), std::vector<int>(rho.motions.size(), -2)};
+          for (size_t k = 0; k < slot.size(); ++k)
+            if (slot[k] >= 0) c.answer[slot[k]] = adj.images[k];
+          known.push_back(std::move(c));
+        }
       }
     }
     D.stats.seconds.adjacency += since(t_adj);
