@@ -110,6 +110,8 @@ struct SheetKey {
   bool operator<(const SheetKey& o) const { return plane != o.plane ? plane < o.plane : side < o.side; }
 };
 
+struct LocalBorder;
+
 struct Sheet {
   SheetKey key;
   PlaneChart chart;
@@ -125,6 +127,8 @@ struct Sheet {
   std::map<Box3, int> omega_ids;
   std::vector<ConicRegion> omegas;
   std::vector<std::vector<P2>> sections;  // W ∩ plane in chart coordinates, per omega
+  std::vector<Box3> reaches;              // W grown by r_up, per omega
+  std::vector<const LocalBorder*> reach_borders;  // the border of S there, once asked (signed permutations)
   // Eroded window regions Disc ∩ W \ (Δ ⊕ B_r), keyed by the window and the exact Δ near it:
   // repetitive scenes give thousands of motions with the same partial match near one window.
   std::map<std::string, int> eroded_ids;
@@ -655,6 +659,7 @@ MotionRegion Engine::motion_region(int m, int sheet) {
         }
   }
   const RigidMotion Ti = T.inverse();
+  const bool permutes_axes = T.is_signed_permutation();
   for (const Box3& w : boxes) {
     auto cached = sh.omega_ids.find(w);
     if (cached == sh.omega_ids.end()) {
@@ -667,19 +672,23 @@ MotionRegion Engine::motion_region(int m, int sheet) {
       cached = sh.omega_ids.emplace(w, static_cast<int>(sh.omegas.size())).first;
       sh.omegas.push_back(std::move(omega));
       sh.sections.push_back(std::move(section));
+      sh.reaches.push_back(inflate(w, r_up_));
+      sh.reach_borders.push_back(nullptr);
     }
     const int omega_id = cached->second;
     if (sh.omegas[omega_id].empty()) continue;
-    Box3 q = inflate(w, r_up_);
+    const Box3& q = sh.reaches[omega_id];
     // Fast exact test: when T carries S ∩ q onto S ∩ T(q) (T(q) is a box for axis-permuting T),
     // S and T^-1 S agree near w and P_T ∩ w is the whole window region. Whether it does depends
     // only on the rotation and the two shapes; T^-1 S ∩ q, hence the window's outcome, only on
     // the window and the pull-back of S ∩ T(q).
     std::array<int, 2> pullback{-1, -1};  // (rotation, shape of S ∩ T(q)) for signed permutations
     Box3 tq;
-    if (T.is_signed_permutation()) {
-      tq = merge(Box3{T.apply(q.lo), T.apply(q.lo)}, Box3{T.apply(q.hi), T.apply(q.hi)});
-      const LocalBorder& src = local_border(q);
+    if (permutes_axes) {
+      const Vec3 a = T.apply(q.lo), b = T.apply(q.hi);
+      tq = merge(Box3{a, a}, Box3{b, b});
+      if (!sh.reach_borders[omega_id]) sh.reach_borders[omega_id] = &local_border(q);
+      const LocalBorder& src = *sh.reach_borders[omega_id];
       const LocalBorder& dst = local_border(tq);
       const std::array<int, 3> pair{rotation_id_[m], src.shape, dst.shape};
       auto known = sh.clean_shapes.find(pair);
