@@ -139,9 +139,6 @@ struct Sheet {
   // one eroded region. Shape key -> (id into eroded or -1, the window corner it was computed at).
   std::map<std::string, std::pair<int, Vec3>> eroded_shapes;
   int translated = 0;  // erosions found as translates (empty ones included)
-  // Signed permutations: (rotation, shape of S ∩ q, shape of S ∩ T(q)) -> T maps one onto the
-  // other (see LocalBorder).
-  std::map<std::array<int, 3>, bool> clean_shapes;
   // T^-1 (S ∩ T(q)) relative to q's corner depends only on (rotation, shape of S ∩ T(q)): interned,
   // it names T^-1 S ∩ q with q, so (window, pull-back id) -> outcome merges rotations.
   std::map<std::array<int, 2>, int> pullback_of;
@@ -328,6 +325,21 @@ class Engine {
   std::mutex border_mutex_;
   std::map<Box3, LocalBorder> borders_;
   std::map<std::vector<std::array<Vec3, 4>>, int> shapes_;
+  // Signed permutations: (rotation, shape of S ∩ q, shape of S ∩ T(q)) -> T maps one onto the
+  // other (see LocalBorder). A 3D question: shared by the sheets (guarded).
+  std::mutex clean_mutex_;
+  std::map<std::array<int, 3>, bool> clean_shapes_;
+  bool carries_onto(const RigidMotion& T, const std::array<int, 3>& key, const LocalBorder& src, const LocalBorder& dst) {
+    {
+      std::lock_guard<std::mutex> lock(clean_mutex_);
+      auto known = clean_shapes_.find(key);
+      if (known != clean_shapes_.end()) return known->second;
+    }
+    const bool onto = src.edges.size() == dst.edges.size() && moved_border(T, src.edges) == dst.edges;
+    std::lock_guard<std::mutex> lock(clean_mutex_);
+    clean_shapes_.emplace(key, onto);
+    return onto;
+  }
   std::vector<int> rotation_id_;  // per motion: index of its rotation among the distinct ones
   std::vector<double> overlay_seconds_;  // per sheet: time spent splitting cells
   std::vector<double> sheet_seconds_;    // per sheet: all of overlay(), regions included
@@ -691,10 +703,7 @@ MotionRegion Engine::motion_region(int m, int sheet) {
       const LocalBorder& src = *sh.reach_borders[omega_id];
       const LocalBorder& dst = local_border(tq);
       const std::array<int, 3> pair{rotation_id_[m], src.shape, dst.shape};
-      auto known = sh.clean_shapes.find(pair);
-      if (known == sh.clean_shapes.end())
-        known = sh.clean_shapes.emplace(pair, src.edges.size() == dst.edges.size() && moved_border(T, src.edges) == dst.edges).first;
-      if (known->second) {
+      if (carries_onto(T, pair, src, dst)) {
         result.clean.push_back(omega_id);
         continue;
       }
