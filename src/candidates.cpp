@@ -759,18 +759,23 @@ CandidateSet generate_candidates(const Scene& scene, const Features& f, const Ca
       RigidMotion m = b.rotation_table[key.first];
       m.t = key.second;
       if (m == id) continue;
-      std::set<Box3>& boxes = found[m];
+      std::set<Box3>& boxes = found.try_emplace(std::move(m)).first->second;
       for (int a : sources) boxes.insert(frames[a].window);
     }
     out.alignments += b.alignments;
     out.irrational_alignments += b.irrational;
     out.irrational_unresolved += b.unresolved;
   }
+  // Moved out node by node: a growing vector of motions would copy every rational (the move of
+  // mpq_class may throw, so std::vector copies).
+  out.motions.reserve(found.size() + 1);
+  out.windows.reserve(found.size() + 1);
   out.motions.push_back(id);
   out.windows.emplace_back();
-  for (auto& [m, boxes] : found) {
-    out.motions.push_back(m);
-    out.windows.emplace_back(boxes.begin(), boxes.end());
+  while (!found.empty()) {
+    auto node = found.extract(found.begin());
+    out.motions.push_back(std::move(node.key()));
+    out.windows.emplace_back(node.mapped().begin(), node.mapped().end());
   }
   return out;
 }

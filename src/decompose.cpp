@@ -16,6 +16,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <tuple>
+#include <unordered_map>
 
 #include "chart.hpp"
 #include "engine_common.hpp"
@@ -306,7 +307,7 @@ class Engine {
   std::vector<std::pair<Vec3, Vec3>> feature_segments_;
   std::vector<Vec3> feature_dirs_;
   std::vector<std::vector<Vec3>> line_events_;  // event points per feature line
-  std::map<RigidMotion, int> motion_index_;
+  std::unordered_map<RigidMotion, int, RigidMotionHash> motion_index_;
   std::map<Plane, int> plane_index_;
   std::vector<std::vector<int>> sheet_motions_;  // motions with a window meeting the sheet
 
@@ -1029,7 +1030,8 @@ Decomposition Engine::run() {
   progress("candidates...");
   C_ = generate_candidates(scene_, F_, {opt_.r2, opt_.oriented, opt_.reflections, opt_.threads});
   progress(std::to_string(C_.frames) + " frames, " + std::to_string(C_.motions.size()) + " motions");
-  for (int i = 0; i < static_cast<int>(C_.motions.size()); ++i) motion_index_[C_.motions[i]] = i;
+  motion_index_.reserve(C_.motions.size());
+  for (int i = 0; i < static_cast<int>(C_.motions.size()); ++i) motion_index_.emplace(C_.motions[i], i);
   {
     std::map<std::array<Rational, 9>, int> rotations;
     for (const RigidMotion& T : C_.motions)
@@ -1468,7 +1470,7 @@ Decomposition Engine::run() {
   progress("classes done");
   D.stats.seconds.classes = since(t);
 
-  fill_scene_stats(D, scene_, F_, C_);
+  fill_scene_stats(D, scene_, F_, std::move(C_));
   D.stats.seconds.total = since(t_start);
   return D;
 }

@@ -20,8 +20,7 @@ void number_classes(Decomposition& D, UnionFind& cuf) {
   }
 }
 
-void fill_scene_stats(Decomposition& D, const Scene& scene, const Features& F, const CandidateSet& C) {
-  D.motions = C.motions;
+void fill_scene_stats(Decomposition& D, const Scene& scene, const Features& F, CandidateSet&& C) {
   D.stats.triangles = static_cast<int>(scene.triangles().size());
   D.stats.vertices = static_cast<int>(scene.vertices().size());
   D.stats.planes = static_cast<int>(F.planes.size());
@@ -30,6 +29,7 @@ void fill_scene_stats(Decomposition& D, const Scene& scene, const Features& F, c
   D.stats.frames = C.frames;
   D.stats.candidates = C.alignments;
   D.stats.motions = static_cast<int>(C.motions.size());
+  D.motions = std::move(C.motions);
 }
 
 // Exact congruence of two cross-section profiles under isometries of the plane perpendicular to

@@ -23,8 +23,9 @@ struct UnionFind {
 // every instance's cls and fills D.classes.
 void number_classes(Decomposition& D, UnionFind& classes);
 
-// Motions (the candidates) and the scene/candidate counts of D.stats.
-void fill_scene_stats(Decomposition& D, const Scene& scene, const Features& F, const CandidateSet& C);
+// Motions (the candidates, moved out of C: the engines call this last) and the scene/candidate
+// counts of D.stats.
+void fill_scene_stats(Decomposition& D, const Scene& scene, const Features& F, CandidateSet&& C);
 
 // The irrational alignment counts of C in D; D is incomplete (with a warning on stderr) when some
 // of them pass every exact necessary test (SPEC §3).

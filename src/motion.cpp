@@ -1,5 +1,7 @@
 #include "microtiles/motion.hpp"
 
+#include "splitmix64.hpp"
+
 namespace microtiles {
 
 RigidMotion RigidMotion::identity() {
@@ -92,6 +94,22 @@ RigidMotion operator*(const RigidMotion& a, const RigidMotion& b) {
 
 bool operator==(const RigidMotion& a, const RigidMotion& b) {
   return a.R == b.R && a.t == b.t;
+}
+
+size_t RigidMotionHash::operator()(const RigidMotion& m) const {
+  // GMP keeps rationals canonical (coprime, positive denominator): equal values have equal
+  // lowest limbs and sizes.
+  uint64_t h = 0;
+  auto mix = [&h](const Rational& q) {
+    const mpz_srcptr n = q.get_num_mpz_t(), d = q.get_den_mpz_t();
+    h = splitmix64(h ^ static_cast<uint64_t>(n->_mp_size) ^ (n->_mp_size ? static_cast<uint64_t>(mpz_getlimbn(n, 0)) << 8 : 0));
+    h = splitmix64(h ^ static_cast<uint64_t>(mpz_getlimbn(d, 0)));
+  };
+  for (const Rational& q : m.R) mix(q);
+  mix(m.t.x);
+  mix(m.t.y);
+  mix(m.t.z);
+  return static_cast<size_t>(h);
 }
 
 bool operator<(const RigidMotion& a, const RigidMotion& b) {

@@ -44,6 +44,7 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "microtiles/scene.hpp"
@@ -349,7 +350,8 @@ std::vector<int> class_motions(const Decomposition& d, int cls) {
 }
 
 std::vector<ClassGroup> permutation_groups(const Decomposition& d) {
-  std::map<RigidMotion, int> index;
+  std::unordered_map<RigidMotion, int, RigidMotionHash> index;
+  index.reserve(d.motions.size());
   for (int i = 0; i < static_cast<int>(d.motions.size()); ++i) index.emplace(d.motions[i], i);
   auto index_of = [&](const RigidMotion& m) {
     auto it = index.find(m);

@@ -1543,7 +1543,7 @@ Decomposition VoxelEngine::run(VoxelPruning* pruning) {
   number_classes(D, cuf);
   D.stats.seconds.classes = since(t);
 
-  fill_scene_stats(D, scene_, F_, C_);
+  fill_scene_stats(D, scene_, F_, std::move(C_));
   D.stats.cubes = n;
   D.stats.seconds.total = since(t_start);
   return D;

@@ -1,6 +1,7 @@
 // Exact rigid motions x -> R x + t with rational orthogonal R (SPEC §1 "Motions", §3).
 #pragma once
 #include <array>
+#include <cstddef>
 #include <optional>
 #include <string>
 
@@ -34,5 +35,9 @@ bool operator==(const RigidMotion& a, const RigidMotion& b);
 inline bool operator!=(const RigidMotion& a, const RigidMotion& b) { return !(a == b); }
 // A total order (lexicographic on R then t) for exact deduplication.
 bool operator<(const RigidMotion& a, const RigidMotion& b);
+// A hash agreeing with == (canonical rationals hash alike), for unordered lookups of motions.
+struct RigidMotionHash {
+  size_t operator()(const RigidMotion& m) const;
+};
 
 }  // namespace microtiles
