@@ -349,11 +349,10 @@ class Engine {
   void connect(const std::vector<Piece>& pieces, const LineBorders& on_lines, UnionFind& uf);
   LineBorders line_borders(const std::vector<Piece>& P) const;
 
-  // The d-parallel feature lines within r of an extrusion instance (see Profile).
-  Profile extrusion_profile(const std::vector<Piece>& P, const LineBorders& on_lines, const std::vector<int>& pieces,
-                            const Vec3& d);
-  // The r-neighbourhood of feature line l on sheet s, by (s, l): the instances of a sheet share it.
-  std::map<std::pair<int, int>, ConicRegion> line_strips_;
+  // Per extrusion instance (its pieces, its direction d): the d-parallel feature lines within r
+  // of it (see Profile).
+  std::vector<Profile> extrusion_profiles(const std::vector<Piece>& P, const LineBorders& on_lines,
+                                          const std::vector<std::vector<int>>& pieces, const std::vector<Vec3>& dirs);
   std::vector<Rational> sheet_configuration(const std::vector<Piece>& P, const std::vector<int>& pieces);
 };
 
@@ -924,50 +923,75 @@ void Engine::connect(const std::vector<Piece>& P, const LineBorders& on_lines, U
   }
 }
 
-Profile Engine::extrusion_profile(const std::vector<Piece>& P, const LineBorders& on_lines,
-                                  const std::vector<int>& pieces, const Vec3& d) {
-  Profile pr;
-  pr.d = d;
+std::vector<Profile> Engine::extrusion_profiles(const std::vector<Piece>& P, const LineBorders& on_lines,
+                                               const std::vector<std::vector<int>>& pieces,
+                                               const std::vector<Vec3>& dirs) {
   const auto unit = rational_interval(0, 1);  // the line's segment p + t (q - p)
-  for (size_t l = 0; l < F_.lines.size(); ++l) {
-    const FeatureLine& L = F_.lines[l];
-    if (!parallel(L.dir, d)) continue;
-    // A piece bordering the segment along a positive length has points arbitrarily close to it.
-    bool near = false;
-    for (const auto& [pi, iv] : on_lines[l])
-      if (std::find(pieces.begin(), pieces.end(), pi) != pieces.end() && intervals_overlap(*iv, *unit)) near = true;
-    for (size_t k = 0; k < pieces.size() && !near; ++k) {
-      const int pi = pieces[k];
-      const Sheet& sh = sheets_[P[pi].sheet];
-      const Plane& pl = sh.chart.plane;
-      Rational h = dot(pl.n, L.p) - pl.d;  // the line is parallel to the sheet: constant height
-      if (h * h >= opt_.r2 * norm2(pl.n)) continue;
-      Box3 lb = tri_box({L.p, L.q, L.p});
-      if (!boxes_meet(inflate(lb, r_up_), sh.box)) continue;
-      const auto range = P[pi].region.u_range();
-      if (!range || u_apart(*range, *u_reach(sh.chart, lb, r_up_))) continue;
-      auto strip = line_strips_.find({P[pi].sheet, static_cast<int>(l)});
-      if (strip == line_strips_.end()) {
-        NearInput in;
-        in.segments.push_back({L.p, L.q});
-        strip = line_strips_.emplace(std::make_pair(P[pi].sheet, static_cast<int>(l)),
-                                     ConicRegion::near(sh.chart, in, opt_.r2, sh.lo, sh.hi)).first;
+  // near[n][l]: line l is within r of instance n. A piece bordering the segment along a positive
+  // length has points arbitrarily close to it; the other (instance, line) pairs are asked of the
+  // pieces geometrically, one job per sheet (a sheet's regions share exact numbers only with
+  // each other, as in overlay()).
+  std::vector<std::vector<char>> near(pieces.size(), std::vector<char>(F_.lines.size(), 0));
+  struct Query {
+    int n, line, piece;
+  };
+  std::vector<std::vector<Query>> on_sheet(sheets_.size());
+  for (size_t n = 0; n < pieces.size(); ++n)
+    for (size_t l = 0; l < F_.lines.size(); ++l) {
+      const FeatureLine& L = F_.lines[l];
+      if (!parallel(L.dir, dirs[n])) continue;
+      for (const auto& [pi, iv] : on_lines[l])
+        if (std::find(pieces[n].begin(), pieces[n].end(), pi) != pieces[n].end() && intervals_overlap(*iv, *unit))
+          near[n][l] = 1;
+      if (near[n][l]) continue;
+      const Box3 lb = tri_box({L.p, L.q, L.p});
+      for (int pi : pieces[n]) {
+        const Sheet& sh = sheets_[P[pi].sheet];
+        const Plane& pl = sh.chart.plane;
+        Rational h = dot(pl.n, L.p) - pl.d;  // the line is parallel to the sheet: constant height
+        if (h * h >= opt_.r2 * norm2(pl.n)) continue;
+        if (!boxes_meet(inflate(lb, r_up_), sh.box)) continue;
+        const auto range = P[pi].region.u_range();
+        if (!range || u_apart(*range, *u_reach(sh.chart, lb, r_up_))) continue;
+        on_sheet[P[pi].sheet].push_back({static_cast<int>(n), static_cast<int>(l), pi});
       }
-      near = P[pi].region.do_intersect(strip->second);
     }
-    if (!near) continue;
-    std::vector<std::pair<Vec3, Vec3>> faces;
-    const FeatureEdge& e = F_.edges[L.edges[0]];
-    for (int f : e.faces) {
-      Vec3 n = opt_.oriented ? Rational(F_.face_side[f]) * F_.planes[F_.face_plane[f]].n : Vec3();
-      faces.push_back({in_face_direction(scene_, e, f), n});
+  std::vector<std::vector<char>> hit(sheets_.size());
+  parallel_for(static_cast<int>(sheets_.size()), opt_.threads, [&](int s) {
+    const Sheet& sh = sheets_[s];
+    std::map<int, ConicRegion> strips;  // the r-neighbourhood of a line on this sheet
+    for (const Query& q : on_sheet[s]) {
+      auto strip = strips.find(q.line);
+      if (strip == strips.end()) {
+        NearInput in;
+        in.segments.push_back({F_.lines[q.line].p, F_.lines[q.line].q});
+        strip = strips.emplace(q.line, ConicRegion::near(sh.chart, in, opt_.r2, sh.lo, sh.hi)).first;
+      }
+      hit[s].push_back(P[q.piece].region.do_intersect(strip->second));
     }
-    pr.points.push_back(L.p);
-    pr.faces.push_back(std::move(faces));
-  }
-  return pr;
-}
+  });
+  for (size_t s = 0; s < sheets_.size(); ++s)
+    for (size_t k = 0; k < on_sheet[s].size(); ++k)
+      if (hit[s][k]) near[on_sheet[s][k].n][on_sheet[s][k].line] = 1;
 
+  std::vector<Profile> out(pieces.size());
+  for (size_t n = 0; n < pieces.size(); ++n) {
+    out[n].d = dirs[n];
+    for (size_t l = 0; l < F_.lines.size(); ++l) {
+      if (!near[n][l]) continue;
+      const FeatureLine& L = F_.lines[l];
+      std::vector<std::pair<Vec3, Vec3>> faces;
+      const FeatureEdge& e = F_.edges[L.edges[0]];
+      for (int f : e.faces) {
+        Vec3 nrm = opt_.oriented ? Rational(F_.face_side[f]) * F_.planes[F_.face_plane[f]].n : Vec3();
+        faces.push_back({in_face_direction(scene_, e, f), nrm});
+      }
+      out[n].points.push_back(L.p);
+      out[n].faces.push_back(std::move(faces));
+    }
+  }
+  return out;
+}
 
 // Signed squared offsets of the parallel sheets within r of a planar instance, up to the flip
 // of the normal; under `oriented` each offset carries the sheet's side relative to ours.
@@ -1452,8 +1476,13 @@ Decomposition Engine::run() {
     }
   }
   {
-    std::vector<Profile> profiles;
-    for (int id : extrusion_ids) profiles.push_back(extrusion_profile(P, on_lines, inst_pieces[id], *D.instances[id].direction));
+    std::vector<std::vector<int>> pieces_of;
+    std::vector<Vec3> dirs;
+    for (int id : extrusion_ids) {
+      pieces_of.push_back(inst_pieces[id]);
+      dirs.push_back(*D.instances[id].direction);
+    }
+    const std::vector<Profile> profiles = extrusion_profiles(P, on_lines, pieces_of, dirs);
     std::vector<int> reps;  // one instance per class found so far
     for (size_t i = 0; i < extrusion_ids.size(); ++i) {
       bool placed = false;
