@@ -747,35 +747,55 @@ CandidateSet generate_candidates(const Scene& scene, const Features& f, const Ca
         for (const auto& [direction, group] : groups.back()) jobs.emplace_back(a, &group);
   }
   const int parts = std::max(1, std::min(opt.threads, static_cast<int>(jobs.size())));
-  std::vector<Builder> workers(parts, builder);
+  std::vector<Builder> workers;
+  workers.reserve(parts);
+  for (int w = 1; w < parts; ++w) workers.push_back(builder);
+  workers.push_back(std::move(builder));
   parallel_for(parts, parts, [&](int w) {
     for (size_t j = w; j < jobs.size(); j += parts) workers[w].align(jobs[j].first, *jobs[j].second);
   });
 
-  const RigidMotion id = RigidMotion::identity();
-  std::map<RigidMotion, std::set<Box3>> found;
-  for (const Builder& b : workers) {
-    for (const auto& [key, sources] : b.found) {
-      RigidMotion m = b.rotation_table[key.first];
-      m.t = key.second;
-      if (m == id) continue;
-      std::set<Box3>& boxes = found.try_emplace(std::move(m)).first->second;
-      for (int a : sources) boxes.insert(frames[a].window);
+  // Merged by value: each worker's rotations renumbered in their sorted order, so that
+  // (rotation, translation) sorts like the motion itself and a motion's rotation is copied once.
+  std::map<std::array<Rational, 9>, int> rotation_order;
+  for (const Builder& b : workers)
+    for (const RigidMotion& m : b.rotation_table) rotation_order.emplace(m.R, 0);
+  std::vector<const std::array<Rational, 9>*> rotation_of;
+  for (auto& [R, k] : rotation_order) {
+    k = static_cast<int>(rotation_of.size());
+    rotation_of.push_back(&R);
+  }
+  std::map<std::pair<int, Vec3>, std::vector<int>> found;  // -> the source frames
+  for (Builder& b : workers) {
+    std::vector<int> global;
+    for (const RigidMotion& m : b.rotation_table) global.push_back(rotation_order.at(m.R));
+    while (!b.found.empty()) {
+      auto node = b.found.extract(b.found.begin());
+      std::vector<int>& sources = found[{global[node.key().first], std::move(node.key().second)}];
+      sources.insert(sources.end(), node.mapped().begin(), node.mapped().end());
     }
     out.alignments += b.alignments;
     out.irrational_alignments += b.irrational;
     out.irrational_unresolved += b.unresolved;
   }
-  // Moved out node by node: a growing vector of motions would copy every rational (the move of
-  // mpq_class may throw, so std::vector copies).
+  // Reserved: a growing vector of motions would copy every rational (mpq_class's move may throw).
+  const RigidMotion id = RigidMotion::identity();
   out.motions.reserve(found.size() + 1);
   out.windows.reserve(found.size() + 1);
   out.motions.push_back(id);
   out.windows.emplace_back();
-  while (!found.empty()) {
-    auto node = found.extract(found.begin());
-    out.motions.push_back(std::move(node.key()));
-    out.windows.emplace_back(node.mapped().begin(), node.mapped().end());
+  for (auto& [key, sources] : found) {
+    RigidMotion m;
+    m.R = *rotation_of[key.first];
+    m.t = key.second;
+    if (m == id) continue;
+    out.motions.push_back(std::move(m));
+    // The distinct windows, in their order.
+    auto window_less = [&](int a, int b) { return frames[a].window < frames[b].window; };
+    std::sort(sources.begin(), sources.end(), window_less);
+    std::vector<Box3>& w = out.windows.emplace_back();
+    for (size_t k = 0; k < sources.size(); ++k)
+      if (k == 0 || window_less(sources[k - 1], sources[k])) w.push_back(frames[sources[k]].window);
   }
   return out;
 }
