@@ -350,12 +350,26 @@ std::vector<int> class_motions(const Decomposition& d, int cls) {
 }
 
 std::vector<ClassGroup> permutation_groups(const Decomposition& d) {
-  std::unordered_map<RigidMotion, int, RigidMotionHash> index;
+  // Motions by value (keys point into d.motions: no copies).
+  struct ByValue {
+    size_t operator()(const RigidMotion* m) const { return RigidMotionHash()(*m); }
+    bool operator()(const RigidMotion* a, const RigidMotion* b) const { return *a == *b; }
+  };
+  std::unordered_map<const RigidMotion*, int, ByValue, ByValue> index;
   index.reserve(d.motions.size());
-  for (int i = 0; i < static_cast<int>(d.motions.size()); ++i) index.emplace(d.motions[i], i);
+  for (int i = 0; i < static_cast<int>(d.motions.size()); ++i) index.emplace(&d.motions[i], i);
   auto index_of = [&](const RigidMotion& m) {
-    auto it = index.find(m);
+    auto it = index.find(&m);
     return it == index.end() ? -1 : it->second;
+  };
+  std::vector<int> inverses(d.motions.size(), -2);  // -2: not yet known
+  auto inverse_of = [&](int m) {
+    if (inverses[m] == -2) {
+      inverses[m] = index_of(d.motions[m].inverse());
+      // (m is the inverse's inverse as the index names it unless d.motions repeats a motion)
+      if (inverses[m] >= 0 && index_of(d.motions[m]) == m) inverses[inverses[m]] = m;
+    }
+    return inverses[m];
   };
 
   std::vector<ClassGroup> out;
@@ -398,7 +412,7 @@ std::vector<ClassGroup> permutation_groups(const Decomposition& d) {
         const int to = t.images[k];
         if (to == i) ++self;
         if (to < 0) continue;
-        const int inv = index_of(d.motions[t.motions[k]].inverse());
+        const int inv = inverse_of(t.motions[k]);
         if (inv < 0 || image_of(d.instances[to], inv) != i)
           fail("motion " + std::to_string(t.motions[k]) + " maps instance " + std::to_string(i) + " onto " +
                std::to_string(to) + " but its inverse does not map " + std::to_string(to) + " back");
@@ -465,7 +479,7 @@ std::vector<ClassGroup> permutation_groups(const Decomposition& d) {
       std::vector<int> perm = identity_perm(), mot(n, 0);
       std::swap(perm[0], perm[1]);
       mot[0] = transport(0, 1);
-      mot[1] = mot[0] >= 0 ? index_of(d.motions[mot[0]].inverse()) : transport(1, 0);
+      mot[1] = mot[0] >= 0 ? inverse_of(mot[0]) : transport(1, 0);
       g.generators.push_back(perm);
       g.generator_motions.push_back(mot);
       g.generator_kinds.push_back("transposition");
