@@ -686,7 +686,11 @@ std::vector<std::shared_ptr<ConicRegion::Interval>> ConicRegion::border_on_line(
       if (CGAL::sign(la * t.x() + lb * t.y() + lc) != CGAL::ZERO) continue;
       Alg t0 = ta * s.x() + tb * s.y() + tc, t1 = ta * t.x() + tb * t.y() + tc;
       if (t1 < t0) std::swap(t0, t1);
-      out.push_back(std::make_shared<Interval>(Interval{t0, t1}));
+      // A border beyond the segment lies on a collinear feature line of its own (or on none):
+      // reported here it would count a shared border twice.
+      if (t0 < 0) t0 = 0;
+      if (t1 > 1) t1 = 1;
+      if (t0 < t1) out.push_back(std::make_shared<Interval>(Interval{t0, t1}));
     }
   });
   return out;

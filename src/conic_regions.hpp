@@ -61,9 +61,9 @@ class ConicRegion {
   // The border as exact conic arcs, as a JSON array (coefficients, orientation, endpoints).
   std::string exact_boundary_json() const;
 
-  // Parameter intervals t = (X - p) . d / |d|^2 of the border segments lying on the line
-  // p + t d (p, d in 3D on the plane of `chart`). Intervals are kept exact and compared exactly by
-  // intervals_overlap().
+  // Parameter intervals t = (X - p) . d / |d|^2 of the border segments lying on the segment
+  // [p, p + d] (3D, on the plane of `chart`), cut to 0 <= t <= 1; only those of positive length.
+  // Intervals are kept exact and compared exactly by intervals_overlap().
   struct Interval;
   std::vector<std::shared_ptr<Interval>> border_on_line(const PlaneChart& chart, const Vec3& p,
                                                         const Vec3& d) const;

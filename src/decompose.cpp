@@ -895,16 +895,35 @@ std::vector<Piece> Engine::pieces() {
 // Pieces of different sheets that share a border segment of positive length on a feature line and
 // carry the same labels are one instance (connectivity across feature edges).
 LineBorders Engine::line_borders(const std::vector<Piece>& P) const {
-  LineBorders out(F_.lines.size());
-  for (size_t l = 0; l < F_.lines.size(); ++l) {
-    const FeatureLine& L = F_.lines[l];
-    const Vec3 d = L.q - L.p;
-    for (int i = 0; i < static_cast<int>(P.size()); ++i) {
-      const Plane& pl = sheets_[P[i].sheet].chart.plane;
-      if (dot(pl.n, L.p) != pl.d || dot(pl.n, L.q) != pl.d) continue;
-      for (auto& x : P[i].region.border_on_line(sheets_[P[i].sheet].chart, L.p, d)) out[l].emplace_back(i, x);
-    }
+  // One job per sheet (a sheet's regions share exact numbers only with each other): the lines
+  // in its plane against its pieces, skipping pieces whose exact u-range misses the segment's.
+  std::vector<std::vector<int>> on_sheet(sheets_.size()), lines_of(sheets_.size());
+  for (int i = 0; i < static_cast<int>(P.size()); ++i) on_sheet[P[i].sheet].push_back(i);
+  for (size_t s = 0; s < sheets_.size(); ++s) {
+    const Plane& pl = sheets_[s].chart.plane;
+    for (int l = 0; l < static_cast<int>(F_.lines.size()); ++l)
+      if (dot(pl.n, F_.lines[l].p) == pl.d && dot(pl.n, F_.lines[l].q) == pl.d) lines_of[s].push_back(l);
   }
+  std::vector<std::vector<std::tuple<int, int, std::shared_ptr<ConicRegion::Interval>>>> found(sheets_.size());
+  parallel_for(static_cast<int>(sheets_.size()), opt_.threads, [&](int s) {
+    const PlaneChart& ch = sheets_[s].chart;
+    for (int l : lines_of[s]) {
+      const FeatureLine& L = F_.lines[l];
+      const P2 a = ch.to2d(L.p), b = ch.to2d(L.q);
+      const auto reach = rational_interval(std::min(a.u, b.u), std::max(a.u, b.u));
+      for (int i : on_sheet[s]) {
+        const auto range = P[i].region.u_range();
+        if (!range || u_apart(*range, *reach)) continue;
+        for (auto& x : P[i].region.border_on_line(ch, L.p, L.q - L.p)) found[s].emplace_back(l, i, std::move(x));
+      }
+    }
+  });
+  // Per line, pieces in index order (the order the shared borders are listed in).
+  LineBorders out(F_.lines.size());
+  for (auto& per_sheet : found)
+    for (auto& [l, i, x] : per_sheet) out[l].emplace_back(i, std::move(x));
+  for (auto& iv : out)
+    std::stable_sort(iv.begin(), iv.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
   return out;
 }
 
