@@ -11,6 +11,7 @@
 #include <map>
 #include <mutex>
 #include <numeric>
+#include <optional>
 #include <set>
 #include <unistd.h>
 #include <sstream>
@@ -149,6 +150,15 @@ struct Sheet {
   // corner of q = the window grown by r_up -> (outcome, that corner): congruent windows.
   using WindowShape = std::tuple<Vec3, Rational, int, int>;
   std::map<WindowShape, std::pair<int, Vec3>> window_shapes;
+  // Per distinct rotation R of the motions: R n = sign * c (c canonical) and c . R o, o the
+  // chart's origin (filled on first use).
+  struct RotatedPlane {
+    bool known = false;
+    Vec3 c;
+    int sign = 0;
+    Rational offset;
+  };
+  std::vector<RotatedPlane> rotated;
 };
 
 struct Piece {
@@ -642,17 +652,20 @@ MotionRegion Engine::motion_region(int m, int sheet) {
   MotionRegion result;
   Sheet& sh = sheets_[sheet];
   const RigidMotion& T = C_.motions[m];
-  // T must carry the sheet onto a sheet of S.
+  // T must carry the sheet onto a sheet of S. The image plane c . x = c . R o + c . t: all but
+  // the last term depend on the rotation only.
   {
-    const Plane& pl = sh.chart.plane;
-    Vec3 n2 = T.rotate(pl.n);
-    Vec3 c = canonical_direction(n2);
-    Rational s = dot(c, n2) / norm2(c);  // n2 = s c with s = +-1 scaled
-    Vec3 x0 = sh.chart.o;
-    Plane tp{c, dot(c, T.apply(x0))};
-    auto it = plane_index_.find(tp);
+    Sheet::RotatedPlane& rp = sh.rotated[rotation_id_[m]];
+    if (!rp.known) {
+      const Vec3 n2 = T.rotate(sh.chart.plane.n);
+      rp.c = canonical_direction(n2);
+      rp.sign = sgn(dot(rp.c, n2));  // n2 = s c with s of this sign
+      rp.offset = dot(rp.c, T.rotate(sh.chart.o));
+      rp.known = true;
+    }
+    auto it = plane_index_.find(Plane{rp.c, rp.offset + dot(rp.c, T.t)});
     if (it == plane_index_.end()) return result;
-    int side = opt_.oriented ? (sgn(s) * sh.key.side) : 0;
+    int side = opt_.oriented ? (rp.sign * sh.key.side) : 0;
     if (!sheet_index_.count({it->second, side})) return result;
   }
   // Cluster overlapping windows.
@@ -670,7 +683,11 @@ MotionRegion Engine::motion_region(int m, int sheet) {
           break;
         }
   }
-  const RigidMotion Ti = T.inverse();
+  std::optional<RigidMotion> Ti_;  // T^-1, once needed
+  auto Ti = [&]() -> const RigidMotion& {
+    if (!Ti_) Ti_ = T.inverse();
+    return *Ti_;
+  };
   const bool permutes_axes = T.is_signed_permutation();
   for (const Box3& w : boxes) {
     auto cached = sh.omega_ids.find(w);
@@ -724,7 +741,7 @@ MotionRegion Engine::motion_region(int m, int sheet) {
         tq = c == 0 ? Box3{tp, tp} : merge(tq, Box3{tp, tp});
       }
       for (int f : grid_->query(tq)) {
-        std::array<Vec3, 3> t{Ti.apply(tris_[f][0]), Ti.apply(tris_[f][1]), Ti.apply(tris_[f][2])};
+        std::array<Vec3, 3> t{Ti().apply(tris_[f][0]), Ti().apply(tris_[f][1]), Ti().apply(tris_[f][2])};
         if (!boxes_meet(tri_box(t), q)) continue;
         std::rotate(t.begin(), std::min_element(t.begin(), t.end()), t.end());  // keeps orientation
         moved.push_back(t);
@@ -737,7 +754,7 @@ MotionRegion Engine::motion_region(int m, int sheet) {
       auto id = sh.pullback_of.find(pullback);
       if (id == sh.pullback_of.end()) {
         std::vector<std::array<Vec3, 4>> rel;
-        append_relative(moved_border(Ti, local_border(tq).edges), q.lo, rel);
+        append_relative(moved_border(Ti(), local_border(tq).edges), q.lo, rel);
         const int fresh = static_cast<int>(sh.pullback_ids.size());
         id = sh.pullback_of.emplace(pullback, sh.pullback_ids.emplace(std::move(rel), fresh).first->second).first;
       }
@@ -1107,6 +1124,10 @@ Decomposition Engine::run() {
       hit.erase(std::unique(hit.begin(), hit.end()), hit.end());
       for (int s : hit) sheet_motions_[s].push_back(m);
     }
+  }
+  {
+    const int rotations = rotation_id_.empty() ? 0 : *std::max_element(rotation_id_.begin(), rotation_id_.end()) + 1;
+    for (Sheet& sh : sheets_) sh.rotated.resize(rotations);
   }
   overlay_seconds_.assign(sheets_.size(), 0);
   sheet_seconds_.assign(sheets_.size(), 0);
