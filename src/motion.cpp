@@ -84,10 +84,21 @@ std::optional<RigidMotion> rotation_mapping(const Vec3& u0, const Vec3& u1, cons
 }
 
 RigidMotion operator*(const RigidMotion& a, const RigidMotion& b) {
-  RigidMotion m;
+  RigidMotion m;  // zero entries
   for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j)
-      m.R[3 * i + j] = a.R[3 * i] * b.R[j] + a.R[3 * i + 1] * b.R[3 + j] + a.R[3 * i + 2] * b.R[6 + j];
+    for (int j = 0; j < 3; ++j) {
+      Rational& e = m.R[3 * i + j];
+      for (int k = 0; k < 3; ++k) {  // zero and unit factors skipped, as in rotate()
+        const Rational &x = a.R[3 * i + k], &y = b.R[3 * k + j];
+        if (sgn(x) == 0 || sgn(y) == 0) continue;
+        if (x == 1)
+          e += y;
+        else if (x == -1)
+          e -= y;
+        else
+          e += x * y;
+      }
+    }
   m.t = a.rotate(b.t) + a.t;
   return m;
 }
