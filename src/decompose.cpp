@@ -1116,14 +1116,23 @@ Decomposition Engine::run() {
     std::vector<Box3> sheet_boxes;
     for (const Sheet& sh : sheets_) sheet_boxes.push_back(sh.box);
     TriangleGrid sheet_grid(sheet_boxes, 4 * r_up_ + 1);
-    for (int m = 1; m < static_cast<int>(C_.motions.size()); ++m) {
-      std::vector<int> hit;
-      for (const Box3& w : C_.windows[m])
-        for (int s : sheet_grid.query(w)) hit.push_back(s);
-      std::sort(hit.begin(), hit.end());
-      hit.erase(std::unique(hit.begin(), hit.end()), hit.end());
-      for (int s : hit) sheet_motions_[s].push_back(m);
-    }
+    // Contiguous ranges of motions on the thread pool (rational box tests), merged in order.
+    const int nm = static_cast<int>(C_.motions.size()), parts = std::max(1, std::min(nm - 1, 16 * opt_.threads));
+    std::vector<std::vector<std::pair<int, int>>> found(parts);  // (sheet, motion)
+    parallel_for(parts, opt_.threads, [&](int c) {
+      const int lo = 1 + static_cast<int>(static_cast<long long>(nm - 1) * c / parts);
+      const int hi = 1 + static_cast<int>(static_cast<long long>(nm - 1) * (c + 1) / parts);
+      for (int m = lo; m < hi; ++m) {
+        std::vector<int> hit;
+        for (const Box3& w : C_.windows[m])
+          for (int s : sheet_grid.query(w)) hit.push_back(s);
+        std::sort(hit.begin(), hit.end());
+        hit.erase(std::unique(hit.begin(), hit.end()), hit.end());
+        for (int s : hit) found[c].emplace_back(s, m);
+      }
+    });
+    for (const auto& part : found)
+      for (const auto& [s, m] : part) sheet_motions_[s].push_back(m);
   }
   {
     const int rotations = rotation_id_.empty() ? 0 : *std::max_element(rotation_id_.begin(), rotation_id_.end()) + 1;
