@@ -891,15 +891,22 @@ std::vector<Piece> Engine::pieces() {
     const Vec3* dir;
     std::vector<ConicRegion> parts;
   };
+  // One job per sheet (its regions share exact numbers only with each other), in sheet order.
+  std::vector<std::vector<Source>> on_sheet(sheets_.size());
+  parallel_for(static_cast<int>(sheets_.size()), opt_.threads, [&](int s) {
+    Sheet& sh = sheets_[s];
+    auto& v = on_sheet[s];
+    for (auto& [reg, labels] : sh.cells) v.push_back({s, TileKind::Discrete, &labels, nullptr, reg.components()});
+    v.push_back({s, TileKind::Planar, nullptr, nullptr, sh.planar.components()});
+    for (auto& [d, reg] : sh.extrusion) v.push_back({s, TileKind::Extrusion, nullptr, &d, reg.components()});
+  });
   std::vector<Source> sources;
   size_t total = 0;
-  for (int s = 0; s < static_cast<int>(sheets_.size()); ++s) {
-    Sheet& sh = sheets_[s];
-    for (auto& [reg, labels] : sh.cells) sources.push_back({s, TileKind::Discrete, &labels, nullptr, reg.components()});
-    sources.push_back({s, TileKind::Planar, nullptr, nullptr, sh.planar.components()});
-    for (auto& [d, reg] : sh.extrusion) sources.push_back({s, TileKind::Extrusion, nullptr, &d, reg.components()});
-  }
-  for (const Source& src : sources) total += src.parts.size();
+  for (auto& v : on_sheet)
+    for (Source& src : v) {
+      total += src.parts.size();
+      sources.push_back(std::move(src));
+    }
   std::vector<Piece> out;
   out.reserve(total);
   for (Source& src : sources)
