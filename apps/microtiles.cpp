@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <sstream>
+#include <thread>
 #include <fstream>
 #include <iostream>
 
@@ -44,11 +45,17 @@ int cmd_info(const std::string& path) {
   return 0;
 }
 
+// The default of --threads: every core (the results do not depend on the number of threads).
+int all_cores() {
+  const unsigned n = std::thread::hardware_concurrency();
+  return n > 0 ? static_cast<int>(n) : 1;
+}
+
 struct DecomposeArgs {
   std::string mesh, r, r_rel = "0.016", out = "out";
   bool oriented = false, reflections = false, exact_boundaries = false, json = false, png = false;
   double tolerance = 0;
-  int threads = 1;
+  int threads = all_cores();
 };
 
 // r from --r, or from --r-rel relative to the bounding-box diagonal of `reference` (SPEC §1):
@@ -112,7 +119,7 @@ int cmd_decompose(const DecomposeArgs& a) {
 
 struct VoxelArgs {
   std::string mesh, r, r_rel = "0.016", out = "out-voxel", h;
-  int resolution = 0, threads = 1, min_cubes = 32;
+  int resolution = 0, threads = all_cores(), min_cubes = 32;
   bool no_merge = false, json = false, oriented = false, reflections = false, no_prune = false;
 };
 
@@ -168,7 +175,7 @@ int cmd_compare(const CompareArgs& a) {
 
 struct ValidateArgs {
   std::string mesh, r, r_rel = "0.016", out = "out-validate", resolutions = "64,128,256,512", csv;
-  int threads = 1;
+  int threads = all_cores();
   bool oriented = false, reflections = false, no_prune = false;  // both methods (pruning: voxel)
 };
 
@@ -441,7 +448,7 @@ int cmd_rules(const std::string& dir, std::string out, bool as_json) {
 struct SimilarArgs {
   std::string a, b, r, r_rel = "0.016", out = "similar";
   bool oriented = false, reflections = false, json = false, png = true;
-  int threads = 1;
+  int threads = all_cores();
 };
 
 nlohmann::ordered_json missing_json(const Similarity& s, const std::vector<MissingClass>& v) {
@@ -598,7 +605,7 @@ int main(int argc, char** argv) {
   dec->add_option("--tolerance", da.tolerance, "polyline tolerance of exported curves (default r/100)");
   dec->add_flag("--exact-boundaries", da.exact_boundaries, "write boundaries.json with exact arcs");
   dec->add_flag("--json", da.json, "print the summary as JSON");
-  dec->add_option("--threads", da.threads, "worker threads");
+  dec->add_option("--threads", da.threads, "worker threads (default: all cores)");
   dec->add_flag("--png", da.png, "also write tiles.png (iso view, 1200x900)");
 
   VoxelArgs va;
@@ -608,7 +615,7 @@ int main(int argc, char** argv) {
   auto* vres = vox->add_option("--resolution", va.resolution, "h = diag/N (default 512, the paper's)");
   vox->add_option("--h", va.h, "cube side h (exact decimal or p/q)")->excludes(vres);
   vox->add_option("-o,--output", va.out, "output directory (default out-voxel)");
-  vox->add_option("--threads", va.threads, "worker threads");
+  vox->add_option("--threads", va.threads, "worker threads (default: all cores)");
   vox->add_option("--min-class-cubes", va.min_cubes, "classes only for tiles of more cubes (default 32)");
   vox->add_flag("--no-merge", va.no_merge, "skip the App. B small-tile merge filter");
   vox->add_flag("--no-prune", va.no_prune, "keep every candidate motion (no App. B pruning)");
@@ -629,7 +636,7 @@ int main(int argc, char** argv) {
   add_radius_options(val, vla.r, vla.r_rel);
   val->add_option("--resolutions", vla.resolutions, "comma-separated N (default 64,128,256,512)");
   val->add_option("-o,--output", vla.out, "directory for the exact and voxel outputs (default out-validate)");
-  val->add_option("--threads", vla.threads, "worker threads");
+  val->add_option("--threads", vla.threads, "worker threads (default: all cores)");
   val->add_option("--csv", vla.csv, "also write the table as CSV");
   val->add_flag("--oriented", vla.oriented, "both methods: neighbourhoods carry the outward side");
   val->add_flag("--reflections", vla.reflections, "both methods: admit improper motions");
@@ -674,7 +681,7 @@ int main(int argc, char** argv) {
   sim->add_flag("--oriented", sa.oriented, "neighbourhoods carry the outward side");
   sim->add_flag("--reflections", sa.reflections, "admit improper motions");
   sim->add_option("-o,--output", sa.out, "output directory (default similar)");
-  sim->add_option("--threads", sa.threads, "worker threads");
+  sim->add_option("--threads", sa.threads, "worker threads (default: all cores)");
   sim->add_flag("!--no-png", sa.png, "do not write similar.png");
   sim->add_flag("--json", sa.json, "print similarity.json on stdout instead of the summary");
 
