@@ -134,3 +134,28 @@ TEST_CASE("subtract_near: equals the difference with the whole neighbourhood", "
     CHECK_NOTHROW(a.exact_boundary_json());
   }
 }
+
+// Borders on a feature segment are cut to the segment. The square [0,2] x [0,1] of the plane
+// z = 0 (chart u = x, v = y) has its border y = 0 for 0 <= x <= 2. On the segment x in [0,1]
+// that is all of t in [0,1] (not [0,2]); on x in [1,3] (d = 2) it is t in [0,1/2]; on x in [3,4]
+// nothing, though the supporting line holds the border (a collinear feature line of its own would
+// report it, so it must not be counted here too).
+TEST_CASE("border_on_line: only the part on the segment, of positive length", "[regions][borders]") {
+  const PlaneChart ch(Plane{Vec3(0, 0, 1), 0});
+  const auto square = ConicRegion::from_rational(
+      RatPolygonSet::from_convex({P2{q(0), q(0)}, P2{q(2), q(0)}, P2{q(2), q(1)}, P2{q(0), q(1)}}));
+
+  const auto whole = square.border_on_line(ch, Vec3(0, 0, 0), Vec3(1, 0, 0));
+  REQUIRE(whole.size() == 1);
+  CHECK(intervals_overlap(*whole[0], *rational_interval(q(9, 10), q(1))));
+  CHECK_FALSE(intervals_overlap(*whole[0], *rational_interval(q(1), q(2))));  // t > 1 is off the segment
+
+  const auto half = square.border_on_line(ch, Vec3(1, 0, 0), Vec3(2, 0, 0));
+  REQUIRE(half.size() == 1);
+  CHECK(intervals_overlap(*half[0], *rational_interval(q(2, 5), q(3, 5))));
+  CHECK_FALSE(intervals_overlap(*half[0], *rational_interval(q(1, 2), q(1))));
+  CHECK_FALSE(intervals_overlap(*half[0], *rational_interval(q(-1), q(0))));  // x < 1: before the segment
+
+  CHECK(square.border_on_line(ch, Vec3(3, 0, 0), Vec3(1, 0, 0)).empty());
+  CHECK(square.border_on_line(ch, Vec3(2, 0, 0), Vec3(1, 0, 0)).empty());  // touches at one point only
+}
