@@ -793,9 +793,12 @@ CandidateSet generate_candidates(const Scene& scene, const Features& f, const Ca
     // The distinct windows, in their order.
     auto window_less = [&](int a, int b) { return frames[a].window < frames[b].window; };
     std::sort(sources.begin(), sources.end(), window_less);
-    std::vector<Box3>& w = out.windows.emplace_back();
+    std::vector<int> distinct;
     for (size_t k = 0; k < sources.size(); ++k)
-      if (k == 0 || window_less(sources[k - 1], sources[k])) w.push_back(frames[sources[k]].window);
+      if (k == 0 || window_less(sources[k - 1], sources[k])) distinct.push_back(sources[k]);
+    std::vector<Box3>& w = out.windows.emplace_back();
+    w.reserve(distinct.size());  // a growing vector of boxes would copy their rationals
+    for (int a : distinct) w.push_back(frames[a].window);
   }
   return out;
 }
