@@ -358,6 +358,12 @@ class Engine {
   std::vector<Piece> pieces();
   void connect(const std::vector<Piece>& pieces, const LineBorders& on_lines, UnionFind& uf);
   LineBorders line_borders(const std::vector<Piece>& P) const;
+  // The indices of the pieces on each sheet, in increasing order.
+  std::vector<std::vector<int>> pieces_by_sheet(const std::vector<Piece>& P) const {
+    std::vector<std::vector<int>> out(sheets_.size());
+    for (int i = 0; i < static_cast<int>(P.size()); ++i) out[P[i].sheet].push_back(i);
+    return out;
+  }
 
   // Per extrusion instance (its pieces, its direction d): the d-parallel feature lines within r
   // of it (see Profile).
@@ -921,8 +927,8 @@ std::vector<Piece> Engine::pieces() {
 LineBorders Engine::line_borders(const std::vector<Piece>& P) const {
   // One job per sheet (a sheet's regions share exact numbers only with each other): the lines
   // in its plane against its pieces, skipping pieces whose exact u-range misses the segment's.
-  std::vector<std::vector<int>> on_sheet(sheets_.size()), lines_of(sheets_.size());
-  for (int i = 0; i < static_cast<int>(P.size()); ++i) on_sheet[P[i].sheet].push_back(i);
+  const std::vector<std::vector<int>> on_sheet = pieces_by_sheet(P);
+  std::vector<std::vector<int>> lines_of(sheets_.size());
   for (size_t s = 0; s < sheets_.size(); ++s) {
     const Plane& pl = sheets_[s].chart.plane;
     for (int l = 0; l < static_cast<int>(F_.lines.size()); ++l)
@@ -1218,8 +1224,7 @@ Decomposition Engine::run() {
       const int a = std::min(P[i].instance, P[j].instance), c = std::max(P[i].instance, P[j].instance);
       shared[{a, c}].push_back(std::move(b));
     };
-    std::vector<std::vector<int>> on_sheet(sheets_.size());
-    for (int i = 0; i < static_cast<int>(P.size()); ++i) on_sheet[P[i].sheet].push_back(i);
+    const std::vector<std::vector<int>> on_sheet = pieces_by_sheet(P);
     // One job per sheet: a sheet's pieces share exact numbers only with each other (as in overlay()).
     std::vector<std::vector<std::tuple<int, int, std::unique_ptr<SharedBorder>>>> in_sheet(sheets_.size());
     parallel_for(static_cast<int>(sheets_.size()), opt_.threads, [&](int s) {

@@ -19,21 +19,24 @@ RigidMotion RigidMotion::inverse() const {
   return m;
 }
 
-// Zero and unit entries skipped: most motions of architectural scenes are signed permutations,
-// and a GMP product costs an allocation even for 0 and 1.
+namespace {
+// e += r x with zero and unit factors skipped: most motions of architectural scenes are signed
+// permutations, and a GMP product costs an allocation even for 0 and 1.
+void add_product(Rational& e, const Rational& r, const Rational& x) {
+  if (sgn(r) == 0 || sgn(x) == 0) return;
+  if (r == 1)
+    e += x;
+  else if (r == -1)
+    e -= x;
+  else
+    e += r * x;
+}
+}  // namespace
+
 Vec3 RigidMotion::rotate(const Vec3& v) const {
   Vec3 out;
   for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) {
-      const Rational& r = R[3 * i + j];
-      if (sgn(r) == 0 || sgn(v[j]) == 0) continue;
-      if (r == 1)
-        out[i] += v[j];
-      else if (r == -1)
-        out[i] -= v[j];
-      else
-        out[i] += r * v[j];
-    }
+    for (int j = 0; j < 3; ++j) add_product(out[i], R[3 * i + j], v[j]);
   return out;
 }
 
@@ -86,19 +89,8 @@ std::optional<RigidMotion> rotation_mapping(const Vec3& u0, const Vec3& u1, cons
 RigidMotion operator*(const RigidMotion& a, const RigidMotion& b) {
   RigidMotion m;  // zero entries
   for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) {
-      Rational& e = m.R[3 * i + j];
-      for (int k = 0; k < 3; ++k) {  // zero and unit factors skipped, as in rotate()
-        const Rational &x = a.R[3 * i + k], &y = b.R[3 * k + j];
-        if (sgn(x) == 0 || sgn(y) == 0) continue;
-        if (x == 1)
-          e += y;
-        else if (x == -1)
-          e -= y;
-        else
-          e += x * y;
-      }
-    }
+    for (int j = 0; j < 3; ++j)
+      for (int k = 0; k < 3; ++k) add_product(m.R[3 * i + j], a.R[3 * i + k], b.R[3 * k + j]);
   m.t = a.rotate(b.t) + a.t;
   return m;
 }
