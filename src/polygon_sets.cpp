@@ -3,7 +3,6 @@
 #include "cdt_domains.hpp"
 
 #include <CGAL/Constrained_Delaunay_triangulation_2.h>
-#include <CGAL/Filtered_kernel.h>
 #include <CGAL/Polygon_set_2.h>
 #include <CGAL/Simple_cartesian.h>
 #include <CGAL/mpq_class.h>
@@ -14,9 +13,11 @@
 namespace microtiles {
 
 namespace {
-// Plain rationals with filtered predicates, not Epeck: every result is read back exactly, and
-// Epeck's lazy exact() is a std::call_once per number (a futex syscall each time).
-using K = CGAL::Filtered_kernel<CGAL::Simple_cartesian<mpq_class>>;
+// Plain rationals with exact, unfiltered predicates. Scene coordinates are small rationals, and
+// a filter converts every mpq to an interval (mpfr_set_q) on each call, which costs more than the
+// exact test (keep: 4.9 -> 3.1 s on one thread). Not Epeck: every result is read back exactly,
+// and its lazy exact() is a std::call_once per number.
+using K = CGAL::Simple_cartesian<mpq_class>;
 using Point = K::Point_2;
 using Polygon = CGAL::Polygon_2<K>;
 using Pwh = CGAL::Polygon_with_holes_2<K>;
