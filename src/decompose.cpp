@@ -554,34 +554,48 @@ int Engine::erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vect
     int side = opt_.oriented ? (sgn(dot(c, nrm)) > 0 ? 1 : -1) : 0;
     by_sheet[{Plane{c, dot(c, t[0])}, side}].second.push_back(t);
   }
-  const std::pair<Plane, int> own{sh.chart.plane, sh.key.side};
-  NearInput in;
-  for (auto& [key, ab] : by_sheet) {
-    PlaneChart ch(key.first);
+  // Δ on one plane clipped to q (everything farther than r from w does not matter), and S there.
+  struct PlaneDelta {
+    RatPolygonSet mine, D;
+  };
+  auto plane_delta = [&](const Plane& pl, const auto& ab) {
+    PlaneChart ch(pl);
     auto to2 = [&](const std::vector<std::array<Vec3, 3>>& ts) {
       std::vector<std::array<P2, 3>> out;
       for (const auto& t : ts) out.push_back({ch.to2d(t[0]), ch.to2d(t[1]), ch.to2d(t[2])});
       return RatPolygonSet::from_triangles(out);
     };
-    const RatPolygonSet mine = to2(ab.first);  // S on this plane near q
-    RatPolygonSet D = mine;
-    D.symmetric_difference(to2(ab.second));
-    if (D.empty()) continue;
-    // Clip to q (everything farther than r from w does not matter).
+    PlaneDelta pd{to2(ab.first), RatPolygonSet()};
+    pd.D = pd.mine;
+    pd.D.symmetric_difference(to2(ab.second));
     P2 clo, chi;
-    if (!D.bbox(&clo, &chi)) continue;
-    auto qs = box_section(ch, q, clo, chi);
-    if (qs.empty()) continue;
-    D.intersect(RatPolygonSet::from_convex(qs));
-    if (D.empty()) continue;
-    if (key == own) {
-      // The usual failed candidate: Δ covers all of S in the window on this very plane, so the
-      // window region (inside S ∩ w) is eroded away without any conic.
-      RatPolygonSet left = mine;
+    if (!pd.D.bbox(&clo, &chi)) return pd;
+    const auto qs = box_section(ch, q, clo, chi);
+    if (qs.empty())
+      pd.D = RatPolygonSet();
+    else
+      pd.D.intersect(RatPolygonSet::from_convex(qs));
+    return pd;
+  };
+  // The own plane first. The usual failed candidate: Δ covers all of S in the window on this very
+  // plane, so the window region (inside S ∩ w) is eroded away without any conic, and the other
+  // planes need no work.
+  const std::pair<Plane, int> own{sh.chart.plane, sh.key.side};
+  std::optional<PlaneDelta> own_delta;
+  if (auto it = by_sheet.find(own); it != by_sheet.end()) {
+    own_delta = plane_delta(own.first, it->second);
+    if (!own_delta->D.empty()) {
+      RatPolygonSet left = own_delta->mine;
       left.intersect(RatPolygonSet::from_convex(sh.sections[omega_id]));
-      left.difference(D);
+      left.difference(own_delta->D);
       if (left.empty()) return -1;
     }
+  }
+  NearInput in;
+  for (auto& [key, ab] : by_sheet) {
+    const PlaneChart ch(key.first);
+    const RatPolygonSet D = key == own ? std::move(own_delta->D) : plane_delta(key.first, ab).D;
+    if (D.empty()) continue;
     for (const auto& t : D.triangles())
       in.prisms.push_back({key.first, {ch.to3d(t[0]), ch.to3d(t[1]), ch.to3d(t[2])}});
     // Border edges on the faces of q come from the clipping; they are at distance >= r_up >= r
