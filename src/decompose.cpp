@@ -186,6 +186,46 @@ std::vector<P2> box_section(const PlaneChart& ch, const Box3& b, const P2& lo, c
   return poly;
 }
 
+// Whether the convex polygon `sec`, a union of triangles `a` and a union of triangles `b` (all in
+// one chart) share an area: some (triangle of a) ∩ (triangle of b) ∩ sec has one, since a finite
+// union has an area only where one of its terms has. Exact and without polygon sets.
+bool triangles_overlap_in(const std::vector<P2>& sec, const std::vector<std::array<P2, 3>>& a,
+                          const std::vector<std::array<P2, 3>>& b) {
+  auto orientation = [](const std::array<P2, 3>& t) {
+    return sgn((t[1].u - t[0].u) * (t[2].v - t[0].v) - (t[1].v - t[0].v) * (t[2].u - t[0].u));
+  };
+  auto clip_by = [&](std::vector<P2> poly, const std::array<P2, 3>& t, int o) {
+    for (int k = 0; k < 3 && poly.size() >= 3; ++k) {
+      const P2 &p = t[k], &q = t[(k + 1) % 3];
+      const Rational du = q.u - p.u, dv = q.v - p.v;
+      Line2 h{-dv, du, dv * p.u - du * p.v};  // > 0 left of p -> q
+      if (o < 0) h = {-h.a, -h.b, -h.c};
+      poly = clip_convex(poly, h);
+    }
+    return poly;
+  };
+  auto has_area = [](const std::vector<P2>& poly) {
+    if (poly.size() < 3) return false;
+    Rational twice = 0;
+    for (size_t i = 0; i < poly.size(); ++i) {
+      const P2 &p = poly[i], &q = poly[(i + 1) % poly.size()];
+      twice += p.u * q.v - q.u * p.v;
+    }
+    return sgn(twice) != 0;
+  };
+  std::vector<std::vector<P2>> in_sec;
+  for (const auto& t : a)
+    if (const int o = orientation(t); o != 0) {
+      auto piece = clip_by(sec, t, o);
+      if (has_area(piece)) in_sec.push_back(std::move(piece));
+    }
+  for (const auto& t : b)
+    if (const int o = orientation(t); o != 0)
+      for (const auto& piece : in_sec)
+        if (has_area(clip_by(piece, t, o))) return true;
+  return false;
+}
+
 // An axis box of a chart; regions inside boxes with disjoint interiors cannot meet.
 struct ChartBox {
   P2 lo, hi;
@@ -554,47 +594,38 @@ int Engine::erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vect
     int side = opt_.oriented ? (sgn(dot(c, nrm)) > 0 ? 1 : -1) : 0;
     by_sheet[{Plane{c, dot(c, t[0])}, side}].second.push_back(t);
   }
-  // Δ on one plane clipped to q (everything farther than r from w does not matter), and S there.
-  struct PlaneDelta {
-    RatPolygonSet mine, D;
-  };
-  auto plane_delta = [&](const Plane& pl, const auto& ab) {
-    PlaneChart ch(pl);
+  // The usual failed candidate first: Δ covers all of S in the window on the sheet's own plane,
+  // so the window region (inside S ∩ w) is eroded away without any conic. S ∩ w \ Δ is
+  // S ∩ T^-1 S ∩ w there (w lies in q), empty when no face of S and no face of T^-1 S overlap in w.
+  const std::pair<Plane, int> own{sh.chart.plane, sh.key.side};
+  {
+    auto it = by_sheet.find(own);
+    auto to2 = [&](const std::vector<std::array<Vec3, 3>>& ts) {
+      std::vector<std::array<P2, 3>> out;
+      for (const auto& t : ts) out.push_back({sh.chart.to2d(t[0]), sh.chart.to2d(t[1]), sh.chart.to2d(t[2])});
+      return out;
+    };
+    if (it != by_sheet.end() &&
+        !triangles_overlap_in(sh.sections[omega_id], to2(it->second.first), to2(it->second.second)))
+      return -1;
+  }
+  NearInput in;
+  for (auto& [key, ab] : by_sheet) {
+    PlaneChart ch(key.first);
     auto to2 = [&](const std::vector<std::array<Vec3, 3>>& ts) {
       std::vector<std::array<P2, 3>> out;
       for (const auto& t : ts) out.push_back({ch.to2d(t[0]), ch.to2d(t[1]), ch.to2d(t[2])});
       return RatPolygonSet::from_triangles(out);
     };
-    PlaneDelta pd{to2(ab.first), RatPolygonSet()};
-    pd.D = pd.mine;
-    pd.D.symmetric_difference(to2(ab.second));
+    RatPolygonSet D = to2(ab.first);
+    D.symmetric_difference(to2(ab.second));
+    if (D.empty()) continue;
+    // Clip to q (everything farther than r from w does not matter).
     P2 clo, chi;
-    if (!pd.D.bbox(&clo, &chi)) return pd;
-    const auto qs = box_section(ch, q, clo, chi);
-    if (qs.empty())
-      pd.D = RatPolygonSet();
-    else
-      pd.D.intersect(RatPolygonSet::from_convex(qs));
-    return pd;
-  };
-  // The own plane first. The usual failed candidate: Δ covers all of S in the window on this very
-  // plane, so the window region (inside S ∩ w) is eroded away without any conic, and the other
-  // planes need no work.
-  const std::pair<Plane, int> own{sh.chart.plane, sh.key.side};
-  std::optional<PlaneDelta> own_delta;
-  if (auto it = by_sheet.find(own); it != by_sheet.end()) {
-    own_delta = plane_delta(own.first, it->second);
-    if (!own_delta->D.empty()) {
-      RatPolygonSet left = own_delta->mine;
-      left.intersect(RatPolygonSet::from_convex(sh.sections[omega_id]));
-      left.difference(own_delta->D);
-      if (left.empty()) return -1;
-    }
-  }
-  NearInput in;
-  for (auto& [key, ab] : by_sheet) {
-    const PlaneChart ch(key.first);
-    const RatPolygonSet D = key == own ? std::move(own_delta->D) : plane_delta(key.first, ab).D;
+    if (!D.bbox(&clo, &chi)) continue;
+    auto qs = box_section(ch, q, clo, chi);
+    if (qs.empty()) continue;
+    D.intersect(RatPolygonSet::from_convex(qs));
     if (D.empty()) continue;
     for (const auto& t : D.triangles())
       in.prisms.push_back({key.first, {ch.to3d(t[0]), ch.to3d(t[1]), ch.to3d(t[2])}});
