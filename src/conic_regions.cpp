@@ -204,13 +204,16 @@ bool ellipse_polygon(const Conic2& c, Polygon* out) {
 // The pieces of an r-neighbourhood as they are built. A consumer may take each piece as it comes
 // and say when no more are wanted (done).
 struct Accumulator {
-  std::vector<Pwh> pieces;  // the pieces not consumed
+  std::vector<Pwh> pieces;  // kept when there is no consumer
   LineKeys lines;           // unsorted until the end
-  std::function<bool(const Pwh&)> consume;
+  std::function<void(const Pwh&)> consume;
   bool done = false;
   void add(Pwh p) {
     if (done) return;
-    if (!consume || !consume(p)) pieces.push_back(std::move(p));
+    if (consume)
+      consume(p);
+    else
+      pieces.push_back(std::move(p));
   }
   void add(const Polygon& p) { add(Pwh(p)); }
   // A convex piece, once: the prism of a face's triangle at its border edge and that edge's
@@ -411,25 +414,16 @@ ConicRegion ConicRegion::near(const PlaneChart& ch, const NearInput& in, const R
 
 void ConicRegion::subtract_near(const PlaneChart& ch, const NearInput& in, const Rational& r2, const P2& lo,
                                 const P2& hi, const Box3* reach) {
-  // this \ (A_1 ∪ ... ∪ A_n) = ((this \ A_1) \ A_2) ...: the first pieces one by one (the region of a
-  // failed motion's window is usually gone after one or two slabs, and the rest is never built),
-  // then the union of the others at once.
-  constexpr int kOneByOne = 3;
-  int taken = 0;
+  // this \ (A_1 ∪ ... ∪ A_n) = ((this \ A_1) \ A_2) ...: piece by piece, stopping when nothing is
+  // left. A failed motion's window region is usually gone after a few slabs, and the set shrinks
+  // with every piece, which costs less than the union of overlapping pieces (keep: 2.73 -> 2.46 s
+  // on one thread against the first three one by one and then the union of the rest).
   Accumulator acc;
   acc.consume = [&](const Pwh& p) {
-    if (taken == kOneByOne) return false;
-    ++taken;
     impl_->set.difference(p);
     acc.done = impl_->set.is_empty();
-    return true;
   };
   collect_near(ch, in, r2, lo, hi, reach, acc);
-  if (!acc.done && !acc.pieces.empty()) {
-    Gps u;
-    u.join(acc.pieces.begin(), acc.pieces.end());
-    impl_->set.difference(u);
-  }
   acc.sort_lines();
   merge_keys(impl_->lines, acc.lines);
   impl_->changed();

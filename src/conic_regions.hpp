@@ -37,8 +37,8 @@ class ConicRegion {
   static ConicRegion near(const PlaneChart& chart, const NearInput& input, const Rational& r2,
                           const P2& lo, const P2& hi, const Box3* reach = nullptr);
 
-  // this \ near(chart, input, r2, lo, hi, reach), the same set, built lazily (slabs first, the
-  // first pieces subtracted one by one): cheap when the first slabs already cover this region.
+  // this \ near(chart, input, r2, lo, hi, reach), the same set, built lazily (slabs first, each
+  // piece subtracted as it is built, until nothing is left): cheap when a few slabs cover it.
   void subtract_near(const PlaneChart& chart, const NearInput& input, const Rational& r2, const P2& lo, const P2& hi,
                      const Box3* reach = nullptr);
 
