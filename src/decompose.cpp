@@ -501,10 +501,10 @@ void Engine::slippage(Sheet& sh) {
 
   NearInput np = faces_input(nonpar);
   for (int e : edges) np.segments.push_back(feature_segments_[e]);
-  ConicRegion notplanar = ConicRegion::near(sh.chart, np, opt_.r2, sh.lo, sh.hi);
-  notplanar.intersect(reg);
   sh.planar = reg;
-  sh.planar.difference(notplanar);
+  sh.planar.subtract_near(sh.chart, np, opt_.r2, sh.lo, sh.hi);
+  ConicRegion notplanar = reg;
+  notplanar.difference(sh.planar);
   sh.discrete = notplanar;
   for (const Vec3& d : dirs) {
     std::vector<int> viol_faces;
@@ -519,11 +519,11 @@ void Engine::slippage(Sheet& sh) {
           Box3 b{p, p};
           if (boxes_meet(b, q)) in.points.push_back(p);
         }
-    ConicRegion u = ConicRegion::near(sh.chart, in, opt_.r2, sh.lo, sh.hi);
     ConicRegion ext = notplanar;
-    ext.difference(u);
-    sh.discrete.intersect(u);
-    if (!ext.empty()) sh.extrusion.emplace_back(d, std::move(ext));
+    ext.subtract_near(sh.chart, in, opt_.r2, sh.lo, sh.hi);
+    if (ext.empty()) continue;
+    sh.discrete.difference(ext);  // discrete ⊂ notplanar: discrete ∩ u = discrete \ (notplanar \ u)
+    sh.extrusion.emplace_back(d, std::move(ext));
   }
 }
 
