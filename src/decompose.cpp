@@ -186,6 +186,14 @@ std::vector<P2> box_section(const PlaneChart& ch, const Box3& b, const P2& lo, c
   return poly;
 }
 
+// Triangles on the plane of `ch` in its coordinates.
+std::vector<std::array<P2, 3>> in_chart(const PlaneChart& ch, const std::vector<std::array<Vec3, 3>>& tris) {
+  std::vector<std::array<P2, 3>> out;
+  out.reserve(tris.size());
+  for (const auto& t : tris) out.push_back({ch.to2d(t[0]), ch.to2d(t[1]), ch.to2d(t[2])});
+  return out;
+}
+
 // Whether the convex polygon `sec`, a union of triangles `a` and a union of triangles `b` (all in
 // one chart) share an area: some (triangle of a) ∩ (triangle of b) ∩ sec has one, since a finite
 // union has an area only where one of its terms has. Exact and without polygon sets.
@@ -600,25 +608,15 @@ int Engine::erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vect
   const std::pair<Plane, int> own{sh.chart.plane, sh.key.side};
   {
     auto it = by_sheet.find(own);
-    auto to2 = [&](const std::vector<std::array<Vec3, 3>>& ts) {
-      std::vector<std::array<P2, 3>> out;
-      for (const auto& t : ts) out.push_back({sh.chart.to2d(t[0]), sh.chart.to2d(t[1]), sh.chart.to2d(t[2])});
-      return out;
-    };
-    if (it != by_sheet.end() &&
-        !triangles_overlap_in(sh.sections[omega_id], to2(it->second.first), to2(it->second.second)))
+    if (it != by_sheet.end() && !triangles_overlap_in(sh.sections[omega_id], in_chart(sh.chart, it->second.first),
+                                                      in_chart(sh.chart, it->second.second)))
       return -1;
   }
   NearInput in;
   for (auto& [key, ab] : by_sheet) {
     PlaneChart ch(key.first);
-    auto to2 = [&](const std::vector<std::array<Vec3, 3>>& ts) {
-      std::vector<std::array<P2, 3>> out;
-      for (const auto& t : ts) out.push_back({ch.to2d(t[0]), ch.to2d(t[1]), ch.to2d(t[2])});
-      return RatPolygonSet::from_triangles(out);
-    };
-    RatPolygonSet D = to2(ab.first);
-    D.symmetric_difference(to2(ab.second));
+    RatPolygonSet D = RatPolygonSet::from_triangles(in_chart(ch, ab.first));
+    D.symmetric_difference(RatPolygonSet::from_triangles(in_chart(ch, ab.second)));
     if (D.empty()) continue;
     // Clip to q (everything farther than r from w does not matter).
     P2 clo, chi;
