@@ -114,6 +114,10 @@ struct SheetKey {
 
 struct LocalBorder;
 
+// Faces of S and of T^-1 S near a window, by (plane, side).
+using FacesBySheet =
+    std::map<std::pair<Plane, int>, std::pair<std::vector<std::array<Vec3, 3>>, std::vector<std::array<Vec3, 3>>>>;
+
 struct Sheet {
   SheetKey key;
   PlaneChart chart;
@@ -123,6 +127,13 @@ struct Sheet {
   P2 lo, hi;         // chart box of its region
   ConicRegion planar, discrete;
   std::vector<std::pair<Vec3, ConicRegion>> extrusion;  // per direction
+  // Every slippage direction tried (extrusion or not), with the event points of the feature lines
+  // along it near the sheet: Disc lies within r of the violators of each (Engine::delta_covers).
+  struct SlipDirection {
+    Vec3 d;
+    std::vector<std::pair<Vec3, std::vector<int>>> points;  // with the feature edges ending there
+  };
+  std::vector<SlipDirection> directions;
   // overlay cells: region + sorted motion labels
   std::vector<std::pair<ConicRegion, std::vector<int>>> cells;
   // Disc ∩ W for the window boxes W seen on this sheet (shared by all motions with that window)
@@ -140,6 +151,7 @@ struct Sheet {
   // The same, relative to the window: congruent windows (repetitive scenes) give translates of
   // one eroded region. Shape key -> (id into eroded or -1, the window corner it was computed at).
   std::map<std::string, std::pair<int, Vec3>> eroded_shapes;
+  long long covered_windows = 0, eroded_windows = 0;  // erosions decided by delta_covers / built
   int translated = 0;  // erosions found as translates (empty ones included)
   // T^-1 (S ∩ T(q)) relative to q's corner depends only on (rotation, shape of S ∩ T(q)): interned,
   // it names T^-1 S ∩ q with q, so (window, pull-back id) -> outcome merges rotations.
@@ -232,6 +244,91 @@ bool triangles_overlap_in(const std::vector<P2>& sec, const std::vector<std::arr
       for (const auto& piece : in_sec)
         if (has_area(clip_by(piece, t, o))) return true;
   return false;
+}
+
+// Cuts the parameter range [lo, hi] to c0 + t c1 >= 0; false when nothing is left.
+bool keep_nonnegative(const Rational& c0, const Rational& c1, Rational& lo, Rational& hi) {
+  if (sgn(c1) == 0) return sgn(c0) >= 0;
+  const Rational t = -c0 / c1;
+  if (sgn(c1) > 0) {
+    if (t > lo) lo = t;
+  } else if (t < hi) {
+    hi = t;
+  }
+  return lo <= hi;
+}
+
+// Cuts [lo, hi] to the parameters t of a + t (b - a) inside the closed triangle t (one chart);
+// false when nothing is left.
+bool range_in_triangle(const P2& a, const P2& b, const std::array<P2, 3>& t, Rational& lo, Rational& hi) {
+  const int o = sgn((t[1].u - t[0].u) * (t[2].v - t[0].v) - (t[1].v - t[0].v) * (t[2].u - t[0].u));
+  if (o == 0) return false;
+  for (int k = 0; k < 3; ++k) {
+    const P2 &p = t[k], &q = t[(k + 1) % 3];
+    const Rational eu = q.u - p.u, ev = q.v - p.v;
+    const Rational c0 = eu * (a.v - p.v) - ev * (a.u - p.u);  // cross(q - p, a - p)
+    const Rational c1 = eu * (b.v - a.v) - ev * (b.u - a.u);  // cross(q - p, b - a)
+    if (!keep_nonnegative(o * c0, o * c1, lo, hi)) return false;
+  }
+  return true;
+}
+
+// Whether the segment [a, b], cut to the closed box q, lies in the closure of Δ = S Δ T^-1 S,
+// given the faces of S and T^-1 S near q by plane and side. On a plane holding the segment, a
+// triangle that meets it along a piece of positive length covers that piece from each side where
+// it has a vertex; a point y of the segment is in the closure of Δ when, for some plane, side and
+// orientation, exactly one of S and T^-1 S covers y from that side. Decided on the elementary
+// intervals between all such pieces' ends. Exact, without polygon sets.
+bool segment_in_delta(const Vec3& a, const Vec3& b, const Box3& q, const FacesBySheet& by_sheet) {
+  Rational lo = 0, hi = 1;
+  const Vec3 d = b - a;
+  for (int k = 0; k < 3; ++k)
+    if (!keep_nonnegative(a[k] - q.lo[k], d[k], lo, hi) || !keep_nonnegative(q.hi[k] - a[k], -d[k], lo, hi))
+      return true;  // the segment misses q
+  if (lo == hi) return true;  // it touches q at one point of q's border
+  struct Cover {
+    int layer;  // 4 (plane, side) + 2 (of T^-1 S) + (right side)
+    Rational lo, hi;
+  };
+  std::vector<Cover> covers;
+  std::vector<Rational> ends{lo, hi};
+  int plane = 0;
+  for (const auto& [key, ab] : by_sheet) {
+    const Plane& pl = key.first;
+    if (dot(pl.n, a) != pl.d || dot(pl.n, b) != pl.d) continue;
+    const PlaneChart ch(pl);
+    const P2 a2 = ch.to2d(a), b2 = ch.to2d(b);
+    for (int moved = 0; moved < 2; ++moved)
+      for (const auto& t : in_chart(ch, moved ? ab.second : ab.first)) {
+        Rational tlo = lo, thi = hi;
+        if (!range_in_triangle(a2, b2, t, tlo, thi) || tlo == thi) continue;
+        for (int right = 0; right < 2; ++right)
+          for (const P2& v : t) {
+            const int side = sgn((b2.u - a2.u) * (v.v - a2.v) - (b2.v - a2.v) * (v.u - a2.u));
+            if (side == (right ? -1 : 1)) {
+              covers.push_back({4 * plane + 2 * moved + right, tlo, thi});
+              break;
+            }
+          }
+        ends.push_back(tlo);
+        ends.push_back(thi);
+      }
+    ++plane;
+  }
+  std::sort(ends.begin(), ends.end());
+  ends.erase(std::unique(ends.begin(), ends.end()), ends.end());
+  std::vector<char> covered(4 * plane);
+  for (size_t i = 0; i + 1 < ends.size(); ++i) {
+    const Rational mid = (ends[i] + ends[i + 1]) / 2;
+    std::fill(covered.begin(), covered.end(), 0);
+    for (const Cover& c : covers)
+      if (c.lo <= mid && mid <= c.hi) covered[c.layer] = 1;
+    bool in = false;
+    for (int k = 0; k < plane && !in; ++k)
+      in = covered[4 * k] != covered[4 * k + 2] || covered[4 * k + 1] != covered[4 * k + 3];
+    if (!in) return false;
+  }
+  return true;
 }
 
 // An axis box of a chart; regions inside boxes with disjoint interiors cannot meet.
@@ -364,6 +461,8 @@ class Engine {
   std::map<SheetKey, int> sheet_index_;
   std::vector<std::pair<Vec3, Vec3>> feature_segments_;
   std::vector<Vec3> feature_dirs_;
+  std::vector<std::vector<int>> face_edges_;  // per face: the feature edges (into feature_segments_) on it
+  std::map<Vec3, std::vector<int>> edges_at_;  // per vertex: the feature edges ending there
   std::vector<std::vector<Vec3>> line_events_;  // event points per feature line
   std::unordered_map<RigidMotion, int, RigidMotionHash> motion_index_;
   std::map<Plane, int> plane_index_;
@@ -378,6 +477,7 @@ class Engine {
   NearInput faces_input(const std::vector<int>& faces) const;
   MotionRegion motion_region(int m, int sheet);
   int erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vector<std::array<Vec3, 3>>& moved);
+  bool delta_covers(const Sheet& sh, const Box3& q, const std::vector<int>& near, const FacesBySheet& by_sheet) const;
   int translated_outcome(Sheet& sh, int src, const Vec3& src_o, const Vec3& o, int omega_id);
   const LocalBorder& local_border(const Box3& q);
   // Shared by the sheets (guarded): S ∩ q is a 3D notion, every sheet asks for the same boxes.
@@ -457,7 +557,12 @@ void Engine::build_sheets() {
     sh.hi.v += m;
   }
   const auto& Vv = scene_.vertices();
+  face_edges_.resize(tris_.size());
   for (const FeatureEdge& e : F_.edges) {
+    const int id = static_cast<int>(feature_segments_.size());
+    for (int f : e.faces) face_edges_[f].push_back(id);
+    edges_at_[Vv[e.a]].push_back(id);
+    edges_at_[Vv[e.b]].push_back(id);
     feature_segments_.emplace_back(Vv[e.a], Vv[e.b]);
     feature_dirs_.push_back(canonical_direction(Vv[e.b] - Vv[e.a]));
   }
@@ -521,12 +626,17 @@ void Engine::slippage(Sheet& sh) {
     NearInput in = faces_input(viol_faces);
     for (int e : edges)
       if (!parallel(feature_dirs_[e], d)) in.segments.push_back(feature_segments_[e]);
+    Sheet::SlipDirection sd{d, {}};
     for (size_t l = 0; l < F_.lines.size(); ++l)
       if (parallel(F_.lines[l].dir, d))
         for (const Vec3& p : line_events_[l]) {
           Box3 b{p, p};
-          if (boxes_meet(b, q)) in.points.push_back(p);
+          if (!boxes_meet(b, q)) continue;
+          in.points.push_back(p);
+          auto ending = edges_at_.find(p);
+          sd.points.emplace_back(p, ending == edges_at_.end() ? std::vector<int>{} : ending->second);
         }
+    sh.directions.push_back(std::move(sd));
     ConicRegion ext = notplanar;
     ext.subtract_near(sh.chart, in, opt_.r2, sh.lo, sh.hi);
     if (ext.empty()) continue;
@@ -585,14 +695,77 @@ const LocalBorder& Engine::local_border(const Box3& q) {
   return borders_.emplace(q, LocalBorder{std::move(out), shape}).first->second;
 }
 
+// Whether Δ ⊕ B_r covers Disc ∩ w, q = w grown by r_up, decided on generators, without conics.
+// Disc lies within r of the features of S not parallel to the sheet (else it would be planar) and,
+// for each slippage direction d, within r of d's violators (else it would be an extrusion along
+// d); slippage() took both sets from S near the sheet. A point x of Disc ∩ w has a witness y in
+// such a set with |x - y| < r, and y lies inside q. When the whole set, inside q, lies in the
+// closure of Δ, y is a point of Δ and x is eroded. Sufficient only: false means "erode".
+bool Engine::delta_covers(const Sheet& sh, const Box3& q, const std::vector<int>& near,
+                          const FacesBySheet& by_sheet) const {
+  const Vec3& n = sh.chart.plane.n;
+  std::vector<int> nonpar, segments;
+  for (int f : near) {
+    if (!parallel(F_.planes[F_.face_plane[f]].n, n)) nonpar.push_back(f);
+    segments.insert(segments.end(), face_edges_[f].begin(), face_edges_[f].end());
+  }
+  std::sort(segments.begin(), segments.end());
+  segments.erase(std::unique(segments.begin(), segments.end()), segments.end());
+  // A face f of S lies in Δ inside q when f ∩ q shares no area with T^-1 S on its plane and side
+  // (f \ Δ = f ∩ T^-1 S there); where f ∩ q has no area, f misses the inside of q.
+  std::map<std::pair<Plane, int>, std::vector<std::array<P2, 3>>> moved_in_chart;
+  std::map<int, bool> face_known, segment_known;
+  auto face_in = [&](int f) {
+    auto [known, fresh] = face_known.emplace(f, true);
+    if (!fresh) return known->second;
+    const std::pair<Plane, int> key{F_.planes[F_.face_plane[f]], opt_.oriented ? F_.face_side[f] : 0};
+    auto moved = by_sheet.find(key);
+    if (moved == by_sheet.end() || moved->second.second.empty()) return true;
+    const PlaneChart& ch = sheets_[sheet_of_face(f)].chart;
+    const auto t = in_chart(ch, {tris_[f]});
+    const ChartBox b = chart_box({t[0][0], t[0][1], t[0][2]});
+    const auto sec = box_section(ch, q, b.lo, b.hi);
+    if (sec.empty()) return true;
+    auto [m, first] = moved_in_chart.try_emplace(key);
+    if (first) m->second = in_chart(ch, moved->second.second);
+    return known->second = !triangles_overlap_in(sec, t, m->second);
+  };
+  auto segment_in = [&](int e) {
+    auto [known, fresh] = segment_known.emplace(e, true);
+    if (fresh) known->second = segment_in_delta(feature_segments_[e].first, feature_segments_[e].second, q, by_sheet);
+    return known->second;
+  };
+  auto faces_in = [&](const Vec3* d) {
+    for (int f : nonpar)
+      if ((!d || sgn(dot(F_.planes[F_.face_plane[f]].n, *d)) != 0) && !face_in(f)) return false;
+    return true;
+  };
+  auto segments_in = [&](const Vec3* d) {
+    for (int e : segments)
+      if ((!d || !parallel(feature_dirs_[e], *d)) && !segment_in(e)) return false;
+    return true;
+  };
+  if (faces_in(nullptr) && segments_in(nullptr)) return true;
+  // An event point is in the closure of Δ when a feature edge ending there is (inside q).
+  auto points_in = [&](const Sheet::SlipDirection& sd) {
+    for (const auto& [p, ending] : sd.points)
+      if (std::none_of(ending.begin(), ending.end(), segment_in)) return false;
+    return true;
+  };
+  for (const Sheet::SlipDirection& sd : sh.directions)
+    if (faces_in(&sd.d) && segments_in(&sd.d) && points_in(sd)) return true;
+  return false;
+}
+
 // Disc ∩ W \ (Δ ⊕ B_r) for the window w (Sheet::omegas[omega_id]) and the faces `moved` of
 // T^-1 S near it: kCleanWindow when S and T^-1 S agree near w, -1 when nothing is left, else an
 // id into Sheet::eroded (shared by every motion with the same exact Δ).
 int Engine::erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vector<std::array<Vec3, 3>>& moved) {
   const Box3 q = inflate(w, r_up_);
   // Faces of S and of T^-1 S near q, grouped by sheet.
-  std::map<std::pair<Plane, int>, std::pair<std::vector<std::array<Vec3, 3>>, std::vector<std::array<Vec3, 3>>>> by_sheet;
-  for (int f : grid_->query(q)) {
+  FacesBySheet by_sheet;
+  const std::vector<int> near = grid_->query(q);
+  for (int f : near) {
     int side = opt_.oriented ? F_.face_side[f] : 0;
     by_sheet[{F_.planes[F_.face_plane[f]], side}].first.push_back(tris_[f]);
   }
@@ -611,6 +784,10 @@ int Engine::erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vect
     if (it != by_sheet.end() && !triangles_overlap_in(sh.sections[omega_id], in_chart(sh.chart, it->second.first),
                                                       in_chart(sh.chart, it->second.second)))
       return -1;
+  }
+  if (opt_.generator_covering && delta_covers(sh, q, near, by_sheet)) {
+    ++sh.covered_windows;
+    return -1;
   }
   NearInput in;
   for (auto& [key, ab] : by_sheet) {
@@ -641,6 +818,7 @@ int Engine::erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vect
   std::string key = std::to_string(omega_id) + "#" + near_key(in);
   auto known = sh.eroded_ids.find(key);
   if (known != sh.eroded_ids.end()) return known->second;
+  ++sh.eroded_windows;
   // Disc ∩ w \ (Δ ⊕ B_r) is determined by S near w (the discrete region there is local), the
   // sheet's plane, w and Δ; the same data moved by t gives the region moved by t.
   const Vec3& o = q.lo;
@@ -1209,6 +1387,10 @@ Decomposition Engine::run() {
     all += sheet_seconds_[i];
   }
   D.stats.seconds.overlay = all > 0 ? since(t_sheets) * split / all : 0;
+  for (const Sheet& sh : sheets_) {
+    D.stats.windows_eroded += sh.eroded_windows;
+    D.stats.windows_covered += sh.covered_windows;
+  }
   D.stats.seconds.regions = since(t) - D.stats.seconds.overlay;
 
   // Instances.

@@ -382,6 +382,7 @@ void write_json(const Decomposition& d, std::ostream& out) {
   st["tiles"] = d.instances.size();
   st["classes"] = d.classes.size();
   if (d.method == "voxel") st["cubes"] = s.cubes;
+  if (d.method == "exact") st["windows"] = {{"eroded", s.windows_eroded}, {"covered", s.windows_covered}};
   if (s.pruning) st["pruning"] = pruning_json(*s.pruning);
   st["seconds"] = seconds_json(s.seconds);
   j["stats"] = std::move(st);

@@ -15,6 +15,9 @@
 //     every instance in exactly one class. (Slippable classes gather non-congruent instances --
 //     edges of different lengths -- so the same-area rule is for discrete classes only.)
 //  5. threads = 1 and threads = 2 give the same decomposition.json except for the timings.
+//  6. Two routes to every window erosion: deciding empty windows from their generators
+//     (Options::generator_covering) gives the same decomposition.json as building every one with
+//     conics, on scenes where the shortcut decides some windows.
 #include <catch2/catch.hpp>
 
 #include <nlohmann/json.hpp>
@@ -130,4 +133,37 @@ TEST_CASE("threads = 1 and threads = 2 give identical decomposition.json (timing
   const Scene l = Scene::load(data_path("l_prism.off"));
   CHECK(json_without_seconds(decompose(l, options("1/4", false, 1))) ==
         json_without_seconds(decompose(l, options("1/4", false, 2))));
+}
+
+TEST_CASE("window erosions decided from generators agree with the conic erosion", "[properties][covering]") {
+  struct Route {
+    const char* name;
+    Scene scene;
+    Options opt;
+  };
+  const std::vector<Route> routes = {
+      {"L-prism", Scene::load(data_path("l_prism.off")), options("1/4")},
+      {"keep oriented", Scene::load(data_path("keep.off")), options("1/4", true)},
+      {"staircase", Scene::load(data_path("staircase.off")), options("1/4")},
+  };
+  for (const Route& r : routes) {
+    DYNAMIC_SECTION(r.name) {
+      Options conics = r.opt;
+      conics.generator_covering = false;
+      const Decomposition fast = decompose(r.scene, r.opt), slow = decompose(r.scene, conics);
+      // The shortcut must have decided windows here, or the comparison says nothing. Without it
+      // those windows are built with conics, except repeats of one exact Δ that the cache of
+      // erode_window answers: more built, at most as many more as were decided.
+      CHECK(fast.stats.windows_covered > 0);
+      CHECK(slow.stats.windows_covered == 0);
+      CHECK(slow.stats.windows_eroded > fast.stats.windows_eroded);
+      CHECK(slow.stats.windows_eroded <= fast.stats.windows_eroded + fast.stats.windows_covered);
+      auto without_windows = [](const Decomposition& d) {
+        nlohmann::json j = nlohmann::json::parse(json_without_seconds(d));
+        j["stats"].erase("windows");
+        return j.dump();
+      };
+      CHECK(without_windows(fast) == without_windows(slow));
+    }
+  }
 }

@@ -18,6 +18,9 @@ struct Options {
   double tolerance = 0;        // polyline tolerance for exported curves; 0 means r/100
   bool exact_boundaries = false;
   int threads = 1;
+  // Decide a window as eroded away from the features generating its discrete region, without
+  // conics, where they lie in S Δ T^-1 S (sufficient test; off only to compare the two routes).
+  bool generator_covering = true;
 };
 
 // Unassigned: surface a voxel decomposition could not put into a class (tiles of at most the class
@@ -86,6 +89,9 @@ struct Stats {
   int triangles = 0, vertices = 0, planes = 0, feature_edges = 0, feature_lines = 0;
   long long frames = 0, candidates = 0;
   int motions = 0;
+  // Window erosions Disc ∩ W \ (Δ ⊕ B_r) that were built with conics, and those found empty
+  // from their generators (Options::generator_covering).
+  long long windows_eroded = 0, windows_covered = 0;
   long long cubes = 0;  // voxel method: occupied cubes
   std::optional<PruningStats> pruning;  // voxel method
   StageSeconds seconds;
