@@ -1,4 +1,6 @@
 #include "chart.hpp"
+#include <algorithm>
+#include <map>
 
 namespace microtiles {
 
@@ -50,6 +52,67 @@ Conic2 cylinder_section(const PlaneChart& ch, const Vec3& p, const Vec3& d, cons
   c.q -= 2 * k0 * k2 / dd;
   c.w -= k0 * k0 / dd;
   return c;
+}
+
+}  // namespace microtiles
+
+namespace microtiles {
+
+bool union_border(const std::vector<std::vector<P2>>& convex_ccw, std::vector<std::pair<P2, P2>>* border) {
+  // Per supporting line (direction (1, s) or (0, 1), offset cross(dir, p)): the pieces of edges
+  // on it as parameter intervals t = dot(dir, p), +1 along dir and -1 against it.
+  struct Line {
+    bool vertical;
+    Rational slope, offset;
+    bool operator<(const Line& o) const {
+      if (vertical != o.vertical) return vertical < o.vertical;
+      if (slope != o.slope) return slope < o.slope;
+      return offset < o.offset;
+    }
+  };
+  std::map<Line, std::vector<std::pair<std::pair<Rational, Rational>, int>>> on_line;
+  std::map<Line, std::map<Rational, P2>> points;
+  for (const auto& poly : convex_ccw)
+    for (size_t i = 0; i < poly.size(); ++i) {
+      const P2 &a = poly[i], &b = poly[(i + 1) % poly.size()];
+      const Rational du = b.u - a.u, dv = b.v - a.v;
+      if (sgn(du) == 0 && sgn(dv) == 0) continue;
+      Line l{sgn(du) == 0, 0, 0};
+      P2 dir{l.vertical ? Rational(0) : Rational(1), l.vertical ? Rational(1) : dv / du};
+      l.slope = dir.v;
+      l.offset = dir.u * a.v - dir.v * a.u;
+      const int along = l.vertical ? sgn(dv) : sgn(du);
+      const Rational ta = dir.u * a.u + dir.v * a.v, tb = dir.u * b.u + dir.v * b.v;
+      on_line[l].push_back({along > 0 ? std::make_pair(ta, tb) : std::make_pair(tb, ta), along});
+      points[l].emplace(ta, a);
+      points[l].emplace(tb, b);
+    }
+  border->clear();
+  for (const auto& [l, pieces] : on_line) {
+    const auto& at = points[l];
+    std::vector<Rational> ts;
+    for (const auto& [t, p] : at) ts.push_back(t);
+    // Net direction on each elementary interval between consecutive parameters.
+    std::vector<int> net(ts.size(), 0);
+    for (const auto& [iv, along] : pieces) {
+      const size_t i0 = std::lower_bound(ts.begin(), ts.end(), iv.first) - ts.begin();
+      const size_t i1 = std::lower_bound(ts.begin(), ts.end(), iv.second) - ts.begin();
+      for (size_t i = i0; i < i1; ++i) net[i] += along;
+    }
+    for (size_t i = 0; i + 1 < ts.size();) {
+      if (net[i] < -1 || net[i] > 1) return false;
+      if (net[i] == 0) {
+        ++i;
+        continue;
+      }
+      size_t j = i;
+      while (j + 1 < ts.size() && net[j] == net[i]) ++j;
+      const P2 &s = at.at(ts[i]), &e = at.at(ts[j]);
+      border->push_back(net[i] > 0 ? std::make_pair(s, e) : std::make_pair(e, s));
+      i = j;
+    }
+  }
+  return true;
 }
 
 }  // namespace microtiles

@@ -12,6 +12,19 @@ struct P2 {
 inline bool operator==(const P2& a, const P2& b) { return a.u == b.u && a.v == b.v; }
 inline bool operator<(const P2& a, const P2& b) { return a.u != b.u ? a.u < b.u : a.v < b.v; }
 
+// Twice the signed area of the triangle (a, b, c) and of a polygon (> 0 counterclockwise).
+inline Rational twice_area(const P2& a, const P2& b, const P2& c) {
+  return (b.u - a.u) * (c.v - a.v) - (b.v - a.v) * (c.u - a.u);
+}
+inline Rational twice_area(const std::vector<P2>& poly) {
+  Rational s = 0;
+  for (size_t i = 0; i < poly.size(); ++i) {
+    const P2 &p = poly[i], &q = poly[(i + 1) % poly.size()];
+    s += p.u * q.v - q.u * p.v;
+  }
+  return s;
+}
+
 // a u + b v + c = 0 (c exact rational).
 struct Line2 {
   Rational a, b, c;
@@ -46,5 +59,15 @@ struct Conic2 {
 Conic2 sphere_section(const PlaneChart& ch, const Vec3& c, const Rational& rr);
 // dist^2(X(u,v), line(p, d)) - rr.
 Conic2 cylinder_section(const PlaneChart& ch, const Vec3& p, const Vec3& d, const Rational& rr);
+
+}  // namespace microtiles
+
+namespace microtiles {
+
+// The border of the union of convex polygons with pairwise disjoint interiors (each given
+// counterclockwise) as directed edges with the union on their left, every maximal straight run
+// one edge. Shared pieces cancel (two neighbours run along them in opposite directions). False
+// when some piece is covered twice from one side, i.e. the interiors were not disjoint.
+bool union_border(const std::vector<std::vector<P2>>& convex_ccw, std::vector<std::pair<P2, P2>>* border);
 
 }  // namespace microtiles

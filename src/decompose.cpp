@@ -123,6 +123,7 @@ struct Sheet {
   PlaneChart chart;
   std::vector<int> faces;
   RatPolygonSet region;
+  bool faces_disjoint = false;  // no two faces overlap in area (the region's area is their sum)
   Box3 box;          // 3D box of its faces
   P2 lo, hi;         // chart box of its region
   ConicRegion planar, discrete;
@@ -206,43 +207,35 @@ std::vector<std::array<P2, 3>> in_chart(const PlaneChart& ch, const std::vector<
   return out;
 }
 
+// The convex polygon `poly` cut to the triangle t of orientation o (the sign of its area).
+std::vector<P2> clip_to_triangle(std::vector<P2> poly, const std::array<P2, 3>& t, int o) {
+  for (int k = 0; k < 3 && poly.size() >= 3; ++k) {
+    const P2 &p = t[k], &q = t[(k + 1) % 3];
+    const Rational du = q.u - p.u, dv = q.v - p.v;
+    Line2 h{-dv, du, dv * p.u - du * p.v};  // > 0 left of p -> q
+    if (o < 0) h = {-h.a, -h.b, -h.c};
+    poly = clip_convex(poly, h);
+  }
+  return poly;
+}
+
+bool has_area(const std::vector<P2>& poly) { return poly.size() >= 3 && sgn(twice_area(poly)) != 0; }
+
 // Whether the convex polygon `sec`, a union of triangles `a` and a union of triangles `b` (all in
 // one chart) share an area: some (triangle of a) ∩ (triangle of b) ∩ sec has one, since a finite
 // union has an area only where one of its terms has. Exact and without polygon sets.
 bool triangles_overlap_in(const std::vector<P2>& sec, const std::vector<std::array<P2, 3>>& a,
                           const std::vector<std::array<P2, 3>>& b) {
-  auto orientation = [](const std::array<P2, 3>& t) {
-    return sgn((t[1].u - t[0].u) * (t[2].v - t[0].v) - (t[1].v - t[0].v) * (t[2].u - t[0].u));
-  };
-  auto clip_by = [&](std::vector<P2> poly, const std::array<P2, 3>& t, int o) {
-    for (int k = 0; k < 3 && poly.size() >= 3; ++k) {
-      const P2 &p = t[k], &q = t[(k + 1) % 3];
-      const Rational du = q.u - p.u, dv = q.v - p.v;
-      Line2 h{-dv, du, dv * p.u - du * p.v};  // > 0 left of p -> q
-      if (o < 0) h = {-h.a, -h.b, -h.c};
-      poly = clip_convex(poly, h);
-    }
-    return poly;
-  };
-  auto has_area = [](const std::vector<P2>& poly) {
-    if (poly.size() < 3) return false;
-    Rational twice = 0;
-    for (size_t i = 0; i < poly.size(); ++i) {
-      const P2 &p = poly[i], &q = poly[(i + 1) % poly.size()];
-      twice += p.u * q.v - q.u * p.v;
-    }
-    return sgn(twice) != 0;
-  };
   std::vector<std::vector<P2>> in_sec;
   for (const auto& t : a)
-    if (const int o = orientation(t); o != 0) {
-      auto piece = clip_by(sec, t, o);
+    if (const int o = sgn(twice_area(t[0], t[1], t[2])); o != 0) {
+      auto piece = clip_to_triangle(sec, t, o);
       if (has_area(piece)) in_sec.push_back(std::move(piece));
     }
   for (const auto& t : b)
-    if (const int o = orientation(t); o != 0)
+    if (const int o = sgn(twice_area(t[0], t[1], t[2])); o != 0)
       for (const auto& piece : in_sec)
-        if (has_area(clip_by(piece, t, o))) return true;
+        if (has_area(clip_to_triangle(piece, t, o))) return true;
   return false;
 }
 
@@ -337,6 +330,14 @@ struct ChartBox {
   bool interiors_meet(const ChartBox& o) const {
     return lo.u < o.hi.u && o.lo.u < hi.u && lo.v < o.hi.v && o.lo.v < hi.v;
   }
+  ChartBox join(const ChartBox& o) const {
+    ChartBox b = *this;
+    if (o.lo.u < b.lo.u) b.lo.u = o.lo.u;
+    if (o.lo.v < b.lo.v) b.lo.v = o.lo.v;
+    if (o.hi.u > b.hi.u) b.hi.u = o.hi.u;
+    if (o.hi.v > b.hi.v) b.hi.v = o.hi.v;
+    return b;
+  }
   ChartBox meet(const ChartBox& o) const {
     ChartBox b = *this;
     if (o.lo.u > b.lo.u) b.lo.u = o.lo.u;
@@ -355,6 +356,12 @@ ChartBox chart_box(const std::vector<P2>& poly) {
     if (p.u > b.hi.u) b.hi.u = p.u;
     if (p.v > b.hi.v) b.hi.v = p.v;
   }
+  return b;
+}
+
+ChartBox chart_box(const std::vector<std::array<P2, 3>>& tris) {
+  ChartBox b = chart_box({tris[0][0], tris[0][1], tris[0][2]});
+  for (const auto& t : tris) b = b.join(chart_box({t[0], t[1], t[2]}));
   return b;
 }
 
@@ -550,6 +557,12 @@ void Engine::build_sheets() {
     for (int f : sh.faces) t2.push_back({sh.chart.to2d(tris_[f][0]), sh.chart.to2d(tris_[f][1]), sh.chart.to2d(tris_[f][2])});
     sh.region = RatPolygonSet::from_triangles(t2);
     sh.region.bbox(&sh.lo, &sh.hi);
+    Rational faces_area = 0, region_area = 0;
+    for (const auto& t : t2) faces_area += abs(twice_area(t[0], t[1], t[2]));
+    for (const auto& poly : sh.region.polygons())
+      for (const auto& loop : poly)
+        for (size_t i = 0; i < loop.size(); ++i) region_area += twice_area(P2{0, 0}, loop[i], loop[(i + 1) % loop.size()]);
+    sh.faces_disjoint = faces_area == region_area;
     Rational m = r_up_ + 1;
     sh.lo.u -= m;
     sh.lo.v -= m;
@@ -663,27 +676,49 @@ const LocalBorder& Engine::local_border(const Box3& q) {
   }
   std::vector<std::array<Vec3, 4>> out;
   for (auto& [key, tris] : by_sheet) {
-    const PlaneChart& ch = sheets_[sheet_index_.at(key)].chart;
-    RatPolygonSet reg = RatPolygonSet::from_triangles(tris);
-    P2 lo, hi;
-    if (!reg.bbox(&lo, &hi)) continue;
-    auto qs = box_section(ch, q, lo, hi);
+    const Sheet& sheet = sheets_[sheet_index_.at(key)];
+    const PlaneChart& ch = sheet.chart;
+    const ChartBox b = chart_box(tris);
+    const auto qs = box_section(ch, q, b.lo, b.hi);
     if (qs.empty()) continue;
-    reg.intersect(RatPolygonSet::from_convex(qs));
-    const bool flip = sgn(dot(cross(ch.ea, ch.eb), ch.plane.n)) < 0;
-    for (const auto& poly : reg.polygons())
-      for (const auto& loop2 : poly) {
-        std::vector<Vec3> loop;
-        for (const P2& p : loop2) loop.push_back(ch.to3d(p));
-        if (flip) std::reverse(loop.begin(), loop.end());
-        // Drop vertices inside straight runs.
-        std::vector<Vec3> keep;
-        const size_t n = loop.size();
-        for (size_t i = 0; i < n; ++i)
-          if (!parallel(loop[i] - loop[(i + n - 1) % n], loop[(i + 1) % n] - loop[i])) keep.push_back(loop[i]);
-        for (size_t i = 0; i < keep.size(); ++i)
-          out.push_back({ch.plane.n, Vec3(ch.plane.d, Rational(key.side), 0), keep[i], keep[(i + 1) % keep.size()]});
+    // Directed border edges in the chart, S ∩ q on their left, straight runs merged: from the
+    // faces cut to q where they do not overlap (shared pieces cancel), else by polygon sets.
+    std::vector<std::pair<P2, P2>> edges;
+    bool done = false;
+    if (sheet.faces_disjoint) {
+      std::vector<std::vector<P2>> pieces;
+      for (const auto& t : tris) {
+        const int o = sgn(twice_area(t[0], t[1], t[2]));
+        if (o == 0) continue;
+        auto piece = clip_to_triangle(qs, t, o);
+        if (!has_area(piece)) continue;
+        if (sgn(twice_area(piece)) < 0) std::reverse(piece.begin(), piece.end());
+        pieces.push_back(std::move(piece));
       }
+      done = union_border(pieces, &edges);
+    }
+    if (!done) {
+      edges.clear();
+      RatPolygonSet reg = RatPolygonSet::from_triangles(tris);
+      reg.intersect(RatPolygonSet::from_convex(qs));
+      for (const auto& poly : reg.polygons())
+        for (const auto& loop : poly) {
+          // Drop vertices inside straight runs.
+          std::vector<P2> keep;
+          const size_t n = loop.size();
+          for (size_t i = 0; i < n; ++i) {
+            const P2 &p = loop[(i + n - 1) % n], &c = loop[i], &x = loop[(i + 1) % n];
+            if (sgn(twice_area(p, c, x)) != 0) keep.push_back(c);
+          }
+          for (size_t i = 0; i < keep.size(); ++i) edges.emplace_back(keep[i], keep[(i + 1) % keep.size()]);
+        }
+    }
+    const bool flip = sgn(dot(cross(ch.ea, ch.eb), ch.plane.n)) < 0;
+    for (const auto& [a2, b2] : edges) {
+      Vec3 a = ch.to3d(a2), e = ch.to3d(b2);
+      if (flip) std::swap(a, e);
+      out.push_back({ch.plane.n, Vec3(ch.plane.d, Rational(key.side), 0), a, e});
+    }
   }
   std::sort(out.begin(), out.end());  // lexicographic on (normal, (d, side, 0), a, b)
   std::vector<std::array<Vec3, 4>> rel;

@@ -159,3 +159,27 @@ TEST_CASE("border_on_line: only the part on the segment, of positive length", "[
   CHECK(square.border_on_line(ch, Vec3(3, 0, 0), Vec3(1, 0, 0)).empty());
   CHECK(square.border_on_line(ch, Vec3(2, 0, 0), Vec3(1, 0, 0)).empty());  // touches at one point only
 }
+
+TEST_CASE("union_border: shared pieces cancel, straight runs merge, overlaps are refused", "[regions][borders]") {
+  using microtiles::union_border;
+  auto sq = [](int u0, int v0, int u1, int v1) {
+    return std::vector<P2>{{Rational(u0), Rational(v0)}, {Rational(u1), Rational(v0)},
+                           {Rational(u1), Rational(v1)}, {Rational(u0), Rational(v1)}};
+  };
+  std::vector<std::pair<P2, P2>> border;
+  // [0,2]x[0,1] as two unit squares: the shared side x = 1 cancels and the bottom and top runs
+  // merge, so the border is the rectangle's 4 sides, counterclockwise.
+  REQUIRE(union_border({sq(0, 0, 1, 1), sq(1, 0, 2, 1)}, &border));
+  std::sort(border.begin(), border.end());
+  const std::vector<std::pair<P2, P2>> rectangle = {{{0, 0}, {2, 0}}, {{0, 1}, {0, 0}}, {{2, 0}, {2, 1}}, {{2, 1}, {0, 1}}};
+  CHECK(border == rectangle);
+  // A T-junction: [0,2]x[0,1] whole below two unit squares on top. The long top side of the
+  // bottom square cancels against both short sides; the result is the 2x2 square's 4 sides.
+  REQUIRE(union_border({sq(0, 0, 2, 1), sq(0, 1, 1, 2), sq(1, 1, 2, 2)}, &border));
+  CHECK(border.size() == 4);
+  // An L (three unit squares): 6 sides.
+  REQUIRE(union_border({sq(0, 0, 1, 1), sq(1, 0, 2, 1), sq(0, 1, 1, 2)}, &border));
+  CHECK(border.size() == 6);
+  // Overlapping interiors are detected where one side is covered twice.
+  CHECK_FALSE(union_border({sq(0, 0, 2, 1), sq(0, 0, 1, 1)}, &border));
+}
