@@ -172,6 +172,25 @@ struct Sheet {
     Rational offset;
   };
   std::vector<RotatedPlane> rotated;
+
+  // Once the cells are built, nothing reads the window regions and their keys again: free them
+  // (on the castle they would otherwise hold every sheet's caches to the end, ~10 GB).
+  void release_window_caches() {
+    omega_ids = {};
+    omegas = {};
+    sections = {};
+    reaches = {};
+    reach_borders = {};
+    eroded_ids = {};
+    eroded = {};
+    eroded_omega = {};
+    window_outcomes = {};
+    eroded_shapes = {};
+    pullback_of = {};
+    pullback_ids = {};
+    pullback_outcomes = {};
+    window_shapes = {};
+  }
 };
 
 struct Piece {
@@ -1141,6 +1160,7 @@ void Engine::overlay(int sheet) {
            " motions, " + std::to_string(groups.size()) + " groups (" + std::to_string(eroded_groups) +
            " with eroded windows, " + std::to_string(sh.eroded.size()) + " distinct, " + std::to_string(sh.translated) + " as translates), " +
            std::to_string(n_atoms) + " atoms, " + std::to_string(sh.cells.size()) + " cells");
+  sh.release_window_caches();
 }
 
 std::vector<Piece> Engine::pieces() {
