@@ -3,7 +3,9 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <sstream>
 #include <thread>
 #include <fstream>
@@ -22,6 +24,57 @@
 using namespace microtiles;
 
 namespace {
+
+// CORE (CGAL's exact numbers) appends its warnings, such as "possible negative sqrt!" (benign: it
+// then decides exactly), to ./Core_Diagnostics, and exits when it cannot open that file (a
+// read-only working directory). The engine therefore runs in a private temporary directory; the
+// caller's directory is restored afterwards and each distinct warning is reported on stderr.
+class CoreSandbox {
+ public:
+  CoreSandbox() {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    home_ = fs::current_path(ec);
+    if (ec) return;
+    const fs::path base = fs::temp_directory_path(ec);
+    if (ec) return;
+    std::string tmpl = (base / "microtiles-XXXXXX").string();
+    if (!mkdtemp(tmpl.data())) return;
+    fs::current_path(tmpl, ec);
+    if (ec) {
+      fs::remove(tmpl, ec);
+      return;
+    }
+    dir_ = tmpl;
+  }
+  ~CoreSandbox() {
+    if (dir_.empty()) return;
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    fs::current_path(home_, ec);
+    std::map<std::string, int> count;
+    std::vector<std::string> order;
+    std::ifstream in(dir_ / "Core_Diagnostics");
+    for (std::string line; std::getline(in, line);)
+      if (!line.empty() && count[line]++ == 0) order.push_back(line);
+    for (const auto& line : order)
+      std::cerr << "warning: " << line << " (" << count[line] << "x; reported by CGAL's exact number type)\n";
+    in.close();
+    fs::remove_all(dir_, ec);
+  }
+  CoreSandbox(const CoreSandbox&) = delete;
+  CoreSandbox& operator=(const CoreSandbox&) = delete;
+
+ private:
+  std::filesystem::path home_, dir_;
+};
+
+// f() inside a CoreSandbox: paths must have been resolved (files read) before.
+template <class F>
+auto in_sandbox(F&& f) {
+  CoreSandbox sandbox;
+  return f();
+}
 
 int cmd_info(const std::string& path) {
   Scene s = Scene::load(path);
@@ -99,7 +152,7 @@ int cmd_decompose(const DecomposeArgs& a) {
   o.tolerance = a.tolerance;
   o.exact_boundaries = a.exact_boundaries;
   o.threads = a.threads;
-  Decomposition d = decompose(s, o);
+  Decomposition d = in_sandbox([&] { return decompose(s, o); });
   write_outputs(d, a.out);
   if (a.png) {  // iso view of the tiles just written
     RenderOptions ro;
@@ -148,7 +201,7 @@ VoxelOptions voxel_options(const Scene& s, const VoxelArgs& a) {
 int cmd_voxel(const VoxelArgs& a) {
   Scene s = Scene::load(a.mesh);
   const VoxelOptions o = voxel_options(s, a);
-  Decomposition d = voxel_decompose(s, o);
+  Decomposition d = in_sandbox([&] { return voxel_decompose(s, o); });
   write_outputs(d, a.out);
   print_summary(d, a.json);
   return 0;
@@ -193,7 +246,7 @@ int cmd_validate(const ValidateArgs& a) {
   o.oriented = a.oriented;
   o.reflections = a.reflections;
   auto t = Clock::now();
-  Decomposition exact = decompose(s, o);
+  Decomposition exact = in_sandbox([&] { return decompose(s, o); });
   const double exact_s = seconds(t);
   const std::string exact_dir = a.out + "/exact";
   write_outputs(exact, exact_dir);
@@ -210,7 +263,7 @@ int cmd_validate(const ValidateArgs& a) {
     va.reflections = a.reflections;
     va.no_prune = a.no_prune;
     t = Clock::now();
-    Decomposition v = voxel_decompose(s, voxel_options(s, va));
+    Decomposition v = in_sandbox([&] { return voxel_decompose(s, voxel_options(s, va)); });
     voxel_s.push_back(seconds(t));
     const std::string dir = a.out + "/voxel-" + std::to_string(n);
     write_outputs(v, dir);
@@ -477,7 +530,7 @@ int cmd_similar(const SimilarArgs& a) {
   o.oriented = a.oriented;
   o.reflections = a.reflections;
   o.threads = a.threads;
-  Similarity s = r_similarity(A, B, o);
+  Similarity s = in_sandbox([&] { return r_similarity(A, B, o); });
   const Decomposition& d = s.joint;
   write_outputs(d, a.out);
   std::vector<int> highlight;

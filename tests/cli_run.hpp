@@ -42,12 +42,20 @@ struct Run {
   std::string out, err;
 };
 
-inline Run run(const std::vector<std::string>& args) {
+// The CLI started in `cwd` (empty: this process's) with the environment assignments `env`
+// (e.g. "TMPDIR=/x").
+inline Run run_in(const fs::path& cwd, const std::string& env, const std::vector<std::string>& args);
+
+inline Run run(const std::vector<std::string>& args) { return run_in({}, "", args); }
+
+inline Run run_in(const fs::path& cwd, const std::string& env, const std::vector<std::string>& args) {
   static int n = 0;
   const fs::path o = temp_dir() / ("out" + std::to_string(n) + ".txt");
   const fs::path e = temp_dir() / ("err" + std::to_string(n) + ".txt");
   ++n;
-  std::string cmd = quote(MICROTILES_CLI);
+  std::string cmd = cwd.empty() ? std::string() : "cd " + quote(cwd.string()) + " && ";
+  if (!env.empty()) cmd += env + " ";
+  cmd += quote(MICROTILES_CLI);
   for (const auto& a : args) cmd += " " + quote(a);
   cmd += " >" + quote(o.string()) + " 2>" + quote(e.string()) + " </dev/null";
   int st = std::system(cmd.c_str());

@@ -122,6 +122,24 @@ TEST_CASE("CLI: a zero-area triangle is dropped with a warning and counted", "[c
 
 // data/box_2x3x5.off: 8 vertices, 2 triangles per face = 12, 6 planes, 12 feature edges (the box
 // edges; the face diagonals join coplanar faces), one connected component.
+TEST_CASE("CLI: the engine runs in a private directory, relative paths still work", "[cli]") {
+  // decompose runs the engine in a fresh directory under TMPDIR (CORE writes its diagnostics file
+  // into the working directory): the relative input and output paths must still mean the caller's
+  // directory, and the private directory must be gone afterwards.
+  const fs::path home = temp_dir() / "sandbox_home", tmp = temp_dir() / "sandbox_tmp";
+  fs::remove_all(home);
+  fs::remove_all(tmp);
+  fs::create_directories(home);
+  fs::create_directories(tmp);
+  fs::copy_file(box(), home / "box.off");
+  const Run r = run_in(home, "TMPDIR=" + quote(tmp.string()), {"decompose", "box.off", "--r", "1/4", "-o", "rel_out"});
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  CHECK(fs::exists(home / "rel_out" / "decomposition.json"));
+  CHECK(fs::exists(home / "rel_out" / "tiles.ply"));
+  CHECK(fs::is_empty(tmp));
+}
+
 TEST_CASE("CLI: info on the bundled box", "[cli]") {
   Run r = run({"info", box()});
   INFO("stdout: " << r.out << "\nstderr: " << r.err);
