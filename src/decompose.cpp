@@ -384,6 +384,19 @@ ChartBox chart_box(const std::vector<std::array<P2, 3>>& tris) {
   return b;
 }
 
+// The triangles cut to the convex polygon `sec`, as counterclockwise convex pieces with an area.
+std::vector<std::vector<P2>> pieces_in(const std::vector<P2>& sec, const std::vector<std::array<P2, 3>>& tris) {
+  std::vector<std::vector<P2>> out;
+  for (const auto& t : tris)
+    if (const int o = sgn(twice_area(t[0], t[1], t[2])); o != 0) {
+      auto piece = clip_to_triangle(sec, t, o);
+      if (!has_area(piece)) continue;
+      if (sgn(twice_area(piece)) < 0) std::reverse(piece.begin(), piece.end());
+      out.push_back(std::move(piece));
+    }
+  return out;
+}
+
 // The chart u-range that points within r of the box b can have: u is the 3D coordinate
 // (drop + 1) % 3, so it moves by at most the distance (r <= r_up).
 std::shared_ptr<ConicRegion::Interval> u_reach(const PlaneChart& ch, const Box3& b, const Rational& r_up) {
@@ -705,16 +718,7 @@ const LocalBorder& Engine::local_border(const Box3& q) {
     std::vector<std::pair<P2, P2>> edges;
     bool done = false;
     if (sheet.faces_disjoint) {
-      std::vector<std::vector<P2>> pieces;
-      for (const auto& t : tris) {
-        const int o = sgn(twice_area(t[0], t[1], t[2]));
-        if (o == 0) continue;
-        auto piece = clip_to_triangle(qs, t, o);
-        if (!has_area(piece)) continue;
-        if (sgn(twice_area(piece)) < 0) std::reverse(piece.begin(), piece.end());
-        pieces.push_back(std::move(piece));
-      }
-      done = union_border(pieces, &edges);
+      done = union_border(pieces_in(qs, tris), &edges);
     }
     if (!done) {
       edges.clear();
