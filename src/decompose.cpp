@@ -149,9 +149,6 @@ struct Sheet {
   std::vector<ConicRegion> eroded;
   std::vector<int> eroded_omega;  // per eroded region: the window (omega id) it lies in
   std::map<std::string, int> window_outcomes;  // other motions: window + T^-1 S faces near it -> erode_window()
-  // The same, relative to the window: congruent windows (repetitive scenes) give translates of
-  // one eroded region. Shape key -> (id into eroded or -1, the window corner it was computed at).
-  std::map<std::string, std::pair<int, Vec3>> eroded_shapes;
   long long covered_windows = 0, eroded_windows = 0;  // erosions decided by delta_covers / built
   int translated = 0;  // erosions found as translates (empty ones included)
   // T^-1 (S ∩ T(q)) relative to q's corner depends only on (rotation, shape of S ∩ T(q)): interned,
@@ -185,7 +182,6 @@ struct Sheet {
     eroded = {};
     eroded_omega = {};
     window_outcomes = {};
-    eroded_shapes = {};
     pullback_of = {};
     pullback_ids = {};
     pullback_outcomes = {};
@@ -877,34 +873,6 @@ int Engine::erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vect
   auto known = sh.eroded_ids.find(key);
   if (known != sh.eroded_ids.end()) return known->second;
   ++sh.eroded_windows;
-  // Disc ∩ w \ (Δ ⊕ B_r) is determined by S near w (the discrete region there is local), the
-  // sheet's plane, w and Δ; the same data moved by t gives the region moved by t.
-  const Vec3& o = q.lo;
-  std::string shape;
-  {
-    append(shape, w.lo - o);
-    append(shape, w.hi - o);
-    shape += to_string(sh.chart.plane.d - dot(sh.chart.plane.n, o));
-    shape += '|';
-    const Box3 around = inflate(w, 2 * r_up_);  // S there, relative to its corner o - 2 r_up
-    shape += std::to_string(local_border(around).shape) + '|';
-    NearInput rel = in;
-    for (auto& [pl, tri] : rel.prisms) {
-      pl.d -= dot(pl.n, o);
-      for (Vec3& v : tri) v = v - o;
-    }
-    for (auto& [a, b] : rel.segments) {
-      a = a - o;
-      b = b - o;
-    }
-    shape += near_key(rel);
-  }
-  auto congruent = sh.eroded_shapes.find(shape);
-  if (congruent != sh.eroded_shapes.end()) {
-    const int id = translated_outcome(sh, congruent->second.first, congruent->second.second, o, omega_id);
-    sh.eroded_ids.emplace(std::move(key), id);
-    return id;
-  }
   ConicRegion omega = sh.omegas[omega_id];
   {
     const ChartBox b = chart_box(sh.sections[omega_id]);
@@ -917,7 +885,6 @@ int Engine::erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vect
     sh.eroded_omega.push_back(omega_id);
   }
   sh.eroded_ids.emplace(std::move(key), id);
-  sh.eroded_shapes.emplace(std::move(shape), std::make_pair(id, o));
   return id;
 }
 
