@@ -137,29 +137,35 @@ struct Sheet {
   std::vector<SlipDirection> directions;
   // overlay cells: region + sorted motion labels
   std::vector<std::pair<ConicRegion, std::vector<int>>> cells;
-  // Disc ∩ W for the window boxes W seen on this sheet (shared by all motions with that window)
-  std::map<Box3, int> omega_ids;
-  std::vector<ConicRegion> omegas;
-  std::vector<std::vector<P2>> sections;  // W ∩ plane in chart coordinates, per omega
-  std::vector<Box3> reaches;              // W grown by r_up, per omega
-  std::vector<const LocalBorder*> reach_borders;  // the border of S there, once asked (signed permutations)
-  // Eroded window regions Disc ∩ W \ (Δ ⊕ B_r), keyed by the window and the exact Δ near it:
-  // repetitive scenes give thousands of motions with the same partial match near one window.
-  std::map<std::string, int> eroded_ids;
-  std::vector<ConicRegion> eroded;
-  std::vector<int> eroded_omega;  // per eroded region: the window (omega id) it lies in
-  std::map<std::string, int> window_outcomes;  // other motions: window + T^-1 S faces near it -> erode_window()
   long long covered_windows = 0, eroded_windows = 0;  // erosions decided by delta_covers / built
   int translated = 0;  // erosions found as translates (empty ones included)
-  // T^-1 (S ∩ T(q)) relative to q's corner depends only on (rotation, shape of S ∩ T(q)): interned,
-  // it names T^-1 S ∩ q with q, so (window, pull-back id) -> outcome merges rotations.
-  std::map<std::array<int, 2>, int> pullback_of;
-  std::map<std::vector<std::array<Vec3, 4>>, int> pullback_ids;
-  std::map<std::array<int, 2>, int> pullback_outcomes;
-  // (window size, sheet offset, shape of S around the window, pull-back id), all relative to the
-  // corner of q = the window grown by r_up -> (outcome, that corner): congruent windows.
-  using WindowShape = std::tuple<Vec3, Rational, int, int>;
-  std::map<WindowShape, std::pair<int, Vec3>> window_shapes;
+  // The window regions of the motions and their keys. Once the cells are built nothing reads them
+  // again, and they are freed (the castle kept every sheet's to the end and used ~10 GB; freed,
+  // its peak is 3.9 GB).
+  struct WindowCaches {
+    // Disc ∩ W for the window boxes W seen on this sheet (shared by all motions with that window)
+    std::map<Box3, int> omega_ids;
+    std::vector<ConicRegion> omegas;
+    std::vector<std::vector<P2>> sections;  // W ∩ plane in chart coordinates, per omega
+    std::vector<Box3> reaches;              // W grown by r_up, per omega
+    std::vector<const LocalBorder*> reach_borders;  // the border of S there, once asked (signed permutations)
+    // Eroded window regions Disc ∩ W \ (Δ ⊕ B_r), keyed by the window and the exact Δ near it:
+    // repetitive scenes give thousands of motions with the same partial match near one window.
+    std::map<std::string, int> eroded_ids;
+    std::vector<ConicRegion> eroded;
+    std::vector<int> eroded_omega;  // per eroded region: the window (omega id) it lies in
+    std::map<std::string, int> window_outcomes;  // other motions: window + T^-1 S faces near it -> erode_window()
+    // T^-1 (S ∩ T(q)) relative to q's corner depends only on (rotation, shape of S ∩ T(q)): interned,
+    // it names T^-1 S ∩ q with q, so (window, pull-back id) -> outcome merges rotations.
+    std::map<std::array<int, 2>, int> pullback_of;
+    std::map<std::vector<std::array<Vec3, 4>>, int> pullback_ids;
+    std::map<std::array<int, 2>, int> pullback_outcomes;
+    // (window size, sheet offset, shape of S around the window, pull-back id), all relative to the
+    // corner of q = the window grown by r_up -> (outcome, that corner): congruent windows.
+    using WindowShape = std::tuple<Vec3, Rational, int, int>;
+    std::map<WindowShape, std::pair<int, Vec3>> window_shapes;
+  };
+  WindowCaches windows;
   // Per distinct rotation R of the motions: R n = sign * c (c canonical) and c . R o, o the
   // chart's origin (filled on first use).
   struct RotatedPlane {
@@ -169,24 +175,6 @@ struct Sheet {
     Rational offset;
   };
   std::vector<RotatedPlane> rotated;
-
-  // Once the cells are built, nothing reads the window regions and their keys again: free them
-  // (the castle kept every sheet's caches to the end and used ~10 GB; freed, its peak is 3.9 GB).
-  void release_window_caches() {
-    omega_ids = {};
-    omegas = {};
-    sections = {};
-    reaches = {};
-    reach_borders = {};
-    eroded_ids = {};
-    eroded = {};
-    eroded_omega = {};
-    window_outcomes = {};
-    pullback_of = {};
-    pullback_ids = {};
-    pullback_outcomes = {};
-    window_shapes = {};
-  }
 };
 
 struct Piece {
@@ -835,7 +823,7 @@ int Engine::erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vect
   const std::pair<Plane, int> own{sh.chart.plane, sh.key.side};
   {
     auto it = by_sheet.find(own);
-    if (it != by_sheet.end() && !triangles_overlap_in(sh.sections[omega_id], in_chart(sh.chart, it->second.first),
+    if (it != by_sheet.end() && !triangles_overlap_in(sh.windows.sections[omega_id], in_chart(sh.chart, it->second.first),
                                                       in_chart(sh.chart, it->second.second)))
       return -1;
   }
@@ -870,21 +858,21 @@ int Engine::erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vect
   }
   if (in.prisms.empty() && in.segments.empty()) return kCleanWindow;
   std::string key = std::to_string(omega_id) + "#" + near_key(in);
-  auto known = sh.eroded_ids.find(key);
-  if (known != sh.eroded_ids.end()) return known->second;
+  auto known = sh.windows.eroded_ids.find(key);
+  if (known != sh.windows.eroded_ids.end()) return known->second;
   ++sh.eroded_windows;
-  ConicRegion omega = sh.omegas[omega_id];
+  ConicRegion omega = sh.windows.omegas[omega_id];
   {
-    const ChartBox b = chart_box(sh.sections[omega_id]);
+    const ChartBox b = chart_box(sh.windows.sections[omega_id]);
     omega.subtract_near(sh.chart, in, opt_.r2, b.lo, b.hi, &w);
   }
   int id = -1;
   if (!omega.empty()) {
-    id = static_cast<int>(sh.eroded.size());
-    sh.eroded.push_back(std::move(omega));
-    sh.eroded_omega.push_back(omega_id);
+    id = static_cast<int>(sh.windows.eroded.size());
+    sh.windows.eroded.push_back(std::move(omega));
+    sh.windows.eroded_omega.push_back(omega_id);
   }
-  sh.eroded_ids.emplace(std::move(key), id);
+  sh.windows.eroded_ids.emplace(std::move(key), id);
   return id;
 }
 
@@ -894,9 +882,9 @@ int Engine::translated_outcome(Sheet& sh, int src, const Vec3& src_o, const Vec3
   ++sh.translated;
   if (src < 0) return src;
   const P2 a = sh.chart.to2d(src_o), b = sh.chart.to2d(o);
-  sh.eroded.push_back(sh.eroded[src].translated(b.u - a.u, b.v - a.v));
-  sh.eroded_omega.push_back(omega_id);
-  return static_cast<int>(sh.eroded.size()) - 1;
+  sh.windows.eroded.push_back(sh.windows.eroded[src].translated(b.u - a.u, b.v - a.v));
+  sh.windows.eroded_omega.push_back(omega_id);
+  return static_cast<int>(sh.windows.eroded.size()) - 1;
 }
 
 // P_T restricted to the discrete region of a sheet and to the windows of T.
@@ -942,23 +930,23 @@ MotionRegion Engine::motion_region(int m, int sheet) {
   };
   const bool permutes_axes = T.is_signed_permutation();
   for (const Box3& w : boxes) {
-    auto cached = sh.omega_ids.find(w);
-    if (cached == sh.omega_ids.end()) {
+    auto cached = sh.windows.omega_ids.find(w);
+    if (cached == sh.windows.omega_ids.end()) {
       auto section = box_section(sh.chart, w, sh.lo, sh.hi);
       ConicRegion omega;
       if (!section.empty()) {
         omega = ConicRegion::from_rational(RatPolygonSet::from_convex(section));
         omega.intersect(sh.discrete);
       }
-      cached = sh.omega_ids.emplace(w, static_cast<int>(sh.omegas.size())).first;
-      sh.omegas.push_back(std::move(omega));
-      sh.sections.push_back(std::move(section));
-      sh.reaches.push_back(inflate(w, r_up_));
-      sh.reach_borders.push_back(nullptr);
+      cached = sh.windows.omega_ids.emplace(w, static_cast<int>(sh.windows.omegas.size())).first;
+      sh.windows.omegas.push_back(std::move(omega));
+      sh.windows.sections.push_back(std::move(section));
+      sh.windows.reaches.push_back(inflate(w, r_up_));
+      sh.windows.reach_borders.push_back(nullptr);
     }
     const int omega_id = cached->second;
-    if (sh.omegas[omega_id].empty()) continue;
-    const Box3& q = sh.reaches[omega_id];
+    if (sh.windows.omegas[omega_id].empty()) continue;
+    const Box3& q = sh.windows.reaches[omega_id];
     // Fast exact test: when T carries S ∩ q onto S ∩ T(q) (T(q) is a box for axis-permuting T),
     // S and T^-1 S agree near w and P_T ∩ w is the whole window region. Whether it does depends
     // only on the rotation and the two shapes; T^-1 S ∩ q, hence the window's outcome, only on
@@ -968,8 +956,8 @@ MotionRegion Engine::motion_region(int m, int sheet) {
     if (permutes_axes) {
       const Vec3 a = T.apply(q.lo), b = T.apply(q.hi);
       tq = merge(Box3{a, a}, Box3{b, b});
-      if (!sh.reach_borders[omega_id]) sh.reach_borders[omega_id] = &local_border(q);
-      const LocalBorder& src = *sh.reach_borders[omega_id];
+      if (!sh.windows.reach_borders[omega_id]) sh.windows.reach_borders[omega_id] = &local_border(q);
+      const LocalBorder& src = *sh.windows.reach_borders[omega_id];
       const LocalBorder& dst = local_border(tq);
       const std::array<int, 3> pair{rotation_id_[m], src.shape, dst.shape};
       if (carries_onto(T, pair, src, dst)) {
@@ -1003,30 +991,30 @@ MotionRegion Engine::motion_region(int m, int sheet) {
     };
     // Otherwise the exact T^-1 S ∩ q names the outcome: many motions bring the same faces here.
     if (pullback[0] >= 0) {
-      auto id = sh.pullback_of.find(pullback);
-      if (id == sh.pullback_of.end()) {
+      auto id = sh.windows.pullback_of.find(pullback);
+      if (id == sh.windows.pullback_of.end()) {
         std::vector<std::array<Vec3, 4>> rel;
         append_relative(moved_border(Ti(), local_border(tq).edges), q.lo, rel);
-        const int fresh = static_cast<int>(sh.pullback_ids.size());
-        id = sh.pullback_of.emplace(pullback, sh.pullback_ids.emplace(std::move(rel), fresh).first->second).first;
+        const int fresh = static_cast<int>(sh.windows.pullback_ids.size());
+        id = sh.windows.pullback_of.emplace(pullback, sh.windows.pullback_ids.emplace(std::move(rel), fresh).first->second).first;
       }
       const std::array<int, 2> window_key{omega_id, id->second};
-      auto known = sh.pullback_outcomes.find(window_key);
-      if (known == sh.pullback_outcomes.end()) {
+      auto known = sh.windows.pullback_outcomes.find(window_key);
+      if (known == sh.windows.pullback_outcomes.end()) {
         // The outcome depends on the window only through S near it (within 2 r_up), the sheet's
         // offset and the pull-back, all relative to q's corner: congruent windows get translates.
         const Box3 around = inflate(w, 2 * r_up_);
-        const Sheet::WindowShape shape{w.hi - w.lo, sh.chart.plane.d - dot(sh.chart.plane.n, q.lo),
+        const Sheet::WindowCaches::WindowShape shape{w.hi - w.lo, sh.chart.plane.d - dot(sh.chart.plane.n, q.lo),
                                        local_border(around).shape, id->second};
-        auto seen = sh.window_shapes.find(shape);
+        auto seen = sh.windows.window_shapes.find(shape);
         int outcome;
-        if (seen != sh.window_shapes.end()) {
+        if (seen != sh.windows.window_shapes.end()) {
           outcome = translated_outcome(sh, seen->second.first, seen->second.second, q.lo, omega_id);
         } else {
           outcome = erode_window(sh, omega_id, w, moved_faces());
-          sh.window_shapes.emplace(shape, std::make_pair(outcome, q.lo));
+          sh.windows.window_shapes.emplace(shape, std::make_pair(outcome, q.lo));
         }
-        known = sh.pullback_outcomes.emplace(window_key, outcome).first;
+        known = sh.windows.pullback_outcomes.emplace(window_key, outcome).first;
       }
       record(known->second);
       continue;
@@ -1035,9 +1023,9 @@ MotionRegion Engine::motion_region(int m, int sheet) {
     std::string key = std::to_string(omega_id) + "@";
     for (const auto& t : moved)
       for (const Vec3& v : t) append(key, v);
-    auto known = sh.window_outcomes.find(key);
-    if (known == sh.window_outcomes.end())
-      known = sh.window_outcomes.emplace(std::move(key), erode_window(sh, omega_id, w, moved)).first;
+    auto known = sh.windows.window_outcomes.find(key);
+    if (known == sh.windows.window_outcomes.end())
+      known = sh.windows.window_outcomes.emplace(std::move(key), erode_window(sh, omega_id, w, moved)).first;
     record(known->second);
   }
   for (auto* ids : {&result.clean, &result.eroded}) {
@@ -1066,8 +1054,8 @@ void Engine::overlay(int sheet) {
     if (!mr.clean.empty() || !mr.eroded.empty()) groups[mr].push_back(m);
   }
   // Region k: omega k, or eroded k - omegas.size(); the groups (by index) using it.
-  const int n_omega = static_cast<int>(sh.omegas.size());
-  std::vector<std::vector<int>> users(n_omega + sh.eroded.size());
+  const int n_omega = static_cast<int>(sh.windows.omegas.size());
+  std::vector<std::vector<int>> users(n_omega + sh.windows.eroded.size());
   std::vector<const std::vector<int>*> group_motions;
   int eroded_groups = 0;
   for (const auto& [ids, motions] : groups) {
@@ -1087,9 +1075,9 @@ void Engine::overlay(int sheet) {
   atoms.push_back({sh.discrete, ChartBox{sh.lo, sh.hi}, {}});
   for (int k = 0; k < static_cast<int>(users.size()); ++k) {
     if (users[k].empty()) continue;
-    const ConicRegion& P = k < n_omega ? sh.omegas[k] : sh.eroded[k - n_omega];
+    const ConicRegion& P = k < n_omega ? sh.windows.omegas[k] : sh.windows.eroded[k - n_omega];
     if (P.empty()) continue;
-    const ChartBox pbox = chart_box(sh.sections[k < n_omega ? k : sh.eroded_omega[k - n_omega]]);
+    const ChartBox pbox = chart_box(sh.windows.sections[k < n_omega ? k : sh.windows.eroded_omega[k - n_omega]]);
     std::vector<Atom> next;
     next.reserve(2 * atoms.size());  // Atom's move may throw (mpq_class), so growth would copy regions
     for (Atom& a : atoms) {
@@ -1129,9 +1117,9 @@ void Engine::overlay(int sheet) {
   overlay_seconds_[sheet] += since(t_split);
   progress("sheet " + std::to_string(sheet) + ": " + std::to_string(sheet_motions_[sheet].size()) +
            " motions, " + std::to_string(groups.size()) + " groups (" + std::to_string(eroded_groups) +
-           " with eroded windows, " + std::to_string(sh.eroded.size()) + " distinct, " + std::to_string(sh.translated) + " as translates), " +
+           " with eroded windows, " + std::to_string(sh.windows.eroded.size()) + " distinct, " + std::to_string(sh.translated) + " as translates), " +
            std::to_string(n_atoms) + " atoms, " + std::to_string(sh.cells.size()) + " cells");
-  sh.release_window_caches();
+  sh.windows = {};  // nothing reads them after the cells
 }
 
 std::vector<Piece> Engine::pieces() {
