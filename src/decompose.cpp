@@ -257,7 +257,7 @@ bool keep_nonnegative(const Rational& c0, const Rational& c1, Rational& lo, Rati
 // Cuts [lo, hi] to the parameters t of a + t (b - a) inside the closed triangle t (one chart);
 // false when nothing is left.
 bool range_in_triangle(const P2& a, const P2& b, const std::array<P2, 3>& t, Rational& lo, Rational& hi) {
-  const int o = sgn((t[1].u - t[0].u) * (t[2].v - t[0].v) - (t[1].v - t[0].v) * (t[2].u - t[0].u));
+  const int o = sgn(twice_area(t[0], t[1], t[2]));
   if (o == 0) return false;
   for (int k = 0; k < 3; ++k) {
     const P2 &p = t[k], &q = t[(k + 1) % 3];
@@ -269,13 +269,44 @@ bool range_in_triangle(const P2& a, const P2& b, const std::array<P2, 3>& t, Rat
   return true;
 }
 
+// The faces of S and of T^-1 S near a window on one (plane, side), in that plane's chart.
+struct PlaneFaces {
+  PlaneChart chart;
+  std::vector<std::array<P2, 3>> mine, moved;
+};
+
+// The entries of a FacesBySheet in their charts, each converted on first use.
+class ChartFaces {
+ public:
+  explicit ChartFaces(const FacesBySheet& by) : planes_(by.size()) {
+    for (auto it = by.begin(); it != by.end(); ++it) entries_.push_back(it);
+  }
+  size_t size() const { return entries_.size(); }
+  const Plane& plane(size_t i) const { return entries_[i]->first.first; }
+  size_t index_of(FacesBySheet::const_iterator it) const {
+    return std::lower_bound(entries_.begin(), entries_.end(), it, [](auto x, auto y) { return x->first < y->first; }) -
+           entries_.begin();
+  }
+  const PlaneFaces& at(size_t i) {
+    if (!planes_[i]) {
+      const PlaneChart ch(plane(i));
+      planes_[i] = PlaneFaces{ch, in_chart(ch, entries_[i]->second.first), in_chart(ch, entries_[i]->second.second)};
+    }
+    return *planes_[i];
+  }
+
+ private:
+  std::vector<FacesBySheet::const_iterator> entries_;
+  std::vector<std::optional<PlaneFaces>> planes_;
+};
+
 // Whether the segment [a, b], cut to the closed box q, lies in the closure of Δ = S Δ T^-1 S,
-// given the faces of S and T^-1 S near q by plane and side. On a plane holding the segment, a
+// given the faces of S and T^-1 S near q per plane and side. On a plane holding the segment, a
 // triangle that meets it along a piece of positive length covers that piece from each side where
 // it has a vertex; a point y of the segment is in the closure of Δ when, for some plane, side and
 // orientation, exactly one of S and T^-1 S covers y from that side. Decided on the elementary
 // intervals between all such pieces' ends. Exact, without polygon sets.
-bool segment_in_delta(const Vec3& a, const Vec3& b, const Box3& q, const FacesBySheet& by_sheet) {
+bool segment_in_delta(const Vec3& a, const Vec3& b, const Box3& q, ChartFaces& planes) {
   Rational lo = 0, hi = 1;
   const Vec3 d = b - a;
   for (int k = 0; k < 3; ++k)
@@ -289,19 +320,18 @@ bool segment_in_delta(const Vec3& a, const Vec3& b, const Box3& q, const FacesBy
   std::vector<Cover> covers;
   std::vector<Rational> ends{lo, hi};
   int plane = 0;
-  for (const auto& [key, ab] : by_sheet) {
-    const Plane& pl = key.first;
+  for (size_t i = 0; i < planes.size(); ++i) {
+    const Plane& pl = planes.plane(i);
     if (dot(pl.n, a) != pl.d || dot(pl.n, b) != pl.d) continue;
-    const PlaneChart ch(pl);
-    const P2 a2 = ch.to2d(a), b2 = ch.to2d(b);
+    const PlaneFaces& pf = planes.at(i);
+    const P2 a2 = pf.chart.to2d(a), b2 = pf.chart.to2d(b);
     for (int moved = 0; moved < 2; ++moved)
-      for (const auto& t : in_chart(ch, moved ? ab.second : ab.first)) {
+      for (const auto& t : moved ? pf.moved : pf.mine) {
         Rational tlo = lo, thi = hi;
         if (!range_in_triangle(a2, b2, t, tlo, thi) || tlo == thi) continue;
         for (int right = 0; right < 2; ++right)
           for (const P2& v : t) {
-            const int side = sgn((b2.u - a2.u) * (v.v - a2.v) - (b2.v - a2.v) * (v.u - a2.u));
-            if (side == (right ? -1 : 1)) {
+            if (sgn(twice_area(a2, b2, v)) == (right ? -1 : 1)) {
               covers.push_back({4 * plane + 2 * moved + right, tlo, thi});
               break;
             }
@@ -577,7 +607,7 @@ void Engine::build_sheets() {
     for (const auto& t : t2) faces_area += abs(twice_area(t[0], t[1], t[2]));
     for (const auto& poly : sh.region.polygons())
       for (const auto& loop : poly)
-        for (size_t i = 0; i < loop.size(); ++i) region_area += twice_area(P2{0, 0}, loop[i], loop[(i + 1) % loop.size()]);
+        region_area += twice_area(loop);
     sh.faces_disjoint = faces_area == region_area;
     Rational m = r_up_ + 1;
     sh.lo.u -= m;
@@ -700,11 +730,7 @@ const LocalBorder& Engine::local_border(const Box3& q) {
     // Directed border edges in the chart, S ∩ q on their left, straight runs merged: from the
     // faces cut to q where they do not overlap (shared pieces cancel), else by polygon sets.
     std::vector<std::pair<P2, P2>> edges;
-    bool done = false;
-    if (sheet.faces_disjoint) {
-      done = union_border(pieces_in(qs, tris), &edges);
-    }
-    if (!done) {
+    if (!sheet.faces_disjoint || !union_border(pieces_in(qs, tris), &edges)) {
       edges.clear();
       RatPolygonSet reg = RatPolygonSet::from_triangles(tris);
       reg.intersect(RatPolygonSet::from_convex(qs));
@@ -753,28 +779,25 @@ bool Engine::delta_covers(const Sheet& sh, const Box3& q, const std::vector<int>
   }
   std::sort(segments.begin(), segments.end());
   segments.erase(std::unique(segments.begin(), segments.end()), segments.end());
+  ChartFaces planes(by_sheet);
   // A face f of S lies in Δ inside q when f ∩ q shares no area with T^-1 S on its plane and side
   // (f \ Δ = f ∩ T^-1 S there); where f ∩ q has no area, f misses the inside of q.
-  std::map<std::pair<Plane, int>, std::vector<std::array<P2, 3>>> moved_in_chart;
   std::map<int, bool> face_known, segment_known;
   auto face_in = [&](int f) {
     auto [known, fresh] = face_known.emplace(f, true);
     if (!fresh) return known->second;
-    const std::pair<Plane, int> key{F_.planes[F_.face_plane[f]], opt_.oriented ? F_.face_side[f] : 0};
-    auto moved = by_sheet.find(key);
+    auto moved = by_sheet.find({F_.planes[F_.face_plane[f]], opt_.oriented ? F_.face_side[f] : 0});
     if (moved == by_sheet.end() || moved->second.second.empty()) return true;
-    const PlaneChart& ch = sheets_[sheet_of_face(f)].chart;
-    const auto t = in_chart(ch, {tris_[f]});
-    const ChartBox b = chart_box({t[0][0], t[0][1], t[0][2]});
-    const auto sec = box_section(ch, q, b.lo, b.hi);
+    const PlaneFaces& pf = planes.at(planes.index_of(moved));
+    const auto t = in_chart(pf.chart, {tris_[f]});
+    const ChartBox b = chart_box(t);
+    const auto sec = box_section(pf.chart, q, b.lo, b.hi);
     if (sec.empty()) return true;
-    auto [m, first] = moved_in_chart.try_emplace(key);
-    if (first) m->second = in_chart(ch, moved->second.second);
-    return known->second = !triangles_overlap_in(sec, t, m->second);
+    return known->second = !triangles_overlap_in(sec, t, pf.moved);
   };
   auto segment_in = [&](int e) {
     auto [known, fresh] = segment_known.emplace(e, true);
-    if (fresh) known->second = segment_in_delta(feature_segments_[e].first, feature_segments_[e].second, q, by_sheet);
+    if (fresh) known->second = segment_in_delta(feature_segments_[e].first, feature_segments_[e].second, q, planes);
     return known->second;
   };
   auto faces_in = [&](const Vec3* d) {
