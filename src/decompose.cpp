@@ -1823,6 +1823,7 @@ Decomposition Engine::run() {
   D.stats.seconds.classes = since(t);
 
   fill_scene_stats(D, scene_, F_, std::move(C_));
+  keep_tile_motions(D);
   D.stats.seconds.total = since(t_start);
   return D;
 }

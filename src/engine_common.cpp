@@ -110,6 +110,23 @@ bool congruent(const Profile& A, const Profile& B) {
   return false;
 }
 
+void keep_tile_motions(Decomposition& D) {
+  std::vector<int> renumber(D.motions.size(), -1);
+  renumber[0] = 0;
+  for (const TileInstance& inst : D.instances)
+    for (int m : inst.motions) renumber[m] = 0;
+  std::vector<RigidMotion> kept;
+  for (size_t m = 0; m < D.motions.size(); ++m)
+    if (renumber[m] == 0) {
+      renumber[m] = static_cast<int>(kept.size());
+      kept.push_back(std::move(D.motions[m]));
+    }
+  // The map is increasing, so every F_o stays sorted (and its images in step).
+  for (TileInstance& inst : D.instances)
+    for (int& m : inst.motions) m = renumber[m];
+  D.motions = std::move(kept);
+}
+
 void record_irrational_alignments(Decomposition& D, const CandidateSet& C) {
   D.irrational_alignments = C.irrational_alignments;
   D.irrational_unresolved = C.irrational_unresolved;

@@ -470,7 +470,8 @@ void write_summary(const Decomposition& d, std::ostream& out) {
   s += "r:           " + d.options.r_text + "  (r^2 = " + to_string(d.options.r2) + ")\n";
   s += std::string("convention:  ") + (d.options.oriented ? "oriented" : "unoriented (paper)") +
        (d.options.reflections ? ", reflections admitted" : ", proper motions only") + "\n";
-  s += "motions:     " + std::to_string(d.motions.size()) + "\n";
+  s += "motions:     " + std::to_string(d.motions.size()) +
+       (d.stats.motions > static_cast<int>(d.motions.size()) ? "  (of " + std::to_string(d.stats.motions) + " tested)" : "") + "\n";
   s += "classes:     " + std::to_string(d.classes.size()) + "  (planar " + std::to_string(cc.planar) +
        ", extrusion " + std::to_string(cc.extrusion) + ", discrete " + std::to_string(cc.discrete) +
        (cc.unassigned ? ", unassigned " + std::to_string(cc.unassigned) : std::string()) + ")\n";
@@ -523,7 +524,8 @@ void write_summary_json(const Decomposition& d, std::ostream& out) {
   j["feature_edges"] = d.stats.feature_edges;
   j["frames"] = d.stats.frames;
   j["candidates"] = d.stats.candidates;
-  j["motions"] = d.motions.size();
+  j["motions"] = d.stats.motions;
+  j["transforms"] = d.motions.size();
   j["tiles"] = d.instances.size();
   j["classes"] = d.classes.size();
   j["classes_by_kind"] = ojson{{"planar", cc.planar}, {"extrusion", cc.extrusion}, {"discrete", cc.discrete}};

@@ -324,6 +324,17 @@ inline void check_same_summaries(const Decomposition& ref, const Decomposition& 
     CHECK(a.fo_sizes == b.fo_sizes);
     CHECK(max_area_diff(a.areas, b.areas) <= 1e-9);
   }
+  CHECK(ref.motions.size() == d.motions.size());  // the motions of the tiles (keep_tile_motions)
+}
+
+// d is ref's scene moved by M: its motions are exactly M T M^-1 for the motions T of ref (the
+// motions of the tiles are intrinsic, whatever the candidate filters let through).
+inline void check_conjugate_motions(const Decomposition& ref, const Decomposition& d, const RigidMotion& M) {
+  const RigidMotion Mi = M.inverse();
+  std::set<RigidMotion> want, got(d.motions.begin(), d.motions.end());
+  for (const RigidMotion& T : ref.motions) want.insert(M * T * Mi);
+  CHECK(got.size() == d.motions.size());
+  CHECK(want == got);
 }
 
 inline std::vector<double> sorted(std::vector<double> v) {

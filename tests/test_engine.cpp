@@ -186,6 +186,7 @@ TEST_CASE("box 2x3x5: other triangulations and rational rigid motions give the s
       Decomposition d = decompose(to_scene(v.mesh), options("1/4"));
       check_box(d, v.M);
       check_same_summaries(ref, d);
+      check_conjugate_motions(ref, d, v.M);
     }
   }
 }
@@ -198,7 +199,9 @@ TEST_CASE("box 2x3x5 under a general rational rotation", "[engine][slow][quatern
   const RigidMotion rq = quaternion_rotation(1, 2, 2, 4, Vec3(Q(-3, 2), Q(7, 5), Q(1, 9)));
   REQUIRE(rq.is_orthogonal());
   REQUIRE(rq.det() == 1);
-  check_box(decompose(to_scene(transformed(box_mesh(2, 3, 5), rq)), options("1/4")), rq);
+  const Decomposition d = decompose(to_scene(transformed(box_mesh(2, 3, 5), rq)), options("1/4"));
+  check_box(d, rq);
+  check_conjugate_motions(box_reference(), d, rq);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -510,6 +513,9 @@ TEST_CASE("L-prism under a general rational rotation", "[engine][lprism][slow][q
   const Decomposition& ref = l_prism(false);
   CHECK(d.complete);
   check_same_summaries(ref, d);
+  // The box filters of the candidate tests let 440 motions through here against 284 unrotated;
+  // the 204 motions of the tiles are the same (conjugated).
+  check_conjugate_motions(ref, d, rq);
 }
 
 TEST_CASE("L-prism, r = 1/4, default (unoriented): 6 classes, 42 instances", "[engine][lprism]") {

@@ -453,6 +453,7 @@ TEST_CASE("summaries", "[export]") {
   CHECK(j["irrational_alignments"] == 5);
   CHECK(j["irrational_unresolved"] == 3);
   CHECK(j["motions"] == 2);
+  CHECK(j["transforms"] == d.motions.size());
   CHECK(j["tiles"] == 5);
   CHECK(j["classes"] == 4);
   CHECK(j["classes_by_kind"] == json::parse(R"({"planar":1,"extrusion":1,"discrete":2})"));

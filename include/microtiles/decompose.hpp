@@ -88,7 +88,7 @@ struct PruningStats {
 struct Stats {
   int triangles = 0, vertices = 0, planes = 0, feature_edges = 0, feature_lines = 0;
   long long frames = 0, candidates = 0;
-  int motions = 0;
+  int motions = 0;  // distinct motions tested (exact engine: the candidates, tiles or not)
   // Window erosions Disc ∩ W \ (Δ ⊕ B_r) that were built with conics, and those found empty
   // from their generators (Options::generator_covering).
   long long windows_eroded = 0, windows_covered = 0;
@@ -106,7 +106,9 @@ struct Decomposition {
   long long irrational_alignments = 0;  // candidate alignments needing an irrational rotation
   long long irrational_unresolved = 0;  // of those, not excluded by exact tests: complete = (0)
   int dropped_degenerate = 0;
-  std::vector<RigidMotion> motions;  // motions[0] is the identity
+  // motions[0] is the identity. Exact engine: the motions in some instance's F_o (the transforms
+  // of decomposition.json). Voxel method: its generated motions left after pruning.
+  std::vector<RigidMotion> motions;
   std::vector<TileInstance> instances;
   std::vector<TileClass> classes;
   std::vector<TileAdjacency> adjacency;  // sorted by (a, b)
