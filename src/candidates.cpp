@@ -114,6 +114,70 @@ struct Frame {
   int direction = -1;
 };
 
+// ceil(x 2^16) / 2^16: a short upper bound (window corners enter every region computation).
+Rational dyadic_up(const Rational& x) {
+  mpz_class n = x.get_num() << 16, q;
+  mpz_cdiv_q(q.get_mpz_t(), n.get_mpz_t(), x.get_den_mpz_t());
+  Rational out(q, mpz_class(1) << 16);
+  out.canonicalize();
+  return out;
+}
+
+// |a_k| / |a| for a rational vector a: a rational upper bound.
+Rational unit_component_up(const Vec3& a, int k) { return sqrt_upper(a[k] * a[k] / norm2(a)); }
+
+// Shrinks a frame's window to anchor ± e. e[k] bounds |x_k - anchor_k| over the points x within r
+// of all the frame's elements (taken as whole lines and planes), so the window stays a superset
+// of where the frame can pin a motion down; with oblique elements the boxes of the elements grown
+// by r are far larger. False when nothing is left.
+bool clip_to_reach(Box3& window, const Vec3& anchor, const std::array<Rational, 3>& e) {
+  Vec3 lo = anchor, hi = anchor;
+  for (int k = 0; k < 3; ++k) {
+    const Rational ek = dyadic_up(e[k]);
+    lo[k] -= ek;
+    hi[k] += ek;
+  }
+  return intersect(window, Box3{lo, hi}, &window);
+}
+
+// Two non-parallel lines through the anchor's neighbourhood, directions u, v. In the plane of
+// u, v the points within r of both project into the rhombus with vertices ±α u ± β v,
+// α = r|v|/√G, β = r|u|/√G, G = |u|²|v|² - (u.v)²; across it they stay within r.
+std::array<Rational, 3> line_line_reach(const Vec3& u, const Vec3& v, const Rational& r_up) {
+  const Rational G = norm2(u) * norm2(v) - dot(u, v) * dot(u, v);
+  const Rational a = r_up * sqrt_upper(norm2(v) / G), b = r_up * sqrt_upper(norm2(u) / G);
+  const Vec3 n = cross(u, v);
+  std::array<Rational, 3> e;
+  for (int k = 0; k < 3; ++k) e[k] = a * abs(u[k]) + b * abs(v[k]) + r_up * unit_component_up(n, k);
+  return e;
+}
+
+// A line (direction u) and a plane (normal n) meeting at the anchor at angle φ: a point within r
+// of both is s û + e with e ⊥ u, |e| < r and |s| sin φ < r (1 + cos φ).
+std::array<Rational, 3> line_plane_reach(const Vec3& u, const Vec3& n, const Rational& r_up) {
+  const Rational sin2 = dot(u, n) * dot(u, n) / (norm2(u) * norm2(n));
+  const Rational s = r_up * (1 + sqrt_upper(1 - sin2)) * sqrt_upper(1 / sin2);
+  std::array<Rational, 3> e;
+  for (int k = 0; k < 3; ++k) {
+    const Rational c2 = u[k] * u[k] / norm2(u);
+    e[k] = s * sqrt_upper(c2) + r_up * sqrt_upper(1 - c2);
+  }
+  return e;
+}
+
+// Three planes with independent normals n_i: x - anchor = Σ_i b_i m_i with b_i = n_i.(x - anchor),
+// |b_i| < r |n_i|, and m_a = (n_b x n_c) / det etc. the columns of the inverse normal matrix.
+std::array<Rational, 3> plane_triple_reach(const Vec3& na, const Vec3& nb, const Vec3& nc, const Rational& r_up) {
+  const Rational det = dot(na, cross(nb, nc));
+  const std::array<std::pair<Vec3, Vec3>, 3> cols{{{cross(nb, nc), na}, {cross(nc, na), nb}, {cross(na, nb), nc}}};
+  std::array<Rational, 3> e{0, 0, 0};
+  for (const auto& [m, n] : cols) {
+    const Rational len = r_up * sqrt_upper(norm2(n)) / abs(det);
+    for (int k = 0; k < 3; ++k) e[k] += len * abs(m[k]);
+  }
+  return e;
+}
+
 int ray_mask(const FeatureLine& L, const Vec3& u, const Vec3& anchor) {
   Rational a = dot(anchor, u), p = dot(L.p, u), q = dot(L.q, u);
   Rational hi = p > q ? p : q, lo = p > q ? q : p;
@@ -653,6 +717,7 @@ CandidateSet generate_candidates(const Scene& scene, const Features& f, const Ca
       fr.u[0] = u;
       fr.u[1] = v;
       if (!intersect(line_r[i], line_r[j], &fr.window)) continue;
+      if (!clip_to_reach(fr.window, fr.anchor, line_line_reach(u, v, r_up))) continue;
       fr.key = {0, cos2(u, v), norm2(fr.foot)};
       fr.line[0] = static_cast<int>(i);
       fr.line[1] = static_cast<int>(j);
@@ -677,6 +742,7 @@ CandidateSet generate_candidates(const Scene& scene, const Features& f, const Ca
       fr.oriented_normal[1] = opt.oriented;
       fr.anchor = line_plane(L[i].p, L[i].dir, pl.n, pl.d);
       if (!intersect(line_r[i], patch_r[k], &fr.window)) continue;
+      if (!clip_to_reach(fr.window, fr.anchor, line_plane_reach(L[i].dir, pl.n, r_up))) continue;
       fr.key = {1, cos2(fr.u[0], fr.u[1])};
       fr.line[0] = static_cast<int>(i);
       fr.patch[1] = static_cast<int>(k);
@@ -711,6 +777,7 @@ CandidateSet generate_candidates(const Scene& scene, const Features& f, const Ca
         Box3 w;
         if (!intersect(patch_r[a], patch_r[b], &w)) continue;
         if (!intersect(w, patch_r[c], &fr.window)) continue;
+        if (!clip_to_reach(fr.window, fr.anchor, plane_triple_reach(pa.n, pb.n, pc.n, r_up))) continue;
         fr.key = {2, cos2(fr.u[0], fr.u[1]), cos2(fr.u[0], fr.u[2]), cos2(fr.u[1], fr.u[2])};
         fr.patch[0] = static_cast<int>(a);
         fr.patch[1] = b;
