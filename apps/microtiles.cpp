@@ -94,7 +94,8 @@ int cmd_info(const std::string& path) {
             << "manifold:           " << yn(f.manifold) << "\n"
             << "closed:             " << yn(f.closed) << "\n"
             << "consistently oriented: " << yn(f.consistently_oriented) << "\n"
-            << "dropped degenerate: " << s.dropped_degenerate() << "\n";
+            << "dropped degenerate: " << s.dropped_degenerate() << "\n"
+            << "dropped duplicate:  " << s.dropped_duplicate() << "\n";
   return 0;
 }
 

@@ -1348,6 +1348,7 @@ Decomposition Engine::run() {
   D.input = scene_.path();
   D.options = opt_;
   D.dropped_degenerate = scene_.dropped_degenerate();
+  D.dropped_duplicate = scene_.dropped_duplicate();
   if (sgn(opt_.r2) <= 0) throw InputError("r must be > 0");
 
   auto t = Clock::now();

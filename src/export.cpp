@@ -321,6 +321,7 @@ void write_json(const Decomposition& d, std::ostream& out) {
   j["irrational_alignments"] = d.irrational_alignments;
   j["irrational_unresolved"] = d.irrational_unresolved;
   j["dropped_degenerate"] = d.dropped_degenerate;
+  j["dropped_duplicate"] = d.dropped_duplicate;
   j["method"] = d.method;
   if (!d.h_text.empty()) j["h"] = d.h_text;  // voxel only: the cube side, exact
 
@@ -482,10 +483,8 @@ void write_summary(const Decomposition& d, std::ostream& out) {
   if (!d.complete)
     s += "INCOMPLETE: " + std::to_string(d.irrational_unresolved) + " irrational alignments not excluded (of " +
          std::to_string(d.irrational_alignments) + ")\n";
-  if (d.dropped_degenerate > 0)
-    s += "dropped:     " + std::to_string(d.dropped_degenerate) + " degenerate triangles\n";
-  else
-    s += "dropped:     0 degenerate triangles\n";
+  s += "dropped:     " + std::to_string(d.dropped_degenerate) + " degenerate triangles" +
+       (d.dropped_duplicate > 0 ? ", " + std::to_string(d.dropped_duplicate) + " duplicate" : "") + "\n";
   {
     const std::vector<ClassGroup> groups = permutation_groups(d);
     const size_t shown = std::min<size_t>(groups.size(), 12);
@@ -520,6 +519,7 @@ void write_summary_json(const Decomposition& d, std::ostream& out) {
   j["irrational_alignments"] = d.irrational_alignments;
   j["irrational_unresolved"] = d.irrational_unresolved;
   j["dropped_degenerate"] = d.dropped_degenerate;
+  j["dropped_duplicate"] = d.dropped_duplicate;
   j["triangles"] = d.stats.triangles;
   j["feature_edges"] = d.stats.feature_edges;
   j["frames"] = d.stats.frames;

@@ -124,6 +124,8 @@ Decomposition parse(const json& j) {
     d.irrational_unresolved = it->get<long long>();
   if (auto it = j.find("dropped_degenerate"); it != j.end() && it->is_number_integer())
     d.dropped_degenerate = it->get<int>();
+  if (auto it = j.find("dropped_duplicate"); it != j.end() && it->is_number_integer())
+    d.dropped_duplicate = it->get<int>();
   if (auto it = j.find("method"); it != j.end() && it->is_string()) d.method = it->get<std::string>();
   if (auto it = j.find("h"); it != j.end()) d.h_text = to_string(exact(*it, "\"h\""));
 

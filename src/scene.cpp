@@ -4,6 +4,7 @@
 #include "microtiles/scene.hpp"
 
 #include <algorithm>
+#include <set>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -1036,6 +1037,7 @@ struct Cleaned {
   std::vector<Vec3> verts;
   std::vector<std::array<int, 3>> tris;
   int dropped = 0;
+  int duplicates = 0;
 };
 
 Cleaned build_scene(const std::string& label, std::vector<Vec3> raw_verts, const std::vector<long long>& idx,
@@ -1082,6 +1084,23 @@ Cleaned build_scene(const std::string& label, std::vector<Vec3> raw_verts, const
     cl.add_polygon(poly, f);
   }
 
+  // S is a set of triangles: a repeated one (the same three vertices in any order or orientation)
+  // adds nothing to |S|, but counted twice it would turn its edges into non-manifold feature edges.
+  int duplicates = 0;
+  {
+    std::set<std::array<int, 3>> seen;
+    std::vector<std::array<int, 3>> kept;
+    for (const auto& t : cl.tris) {
+      std::array<int, 3> key = t;
+      std::sort(key.begin(), key.end());
+      if (seen.insert(key).second)
+        kept.push_back(t);
+      else
+        ++duplicates;
+    }
+    cl.tris = std::move(kept);
+  }
+
   // Keep only referenced vertices, in their original order.
   std::vector<int> remap(uniq.size(), -1);
   for (const auto& t : cl.tris)
@@ -1102,8 +1121,11 @@ Cleaned build_scene(const std::string& label, std::vector<Vec3> raw_verts, const
   if (cl.dropped > 0)
     std::cerr << "warning: dropped " << cl.dropped << " degenerate triangle(s)"
               << (warn_with_label ? " in " + label : std::string()) << "\n";
+  if (duplicates > 0)
+    std::cerr << "warning: dropped " << duplicates << " duplicate triangle(s)"
+              << (warn_with_label ? " in " + label : std::string()) << "\n";
 
-  return Cleaned{std::move(verts), std::move(cl.tris), cl.dropped};
+  return Cleaned{std::move(verts), std::move(cl.tris), cl.dropped, duplicates};
 }
 
 std::string lower_extension(const std::string& path) {
@@ -1197,6 +1219,7 @@ Scene Scene::load(const std::string& path) {
   s.vertices_ = std::move(c.verts);
   s.triangles_ = std::move(c.tris);
   s.dropped_degenerate_ = c.dropped;
+  s.dropped_duplicate_ = c.duplicates;
   s.path_ = path;
   return s;
 }
@@ -1223,6 +1246,7 @@ Scene Scene::from_triangles(std::vector<Vec3> vertices, std::vector<std::array<i
   s.vertices_ = std::move(c.verts);
   s.triangles_ = std::move(c.tris);
   s.dropped_degenerate_ = c.dropped;
+  s.dropped_duplicate_ = c.duplicates;
   return s;
 }
 

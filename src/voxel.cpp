@@ -1243,6 +1243,7 @@ Decomposition VoxelEngine::run(VoxelPruning* pruning) {
   D.options.oriented = opt_.oriented;
   D.options.reflections = opt_.reflections;
   D.dropped_degenerate = scene_.dropped_degenerate();
+  D.dropped_duplicate = scene_.dropped_duplicate();
 
   auto t = Clock::now();
   F_ = extract_features(scene_);

@@ -17,7 +17,8 @@ inline void check_json_contract(const std::string& text) {
   const json j = json::parse(text);
   const nlohmann::ordered_json oj = nlohmann::ordered_json::parse(text);
   std::vector<std::string> keys = {"format", "input", "r", "r2", "oriented", "reflections", "complete",
-                                   "irrational_alignments", "irrational_unresolved", "dropped_degenerate", "method"};
+                                   "irrational_alignments", "irrational_unresolved", "dropped_degenerate", "dropped_duplicate",
+                                   "method"};
   const bool voxel = j.value("method", "") == "voxel";
   if (voxel) keys.push_back("h");  // voxel only: the cube side, right after "method"
   // Then the one top-level extension (issue 5), always present so that files written before it
@@ -41,6 +42,7 @@ inline void check_json_contract(const std::string& text) {
   // Only alignments no exact test excludes can make a result incomplete (SPEC §3).
   if (j["irrational_unresolved"] == 0 && j["method"] == "exact") CHECK(j["complete"] == true);
   CHECK(j["dropped_degenerate"].is_number_integer());
+  CHECK(j["dropped_duplicate"].is_number_integer());
   CHECK((j["method"] == "exact" || j["method"] == "voxel"));
   if (voxel) {
     REQUIRE(j["h"].is_string());

@@ -72,6 +72,13 @@ struct Mesh {
 
 inline Scene to_scene(const Mesh& m) { return Scene::from_triangles(m.v, m.t); }
 
+// m with every triangle listed a second time, reversed.
+inline Mesh twice_listed(Mesh m) {
+  const std::size_t n = m.t.size();
+  for (std::size_t i = 0; i < n; ++i) m.t.push_back({m.t[i][2], m.t[i][1], m.t[i][0]});
+  return m;
+}
+
 enum class QuadSplit {
   Diagonal,  // (p00, p10, p11), (p00, p11, p01)
   Flipped,   // the other diagonal: (p00, p10, p01), (p10, p11, p01)

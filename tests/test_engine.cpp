@@ -161,7 +161,9 @@ TEST_CASE("box 2x3x5, r = 1/4: classes, instances, areas, corner F_o", "[engine]
 //  (b) the other diagonal of every face;
 //  (c) each face as a 4 x 4 grid of cells (cells 1/2 .. 5/4 wide) with alternating diagonals:
 //      192 triangles, edges subdivided into 4 collinear feature edges (one feature line each);
-//  (d) rotated about z by cos = 3/5, sin = 4/5 and translated by (1/3, -2/7, 5/11).
+//  (d) rotated about z by cos = 3/5, sin = 4/5 and translated by (1/3, -2/7, 5/11);
+//  (e) every triangle listed twice, the repeat reversed: the same point set (S is a set; the
+//      repeats are dropped and counted, else every edge would have 4 faces).
 // (A rotation with no axis-parallel plane left is in the hidden test "[quaternion]" below.)
 TEST_CASE("box 2x3x5: other triangulations and rational rigid motions give the same decomposition",
           "[engine][box][invariance]") {
@@ -169,6 +171,7 @@ TEST_CASE("box 2x3x5: other triangulations and rational rigid motions give the s
     std::string name;
     Mesh mesh;
     RigidMotion M;
+    int duplicates = 0;  // triangles the scene must drop as repeats
   };
   const RigidMotion id = RigidMotion::identity();
   const RigidMotion rz = rot_z_345(Vec3(Q(1, 3), Q(-2, 7), Q(5, 11)));
@@ -179,11 +182,14 @@ TEST_CASE("box 2x3x5: other triangulations and rational rigid motions give the s
       {"flipped diagonals", box_mesh(2, 3, 5, QuadSplit::Flipped), id},
       {"4x4 grid per face", box_mesh(2, 3, 5, QuadSplit::Grid, 4), id},
       {"rotated cos 3/5 sin 4/5 about z + translation", transformed(box_mesh(2, 3, 5), rz), rz},
+      {"every triangle twice", twice_listed(box_mesh(2, 3, 5)), id, 12},
   };
   const Decomposition& ref = box_reference();
   for (const Variant& v : variants) {
     DYNAMIC_SECTION(v.name) {
-      Decomposition d = decompose(to_scene(v.mesh), options("1/4"));
+      const Scene scene = to_scene(v.mesh);
+      CHECK(scene.dropped_duplicate() == v.duplicates);
+      Decomposition d = decompose(scene, options("1/4"));
       check_box(d, v.M);
       check_same_summaries(ref, d);
       check_conjugate_motions(ref, d, v.M);

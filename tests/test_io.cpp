@@ -308,14 +308,33 @@ TEST_CASE("cleaning: merge duplicates, drop degenerate triangles", "[io][cleanin
   // from_triangles applies the same cleaning.
   std::vector<Vec3> V = {Vec3(Q(0), Q(0), Q(0)), Vec3(Q(1), Q(0), Q(0)), Vec3(Q(0), Q(1), Q(0)),
                          Vec3(Q(1), Q(0), Q(0)), Vec3(Q(2), Q(0), Q(0))};
+  // {2, 3, 0} is {2, 1, 0} after the merge: {0, 1, 2} reversed, a repeat.
   Scene f = Scene::from_triangles(V, {{0, 1, 2}, {2, 3, 0}, {0, 1, 4}, {0, 1, 3}});
   CHECK(f.vertices().size() == 3);
-  CHECK(f.triangles().size() == 2);
+  CHECK(f.triangles().size() == 1);
   CHECK(f.dropped_degenerate() == 2);
+  CHECK(f.dropped_duplicate() == 1);
   CHECK_THROWS_AS(Scene::from_triangles(V, {{0, 1, 5}}), InputError);
   CHECK_THROWS_AS(Scene::from_triangles(V, {{0, -1, 2}}), InputError);
   CHECK_THROWS_AS(Scene::from_triangles(V, {{0, 1, 4}}), InputError);  // nothing left
   CHECK_THROWS_AS(Scene::from_triangles({}, {}), InputError);
+}
+
+// S is a set of triangles: a repeat, in any vertex order or orientation and after the vertex
+// merge, is dropped and counted apart from the degenerate ones.
+TEST_CASE("cleaning: repeated triangles are dropped and counted", "[io][cleaning]") {
+  std::vector<Vec3> V = {Vec3(Q(0), Q(0), Q(0)), Vec3(Q(1), Q(0), Q(0)), Vec3(Q(1), Q(1), Q(0)),
+                         Vec3(Q(0), Q(1), Q(0)), Vec3(Q(1), Q(0), Q(0))};  // 4 repeats vertex 1
+  // {0,1,2} four times: as is, rotated, reversed, and through the merged copy 4 of vertex 1.
+  Scene s = Scene::from_triangles(V, {{0, 1, 2}, {0, 2, 3}, {1, 2, 0}, {2, 1, 0}, {0, 4, 2}});
+  CHECK(s.triangles().size() == 2);
+  CHECK(s.dropped_duplicate() == 3);
+  CHECK(s.dropped_degenerate() == 0);
+  CHECK(s.vertices().size() == 4);
+  // The first occurrence is kept, with its orientation.
+  CHECK(s.triangles()[0] == std::array<int, 3>{0, 1, 2});
+  Scene d = Scene::load(data_file("duplicates.off"));  // merged vertices, distinct triangles
+  CHECK(d.dropped_duplicate() == 0);
 }
 
 TEST_CASE("bad input throws InputError with a specific message", "[io][errors]") {

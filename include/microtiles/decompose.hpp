@@ -106,6 +106,7 @@ struct Decomposition {
   long long irrational_alignments = 0;  // candidate alignments needing an irrational rotation
   long long irrational_unresolved = 0;  // of those, not excluded by exact tests: complete = (0)
   int dropped_degenerate = 0;
+  int dropped_duplicate = 0;  // repeated triangles (S is a set)
   // motions[0] is the identity. Exact engine: the motions in some instance's F_o (the transforms
   // of decomposition.json). Voxel method: its generated motions left after pruning.
   std::vector<RigidMotion> motions;

@@ -19,7 +19,7 @@ class Scene {
  public:
   // Reads OFF, OBJ, PLY (ASCII and binary little/big endian) or STL (ASCII and binary), chosen by
   // the file's content/extension. Polygons are triangulated; exactly equal vertices are merged;
-  // zero-area triangles are dropped and counted. Throws InputError.
+  // zero-area triangles and repeats of a triangle are dropped and counted. Throws InputError.
   static Scene load(const std::string& path);
 
   // Builds a scene from raw data with the same cleaning as load(). Throws InputError when nothing
@@ -29,12 +29,14 @@ class Scene {
   const std::vector<Vec3>& vertices() const { return vertices_; }
   const std::vector<std::array<int, 3>>& triangles() const { return triangles_; }
   int dropped_degenerate() const { return dropped_degenerate_; }
+  int dropped_duplicate() const { return dropped_duplicate_; }
   const std::string& path() const { return path_; }
 
  private:
   std::vector<Vec3> vertices_;
   std::vector<std::array<int, 3>> triangles_;
   int dropped_degenerate_ = 0;
+  int dropped_duplicate_ = 0;
   std::string path_;
 };
 
