@@ -23,6 +23,7 @@ add_library(microtiles STATIC
   src/rational.cpp
   src/motion.cpp
   src/scene.cpp
+  src/conforming.cpp
   src/features.cpp
   src/candidates.cpp
   src/chart.cpp

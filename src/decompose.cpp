@@ -1353,8 +1353,7 @@ Decomposition Engine::run() {
 
   auto t = Clock::now();
   F_ = extract_features(scene_);
-  if (opt_.oriented && !F_.consistently_oriented)
-    throw InputError(scene_.path() + ": --oriented needs a consistently oriented mesh");
+  if (opt_.oriented) check_orientable(scene_, F_);
   D.stats.seconds.features = since(t);
   r_up_ = sqrt_upper(opt_.r2);
 

@@ -110,6 +110,13 @@ bool congruent(const Profile& A, const Profile& B) {
   return false;
 }
 
+void check_orientable(const Scene& scene, const Features& F) {
+  if (!F.consistently_oriented) throw InputError(scene.path() + ": --oriented needs a consistently oriented mesh");
+  if (scene.reversed_duplicate() > 0)
+    throw InputError(scene.path() + ": --oriented: " + std::to_string(scene.reversed_duplicate()) +
+                     " triangle(s) repeat another with the opposite orientation (two-sided faces are not supported)");
+}
+
 void keep_tile_motions(Decomposition& D) {
   std::vector<int> renumber(D.motions.size(), -1);
   renumber[0] = 0;

@@ -27,6 +27,10 @@ void number_classes(Decomposition& D, UnionFind& classes);
 // counts of D.stats.
 void fill_scene_stats(Decomposition& D, const Scene& scene, const Features& F, CandidateSet&& C);
 
+// Throws InputError unless the scene can be read under --oriented: consistently oriented, and no
+// triangle repeated with the opposite orientation (a two-sided face; the scene kept one side).
+void check_orientable(const Scene& scene, const Features& F);
+
 // Keeps in D.motions only the identity and the motions in some instance's F_o, renumbered in
 // order (D.stats.motions still counts every motion tested). The others passed the candidate
 // filters but carve no tile; those filters are box tests, so how many pass depends on the

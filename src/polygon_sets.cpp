@@ -146,6 +146,25 @@ std::vector<std::array<P2, 3>> RatPolygonSet::triangles() const {
   return out;
 }
 
+std::vector<std::array<P2, 3>> RatPolygonSet::triangles_with(const std::vector<std::pair<P2, P2>>& segments,
+                                                             const std::vector<P2>& points) const {
+  CDT cdt;
+  for (const auto& poly : polygons())
+    for (const auto& loop : poly)
+      for (size_t i = 0; i < loop.size(); ++i)
+        cdt.insert_constraint(pt(loop[i]), pt(loop[(i + 1) % loop.size()]));
+  for (const auto& [a, b] : segments) cdt.insert_constraint(pt(a), pt(b));
+  for (const P2& p : points) cdt.insert(pt(p));
+  // Inside or out by the centroid (the extra constraints break mark_domains' parity).
+  std::vector<std::array<P2, 3>> out;
+  for (auto f = cdt.finite_faces_begin(); f != cdt.finite_faces_end(); ++f) {
+    const Point &a = f->vertex(0)->point(), &b = f->vertex(1)->point(), &c = f->vertex(2)->point();
+    const Point m((a.x() + b.x() + c.x()) / 3, (a.y() + b.y() + c.y()) / 3);
+    if (impl_->set.oriented_side(m) == CGAL::ON_POSITIVE_SIDE) out.push_back({p2(a), p2(b), p2(c)});
+  }
+  return out;
+}
+
 std::vector<P2> clip_convex(const std::vector<P2>& poly, const Line2& h) {
   std::vector<P2> out;
   const size_t n = poly.size();

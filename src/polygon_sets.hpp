@@ -36,6 +36,10 @@ class RatPolygonSet {
   std::vector<std::pair<P2, P2>> boundary_edges() const;
   // A triangulation of the set (constrained Delaunay, inside triangles only).
   std::vector<std::array<P2, 3>> triangles() const;
+  // The same with extra constraint segments and points (anywhere; their crossings become
+  // vertices): the triangles inside the set, each in one face of the constrained arrangement.
+  std::vector<std::array<P2, 3>> triangles_with(const std::vector<std::pair<P2, P2>>& segments,
+                                                const std::vector<P2>& points) const;
   // Axis-aligned bounding box in chart coordinates (lo, hi); false when empty.
   bool bbox(P2* lo, P2* hi) const;
 

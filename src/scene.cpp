@@ -3,6 +3,8 @@
 // (mpq_set_d), polygons are triangulated exactly, equal vertices merged, zero-area triangles dropped.
 #include "microtiles/scene.hpp"
 
+#include "conforming.hpp"
+
 #include <algorithm>
 #include <set>
 #include <cmath>
@@ -1038,6 +1040,7 @@ struct Cleaned {
   std::vector<std::array<int, 3>> tris;
   int dropped = 0;
   int duplicates = 0;
+  int reversed = 0;  // of the duplicates, those with the opposite orientation
 };
 
 Cleaned build_scene(const std::string& label, std::vector<Vec3> raw_verts, const std::vector<long long>& idx,
@@ -1086,20 +1089,34 @@ Cleaned build_scene(const std::string& label, std::vector<Vec3> raw_verts, const
 
   // S is a set of triangles: a repeated one (the same three vertices in any order or orientation)
   // adds nothing to |S|, but counted twice it would turn its edges into non-manifold feature edges.
-  int duplicates = 0;
+  // A reversed repeat is counted apart: under --oriented it would mean a two-sided face.
+  int duplicates = 0, reversed = 0;
   {
-    std::set<std::array<int, 3>> seen;
+    std::map<std::array<int, 3>, std::size_t> first;  // sorted vertices -> index in kept
     std::vector<std::array<int, 3>> kept;
     for (const auto& t : cl.tris) {
       std::array<int, 3> key = t;
       std::sort(key.begin(), key.end());
-      if (seen.insert(key).second)
+      auto [it, fresh] = first.emplace(key, kept.size());
+      if (fresh) {
         kept.push_back(t);
-      else
-        ++duplicates;
+        continue;
+      }
+      ++duplicates;
+      const auto& k = kept[it->second];
+      const bool same = (t[0] == k[0] && t[1] == k[1]) || (t[0] == k[1] && t[1] == k[2]) || (t[0] == k[2] && t[1] == k[0]);
+      if (!same) ++reversed;
     }
     cl.tris = std::move(kept);
   }
+
+  // Triangles meeting other than in a common vertex or edge are re-triangulated (same |S|).
+  const ConformingStats conforming = make_conforming(uniq, cl.tris);
+  if (conforming.planes > 0)
+    std::cerr << "warning: re-triangulated " << conforming.planes
+              << " plane(s) where triangles meet other than in a common vertex or edge (T-junctions, overlaps, crossings)"
+              << (warn_with_label ? " in " + label : std::string()) << "\n";
+  reversed += conforming.reversed;
 
   // Keep only referenced vertices, in their original order.
   std::vector<int> remap(uniq.size(), -1);
@@ -1125,7 +1142,7 @@ Cleaned build_scene(const std::string& label, std::vector<Vec3> raw_verts, const
     std::cerr << "warning: dropped " << duplicates << " duplicate triangle(s)"
               << (warn_with_label ? " in " + label : std::string()) << "\n";
 
-  return Cleaned{std::move(verts), std::move(cl.tris), cl.dropped, duplicates};
+  return Cleaned{std::move(verts), std::move(cl.tris), cl.dropped, duplicates, reversed};
 }
 
 std::string lower_extension(const std::string& path) {
@@ -1220,6 +1237,7 @@ Scene Scene::load(const std::string& path) {
   s.triangles_ = std::move(c.tris);
   s.dropped_degenerate_ = c.dropped;
   s.dropped_duplicate_ = c.duplicates;
+  s.reversed_duplicate_ = c.reversed;
   s.path_ = path;
   return s;
 }
@@ -1247,6 +1265,7 @@ Scene Scene::from_triangles(std::vector<Vec3> vertices, std::vector<std::array<i
   s.triangles_ = std::move(c.tris);
   s.dropped_degenerate_ = c.dropped;
   s.dropped_duplicate_ = c.duplicates;
+  s.reversed_duplicate_ = c.reversed;
   return s;
 }
 

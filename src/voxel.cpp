@@ -1247,8 +1247,7 @@ Decomposition VoxelEngine::run(VoxelPruning* pruning) {
 
   auto t = Clock::now();
   F_ = extract_features(scene_);
-  if (opt_.oriented && !F_.consistently_oriented)
-    throw InputError(scene_.path() + ": --oriented needs a consistently oriented mesh");
+  if (opt_.oriented) check_orientable(scene_, F_);
   events_ = feature_line_events(scene_, F_, opt_.oriented);
   D.stats.seconds.features = since(t);
   const Rational half_h = opt_.h / 2;

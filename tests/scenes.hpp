@@ -83,7 +83,10 @@ enum class QuadSplit {
   Diagonal,  // (p00, p10, p11), (p00, p11, p01)
   Flipped,   // the other diagonal: (p00, p10, p01), (p10, p11, p01)
   Fan,       // four triangles around the quad's centre (an interior vertex of the face)
-  Grid       // n x n cells, each split along a diagonal that alternates with the cell parity
+  Grid,      // n x n cells, each split along a diagonal that alternates with the cell parity
+  // Not conforming (the scene re-triangulates them):
+  TJunction,  // (p00, p10, m), (m, p10, p11), (p00, p11, p01): m, the diagonal's midpoint, lies inside an edge
+  Overlap     // Diagonal plus (p00, p10, p01), which overlaps both
 };
 
 // The parallelogram o + [0,1] u + [0,1] v, CCW seen from the side u x v points to.
@@ -106,6 +109,18 @@ inline void add_quad(Mesh& m, const Vec3& o, const Vec3& u, const Vec3& v, QuadS
       m.tri(P(0, 1), P(0, 0), c);
       break;
     }
+    case QuadSplit::TJunction: {
+      const Vec3 mid = P(Q(1, 2), Q(1, 2));
+      m.tri(P(0, 0), P(1, 0), mid);
+      m.tri(mid, P(1, 0), P(1, 1));
+      m.tri(P(0, 0), P(1, 1), P(0, 1));
+      break;
+    }
+    case QuadSplit::Overlap:
+      m.tri(P(0, 0), P(1, 0), P(1, 1));
+      m.tri(P(0, 0), P(1, 1), P(0, 1));
+      m.tri(P(0, 0), P(1, 0), P(0, 1));
+      break;
     case QuadSplit::Grid:
       for (int i = 0; i < n; ++i)
         for (int j = 0; j < n; ++j) {

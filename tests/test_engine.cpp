@@ -42,6 +42,20 @@ namespace {
 
 const double kPi = std::acos(-1.0);
 
+// The 2x3x5 box with its top face as 2 x 2 cells and the others as single quads: the midpoints
+// of the top face's edges are vertices of the top face only (T-junctions with the side faces).
+Mesh top_face_split() {
+  Mesh m;
+  const Vec3 O, X(2, 0, 0), Y(0, 3, 0), Z(0, 0, 5);
+  add_quad(m, O, Y, X, QuadSplit::Diagonal);
+  add_quad(m, O + Z, X, Y, QuadSplit::Grid, 2);
+  add_quad(m, O, X, Z, QuadSplit::Diagonal);
+  add_quad(m, O + Y, Z, X, QuadSplit::Diagonal);
+  add_quad(m, O, Z, Y, QuadSplit::Diagonal);
+  add_quad(m, O + X, Y, Z, QuadSplit::Diagonal);
+  return m;
+}
+
 using FoSets = std::set<std::set<RigidMotion>>;
 
 FoSets discrete_fo_sets(const Decomposition& d) {
@@ -163,7 +177,10 @@ TEST_CASE("box 2x3x5, r = 1/4: classes, instances, areas, corner F_o", "[engine]
 //      192 triangles, edges subdivided into 4 collinear feature edges (one feature line each);
 //  (d) rotated about z by cos = 3/5, sin = 4/5 and translated by (1/3, -2/7, 5/11);
 //  (e) every triangle listed twice, the repeat reversed: the same point set (S is a set; the
-//      repeats are dropped and counted, else every edge would have 4 faces).
+//      repeats are dropped and counted, else every edge would have 4 faces);
+//  (f) not conforming, re-triangulated by the scene: a T-junction inside every face, two
+//      overlapping triangles in every face, and the top face as 2 x 2 cells against single
+//      quads around it (T-junctions on the box's feature edges, across planes).
 // (A rotation with no axis-parallel plane left is in the hidden test "[quaternion]" below.)
 TEST_CASE("box 2x3x5: other triangulations and rational rigid motions give the same decomposition",
           "[engine][box][invariance]") {
@@ -183,6 +200,9 @@ TEST_CASE("box 2x3x5: other triangulations and rational rigid motions give the s
       {"4x4 grid per face", box_mesh(2, 3, 5, QuadSplit::Grid, 4), id},
       {"rotated cos 3/5 sin 4/5 about z + translation", transformed(box_mesh(2, 3, 5), rz), rz},
       {"every triangle twice", twice_listed(box_mesh(2, 3, 5)), id, 12},
+      {"a T-junction inside every face", box_mesh(2, 3, 5, QuadSplit::TJunction), id},
+      {"overlapping triangles in every face", box_mesh(2, 3, 5, QuadSplit::Overlap), id},
+      {"2 x 2 top face, T-junctions on its edges", top_face_split(), id},
   };
   const Decomposition& ref = box_reference();
   for (const Variant& v : variants) {
@@ -195,6 +215,60 @@ TEST_CASE("box 2x3x5: other triangulations and rational rigid motions give the s
       check_conjugate_motions(ref, d, v.M);
     }
   }
+}
+
+// Repeats under --oriented: one in the same orientation (a cyclic shift of the vertices) is
+// the same oriented face and is dropped as under the default convention; one with the opposite
+// orientation would be a two-sided face, which the scene cannot keep (it drops the repeat), so
+// --oriented refuses it.
+TEST_CASE("box 2x3x5 --oriented: repeated triangles", "[engine][box][oriented]") {
+  Options o = options("1/4");
+  o.oriented = true;
+  const Decomposition ref = decompose(to_scene(box_mesh(2, 3, 5)), o);
+  Mesh same = box_mesh(2, 3, 5);
+  for (std::size_t i = 0, n = same.t.size(); i < n; ++i) same.t.push_back({same.t[i][1], same.t[i][2], same.t[i][0]});
+  const Scene s = to_scene(same);
+  CHECK(s.dropped_duplicate() == 12);
+  CHECK(s.reversed_duplicate() == 0);
+  check_same_summaries(ref, decompose(s, o));
+
+  const Scene two_sided = to_scene(twice_listed(box_mesh(2, 3, 5)));
+  CHECK(two_sided.dropped_duplicate() == 12);
+  CHECK(two_sided.reversed_duplicate() == 12);
+  CHECK_THROWS_AS(decompose(two_sided, o), microtiles::InputError);
+  CHECK_NOTHROW(decompose(two_sided, options("1/4")));
+}
+
+// A box 4 x 4 x 1 with a unit cube standing on its top face, once as two closed boxes (the cube's
+// bottom lies inside the big top face: T-junctions and an overlap, which the scene
+// re-triangulates) and once conforming by hand (every face of the big box as 4 x 4 cells, so the
+// cube's footprint is a cell, and the cube without its bottom). Same point set, so the same
+// decomposition. r = 1/4. Planar: 5 big faces, the top face around the cube, the footprint under
+// it, and the cube's 5 faces = 12 instances. Extrusion classes: the 90° dihedral (convex and
+// concave are congruent point sets: every edge of the big box, the cube's vertical and top
+// edges) and the T of the cube's bottom edges (the top face on both sides, the wall up): 2.
+// Read as the mesh's incidences, the cube's bottom edges were plain 90° edges (1 class).
+TEST_CASE("a cube standing on a box: non-conforming input = conforming by hand", "[engine][conforming]") {
+  const Mesh two_boxes = merged({box_mesh(4, 4, 1), box_mesh(1, 1, 1, QuadSplit::Diagonal, 4, Vec3(1, 1, 1))});
+  Mesh by_hand = box_mesh(4, 4, 1, QuadSplit::Grid, 4);
+  {
+    Mesh cube;  // the unit cube at (1, 1, 1) without its bottom
+    const Vec3 O(1, 1, 1), X(1, 0, 0), Y(0, 1, 0), Z(0, 0, 1);
+    add_quad(cube, O + Z, X, Y, QuadSplit::Diagonal);
+    add_quad(cube, O, X, Z, QuadSplit::Diagonal);
+    add_quad(cube, O + Y, Z, X, QuadSplit::Diagonal);
+    add_quad(cube, O, Z, Y, QuadSplit::Diagonal);
+    add_quad(cube, O + X, Y, Z, QuadSplit::Diagonal);
+    by_hand = merged({by_hand, cube});
+  }
+  const Scene a = to_scene(two_boxes), b = to_scene(by_hand);
+  CHECK(a.triangles().size() != two_boxes.t.size());  // re-triangulated
+  CHECK(b.triangles().size() == by_hand.t.size());    // already conforming: kept as given
+  const Decomposition da = decompose(a, options("1/4")), db = decompose(b, options("1/4"));
+  check_same_summaries(db, da);
+  CHECK(summary(da, TileKind::Planar).instances == 12);
+  CHECK(summary(da, TileKind::Extrusion).classes == 2);
+  CHECK(da.complete);
 }
 
 // The same box under the rotation of the quaternion (1, 2, 2, 4) (matrix entries p/25; no face

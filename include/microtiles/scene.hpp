@@ -30,6 +30,8 @@ class Scene {
   const std::vector<std::array<int, 3>>& triangles() const { return triangles_; }
   int dropped_degenerate() const { return dropped_degenerate_; }
   int dropped_duplicate() const { return dropped_duplicate_; }
+  // Of those, the repeats with the opposite orientation (two-sided faces: refused under --oriented).
+  int reversed_duplicate() const { return reversed_duplicate_; }
   const std::string& path() const { return path_; }
 
  private:
@@ -37,6 +39,7 @@ class Scene {
   std::vector<std::array<int, 3>> triangles_;
   int dropped_degenerate_ = 0;
   int dropped_duplicate_ = 0;
+  int reversed_duplicate_ = 0;
   std::string path_;
 };
 

@@ -1,0 +1,215 @@
+// See conforming.hpp. Exact rational throughout; the triangulation is polygon_sets.cpp's CDT.
+#include "conforming.hpp"
+
+#include <algorithm>
+#include <map>
+#include <string>
+#include <utility>
+
+#include "chart.hpp"
+#include "microtiles/candidates.hpp"
+#include "microtiles/scene.hpp"
+#include "polygon_sets.hpp"
+
+namespace microtiles {
+
+namespace {
+
+using Tri2 = std::array<P2, 3>;
+
+struct Box2 {
+  P2 lo, hi;
+};
+Box2 box2(const P2& a, const P2& b) {
+  return {{a.u < b.u ? a.u : b.u, a.v < b.v ? a.v : b.v}, {a.u < b.u ? b.u : a.u, a.v < b.v ? b.v : a.v}};
+}
+Box2 box2(const Tri2& t) {
+  Box2 b = box2(t[0], t[1]);
+  const Box2 c = box2(t[0], t[2]);
+  if (c.lo.u < b.lo.u) b.lo.u = c.lo.u;
+  if (c.lo.v < b.lo.v) b.lo.v = c.lo.v;
+  if (c.hi.u > b.hi.u) b.hi.u = c.hi.u;
+  if (c.hi.v > b.hi.v) b.hi.v = c.hi.v;
+  return b;
+}
+bool meet(const Box2& a, const Box2& b) {
+  return !(a.hi.u < b.lo.u || b.hi.u < a.lo.u || a.hi.v < b.lo.v || b.hi.v < a.lo.v);
+}
+
+// The parameter range [lo, hi] of p + s (q - p), 0 <= s <= 1, inside the closed triangle t of
+// orientation o (the sign of its area); false when they miss.
+bool clip_param(const P2& p, const P2& q, const Tri2& t, int o, Rational& lo, Rational& hi) {
+  lo = 0;
+  hi = 1;
+  for (int i = 0; i < 3; ++i) {
+    const P2 &a = t[i], &b = t[(i + 1) % 3];
+    const Rational A = o * twice_area(a, b, p), B = o * twice_area(a, b, q) - A;  // A + s B >= 0
+    if (sgn(B) == 0) {
+      if (sgn(A) < 0) return false;
+      continue;
+    }
+    const Rational s = -A / B;
+    if (sgn(B) > 0) {
+      if (s > lo) lo = s;
+    } else if (s < hi) {
+      hi = s;
+    }
+    if (lo > hi) return false;
+  }
+  return true;
+}
+
+bool is_vertex(const P2& x, const Tri2& t) { return x == t[0] || x == t[1] || x == t[2]; }
+
+// The segment [p, q] (a point when p == q) meets the triangle in nothing, a vertex or a whole edge.
+bool conforms(const P2& p, const P2& q, const Tri2& t, int o) {
+  if (is_vertex(p, t) && is_vertex(q, t)) return true;  // an edge or a vertex of t: the usual case
+  Rational lo, hi;
+  if (!clip_param(p, q, t, o, lo, hi)) return true;
+  auto at = [&](const Rational& s) { return P2{p.u + s * (q.u - p.u), p.v + s * (q.v - p.v)}; };
+  return is_vertex(at(lo), t) && is_vertex(at(hi), t);
+}
+
+bool holds(const Tri2& t, int o, const P2& x) {
+  for (int i = 0; i < 3; ++i)
+    if (o * sgn(twice_area(t[i], t[(i + 1) % 3], x)) < 0) return false;
+  return true;
+}
+
+// The part of a triangle not in the plane that lies on it: false for none, else the segment
+// [a, b] (a == b for a point).
+bool trace(const std::array<Vec3, 3>& g, const Plane& pl, Vec3& a, Vec3& b) {
+  Rational s[3];
+  int sg[3];
+  for (int i = 0; i < 3; ++i) {
+    s[i] = dot(pl.n, g[i]) - pl.d;
+    sg[i] = sgn(s[i]);
+  }
+  std::vector<Vec3> pts;
+  for (int i = 0; i < 3; ++i)
+    if (sg[i] == 0) pts.push_back(g[i]);
+  for (int i = 0; i < 3; ++i) {
+    const int j = (i + 1) % 3;
+    if (sg[i] * sg[j] < 0) pts.push_back(g[i] + (s[i] / (s[i] - s[j])) * (g[j] - g[i]));
+  }
+  if (pts.empty()) return false;
+  a = pts.front();
+  b = pts.back();
+  return true;
+}
+
+Box3 tri_box(const std::array<Vec3, 3>& t) { return merge(merge(box_of(t[0]), box_of(t[1])), box_of(t[2])); }
+
+}  // namespace
+
+ConformingStats make_conforming(std::vector<Vec3>& verts, std::vector<std::array<int, 3>>& tris) {
+  ConformingStats st;
+  for (int round = 0;; ++round) {
+    const int n = static_cast<int>(tris.size());
+    std::vector<std::array<Vec3, 3>> T(n);
+    std::vector<Box3> boxes(n);
+    std::map<Plane, std::vector<int>> by_plane;
+    std::vector<const Plane*> plane_of(n);
+    for (int f = 0; f < n; ++f) {
+      T[f] = {verts[tris[f][0]], verts[tris[f][1]], verts[tris[f][2]]};
+      boxes[f] = tri_box(T[f]);
+      const Vec3 c = canonical_direction(cross(T[f][1] - T[f][0], T[f][2] - T[f][0]));
+      by_plane[Plane{c, dot(c, T[f][0])}].push_back(f);
+    }
+    for (const auto& [pl, faces] : by_plane)
+      for (int f : faces) plane_of[f] = &pl;
+
+    struct Redo {
+      const Plane* plane;
+      std::vector<std::pair<P2, P2>> traces;
+    };
+    std::vector<Redo> redo;
+    for (const auto& [pl, faces] : by_plane) {
+      const PlaneChart ch(pl);
+      Box3 pbox = boxes[faces[0]];
+      for (int f : faces) pbox = merge(pbox, boxes[f]);
+      // Where the other planes' triangles meet this plane, and (for the test) its own edges.
+      std::vector<std::pair<P2, P2>> traces;
+      for (int g = 0; g < n; ++g) {
+        if (plane_of[g] == &pl || !boxes_meet(boxes[g], pbox)) continue;
+        Vec3 a, b;
+        if (trace(T[g], pl, a, b)) traces.emplace_back(ch.to2d(a), ch.to2d(b));
+      }
+      std::vector<Tri2> t2;
+      std::vector<int> o2;
+      std::vector<Box2> b2;
+      for (int f : faces) {
+        t2.push_back({ch.to2d(T[f][0]), ch.to2d(T[f][1]), ch.to2d(T[f][2])});
+        o2.push_back(sgn(twice_area(t2.back()[0], t2.back()[1], t2.back()[2])));
+        b2.push_back(box2(t2.back()));
+      }
+      std::vector<std::pair<P2, P2>> tests = traces;
+      for (const Tri2& t : t2)
+        for (int i = 0; i < 3; ++i) tests.emplace_back(t[i], t[(i + 1) % 3]);
+      bool ok = true;
+      for (const auto& [p, q] : tests) {
+        const Box2 sb = box2(p, q);
+        for (size_t k = 0; k < t2.size() && ok; ++k)
+          if (meet(sb, b2[k]) && !conforms(p, q, t2[k], o2[k])) ok = false;
+        if (!ok) break;
+      }
+      if (!ok) redo.push_back({&pl, std::move(traces)});
+    }
+    if (redo.empty()) return st;
+    if (round == 4) throw InputError("the mesh could not be made conforming (T-junctions, overlaps or crossing triangles)");
+
+    std::map<Vec3, int> vertex_id;
+    for (int v = 0; v < static_cast<int>(verts.size()); ++v) vertex_id.emplace(verts[v], v);
+    auto id = [&](const Vec3& p) {
+      auto it = vertex_id.emplace(p, static_cast<int>(verts.size()));
+      if (it.second) verts.push_back(p);
+      return it.first->second;
+    };
+    std::vector<char> replaced(n, 0);
+    std::vector<std::array<int, 3>> added;
+    for (const Redo& r : redo) {
+      ++st.planes;
+      const PlaneChart ch(*r.plane);
+      const std::vector<int>& faces = by_plane.at(*r.plane);
+      std::vector<Tri2> t2;
+      std::vector<int> o2;
+      for (int f : faces) {
+        replaced[f] = 1;
+        t2.push_back({ch.to2d(T[f][0]), ch.to2d(T[f][1]), ch.to2d(T[f][2])});
+        o2.push_back(sgn(twice_area(t2.back()[0], t2.back()[1], t2.back()[2])));
+      }
+      std::vector<std::pair<P2, P2>> segments;
+      std::vector<P2> points;
+      for (const auto& [p, q] : r.traces) {
+        if (p == q)
+          points.push_back(p);
+        else
+          segments.emplace_back(p, q);
+      }
+      for (const Tri2& t : RatPolygonSet::from_triangles(t2).triangles_with(segments, points)) {
+        const P2 m{(t[0].u + t[1].u + t[2].u) / 3, (t[0].v + t[1].v + t[2].v) / 3};
+        int o = 0;
+        bool both = false;
+        for (size_t k = 0; k < t2.size(); ++k)
+          if (holds(t2[k], o2[k], m)) {
+            if (o == 0) o = o2[k];
+            if (o2[k] != o) both = true;
+          }
+        if (o == 0) throw InputError("conforming: a triangle of the union lies in no input triangle");  // not expected
+        st.reversed += both;
+        const int sense = o * sgn(twice_area(t[0], t[1], t[2]));
+        std::array<int, 3> v{id(ch.to3d(t[0])), id(ch.to3d(t[1])), id(ch.to3d(t[2]))};
+        if (sense < 0) std::swap(v[1], v[2]);
+        added.push_back(v);
+      }
+    }
+    std::vector<std::array<int, 3>> next;
+    next.reserve(n + added.size());
+    for (int f = 0; f < n; ++f)
+      if (!replaced[f]) next.push_back(tris[f]);
+    next.insert(next.end(), added.begin(), added.end());
+    tris = std::move(next);
+  }
+}
+
+}  // namespace microtiles
