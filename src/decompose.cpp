@@ -1141,7 +1141,9 @@ void Engine::overlay(int sheet) {
   progress("sheet " + std::to_string(sheet) + ": " + std::to_string(sheet_motions_[sheet].size()) +
            " motions, " + std::to_string(groups.size()) + " groups (" + std::to_string(eroded_groups) +
            " with eroded windows, " + std::to_string(sh.windows.eroded.size()) + " distinct, " + std::to_string(sh.translated) + " as translates), " +
-           std::to_string(n_atoms) + " atoms, " + std::to_string(sh.cells.size()) + " cells");
+           std::to_string(n_atoms) + " atoms, " + std::to_string(sh.cells.size()) + " cells; windows " +
+           std::to_string(sh.eroded_windows) + " eroded, " + std::to_string(sh.covered_windows) + " covered, " +
+           std::to_string(since(timer.start)) + " s");
   sh.windows = {};  // nothing reads them after the cells
 }
 

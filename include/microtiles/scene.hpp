@@ -19,7 +19,9 @@ class Scene {
  public:
   // Reads OFF, OBJ, PLY (ASCII and binary little/big endian) or STL (ASCII and binary), chosen by
   // the file's content/extension. Polygons are triangulated; exactly equal vertices are merged;
-  // zero-area triangles and repeats of a triangle are dropped and counted. Throws InputError.
+  // zero-area triangles and repeats of a triangle are dropped and counted; where triangles meet
+  // other than in a common vertex or edge, their planes are re-triangulated (the same point set;
+  // src/conforming.hpp). Throws InputError.
   static Scene load(const std::string& path);
 
   // Builds a scene from raw data with the same cleaning as load(). Throws InputError when nothing
