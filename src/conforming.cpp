@@ -6,6 +6,7 @@
 #include <string>
 #include <utility>
 
+#include "box_grid.hpp"
 #include "chart.hpp"
 #include "microtiles/candidates.hpp"
 #include "microtiles/scene.hpp"
@@ -104,6 +105,7 @@ Box3 tri_box(const std::array<Vec3, 3>& t) { return merge(merge(box_of(t[0]), bo
 
 ConformingStats make_conforming(std::vector<Vec3>& verts, std::vector<std::array<int, 3>>& tris) {
   ConformingStats st;
+  if (tris.empty()) return st;
   for (int round = 0;; ++round) {
     const int n = static_cast<int>(tris.size());
     std::vector<std::array<Vec3, 3>> T(n);
@@ -118,6 +120,13 @@ ConformingStats make_conforming(std::vector<Vec3>& verts, std::vector<std::array
     }
     for (const auto& [pl, faces] : by_plane)
       for (int f : faces) plane_of[f] = &pl;
+    // Cells the size of a typical triangle (the median of the boxes' longest sides; the size
+    // decides speed only): a plane's few triangles then query a few cells.
+    std::vector<Rational> sides(n);
+    for (int f = 0; f < n; ++f)
+      for (int k = 0; k < 3; ++k) sides[f] = std::max(sides[f], Rational(boxes[f].hi[k] - boxes[f].lo[k]));
+    std::nth_element(sides.begin(), sides.begin() + n / 2, sides.end());
+    const BoxGrid grid(boxes, sgn(sides[n / 2]) > 0 ? sides[n / 2] : Rational(1));
 
     struct Redo {
       const Plane* plane;
@@ -130,8 +139,8 @@ ConformingStats make_conforming(std::vector<Vec3>& verts, std::vector<std::array
       for (int f : faces) pbox = merge(pbox, boxes[f]);
       // Where the other planes' triangles meet this plane, and (for the test) its own edges.
       std::vector<std::pair<P2, P2>> traces;
-      for (int g = 0; g < n; ++g) {
-        if (plane_of[g] == &pl || !boxes_meet(boxes[g], pbox)) continue;
+      for (int g : grid.query(pbox)) {
+        if (plane_of[g] == &pl) continue;
         Vec3 a, b;
         if (trace(T[g], pl, a, b)) traces.emplace_back(ch.to2d(a), ch.to2d(b));
       }

@@ -19,6 +19,7 @@
 #include <tuple>
 #include <unordered_map>
 
+#include "box_grid.hpp"
 #include "chart.hpp"
 #include "engine_common.hpp"
 #include "feature_events.hpp"
@@ -57,54 +58,6 @@ void progress(const std::string& what) {
 
 
 Box3 tri_box(const std::array<Vec3, 3>& t) { return merge(merge(box_of(t[0]), box_of(t[1])), box_of(t[2])); }
-
-// Uniform grid over triangle boxes; exact cell indices from rational floor division.
-class TriangleGrid {
- public:
-  TriangleGrid(const std::vector<Box3>& boxes, const Rational& cell) : boxes_(boxes), cell_(cell) {
-    for (int i = 0; i < static_cast<int>(boxes.size()); ++i)
-      for_cells(boxes[i], [&](const Key& k) { cells_[k].push_back(i); });
-  }
-  std::vector<int> query(const Box3& q) const {
-    std::vector<int> out;
-    long long count = 1;
-    for (int k = 0; k < 3; ++k) count *= (index(q.hi[k]) - index(q.lo[k]) + 1);
-    if (count > static_cast<long long>(cells_.size())) {
-      for (int i = 0; i < static_cast<int>(boxes_.size()); ++i)
-        if (boxes_meet(boxes_[i], q)) out.push_back(i);
-      return out;
-    }
-    for_cells(q, [&](const Key& k) {
-      auto it = cells_.find(k);
-      if (it == cells_.end()) return;
-      for (int i : it->second)
-        if (boxes_meet(boxes_[i], q)) out.push_back(i);
-    });
-    std::sort(out.begin(), out.end());
-    out.erase(std::unique(out.begin(), out.end()), out.end());
-    return out;
-  }
-
- private:
-  using Key = std::array<long, 3>;
-  long index(const Rational& x) const {
-    Rational y = x / cell_;
-    mpz_class f;
-    mpz_fdiv_q(f.get_mpz_t(), y.get_num_mpz_t(), y.get_den_mpz_t());
-    return f.get_si();
-  }
-  template <class F>
-  void for_cells(const Box3& b, F f) const {
-    Key lo{index(b.lo.x), index(b.lo.y), index(b.lo.z)}, hi{index(b.hi.x), index(b.hi.y), index(b.hi.z)};
-    for (long i = lo[0]; i <= hi[0]; ++i)
-      for (long j = lo[1]; j <= hi[1]; ++j)
-        for (long k = lo[2]; k <= hi[2]; ++k) f(Key{i, j, k});
-  }
-  const std::vector<Box3>& boxes_;
-  Rational cell_;
-  std::map<Key, std::vector<int>> cells_;
-};
-
 
 struct SheetKey {
   int plane;
@@ -509,7 +462,7 @@ class Engine {
   Rational r_up_;
   std::vector<std::array<Vec3, 3>> tris_;
   std::vector<Box3> tri_boxes_;
-  std::unique_ptr<TriangleGrid> grid_;
+  std::unique_ptr<BoxGrid> grid_;
   std::vector<Sheet> sheets_;
   std::map<SheetKey, int> sheet_index_;
   std::vector<std::pair<Vec3, Vec3>> feature_segments_;
@@ -582,7 +535,7 @@ void Engine::build_sheets() {
   for (int k = 1; k < 3; ++k)
     if (F_.bbox_max[k] - F_.bbox_min[k] > ext) ext = F_.bbox_max[k] - F_.bbox_min[k];
   if (cell * 64 < ext) cell = ext / 64;  // bounded cell count
-  grid_.reset(new TriangleGrid(tri_boxes_, cell));
+  grid_.reset(new BoxGrid(tri_boxes_, cell));
 
   for (int f = 0; f < static_cast<int>(tris_.size()); ++f) {
     SheetKey key{F_.face_plane[f], opt_.oriented ? F_.face_side[f] : 0};
@@ -1388,7 +1341,7 @@ Decomposition Engine::run() {
   {
     std::vector<Box3> sheet_boxes;
     for (const Sheet& sh : sheets_) sheet_boxes.push_back(sh.box);
-    TriangleGrid sheet_grid(sheet_boxes, 4 * r_up_ + 1);
+    BoxGrid sheet_grid(sheet_boxes, 4 * r_up_ + 1);
     // Contiguous ranges of motions on the thread pool (rational box tests), merged in order.
     const int nm = static_cast<int>(C_.motions.size()), parts = std::max(1, std::min(nm - 1, 16 * opt_.threads));
     std::vector<std::vector<std::pair<int, int>>> found(parts);  // (sheet, motion)

@@ -271,6 +271,25 @@ TEST_CASE("a cube standing on a box: non-conforming input = conforming by hand",
   CHECK(da.complete);
 }
 
+// Two 4 x 2 squares crossing along the z axis (the planes y = 0 and x = 0), once as two squares
+// (each crosses the other's interior; the scene re-triangulates both planes) and once as four
+// half squares meeting along the crossing line. The same point set, the same decomposition.
+TEST_CASE("two squares crossing = four half squares", "[engine][conforming]") {
+  Mesh crossing, halves;
+  const Vec3 X(1, 0, 0), Y(0, 1, 0), Z(0, 0, 2);
+  add_quad(crossing, Vec3(-2, 0, 0), 4 * X, Z, QuadSplit::Diagonal);
+  add_quad(crossing, Vec3(0, -2, 0), 4 * Y, Z, QuadSplit::Diagonal);
+  for (const Vec3& o : {Vec3(-2, 0, 0), Vec3(0, 0, 0)}) add_quad(halves, o, 2 * X, Z, QuadSplit::Diagonal);
+  for (const Vec3& o : {Vec3(0, -2, 0), Vec3(0, 0, 0)}) add_quad(halves, o, 2 * Y, Z, QuadSplit::Diagonal);
+  const Scene a = to_scene(crossing), b = to_scene(halves);
+  CHECK(a.triangles().size() > crossing.t.size());
+  CHECK(b.triangles().size() == halves.t.size());
+  const Decomposition da = decompose(a, options("1/4")), db = decompose(b, options("1/4"));
+  check_same_summaries(db, da);
+  // The crossing line has 4 half-planes at right angles; the 8 free edges are plain boundaries.
+  CHECK(summary(da, TileKind::Extrusion).classes == 2);
+}
+
 // The same box under the rotation of the quaternion (1, 2, 2, 4) (matrix entries p/25; no face
 // plane stays axis-parallel) and the translation (-3/2, 7/5, 1/9). Same expectations as above.
 // Slow for a 12-triangle box (~10 s in Release against < 1 s unrotated): no motion is a signed
