@@ -95,7 +95,8 @@ int cmd_info(const std::string& path) {
             << "closed:             " << yn(f.closed) << "\n"
             << "consistently oriented: " << yn(f.consistently_oriented) << "\n"
             << "dropped degenerate: " << s.dropped_degenerate() << "\n"
-            << "dropped duplicate:  " << s.dropped_duplicate() << "\n";
+            << "dropped duplicate:  " << s.dropped_duplicate() << "\n"
+            << "re-triangulated:    " << s.retriangulated_planes() << " planes\n";
   return 0;
 }
 

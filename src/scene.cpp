@@ -1041,6 +1041,7 @@ struct Cleaned {
   int dropped = 0;
   int duplicates = 0;
   int reversed = 0;  // of the duplicates, those with the opposite orientation
+  int retriangulated = 0;  // planes made conforming
 };
 
 Cleaned build_scene(const std::string& label, std::vector<Vec3> raw_verts, const std::vector<long long>& idx,
@@ -1142,7 +1143,7 @@ Cleaned build_scene(const std::string& label, std::vector<Vec3> raw_verts, const
     std::cerr << "warning: dropped " << duplicates << " duplicate triangle(s)"
               << (warn_with_label ? " in " + label : std::string()) << "\n";
 
-  return Cleaned{std::move(verts), std::move(cl.tris), cl.dropped, duplicates, reversed};
+  return Cleaned{std::move(verts), std::move(cl.tris), cl.dropped, duplicates, reversed, conforming.planes};
 }
 
 std::string lower_extension(const std::string& path) {
@@ -1238,6 +1239,7 @@ Scene Scene::load(const std::string& path) {
   s.dropped_degenerate_ = c.dropped;
   s.dropped_duplicate_ = c.duplicates;
   s.reversed_duplicate_ = c.reversed;
+  s.retriangulated_planes_ = c.retriangulated;
   s.path_ = path;
   return s;
 }
@@ -1266,6 +1268,7 @@ Scene Scene::from_triangles(std::vector<Vec3> vertices, std::vector<std::array<i
   s.dropped_degenerate_ = c.dropped;
   s.dropped_duplicate_ = c.duplicates;
   s.reversed_duplicate_ = c.reversed;
+  s.retriangulated_planes_ = c.retriangulated;
   return s;
 }
 

@@ -262,8 +262,9 @@ TEST_CASE("a cube standing on a box: non-conforming input = conforming by hand",
     by_hand = merged({by_hand, cube});
   }
   const Scene a = to_scene(two_boxes), b = to_scene(by_hand);
-  CHECK(a.triangles().size() != two_boxes.t.size());  // re-triangulated
-  CHECK(b.triangles().size() == by_hand.t.size());    // already conforming: kept as given
+  CHECK(a.retriangulated_planes() == 1);  // z = 1 (the walls of the cube meet it along edges of theirs)
+  CHECK(b.retriangulated_planes() == 0);  // already conforming: kept as given
+  CHECK(b.triangles().size() == by_hand.t.size());
   const Decomposition da = decompose(a, options("1/4")), db = decompose(b, options("1/4"));
   check_same_summaries(db, da);
   CHECK(summary(da, TileKind::Planar).instances == 12);
@@ -282,8 +283,8 @@ TEST_CASE("two squares crossing = four half squares", "[engine][conforming]") {
   for (const Vec3& o : {Vec3(-2, 0, 0), Vec3(0, 0, 0)}) add_quad(halves, o, 2 * X, Z, QuadSplit::Diagonal);
   for (const Vec3& o : {Vec3(0, -2, 0), Vec3(0, 0, 0)}) add_quad(halves, o, 2 * Y, Z, QuadSplit::Diagonal);
   const Scene a = to_scene(crossing), b = to_scene(halves);
-  CHECK(a.triangles().size() > crossing.t.size());
-  CHECK(b.triangles().size() == halves.t.size());
+  CHECK(a.retriangulated_planes() == 2);
+  CHECK(b.retriangulated_planes() == 0);
   const Decomposition da = decompose(a, options("1/4")), db = decompose(b, options("1/4"));
   check_same_summaries(db, da);
   // The crossing line has 4 half-planes at right angles; the 8 free edges are plain boundaries.

@@ -34,6 +34,8 @@ class Scene {
   int dropped_duplicate() const { return dropped_duplicate_; }
   // Of those, the repeats with the opposite orientation (two-sided faces: refused under --oriented).
   int reversed_duplicate() const { return reversed_duplicate_; }
+  // Planes re-triangulated to make the mesh conforming.
+  int retriangulated_planes() const { return retriangulated_planes_; }
   const std::string& path() const { return path_; }
 
  private:
@@ -42,6 +44,7 @@ class Scene {
   int dropped_degenerate_ = 0;
   int dropped_duplicate_ = 0;
   int reversed_duplicate_ = 0;
+  int retriangulated_planes_ = 0;
   std::string path_;
 };
 
