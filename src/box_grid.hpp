@@ -10,6 +10,8 @@
 
 namespace microtiles {
 
+inline Box3 triangle_box(const std::array<Vec3, 3>& t) { return merge(merge(box_of(t[0]), box_of(t[1])), box_of(t[2])); }
+
 class BoxGrid {
  public:
   // boxes must outlive the grid.

@@ -99,8 +99,6 @@ bool trace(const std::array<Vec3, 3>& g, const Plane& pl, Vec3& a, Vec3& b) {
   return true;
 }
 
-Box3 tri_box(const std::array<Vec3, 3>& t) { return merge(merge(box_of(t[0]), box_of(t[1])), box_of(t[2])); }
-
 }  // namespace
 
 ConformingStats make_conforming(std::vector<Vec3>& verts, std::vector<std::array<int, 3>>& tris) {
@@ -114,7 +112,7 @@ ConformingStats make_conforming(std::vector<Vec3>& verts, std::vector<std::array
     std::vector<const Plane*> plane_of(n);
     for (int f = 0; f < n; ++f) {
       T[f] = {verts[tris[f][0]], verts[tris[f][1]], verts[tris[f][2]]};
-      boxes[f] = tri_box(T[f]);
+      boxes[f] = triangle_box(T[f]);
       const Vec3 c = canonical_direction(cross(T[f][1] - T[f][0], T[f][2] - T[f][0]));
       by_plane[Plane{c, dot(c, T[f][0])}].push_back(f);
     }
@@ -131,6 +129,8 @@ ConformingStats make_conforming(std::vector<Vec3>& verts, std::vector<std::array
     struct Redo {
       const Plane* plane;
       std::vector<std::pair<P2, P2>> traces;
+      std::vector<Tri2> t2;  // the plane's triangles in its chart
+      std::vector<int> o2;   // and their orientations there
     };
     std::vector<Redo> redo;
     for (const auto& [pl, faces] : by_plane) {
@@ -162,7 +162,7 @@ ConformingStats make_conforming(std::vector<Vec3>& verts, std::vector<std::array
           if (meet(sb, b2[k]) && !conforms(p, q, t2[k], o2[k])) ok = false;
         if (!ok) break;
       }
-      if (!ok) redo.push_back({&pl, std::move(traces)});
+      if (!ok) redo.push_back({&pl, std::move(traces), std::move(t2), std::move(o2)});
     }
     if (redo.empty()) return st;
     if (round == 4) throw InputError("the mesh could not be made conforming (T-junctions, overlaps or crossing triangles)");
@@ -179,14 +179,9 @@ ConformingStats make_conforming(std::vector<Vec3>& verts, std::vector<std::array
     for (const Redo& r : redo) {
       ++st.planes;
       const PlaneChart ch(*r.plane);
-      const std::vector<int>& faces = by_plane.at(*r.plane);
-      std::vector<Tri2> t2;
-      std::vector<int> o2;
-      for (int f : faces) {
-        replaced[f] = 1;
-        t2.push_back({ch.to2d(T[f][0]), ch.to2d(T[f][1]), ch.to2d(T[f][2])});
-        o2.push_back(sgn(twice_area(t2.back()[0], t2.back()[1], t2.back()[2])));
-      }
+      for (int f : by_plane.at(*r.plane)) replaced[f] = 1;
+      const std::vector<Tri2>& t2 = r.t2;
+      const std::vector<int>& o2 = r.o2;
       std::vector<std::pair<P2, P2>> segments;
       std::vector<P2> points;
       for (const auto& [p, q] : r.traces) {

@@ -57,7 +57,6 @@ void progress(const std::string& what) {
 }
 
 
-Box3 tri_box(const std::array<Vec3, 3>& t) { return merge(merge(box_of(t[0]), box_of(t[1])), box_of(t[2])); }
 
 struct SheetKey {
   int plane;
@@ -529,7 +528,7 @@ class Engine {
 void Engine::build_sheets() {
   const auto& V = scene_.vertices();
   for (const auto& t : scene_.triangles()) tris_.push_back({V[t[0]], V[t[1]], V[t[2]]});
-  for (const auto& t : tris_) tri_boxes_.push_back(tri_box(t));
+  for (const auto& t : tris_) tri_boxes_.push_back(triangle_box(t));
   Rational cell = 4 * r_up_;
   Rational ext = F_.bbox_max.x - F_.bbox_min.x;
   for (int k = 1; k < 3; ++k)
@@ -617,7 +616,7 @@ void Engine::slippage(Sheet& sh) {
   }
   std::vector<int> edges;
   for (int e = 0; e < static_cast<int>(feature_segments_.size()); ++e) {
-    Box3 b = tri_box({feature_segments_[e].first, feature_segments_[e].second, feature_segments_[e].first});
+    Box3 b = triangle_box({feature_segments_[e].first, feature_segments_[e].second, feature_segments_[e].first});
     if (!boxes_meet(b, q)) continue;
     edges.push_back(e);
     if (sgn(dot(feature_dirs_[e], n)) == 0) dirs.insert(feature_dirs_[e]);
@@ -958,7 +957,7 @@ MotionRegion Engine::motion_region(int m, int sheet) {
       }
       for (int f : grid_->query(tq)) {
         std::array<Vec3, 3> t{Ti().apply(tris_[f][0]), Ti().apply(tris_[f][1]), Ti().apply(tris_[f][2])};
-        if (!boxes_meet(tri_box(t), q)) continue;
+        if (!boxes_meet(triangle_box(t), q)) continue;
         std::rotate(t.begin(), std::min_element(t.begin(), t.end()), t.end());  // keeps orientation
         moved.push_back(t);
       }
@@ -1206,7 +1205,7 @@ std::vector<Profile> Engine::extrusion_profiles(const std::vector<Piece>& P, con
         if (std::find(pieces[n].begin(), pieces[n].end(), pi) != pieces[n].end() && intervals_overlap(*iv, *unit))
           near[n][l] = 1;
       if (near[n][l]) continue;
-      const Box3 lb = tri_box({L.p, L.q, L.p});
+      const Box3 lb = triangle_box({L.p, L.q, L.p});
       for (int pi : pieces[n]) {
         const Sheet& sh = sheets_[P[pi].sheet];
         const Plane& pl = sh.chart.plane;
