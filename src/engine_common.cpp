@@ -114,7 +114,8 @@ void check_orientable(const Scene& scene, const Features& F) {
   if (!F.consistently_oriented) throw InputError(scene.path() + ": --oriented needs a consistently oriented mesh");
   if (scene.reversed_duplicate() > 0)
     throw InputError(scene.path() + ": --oriented: " + std::to_string(scene.reversed_duplicate()) +
-                     " triangle(s) repeat another with the opposite orientation (two-sided faces are not supported)");
+                     " triangle(s) lie on triangles of the opposite orientation (two-sided faces, as where two "
+                     "closed parts touch face to face, are not supported)");
 }
 
 void keep_tile_motions(Decomposition& D) {

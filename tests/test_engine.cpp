@@ -270,6 +270,10 @@ TEST_CASE("a cube standing on a box: non-conforming input = conforming by hand",
   CHECK(summary(da, TileKind::Planar).instances == 12);
   CHECK(summary(da, TileKind::Extrusion).classes == 2);
   CHECK(da.complete);
+  // The footprint, a unit square (2 triangles), lies on the big top face (up) and on the cube's
+  // bottom (down): a two-sided face, which --oriented refuses.
+  CHECK(a.reversed_duplicate() == 2);
+  CHECK_THROWS_AS(decompose(a, options("1/4", true)), microtiles::InputError);
 }
 
 // Two 4 x 2 squares crossing along the z axis (the planes y = 0 and x = 0), once as two squares

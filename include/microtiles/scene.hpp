@@ -32,7 +32,8 @@ class Scene {
   const std::vector<std::array<int, 3>>& triangles() const { return triangles_; }
   int dropped_degenerate() const { return dropped_degenerate_; }
   int dropped_duplicate() const { return dropped_duplicate_; }
-  // Of those, the repeats with the opposite orientation (two-sided faces: refused under --oriented).
+  // Of those, the repeats with the opposite orientation, plus the triangles of a re-triangulated
+  // plane lying on input triangles of both orientations (two-sided faces: refused under --oriented).
   int reversed_duplicate() const { return reversed_duplicate_; }
   // Planes re-triangulated to make the mesh conforming.
   int retriangulated_planes() const { return retriangulated_planes_; }
