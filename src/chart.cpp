@@ -115,4 +115,48 @@ bool union_border(const std::vector<std::vector<P2>>& convex_ccw, std::vector<st
   return true;
 }
 
+// Cuts the parameter range [lo, hi] to c0 + t c1 >= 0; false when nothing is left.
+bool keep_nonnegative(const Rational& c0, const Rational& c1, Rational& lo, Rational& hi) {
+  if (sgn(c1) == 0) return sgn(c0) >= 0;
+  const Rational t = -c0 / c1;
+  if (sgn(c1) > 0) {
+    if (t > lo) lo = t;
+  } else if (t < hi) {
+    hi = t;
+  }
+  return lo <= hi;
+}
+
+// Cuts [lo, hi] to the parameters t of a + t (b - a) inside the closed triangle t (one chart);
+// false when nothing is left.
+bool range_in_triangle(const P2& a, const P2& b, const std::array<P2, 3>& t, Rational& lo, Rational& hi) {
+  const int o = sgn(twice_area(t[0], t[1], t[2]));
+  if (o == 0) return false;
+  for (int k = 0; k < 3; ++k) {
+    const P2 &p = t[k], &q = t[(k + 1) % 3];
+    const Rational eu = q.u - p.u, ev = q.v - p.v;
+    const Rational c0 = eu * (a.v - p.v) - ev * (a.u - p.u);  // cross(q - p, a - p)
+    const Rational c1 = eu * (b.v - a.v) - ev * (b.u - a.u);  // cross(q - p, b - a)
+    if (!keep_nonnegative(o * c0, o * c1, lo, hi)) return false;
+  }
+  return true;
+}
+
+ChartBox chart_box(const std::vector<P2>& poly) {
+  ChartBox b{poly[0], poly[0]};
+  for (const P2& p : poly) {
+    if (p.u < b.lo.u) b.lo.u = p.u;
+    if (p.v < b.lo.v) b.lo.v = p.v;
+    if (p.u > b.hi.u) b.hi.u = p.u;
+    if (p.v > b.hi.v) b.hi.v = p.v;
+  }
+  return b;
+}
+
+ChartBox chart_box(const std::vector<std::array<P2, 3>>& tris) {
+  ChartBox b = chart_box({tris[0][0], tris[0][1], tris[0][2]});
+  for (const auto& t : tris) b = b.join(chart_box({t[0], t[1], t[2]}));
+  return b;
+}
+
 }  // namespace microtiles

@@ -1,5 +1,6 @@
 // Rational affine charts of planes and exact 2D rational primitives (internal, light).
 #pragma once
+#include <array>
 #include <vector>
 
 #include "microtiles/features.hpp"
@@ -63,6 +64,41 @@ Conic2 cylinder_section(const PlaneChart& ch, const Vec3& p, const Vec3& d, cons
 }  // namespace microtiles
 
 namespace microtiles {
+
+// Cuts the parameter range [lo, hi] to c0 + t c1 >= 0; false when nothing is left.
+bool keep_nonnegative(const Rational& c0, const Rational& c1, Rational& lo, Rational& hi);
+// Cuts [lo, hi] to the parameters t of a + t (b - a) inside the closed triangle t (one chart);
+// false when nothing is left (or t has no area).
+bool range_in_triangle(const P2& a, const P2& b, const std::array<P2, 3>& t, Rational& lo, Rational& hi);
+
+// An axis box of a chart; regions inside boxes with disjoint interiors cannot meet.
+struct ChartBox {
+  P2 lo, hi;
+  bool interiors_meet(const ChartBox& o) const {
+    return lo.u < o.hi.u && o.lo.u < hi.u && lo.v < o.hi.v && o.lo.v < hi.v;
+  }
+  bool meets(const ChartBox& o) const {  // the closed boxes share a point
+    return lo.u <= o.hi.u && o.lo.u <= hi.u && lo.v <= o.hi.v && o.lo.v <= hi.v;
+  }
+  ChartBox join(const ChartBox& o) const {
+    ChartBox b = *this;
+    if (o.lo.u < b.lo.u) b.lo.u = o.lo.u;
+    if (o.lo.v < b.lo.v) b.lo.v = o.lo.v;
+    if (o.hi.u > b.hi.u) b.hi.u = o.hi.u;
+    if (o.hi.v > b.hi.v) b.hi.v = o.hi.v;
+    return b;
+  }
+  ChartBox meet(const ChartBox& o) const {
+    ChartBox b = *this;
+    if (o.lo.u > b.lo.u) b.lo.u = o.lo.u;
+    if (o.lo.v > b.lo.v) b.lo.v = o.lo.v;
+    if (o.hi.u < b.hi.u) b.hi.u = o.hi.u;
+    if (o.hi.v < b.hi.v) b.hi.v = o.hi.v;
+    return b;
+  }
+};
+ChartBox chart_box(const std::vector<P2>& poly);
+ChartBox chart_box(const std::vector<std::array<P2, 3>>& tris);
 
 // The border of the union of convex polygons with pairwise disjoint interiors (each given
 // counterclockwise) as directed edges with the union on their left, every maximal straight run

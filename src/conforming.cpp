@@ -18,55 +18,13 @@ namespace {
 
 using Tri2 = std::array<P2, 3>;
 
-struct Box2 {
-  P2 lo, hi;
-};
-Box2 box2(const P2& a, const P2& b) {
-  return {{a.u < b.u ? a.u : b.u, a.v < b.v ? a.v : b.v}, {a.u < b.u ? b.u : a.u, a.v < b.v ? b.v : a.v}};
-}
-Box2 box2(const Tri2& t) {
-  Box2 b = box2(t[0], t[1]);
-  const Box2 c = box2(t[0], t[2]);
-  if (c.lo.u < b.lo.u) b.lo.u = c.lo.u;
-  if (c.lo.v < b.lo.v) b.lo.v = c.lo.v;
-  if (c.hi.u > b.hi.u) b.hi.u = c.hi.u;
-  if (c.hi.v > b.hi.v) b.hi.v = c.hi.v;
-  return b;
-}
-bool meet(const Box2& a, const Box2& b) {
-  return !(a.hi.u < b.lo.u || b.hi.u < a.lo.u || a.hi.v < b.lo.v || b.hi.v < a.lo.v);
-}
-
-// The parameter range [lo, hi] of p + s (q - p), 0 <= s <= 1, inside the closed triangle t of
-// orientation o (the sign of its area); false when they miss.
-bool clip_param(const P2& p, const P2& q, const Tri2& t, int o, Rational& lo, Rational& hi) {
-  lo = 0;
-  hi = 1;
-  for (int i = 0; i < 3; ++i) {
-    const P2 &a = t[i], &b = t[(i + 1) % 3];
-    const Rational A = o * twice_area(a, b, p), B = o * twice_area(a, b, q) - A;  // A + s B >= 0
-    if (sgn(B) == 0) {
-      if (sgn(A) < 0) return false;
-      continue;
-    }
-    const Rational s = -A / B;
-    if (sgn(B) > 0) {
-      if (s > lo) lo = s;
-    } else if (s < hi) {
-      hi = s;
-    }
-    if (lo > hi) return false;
-  }
-  return true;
-}
-
 bool is_vertex(const P2& x, const Tri2& t) { return x == t[0] || x == t[1] || x == t[2]; }
 
 // The segment [p, q] (a point when p == q) meets the triangle in nothing, a vertex or a whole edge.
-bool conforms(const P2& p, const P2& q, const Tri2& t, int o) {
+bool conforms(const P2& p, const P2& q, const Tri2& t) {
   if (is_vertex(p, t) && is_vertex(q, t)) return true;  // an edge or a vertex of t: the usual case
-  Rational lo, hi;
-  if (!clip_param(p, q, t, o, lo, hi)) return true;
+  Rational lo = 0, hi = 1;
+  if (!range_in_triangle(p, q, t, lo, hi)) return true;
   auto at = [&](const Rational& s) { return P2{p.u + s * (q.u - p.u), p.v + s * (q.v - p.v)}; };
   return is_vertex(at(lo), t) && is_vertex(at(hi), t);
 }
@@ -146,20 +104,20 @@ ConformingStats make_conforming(std::vector<Vec3>& verts, std::vector<std::array
       }
       std::vector<Tri2> t2;
       std::vector<int> o2;
-      std::vector<Box2> b2;
+      std::vector<ChartBox> b2;
       for (int f : faces) {
-        t2.push_back({ch.to2d(T[f][0]), ch.to2d(T[f][1]), ch.to2d(T[f][2])});
-        o2.push_back(sgn(twice_area(t2.back()[0], t2.back()[1], t2.back()[2])));
-        b2.push_back(box2(t2.back()));
+        const Tri2& t = t2.emplace_back(Tri2{ch.to2d(T[f][0]), ch.to2d(T[f][1]), ch.to2d(T[f][2])});
+        o2.push_back(sgn(twice_area(t[0], t[1], t[2])));
+        b2.push_back(chart_box({t[0], t[1], t[2]}));
       }
       std::vector<std::pair<P2, P2>> tests = traces;
       for (const Tri2& t : t2)
         for (int i = 0; i < 3; ++i) tests.emplace_back(t[i], t[(i + 1) % 3]);
       bool ok = true;
       for (const auto& [p, q] : tests) {
-        const Box2 sb = box2(p, q);
+        const ChartBox sb = chart_box({p, q});
         for (size_t k = 0; k < t2.size() && ok; ++k)
-          if (meet(sb, b2[k]) && !conforms(p, q, t2[k], o2[k])) ok = false;
+          if (sb.meets(b2[k]) && !conforms(p, q, t2[k])) ok = false;
         if (!ok) break;
       }
       if (!ok) redo.push_back({&pl, std::move(traces), std::move(t2), std::move(o2)});

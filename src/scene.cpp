@@ -6,7 +6,6 @@
 #include "conforming.hpp"
 
 #include <algorithm>
-#include <set>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
