@@ -613,25 +613,81 @@ std::string arc_json(const XCurve& c, const LineKeys& keys) {
 }  // namespace
 
 ConicRegion ConicRegion::translated(const Rational& du, const Rational& dv) const {
+  return mapped({1, 0, 0, 1}, du, dv);
+}
+
+ConicRegion ConicRegion::moved(const PlaneChart& from, const RigidMotion& T, const PlaneChart& to) const {
+  const P2 p0 = to.to2d(T.apply(from.o)), p1 = to.to2d(T.apply(from.o + from.ea)), p2 = to.to2d(T.apply(from.o + from.eb));
+  return mapped({p1.u - p0.u, p2.u - p0.u, p1.v - p0.v, p2.v - p0.v}, p0.u, p0.v);
+}
+
+// (u, v) -> (m0 u + m1 v + du, m2 u + m3 v + dv), M invertible. Lines keep their exact form
+// (a, b) M^-1 and the same root; a conic F becomes F o A^-1 (rational). A reflection (det M < 0)
+// turns every loop around, so loops are walked backwards to stay counterclockwise outside. When
+// u' depends on v (m1 != 0) an x-monotone arc may stop being one: it is split again.
+ConicRegion ConicRegion::mapped(const std::array<Rational, 4>& m, const Rational& du, const Rational& dv) const {
+  const Rational det = m[0] * m[3] - m[1] * m[2];
+  if (sgn(det) == 0) throw std::logic_error("internal error: a singular chart map");
+  const bool flip = sgn(det) < 0, resplit = sgn(m[1]) != 0;
+  // Inverse: (u, v) = N (u', v') + e.
+  const std::array<Rational, 4> n{m[3] / det, -m[1] / det, -m[2] / det, m[0] / det};
+  const Rational e0 = -(n[0] * du + n[1] * dv), e1 = -(n[2] * du + n[3] * dv);
   const Alg adu = al(du), adv = al(dv);
-  const BigRat rdu = br(du), rdv = br(dv);
-  auto move = [&](const Point& p) { return Point(p.x() + adu, p.y() + adv); };
-  auto move_curve = [&](const XCurve& c) {
+  auto term = [](const Rational& k, const Alg& x) -> std::optional<Alg> {
+    if (sgn(k) == 0) return std::nullopt;
+    if (k == 1) return x;
+    if (k == -1) return -x;
+    return al(k) * x;
+  };
+  auto coord = [&](const Rational& a, const Alg& x, const Rational& b, const Alg& y, const Alg& d, const Rational& dq) {
+    std::optional<Alg> s = term(a, x), t = term(b, y);
+    Alg out = s ? (t ? *s + *t : *s) : (t ? *t : Alg(0));
+    return sgn(dq) == 0 ? out : out + d;
+  };
+  auto move = [&](const Point& p) {
+    return Point(coord(m[0], p.x(), m[1], p.y(), adu, du), coord(m[2], p.x(), m[3], p.y(), adv, dv));
+  };
+  auto move_key = [&](const LineKey& k) {
+    // a u + b v + c = (a n0 + b n2) u' + (a n1 + b n3) v' + a e0 + b e1 + c.
+    return LineKey{k.a * n[0] + k.b * n[2], k.a * n[1] + k.b * n[3], k.a * e0 + k.b * e1 + k.c, k.q, k.k};
+  };
+  // F(u, v) with u = n0 U + n1 V + e0, v = n2 U + n3 V + e1, as coefficients in (U, V).
+  const BigRat a1 = br(n[0]), b1 = br(n[1]), g1 = br(e0), a2 = br(n[2]), b2 = br(n[3]), g2 = br(e1);
+  auto append_curve = [&](const XCurve& c, std::vector<XCurve>& out) {
+    const Point src = move(flip ? c.target() : c.source()), tgt = move(flip ? c.source() : c.target());
     if (c.orientation() == CGAL::COLLINEAR) {
-      const LineKey& k = line_of(c, impl_->lines);
+      const LineKey k = move_key(line_of(c, impl_->lines));
       const Alg root = k.k == 0 ? Alg(0) : Alg(k.k) * CGAL::sqrt(al(k.q));
-      return XCurve(al(k.a), al(k.b), al(k.c - k.a * du - k.b * dv) + root, move(c.source()), move(c.target()));
+      out.emplace_back(al(k.a), al(k.b), al(k.c) + root, src, tgt);
+      return;
     }
-    // r (u - du)^2 + s (v - dv)^2 + t (u - du)(v - dv) + p (u - du) + q (v - dv) + w.
     const BigRat r(c.r()), s(c.s()), t(c.t()), p(c.u()), q(c.v()), w(c.w());
-    const BigRat p2 = p - 2 * r * rdu - t * rdv, q2 = q - 2 * s * rdv - t * rdu;
-    const BigRat w2 = w + r * rdu * rdu + s * rdv * rdv + t * rdu * rdv - p * rdu - q * rdv;
-    return XCurve(Curve(r, s, t, p2, q2, w2, c.orientation(), move(c.source()), move(c.target())));
+    const BigRat r2 = r * a1 * a1 + s * a2 * a2 + t * a1 * a2;
+    const BigRat s2 = r * b1 * b1 + s * b2 * b2 + t * b1 * b2;
+    const BigRat t2 = 2 * r * a1 * b1 + 2 * s * a2 * b2 + t * (a1 * b2 + a2 * b1);
+    const BigRat p2 = 2 * r * a1 * g1 + 2 * s * a2 * g2 + t * (a1 * g2 + a2 * g1) + p * a1 + q * a2;
+    const BigRat q2 = 2 * r * b1 * g1 + 2 * s * b2 * g2 + t * (b1 * g2 + b2 * g1) + p * b1 + q * b2;
+    const BigRat w2 = r * g1 * g1 + s * g2 * g2 + t * g1 * g2 + p * g1 + q * g2 + w;
+    // A reflection reverses the sense of the arc, and walking it backwards reverses it again.
+    const Curve arc(r2, s2, t2, p2, q2, w2, c.orientation(), src, tgt);
+    if (!resplit) {
+      out.emplace_back(arc);
+      return;
+    }
+    std::vector<boost::variant<Point, XCurve>> parts;
+    traits().make_x_monotone_2_object()(arc, std::back_inserter(parts));
+    for (const auto& part : parts)
+      if (const XCurve* x = boost::get<XCurve>(&part)) out.push_back(*x);
   };
   auto move_polygon = [&](const Polygon& pg) {
-    Polygon out;
-    for (auto it = pg.curves_begin(); it != pg.curves_end(); ++it) out.push_back(move_curve(*it));
-    return out;
+    std::vector<XCurve> curves;
+    if (flip) {
+      std::vector<XCurve> old(pg.curves_begin(), pg.curves_end());
+      for (auto it = old.rbegin(); it != old.rend(); ++it) append_curve(*it, curves);
+    } else {
+      for (auto it = pg.curves_begin(); it != pg.curves_end(); ++it) append_curve(*it, curves);
+    }
+    return Polygon(curves.begin(), curves.end());
   };
   ConicRegion out;
   std::list<Pwh> res;
@@ -641,8 +697,12 @@ ConicRegion ConicRegion::translated(const Rational& du, const Rational& dv) cons
     for (auto h = p.holes_begin(); h != p.holes_end(); ++h) holes.push_back(move_polygon(*h));
     out.impl_->set.insert(Pwh(move_polygon(p.outer_boundary()), holes.begin(), holes.end()));
   }
-  for (const LineKey& k : impl_->lines) out.impl_->lines.push_back({k.a, k.b, k.c - k.a * du - k.b * dv, k.q, k.k});
+  for (const LineKey& k : impl_->lines) {
+    const LineKey moved = move_key(k);
+    out.impl_->lines.push_back(line_key(moved.a, moved.b, moved.c, moved.q, moved.k));
+  }
   std::sort(out.impl_->lines.begin(), out.impl_->lines.end());
+  out.impl_->lines.erase(std::unique(out.impl_->lines.begin(), out.impl_->lines.end()), out.impl_->lines.end());
   return out;
 }
 

@@ -45,6 +45,9 @@ class ConicRegion {
   // The region moved by (du, dv) in chart coordinates; exact (straight borders keep their exact
   // lines, conic arcs get the translated rational conic).
   ConicRegion translated(const Rational& du, const Rational& dv) const;
+  // The region moved by the rigid motion T, from the chart `from` to the chart `to` (T must carry
+  // the plane of `from` onto the plane of `to`); exact like translated().
+  ConicRegion moved(const PlaneChart& from, const RigidMotion& T, const PlaneChart& to) const;
 
   void join(const ConicRegion& o);
   void intersect(const ConicRegion& o);
@@ -77,6 +80,8 @@ class ConicRegion {
 
  private:
   friend class SharedBorder;
+  // (u, v) -> (m0 u + m1 v + du, m2 u + m3 v + dv) for an invertible M.
+  ConicRegion mapped(const std::array<Rational, 4>& m, const Rational& du, const Rational& dv) const;
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

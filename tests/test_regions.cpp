@@ -98,6 +98,60 @@ TEST_CASE("translated: equals the neighbourhood of the translated input", "[regi
   }
 }
 
+// ConicRegion::moved against the same second route, under rigid motions whose chart maps are
+// not translations: 90 degrees about z (u' depends on v, so arcs are split again where they turn
+// vertical), 180 degrees about x (a reflection of the chart: loops are walked backwards), and
+// the rotation of the quaternion (1, 2, 2, 4) on the tilted plane (a general rational map).
+TEST_CASE("moved: equals the neighbourhood of the moved input", "[regions]") {
+  auto motion = [](std::array<Rational, 9> R, const Vec3& t) {
+    RigidMotion T;
+    T.R = R;
+    T.t = t;
+    return T;
+  };
+  const Rational f = q(1, 25);  // (1, 2, 2, 4): |q|^2 = 25
+  struct Case {
+    Plane plane;
+    RigidMotion T;
+  };
+  const Case cases[] = {
+      {Plane{Vec3(0, 0, 1), 0}, motion({0, -1, 0, 1, 0, 0, 0, 0, 1}, Vec3(q(3, 7), q(-5, 3), 2))},
+      {Plane{Vec3(0, 0, 1), 0}, motion({1, 0, 0, 0, -1, 0, 0, 0, -1}, Vec3(1, q(1, 3), q(-2, 5)))},
+      {Plane{Vec3(1, 2, 2), 0},
+       motion({-15 * f, 0 * f, 20 * f, 16 * f, -15 * f, 12 * f, 12 * f, 20 * f, 9 * f}, Vec3(q(1, 3), q(-2, 7), q(5, 2)))},
+  };
+  for (const Case& c : cases) {
+    REQUIRE(c.T.is_orthogonal());
+    const PlaneChart from(c.plane);
+    const Vec3 n2 = c.T.rotate(c.plane.n);
+    const PlaneChart to(Plane{n2, c.plane.d + dot(n2, c.T.t)});
+    auto input = [&](const RigidMotion& T) {
+      NearInput in;
+      in.points.push_back(T.apply(Vec3(1, 1, q(1, 10))));
+      in.segments.push_back({T.apply(Vec3(0, 0, q(1, 5))), T.apply(Vec3(2, 0, q(1, 5)))});
+      in.segments.push_back({T.apply(Vec3(0, 2, 0)), T.apply(Vec3(1, 3, 1))});
+      const Vec3 m = T.rotate(Vec3(1, 0, 0));
+      in.prisms.push_back({Plane{m, dot(m, T.t)}, {T.apply(Vec3(0, 0, -1)), T.apply(Vec3(0, 3, -1)), T.apply(Vec3(0, 0, 2))}});
+      return in;
+    };
+    // Boxes wide enough to hold the whole neighbourhood: nothing is cut by them.
+    const ConicRegion a = ConicRegion::near(from, input(RigidMotion::identity()), q(1, 8), P2{-10, -10}, P2{10, 10});
+    const ConicRegion b = ConicRegion::near(to, input(c.T), q(1, 8), P2{-60, -60}, P2{60, 60});
+    REQUIRE_FALSE(a.empty());
+    const ConicRegion moved = a.moved(from, c.T, to);
+    ConicRegion extra = moved, missing = b;
+    extra.difference(b);
+    missing.difference(moved);
+    CHECK(extra.empty());
+    CHECK(missing.empty());
+    CHECK_NOTHROW(moved.exact_boundary_json());
+    // The way back lands on the region itself.
+    ConicRegion back = moved.moved(to, c.T.inverse(), from);
+    back.difference(a);
+    CHECK(back.empty());
+  }
+}
+
 // ConicRegion::subtract_near against difference(near()): exact point-set equality on a square
 // window minus an input with a slab, an irrational-offset strip, an oblique capsule and a ball,
 // three cases: the slab covers the whole window (subtract_near stops after it), it covers part
