@@ -434,6 +434,18 @@ void ConicRegion::join(const ConicRegion& o) {
   impl_->changed();
   merge_keys(impl_->lines, o.impl_->lines);
 }
+void ConicRegion::join_all(const std::vector<const ConicRegion*>& parts) {
+  std::vector<Pwh> pieces;
+  impl_->set.polygons_with_holes(std::back_inserter(pieces));
+  for (const ConicRegion* p : parts) {
+    p->impl_->set.polygons_with_holes(std::back_inserter(pieces));
+    merge_keys(impl_->lines, p->impl_->lines);
+  }
+  Gps joined;
+  joined.join(pieces.begin(), pieces.end());
+  impl_->set = std::move(joined);
+  impl_->changed();
+}
 void ConicRegion::intersect(const ConicRegion& o) {
   impl_->set.intersection(o.impl_->set);
   impl_->changed();

@@ -50,6 +50,8 @@ class ConicRegion {
   ConicRegion moved(const PlaneChart& from, const RigidMotion& T, const PlaneChart& to) const;
 
   void join(const ConicRegion& o);
+  // Joins many regions in one aggregated sweep (far cheaper than one join after the other).
+  void join_all(const std::vector<const ConicRegion*>& parts);
   void intersect(const ConicRegion& o);
   void difference(const ConicRegion& o);
   bool do_intersect(const ConicRegion& o) const;

@@ -101,6 +101,7 @@ struct Sheet {
     std::vector<std::vector<P2>> sections;  // W ∩ plane in chart coordinates, per omega
     std::vector<Box3> reaches;              // W grown by r_up, per omega
     std::vector<const LocalBorder*> reach_borders;  // the border of S there, once asked (signed permutations)
+    std::vector<char> live;  // per omega: it meets the part of the discrete region left to compute
     // Eroded window regions Disc ∩ W \ (Δ ⊕ B_r), keyed by the window and the exact Δ near it:
     // repetitive scenes give thousands of motions with the same partial match near one window.
     std::map<std::string, int> eroded_ids;
@@ -118,6 +119,12 @@ struct Sheet {
     std::map<WindowShape, std::pair<int, Vec3>> window_shapes;
   };
   WindowCaches windows;
+  // Whole cells carried here from sheets done before (F_o(T x) = F_o(x) T^-1, Engine::carry_cells),
+  // by label set, and the part of the discrete region left to compute while overlay() runs.
+  std::map<std::vector<int>, ConicRegion> known;
+  std::set<std::vector<int>> carried_labels;  // the label sets of the carried cells among `cells`
+  ConicRegion remaining;
+  bool partly_known = false;
   // Per distinct rotation R of the motions: R n = sign * c (c canonical) and c . R o, o the
   // chart's origin (filled on first use).
   struct RotatedPlane {
@@ -413,6 +420,7 @@ class Engine {
   void slippage(Sheet& sh);
   NearInput faces_input(const std::vector<int>& faces) const;
   MotionRegion motion_region(int m, int sheet);
+  int image_sheet(int sheet, int m);
   int erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vector<std::array<Vec3, 3>>& moved);
   bool delta_covers(const Sheet& sh, const Box3& q, const std::vector<int>& near, const FacesBySheet& by_sheet) const;
   int translated_outcome(Sheet& sh, int src, const Vec3& src_o, const Vec3& o, int omega_id);
@@ -440,6 +448,17 @@ class Engine {
   std::vector<double> overlay_seconds_;  // per sheet: time spent splitting cells
   std::vector<double> sheet_seconds_;    // per sheet: all of overlay(), regions included
   void overlay(int sheet);
+  // The sheets' cells, in waves (see compute_sheets), and the families of sheets whose regions
+  // share exact numbers: each family stays on one thread (CORE's numbers are not thread-safe).
+  void compute_sheets();
+  void carry_cells(int sheet, const std::vector<char>& open, UnionFind* families);
+  std::vector<std::vector<int>> families_;
+  template <class F>
+  void for_each_sheet(const F& f) const {
+    parallel_for(static_cast<int>(families_.size()), opt_.threads, [&](int k) {
+      for (int s : families_[k]) f(s);
+    });
+  }
   std::vector<Piece> pieces();
   void connect(const std::vector<Piece>& pieces, const LineBorders& on_lines, UnionFind& uf);
   LineBorders line_borders(const std::vector<Piece>& P) const;
@@ -794,27 +813,31 @@ int Engine::translated_outcome(Sheet& sh, int src, const Vec3& src_o, const Vec3
   return static_cast<int>(sh.windows.eroded.size()) - 1;
 }
 
+// The sheet that motion m carries `sheet` onto, -1 when its image plane holds no sheet. The
+// image plane is c . x = c . R o + c . t: all but the last term depend on the rotation only.
+int Engine::image_sheet(int sheet, int m) {
+  Sheet& sh = sheets_[sheet];
+  const RigidMotion& T = C_.motions[m];
+  Sheet::RotatedPlane& rp = sh.rotated[rotation_id_[m]];
+  if (!rp.known) {
+    const Vec3 n2 = T.rotate(sh.chart.plane.n);
+    rp.c = canonical_direction(n2);
+    rp.sign = sgn(dot(rp.c, n2));  // n2 = s c with s of this sign
+    rp.offset = dot(rp.c, T.rotate(sh.chart.o));
+    rp.known = true;
+  }
+  auto it = plane_index_.find(Plane{rp.c, rp.offset + dot(rp.c, T.t)});
+  if (it == plane_index_.end()) return -1;
+  auto image = sheet_index_.find({it->second, opt_.oriented ? (rp.sign * sh.key.side) : 0});
+  return image == sheet_index_.end() ? -1 : image->second;
+}
+
 // P_T restricted to the discrete region of a sheet and to the windows of T.
 MotionRegion Engine::motion_region(int m, int sheet) {
   MotionRegion result;
   Sheet& sh = sheets_[sheet];
   const RigidMotion& T = C_.motions[m];
-  // T must carry the sheet onto a sheet of S. The image plane c . x = c . R o + c . t: all but
-  // the last term depend on the rotation only.
-  {
-    Sheet::RotatedPlane& rp = sh.rotated[rotation_id_[m]];
-    if (!rp.known) {
-      const Vec3 n2 = T.rotate(sh.chart.plane.n);
-      rp.c = canonical_direction(n2);
-      rp.sign = sgn(dot(rp.c, n2));  // n2 = s c with s of this sign
-      rp.offset = dot(rp.c, T.rotate(sh.chart.o));
-      rp.known = true;
-    }
-    auto it = plane_index_.find(Plane{rp.c, rp.offset + dot(rp.c, T.t)});
-    if (it == plane_index_.end()) return result;
-    int side = opt_.oriented ? (rp.sign * sh.key.side) : 0;
-    if (!sheet_index_.count({it->second, side})) return result;
-  }
+  if (image_sheet(sheet, m) < 0) return result;  // T must carry the sheet onto a sheet of S
   // Cluster overlapping windows.
   std::vector<Box3> boxes;
   for (const Box3& w : C_.windows[m])
@@ -845,6 +868,7 @@ MotionRegion Engine::motion_region(int m, int sheet) {
         omega = ConicRegion::from_rational(RatPolygonSet::from_convex(section));
         omega.intersect(sh.discrete);
       }
+      sh.windows.live.push_back(!omega.empty() && (!sh.partly_known || omega.do_intersect(sh.remaining)));
       cached = sh.windows.omega_ids.emplace(w, static_cast<int>(sh.windows.omegas.size())).first;
       sh.windows.omegas.push_back(std::move(omega));
       sh.windows.sections.push_back(std::move(section));
@@ -852,7 +876,7 @@ MotionRegion Engine::motion_region(int m, int sheet) {
       sh.windows.reach_borders.push_back(nullptr);
     }
     const int omega_id = cached->second;
-    if (sh.windows.omegas[omega_id].empty()) continue;
+    if (!sh.windows.live[omega_id]) continue;
     const Box3& q = sh.windows.reaches[omega_id];
     // Fast exact test: when T carries S ∩ q onto S ∩ T(q) (T(q) is a box for axis-permuting T),
     // S and T^-1 S agree near w and P_T ∩ w is the whole window region. Whether it does depends
@@ -955,11 +979,23 @@ void Engine::overlay(int sheet) {
   } timer{sheet_seconds_[sheet], Clock::now()};
   Sheet& sh = sheets_[sheet];
   if (sh.discrete.empty()) return;
-  std::map<MotionRegion, std::vector<int>> groups;  // P_T by its window ids -> motions
-  for (int m : sheet_motions_[sheet]) {
-    MotionRegion mr = motion_region(m, sheet);
-    if (!mr.clean.empty() || !mr.eroded.empty()) groups[mr].push_back(m);
+  // Carried cells are whole cells: only the rest of the discrete region is computed, and only
+  // windows meeting it are eroded (whole, so that congruent windows still share their outcomes).
+  sh.remaining = sh.discrete;
+  if (!sh.known.empty()) {
+    std::vector<const ConicRegion*> parts;
+    for (const auto& kv : sh.known) parts.push_back(&kv.second);
+    ConicRegion carried;
+    carried.join_all(parts);
+    sh.remaining.difference(carried);
   }
+  sh.partly_known = !sh.known.empty();
+  std::map<MotionRegion, std::vector<int>> groups;  // P_T by its window ids -> motions
+  if (!sh.remaining.empty())
+    for (int m : sheet_motions_[sheet]) {
+      MotionRegion mr = motion_region(m, sheet);
+      if (!mr.clean.empty() || !mr.eroded.empty()) groups[mr].push_back(m);
+    }
   // Region k: omega k, or eroded k - omegas.size(); the groups (by index) using it.
   const int n_omega = static_cast<int>(sh.windows.omegas.size());
   std::vector<std::vector<int>> users(n_omega + sh.windows.eroded.size());
@@ -979,7 +1015,7 @@ void Engine::overlay(int sheet) {
     std::vector<int> inside;  // the regions holding it
   };
   std::vector<Atom> atoms;
-  atoms.push_back({sh.discrete, ChartBox{sh.lo, sh.hi}, {}});
+  if (!sh.remaining.empty()) atoms.push_back({sh.remaining, ChartBox{sh.lo, sh.hi}, {}});
   for (int k = 0; k < static_cast<int>(users.size()); ++k) {
     if (users[k].empty()) continue;
     const ConicRegion& P = k < n_omega ? sh.windows.omegas[k] : sh.windows.eroded[k - n_omega];
@@ -1019,16 +1055,118 @@ void Engine::overlay(int sheet) {
     else
       sh.cells[it.first->second].first.join(atoms[a].region);
   }
+  const size_t carried = sh.known.size();
+  for (auto& [labels, region] : sh.known) {
+    auto it = cell_of.emplace(labels, sh.cells.size());
+    if (it.second)
+      sh.cells.push_back({std::move(region), labels});
+    else
+      sh.cells[it.first->second].first.join(region);
+    sh.carried_labels.insert(labels);
+  }
+  sh.known.clear();
+  sh.remaining = ConicRegion();
   // A canonical order (by labels), whatever order the regions cut in.
   std::sort(sh.cells.begin(), sh.cells.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
   overlay_seconds_[sheet] += since(t_split);
   progress("sheet " + std::to_string(sheet) + ": " + std::to_string(sheet_motions_[sheet].size()) +
            " motions, " + std::to_string(groups.size()) + " groups (" + std::to_string(eroded_groups) +
            " with eroded windows, " + std::to_string(sh.windows.eroded.size()) + " distinct, " + std::to_string(sh.translated) + " as translates), " +
-           std::to_string(n_atoms) + " atoms, " + std::to_string(sh.cells.size()) + " cells; windows " +
+           std::to_string(n_atoms) + " atoms, " + std::to_string(sh.cells.size()) + " cells (" + std::to_string(carried) +
+           " carried in); windows " +
            std::to_string(sh.eroded_windows) + " eroded, " + std::to_string(sh.covered_windows) + " covered, " +
            std::to_string(since(timer.start)) + " s");
   sh.windows = {};  // nothing reads them after the cells
+}
+
+// Sheets with fewer motions first, in waves of a fixed size (so the result does not depend on the
+// number of threads). Each computed cell is carried to the sheets not started yet: for x in a
+// cell with labels L and U in L, F_o(U x) = L U^-1 (V U^-1 maps N_r(U x) = U N_r(x) onto
+// V N_r(x) = N_r(V x) for V in L, and W U is in L for W in F_o(U x), by composition), so U maps
+// the whole cell onto the whole cell with labels L U^-1 of its image sheet. A repetitive scene
+// then computes few cells of each orbit directly (the castle: ~2% of its discrete area). A cell is
+// not carried when some V U^-1 is not a candidate: the image sheet computes that part itself.
+void Engine::compute_sheets() {
+  const int n = static_cast<int>(sheets_.size());
+  UnionFind families(n);
+  if (!opt_.carry_congruent_cells) {
+    parallel_for(n, opt_.threads, [&](int i) { overlay(i); });
+  } else {
+    std::vector<int> order(n);
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(),
+                     [&](int a, int b) { return sheet_motions_[a].size() < sheet_motions_[b].size(); });
+    // A wave takes the next sheets in that order, but not two with the same number of motions
+    // (likely congruent: the second one is then mostly carried in), looking a few sheets ahead.
+    constexpr size_t kWave = 4, kLookahead = 8;
+    std::vector<char> started(n, 0);
+    std::vector<int> pending = order;
+    while (!pending.empty()) {
+      std::vector<int> wave;
+      std::set<size_t> counts;
+      for (size_t k = 0; k < pending.size() && k < kLookahead && wave.size() < kWave;)
+        if (counts.insert(sheet_motions_[pending[k]].size()).second) {
+          wave.push_back(pending[k]);
+          pending.erase(pending.begin() + k);
+        } else {
+          ++k;
+        }
+      for (int s : wave) started[s] = 1;
+      // Sheets holding cells carried from one family run on one thread, one after the other,
+      // each carrying its cells to the next ones of its job at once.
+      std::map<int, std::vector<int>> jobs;
+      for (int s : wave) jobs[families.find(s)].push_back(s);
+      std::vector<std::vector<int>> list;
+      for (auto& [root, sheets] : jobs) list.push_back(std::move(sheets));
+      parallel_for(static_cast<int>(list.size()), opt_.threads, [&](int j) {
+        const std::vector<int>& job = list[j];
+        for (size_t k = 0; k < job.size(); ++k) {
+          overlay(job[k]);
+          if (k + 1 == job.size()) break;
+          std::vector<char> next(n, 0);
+          for (size_t l = k + 1; l < job.size(); ++l) next[job[l]] = 1;
+          carry_cells(job[k], next, nullptr);
+        }
+      });
+      // Then to the later waves, in order (so the result does not depend on the threads).
+      std::vector<char> later(n, 0);
+      for (int s = 0; s < n; ++s) later[s] = !started[s];
+      for (int s : wave) carry_cells(s, later, &families);
+    }
+  }
+  std::map<int, std::vector<int>> by_root;
+  for (int s = 0; s < n; ++s) by_root[families.find(s)].push_back(s);
+  families_.clear();
+  for (auto& [root, sheets] : by_root) families_.push_back(std::move(sheets));
+  std::sort(families_.begin(), families_.end());
+}
+
+// The cells computed on `sheet` (not those carried in) moved onto the sheets b with open[b];
+// `families` joins the source's and the targets' (null: they are one family already).
+void Engine::carry_cells(int sheet, const std::vector<char>& open, UnionFind* families) {
+  const Sheet& A = sheets_[sheet];
+  for (const auto& [region, L] : A.cells) {
+    if (L.size() < 2 || A.carried_labels.count(L)) continue;
+    for (int u : L) {
+      if (u == 0) continue;
+      const int b = image_sheet(sheet, u);
+      if (b < 0 || !open[b]) continue;
+      const RigidMotion Ui = C_.motions[u].inverse();
+      std::vector<int> image;
+      image.reserve(L.size());
+      for (int v : L) {
+        auto it = motion_index_.find(C_.motions[v] * Ui);
+        if (it == motion_index_.end()) break;
+        image.push_back(it->second);
+      }
+      if (image.size() != L.size()) continue;
+      std::sort(image.begin(), image.end());
+      Sheet& B = sheets_[b];
+      if (B.known.count(image)) continue;  // the same cell, from another cell of its orbit
+      B.known.emplace(std::move(image), region.moved(A.chart, C_.motions[u], B.chart));
+      if (families) families->unite(sheet, b);
+    }
+  }
 }
 
 std::vector<Piece> Engine::pieces() {
@@ -1043,7 +1181,7 @@ std::vector<Piece> Engine::pieces() {
   };
   // One job per sheet (its regions share exact numbers only with each other), in sheet order.
   std::vector<std::vector<Source>> on_sheet(sheets_.size());
-  parallel_for(static_cast<int>(sheets_.size()), opt_.threads, [&](int s) {
+  for_each_sheet([&](int s) {
     Sheet& sh = sheets_[s];
     auto& v = on_sheet[s];
     for (auto& [reg, labels] : sh.cells) v.push_back({s, TileKind::Discrete, &labels, nullptr, reg.components()});
@@ -1079,7 +1217,7 @@ LineBorders Engine::line_borders(const std::vector<Piece>& P) const {
       if (dot(pl.n, F_.lines[l].p) == pl.d && dot(pl.n, F_.lines[l].q) == pl.d) lines_of[s].push_back(l);
   }
   std::vector<std::vector<std::tuple<int, int, std::shared_ptr<ConicRegion::Interval>>>> found(sheets_.size());
-  parallel_for(static_cast<int>(sheets_.size()), opt_.threads, [&](int s) {
+  for_each_sheet([&](int s) {
     const PlaneChart& ch = sheets_[s].chart;
     for (int l : lines_of[s]) {
       const FeatureLine& L = F_.lines[l];
@@ -1150,7 +1288,7 @@ std::vector<Profile> Engine::extrusion_profiles(const std::vector<Piece>& P, con
       }
     }
   std::vector<std::vector<char>> hit(sheets_.size());
-  parallel_for(static_cast<int>(sheets_.size()), opt_.threads, [&](int s) {
+  for_each_sheet([&](int s) {
     const Sheet& sh = sheets_[s];
     std::map<int, ConicRegion> strips;  // the r-neighbourhood of a line on this sheet
     for (const Query& q : on_sheet[s]) {
@@ -1301,7 +1439,7 @@ Decomposition Engine::run() {
   // on the number of threads.
   progress("regions and overlay on " + std::to_string(sheets_.size()) + " sheets...");
   const auto t_sheets = Clock::now();
-  parallel_for(static_cast<int>(sheets_.size()), opt_.threads, [&](int i) { overlay(i); });
+  compute_sheets();
   // Wall time of the parallel stage, split between regions and overlay in proportion to the
   // per-sheet times (their sums exceed the wall time with several threads).
   double split = 0, all = 0;
@@ -1313,6 +1451,8 @@ Decomposition Engine::run() {
   for (const Sheet& sh : sheets_) {
     D.stats.windows_eroded += sh.eroded_windows;
     D.stats.windows_covered += sh.covered_windows;
+    D.stats.cells_carried += static_cast<long long>(sh.carried_labels.size());
+    D.stats.cells_computed += static_cast<long long>(sh.cells.size() - sh.carried_labels.size());
   }
   D.stats.seconds.regions = since(t) - D.stats.seconds.overlay;
 
@@ -1375,7 +1515,7 @@ Decomposition Engine::run() {
     const std::vector<std::vector<int>> on_sheet = pieces_by_sheet(P);
     // One job per sheet: a sheet's pieces share exact numbers only with each other (as in overlay()).
     std::vector<std::vector<std::tuple<int, int, std::unique_ptr<SharedBorder>>>> in_sheet(sheets_.size());
-    parallel_for(static_cast<int>(sheets_.size()), opt_.threads, [&](int s) {
+    for_each_sheet([&](int s) {
       // Sweep over the chart's u axis: only pieces whose exact u-ranges meet can share a border.
       std::vector<std::pair<int, std::shared_ptr<ConicRegion::Interval>>> xr;
       for (int i : on_sheet[s])
@@ -1445,7 +1585,7 @@ Decomposition Engine::run() {
   // A face under each instance's first piece, one job per sheet (see the shared borders above).
   std::vector<std::vector<int>> first_on_sheet(sheets_.size());
   for (const auto& inst : D.instances) first_on_sheet[P[inst_pieces[inst.id][0]].sheet].push_back(inst.id);
-  parallel_for(static_cast<int>(sheets_.size()), opt_.threads, [&](int s) {
+  for_each_sheet([&](int s) {
     const Sheet& sh = sheets_[s];
     for (int id : first_on_sheet[s]) {
       const Piece& piece = P[inst_pieces[id][0]];

@@ -383,7 +383,10 @@ void write_json(const Decomposition& d, std::ostream& out) {
   st["tiles"] = d.instances.size();
   st["classes"] = d.classes.size();
   if (d.method == "voxel") st["cubes"] = s.cubes;
-  if (d.method == "exact") st["windows"] = {{"eroded", s.windows_eroded}, {"covered", s.windows_covered}};
+  if (d.method == "exact") {
+    st["windows"] = {{"eroded", s.windows_eroded}, {"covered", s.windows_covered}};
+    st["cells"] = {{"computed", s.cells_computed}, {"carried", s.cells_carried}};
+  }
   if (s.pruning) st["pruning"] = pruning_json(*s.pruning);
   st["seconds"] = seconds_json(s.seconds);
   j["stats"] = std::move(st);

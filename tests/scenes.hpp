@@ -349,6 +349,25 @@ inline void check_same_summaries(const Decomposition& ref, const Decomposition& 
   CHECK(ref.motions.size() == d.motions.size());  // the motions of the tiles (keep_tile_motions)
 }
 
+// Two routes to the decomposition of one scene, compared without their numbering (the order of a
+// cell's connected parts depends on how its region was built): the summaries, and every class as
+// the sorted list of its instances' F_o sets (exact motions).
+inline void check_same_classes(const Decomposition& ref, const Decomposition& d) {
+  check_same_summaries(ref, d);
+  auto structure = [](const Decomposition& x) {
+    std::vector<std::pair<TileKind, std::vector<std::set<RigidMotion>>>> classes;
+    for (const auto& c : x.classes) {
+      std::vector<std::set<RigidMotion>> fos;
+      for (int i : c.instances) fos.push_back(fo_set(x, x.instances[i]));
+      std::sort(fos.begin(), fos.end());
+      classes.emplace_back(c.kind, std::move(fos));
+    }
+    std::sort(classes.begin(), classes.end());
+    return classes;
+  };
+  CHECK(structure(ref) == structure(d));
+}
+
 // d is ref's scene moved by M: its motions are exactly M T M^-1 for the motions T of ref (the
 // motions of the tiles are intrinsic, whatever the candidate filters let through).
 inline void check_conjugate_motions(const Decomposition& ref, const Decomposition& d, const RigidMotion& M) {

@@ -135,6 +135,43 @@ TEST_CASE("threads = 1 and threads = 2 give identical decomposition.json (timing
         json_without_seconds(decompose(l, options("1/4", false, 2))));
 }
 
+// Two routes to the cells: computed on every sheet, or computed once per orbit and carried to the
+// congruent places by the motions of their labels (Options::carry_congruent_cells). On scenes with
+// repeated parts, under both conventions and under a general rational rotation (charts mapped by
+// non-signed-permutation matrices, arcs split again), the classes and F_o sets must agree exactly.
+TEST_CASE("cells carried to congruent places agree with cells computed everywhere", "[properties][carry]") {
+  const Scene l = Scene::load(data_path("l_prism.off"));
+  const RigidMotion rq = quaternion_rotation(1, 2, 2, 4, Vec3(Q(1, 3), Q(-2, 7), Q(5, 2)));
+  std::vector<Vec3> moved;
+  for (const Vec3& p : l.vertices()) moved.push_back(rq.apply(p));
+  struct Route {
+    const char* name;
+    Scene scene;
+    Options opt;
+  };
+  const std::vector<Route> routes = {
+      {"keep", Scene::load(data_path("keep.off")), options("1/4")},
+      {"keep oriented", Scene::load(data_path("keep.off")), options("1/4", true)},
+      {"castle wing", Scene::load(data_path("castle_wing.off")), options("1/4")},
+      {"sculptures", Scene::load(data_path("sculptures.off")), options("1/4")},
+      {"L-prism rotated", Scene::from_triangles(moved, l.triangles()), options("1/4")},
+  };
+  for (const Route& r : routes) {
+    DYNAMIC_SECTION(r.name) {
+      Options everywhere = r.opt;
+      everywhere.carry_congruent_cells = false;
+      const Decomposition carried = decompose(r.scene, r.opt), direct = decompose(r.scene, everywhere);
+      // Cells must have been carried, or the comparison says nothing; without carrying none is.
+      CHECK(carried.stats.cells_carried > 0);
+      CHECK(direct.stats.cells_carried == 0);
+      CHECK(carried.stats.cells_computed + carried.stats.cells_carried == direct.stats.cells_computed);
+      check_same_classes(direct, carried);
+      CHECK(check_fo_algebra(carried) == "");
+      CHECK(carried.complete == direct.complete);
+    }
+  }
+}
+
 TEST_CASE("window erosions decided from generators agree with the conic erosion", "[properties][covering]") {
   struct Route {
     const char* name;

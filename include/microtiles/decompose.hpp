@@ -21,6 +21,9 @@ struct Options {
   // Decide a window as eroded away from the features generating its discrete region, without
   // conics, where they lie in S Δ T^-1 S (sufficient test; off only to compare the two routes).
   bool generator_covering = true;
+  // Carry every computed cell to the places its motions map it to (F_o(T x) = F_o(x) T^-1), so
+  // congruent parts of later sheets are not computed again (off only to compare the two routes).
+  bool carry_congruent_cells = true;
 };
 
 // Unassigned: surface a voxel decomposition could not put into a class (tiles of at most the class
@@ -92,6 +95,9 @@ struct Stats {
   // Window erosions Disc ∩ W \ (Δ ⊕ B_r) that were built with conics, and those found empty
   // from their generators (Options::generator_covering).
   long long windows_eroded = 0, windows_covered = 0;
+  // Cells of the sheets' discrete regions computed there, and carried there from a congruent
+  // place (Options::carry_congruent_cells).
+  long long cells_computed = 0, cells_carried = 0;
   long long cubes = 0;  // voxel method: occupied cubes
   std::optional<PruningStats> pruning;  // voxel method
   StageSeconds seconds;
