@@ -125,6 +125,7 @@ struct Sheet {
   std::set<std::vector<int>> carried_labels;  // the label sets of the carried cells among `cells`
   ConicRegion remaining;
   bool partly_known = false;
+  bool carry_clash = false;  // a computed cell had the labels of a carried one (joined, not carried on)
   // Per distinct rotation R of the motions: R n = sign * c (c canonical) and c . R o, o the
   // chart's origin (filled on first use).
   struct RotatedPlane {
@@ -451,8 +452,14 @@ class Engine {
   // The sheets' cells, in waves (see compute_sheets), and the families of sheets whose regions
   // share exact numbers: each family stays on one thread (CORE's numbers are not thread-safe).
   void compute_sheets();
-  void carry_cells(int sheet, const std::vector<char>& open, UnionFind* families);
+  void carry_cells(int sheet, const std::vector<char>& open, UnionFind* families,
+                   const std::vector<char>* pending = nullptr,
+                   std::set<std::pair<int, std::vector<int>>>* covered = nullptr);
   std::vector<std::vector<int>> families_;
+  // offered_[b][a]: every cell of sheet a was carried to b where it could be (see overlay());
+  // offer_incomplete_[b]: a carry into b was dropped (some V U^-1 is not a candidate).
+  std::vector<std::vector<char>> offered_;
+  std::vector<char> offer_incomplete_;
   template <class F>
   void for_each_sheet(const F& f) const {
     parallel_for(static_cast<int>(families_.size()), opt_.threads, [&](int k) {
@@ -991,8 +998,19 @@ void Engine::overlay(int sheet) {
   }
   sh.partly_known = !sh.known.empty();
   std::map<MotionRegion, std::vector<int>> groups;  // P_T by its window ids -> motions
+  // A motion T onto a sheet whose every cell was offered here is in no F_o(x) of the rest: T x
+  // would lie in a cell there, and that cell's image by T^-1 (a label of it) was carried here.
+  const bool prune = !offered_.empty() && !offer_incomplete_[sheet];
+  long long pruned = 0;
   if (!sh.remaining.empty())
     for (int m : sheet_motions_[sheet]) {
+      if (prune) {
+        const int b = image_sheet(sheet, m);
+        if (b >= 0 && offered_[sheet][b]) {
+          ++pruned;
+          continue;
+        }
+      }
       MotionRegion mr = motion_region(m, sheet);
       if (!mr.clean.empty() || !mr.eroded.empty()) groups[mr].push_back(m);
     }
@@ -1058,10 +1076,12 @@ void Engine::overlay(int sheet) {
   const size_t carried = sh.known.size();
   for (auto& [labels, region] : sh.known) {
     auto it = cell_of.emplace(labels, sh.cells.size());
-    if (it.second)
+    if (it.second) {
       sh.cells.push_back({std::move(region), labels});
-    else
+    } else {
       sh.cells[it.first->second].first.join(region);
+      sh.carry_clash = true;  // cannot happen with a complete candidate set
+    }
     sh.carried_labels.insert(labels);
   }
   sh.known.clear();
@@ -1073,7 +1093,7 @@ void Engine::overlay(int sheet) {
            " motions, " + std::to_string(groups.size()) + " groups (" + std::to_string(eroded_groups) +
            " with eroded windows, " + std::to_string(sh.windows.eroded.size()) + " distinct, " + std::to_string(sh.translated) + " as translates), " +
            std::to_string(n_atoms) + " atoms, " + std::to_string(sh.cells.size()) + " cells (" + std::to_string(carried) +
-           " carried in); windows " +
+           " carried in, " + std::to_string(pruned) + " motions onto done sheets); windows " +
            std::to_string(sh.eroded_windows) + " eroded, " + std::to_string(sh.covered_windows) + " covered, " +
            std::to_string(since(timer.start)) + " s");
   sh.windows = {};  // nothing reads them after the cells
@@ -1099,6 +1119,8 @@ void Engine::compute_sheets() {
     // A wave takes the next sheets in that order, but not two with the same number of motions
     // (likely congruent: the second one is then mostly carried in), looking a few sheets ahead.
     constexpr size_t kWave = 4, kLookahead = 8;
+    offered_.assign(n, std::vector<char>(n, 0));
+    offer_incomplete_.assign(n, 0);
     std::vector<char> started(n, 0);
     std::vector<int> pending = order;
     while (!pending.empty()) {
@@ -1129,9 +1151,14 @@ void Engine::compute_sheets() {
         }
       });
       // Then to the later waves, in order (so the result does not depend on the threads).
-      std::vector<char> later(n, 0);
+      std::vector<char> later(n, 0), pending(n, 0);
       for (int s = 0; s < n; ++s) later[s] = !started[s];
-      for (int s : wave) carry_cells(s, later, &families);
+      for (int s : wave) pending[s] = 1;
+      std::set<std::pair<int, std::vector<int>>> covered;
+      for (int s : wave) {
+        pending[s] = 0;
+        carry_cells(s, later, &families, &pending, &covered);
+      }
     }
   }
   std::map<int, std::vector<int>> by_root;
@@ -1142,31 +1169,67 @@ void Engine::compute_sheets() {
 }
 
 // The cells computed on `sheet` (not those carried in) moved onto the sheets b with open[b];
-// `families` joins the source's and the targets' (null: they are one family already).
-void Engine::carry_cells(int sheet, const std::vector<char>& open, UnionFind* families) {
+// `families` joins the source's and the targets' (null: they are one family already). With
+// `pending` (the sheets of this wave still to carry from), a cell there that is the image of one
+// carried now is marked in `covered` and not carried again: its orbit is the same.
+void Engine::carry_cells(int sheet, const std::vector<char>& open, UnionFind* families,
+                         const std::vector<char>* pending, std::set<std::pair<int, std::vector<int>>>* covered) {
   const Sheet& A = sheets_[sheet];
+  // L U^-1, sorted; empty when some V U^-1 is not a candidate.
+  auto labels_moved = [&](const std::vector<int>& L, int u) {
+    const RigidMotion Ui = C_.motions[u].inverse();
+    std::vector<int> image;
+    image.reserve(L.size());
+    for (int v : L) {
+      auto it = motion_index_.find(C_.motions[v] * Ui);
+      if (it == motion_index_.end()) return std::vector<int>{};
+      image.push_back(it->second);
+    }
+    std::sort(image.begin(), image.end());
+    return image;
+  };
   for (const auto& [region, L] : A.cells) {
     if (L.size() < 2 || A.carried_labels.count(L)) continue;
+    if (covered && covered->count({sheet, L})) continue;
+    // The stabiliser of the cell, {W in L : L W^-1 = L}: U and U W carry it to the same place.
+    // Other W onto this sheet or a pending one name cells of the same orbit (covered).
+    std::vector<int> stabiliser;
+    for (int w : L) {
+      if (w == 0) continue;
+      const int t = image_sheet(sheet, w);
+      const bool pending_target = t >= 0 && pending && (*pending)[t];
+      if (t != sheet && !pending_target) continue;
+      std::vector<int> image = labels_moved(L, w);
+      if (image == L)
+        stabiliser.push_back(w);
+      else if (covered && !image.empty())
+        covered->emplace(t, std::move(image));
+    }
+    std::set<int> cosets;
     for (int u : L) {
       if (u == 0) continue;
       const int b = image_sheet(sheet, u);
       if (b < 0 || !open[b]) continue;
-      const RigidMotion Ui = C_.motions[u].inverse();
-      std::vector<int> image;
-      image.reserve(L.size());
-      for (int v : L) {
-        auto it = motion_index_.find(C_.motions[v] * Ui);
-        if (it == motion_index_.end()) break;
-        image.push_back(it->second);
+      if (!stabiliser.empty()) {
+        int first = u;
+        for (int w : stabiliser) first = std::min(first, motion_index_.at(C_.motions[u] * C_.motions[w]));
+        if (!cosets.insert(first).second) continue;
       }
-      if (image.size() != L.size()) continue;
-      std::sort(image.begin(), image.end());
+      std::vector<int> image = labels_moved(L, u);
+      if (image.empty()) {
+        offer_incomplete_[b] = 1;
+        continue;
+      }
       Sheet& B = sheets_[b];
       if (B.known.count(image)) continue;  // the same cell, from another cell of its orbit
       B.known.emplace(std::move(image), region.moved(A.chart, C_.motions[u], B.chart));
       if (families) families->unite(sheet, b);
     }
   }
+  // The cells carried into `sheet` were offered to the same targets by their sources.
+  if (!A.carry_clash)
+    for (int b = 0; b < static_cast<int>(open.size()); ++b)
+      if (open[b]) offered_[b][sheet] = 1;
 }
 
 std::vector<Piece> Engine::pieces() {
