@@ -459,6 +459,43 @@ void ConicRegion::difference(const ConicRegion& o) {
 bool ConicRegion::do_intersect(const ConicRegion& o) const { return impl_->set.do_intersect(o.impl_->set); }
 bool ConicRegion::empty() const { return impl_->set.is_empty(); }
 
+bool ConicRegion::outer_box(P2* lo, P2* hi) const {
+  bool any = false;
+  auto grow = [&](const Rational& u0, const Rational& u1, const Rational& v0, const Rational& v1) {
+    if (!any) {
+      *lo = {u0, v0};
+      *hi = {u1, v1};
+      any = true;
+      return;
+    }
+    if (u0 < lo->u) lo->u = u0;
+    if (v0 < lo->v) lo->v = v0;
+    if (u1 > hi->u) hi->u = u1;
+    if (v1 > hi->v) hi->v = v1;
+  };
+  auto grow_point = [&](const Point& p) {
+    const auto x = CGAL::to_interval(p.x()), y = CGAL::to_interval(p.y());  // certified
+    grow(Rational(x.first), Rational(x.second), Rational(y.first), Rational(y.second));
+  };
+  std::list<Pwh> res;
+  impl_->set.polygons_with_holes(std::back_inserter(res));
+  for (const Pwh& pwh : res)
+    for (auto e = pwh.outer_boundary().curves_begin(); e != pwh.outer_boundary().curves_end(); ++e) {
+      // An x-monotone arc spans the u-range of its ends; a curved one stays on its ellipse, whose v
+      // are the roots of the discriminant in u: (t v + p)^2 - 4 r (s v^2 + q v + w) >= 0.
+      grow_point(e->source());
+      grow_point(e->target());
+      if (e->orientation() == CGAL::COLLINEAR) continue;
+      auto z = [](const auto& c) { return Rational(mpz_class(c.get_mp())); };  // integer coefficients
+      const Rational r = z(e->r()), s = z(e->s()), t = z(e->t()), p = z(e->u()), q = z(e->v()), w = z(e->w());
+      const Rational A = t * t - 4 * r * s, B = 2 * t * p - 4 * r * q, C = p * p - 4 * r * w;
+      if (sgn(A) >= 0) throw std::logic_error("internal error: a curved border that is no ellipse");
+      const Rational centre = -B / (2 * A), half = sqrt_upper(B * B - 4 * A * C) / (2 * abs(A));
+      grow(lo->u, hi->u, centre - half, centre + half);
+    }
+  return any;
+}
+
 std::vector<ConicRegion> ConicRegion::components() const {
   std::list<Pwh> res;
   impl_->set.polygons_with_holes(std::back_inserter(res));

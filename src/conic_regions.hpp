@@ -57,6 +57,9 @@ class ConicRegion {
   bool do_intersect(const ConicRegion& o) const;
   bool empty() const;
 
+  // A rational chart box holding the region (false when it is empty): certified enclosures of the
+  // arc ends, and of the whole ellipse for a curved arc (its v-extent, bounded from above).
+  bool outer_box(P2* lo, P2* hi) const;
   // Connected pieces (polygons with holes).
   std::vector<ConicRegion> components() const;
   // Area in chart units (double, display only).

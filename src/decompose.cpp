@@ -125,6 +125,8 @@ struct Sheet {
   std::set<std::vector<int>> carried_labels;  // the label sets of the carried cells among `cells`
   ConicRegion remaining;
   bool partly_known = false;
+  // A 3D box holding `remaining` when motions onto this sheet itself can be narrowed by it.
+  std::optional<Box3> remaining_box;
   bool carry_clash = false;  // a computed cell had the labels of a carried one (joined, not carried on)
   // Per distinct rotation R of the motions: R n = sign * c (c canonical) and c . R o, o the
   // chart's origin (filled on first use).
@@ -844,7 +846,10 @@ MotionRegion Engine::motion_region(int m, int sheet) {
   MotionRegion result;
   Sheet& sh = sheets_[sheet];
   const RigidMotion& T = C_.motions[m];
-  if (image_sheet(sheet, m) < 0) return result;  // T must carry the sheet onto a sheet of S
+  const int target = image_sheet(sheet, m);
+  if (target < 0) return result;  // T must carry the sheet onto a sheet of S
+  // Onto this sheet itself, T x for x in the rest must lie in the rest again (see overlay()).
+  const bool narrow = sh.remaining_box && target == sheet;
   // Cluster overlapping windows.
   std::vector<Box3> boxes;
   for (const Box3& w : C_.windows[m])
@@ -867,6 +872,14 @@ MotionRegion Engine::motion_region(int m, int sheet) {
   };
   const bool permutes_axes = T.is_signed_permutation();
   for (const Box3& w : boxes) {
+    if (narrow) {
+      Box3 tw;
+      for (int c = 0; c < 8; ++c) {
+        const Vec3 tp = T.apply(Vec3((c & 1) ? w.hi.x : w.lo.x, (c & 2) ? w.hi.y : w.lo.y, (c & 4) ? w.hi.z : w.lo.z));
+        tw = c == 0 ? Box3{tp, tp} : merge(tw, Box3{tp, tp});
+      }
+      if (!boxes_meet(tw, *sh.remaining_box)) continue;
+    }
     auto cached = sh.windows.omega_ids.find(w);
     if (cached == sh.windows.omega_ids.end()) {
       auto section = box_section(sh.chart, w, sh.lo, sh.hi);
@@ -1000,7 +1013,19 @@ void Engine::overlay(int sheet) {
   std::map<MotionRegion, std::vector<int>> groups;  // P_T by its window ids -> motions
   // A motion T onto a sheet whose every cell was offered here is in no F_o(x) of the rest: T x
   // would lie in a cell there, and that cell's image by T^-1 (a label of it) was carried here.
+  // For the same reason a motion onto this sheet itself maps x in the rest into the rest, so a
+  // window whose image misses a box of the rest is skipped (motion_region()).
   const bool prune = !offered_.empty() && !offer_incomplete_[sheet];
+  sh.remaining_box.reset();
+  P2 rlo, rhi;
+  if (prune && sh.partly_known && sh.remaining.outer_box(&rlo, &rhi)) {
+    Box3 b;
+    for (int c = 0; c < 4; ++c) {
+      const Vec3 x = sh.chart.to3d(P2{(c & 1) ? rhi.u : rlo.u, (c & 2) ? rhi.v : rlo.v});
+      b = c == 0 ? Box3{x, x} : merge(b, Box3{x, x});
+    }
+    sh.remaining_box = b;
+  }
   long long pruned = 0;
   if (!sh.remaining.empty())
     for (int m : sheet_motions_[sheet]) {
@@ -1086,6 +1111,7 @@ void Engine::overlay(int sheet) {
   }
   sh.known.clear();
   sh.remaining = ConicRegion();
+  sh.remaining_box.reset();
   // A canonical order (by labels), whatever order the regions cut in.
   std::sort(sh.cells.begin(), sh.cells.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
   overlay_seconds_[sheet] += since(t_split);

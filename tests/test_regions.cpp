@@ -152,6 +152,34 @@ TEST_CASE("moved: equals the neighbourhood of the moved input", "[regions]") {
   }
 }
 
+// ConicRegion::outer_box: a rational box that holds the region (nothing is left outside it) and is
+// not much larger, for a ball's circle, an oblique capsule's ellipse and a tilted plane's chart.
+TEST_CASE("outer_box holds the region", "[regions]") {
+  struct Case {
+    Plane plane;
+    Vec3 ball;                 // near the plane
+    std::pair<Vec3, Vec3> seg;  // crossing it obliquely
+  };
+  const Case cases[] = {{Plane{Vec3(0, 0, 1), 0}, Vec3(1, 1, q(1, 10)), {Vec3(0, 2, 0), Vec3(1, 3, 1)}},
+                        {Plane{Vec3(1, 2, 2), 0}, Vec3(2, -1, q(1, 10)), {Vec3(0, 0, 0), Vec3(1, 1, 1)}}};
+  for (const Case& c : cases) {
+    const PlaneChart chart(c.plane);
+    NearInput in;
+    in.points.push_back(c.ball);
+    in.segments.push_back(c.seg);
+    const ConicRegion a = ConicRegion::near(chart, in, q(1, 8), P2{-10, -10}, P2{10, 10});
+    P2 lo, hi;
+    REQUIRE(a.outer_box(&lo, &hi));
+    ConicRegion outside = a;
+    outside.difference(ConicRegion::from_rational(RatPolygonSet::from_convex({lo, P2{hi.u, lo.v}, hi, P2{lo.u, hi.v}})));
+    CHECK(outside.empty());
+    CHECK(hi.u - lo.u < 8);  // the input spans less than 4 chart units each way, r < 1/2
+    CHECK(hi.v - lo.v < 8);
+  }
+  P2 lo, hi;
+  CHECK_FALSE(ConicRegion().outer_box(&lo, &hi));
+}
+
 // ConicRegion::subtract_near against difference(near()): exact point-set equality on a square
 // window minus an input with a slab, an irrational-offset strip, an oblique capsule and a ball,
 // three cases: the slab covers the whole window (subtract_near stops after it), it covers part
