@@ -1308,13 +1308,21 @@ LineBorders Engine::line_borders(const std::vector<Piece>& P) const {
   std::vector<std::vector<std::tuple<int, int, std::shared_ptr<ConicRegion::Interval>>>> found(sheets_.size());
   for_each_sheet([&](int s) {
     const PlaneChart& ch = sheets_[s].chart;
+    std::map<int, std::optional<ChartBox>> boxes;  // outer boxes of the pieces, once asked
     for (int l : lines_of[s]) {
       const FeatureLine& L = F_.lines[l];
       const P2 a = ch.to2d(L.p), b = ch.to2d(L.q);
       const auto reach = rational_interval(std::min(a.u, b.u), std::max(a.u, b.u));
+      const ChartBox segment = chart_box(std::vector<P2>{a, b});
       for (int i : on_sheet[s]) {
         const auto range = P[i].region.u_range();
         if (!range || u_apart(*range, *reach)) continue;
+        auto [box, fresh] = boxes.try_emplace(i);
+        if (fresh) {
+          ChartBox c;
+          if (P[i].region.outer_box(&c.lo, &c.hi)) box->second = c;
+        }
+        if (!box->second || !box->second->meets(segment)) continue;
         for (auto& x : P[i].region.border_on_line(ch, L.p, L.q - L.p)) found[s].emplace_back(l, i, std::move(x));
       }
     }
@@ -1605,15 +1613,20 @@ Decomposition Engine::run() {
     // One job per sheet: a sheet's pieces share exact numbers only with each other (as in overlay()).
     std::vector<std::vector<std::tuple<int, int, std::unique_ptr<SharedBorder>>>> in_sheet(sheets_.size());
     for_each_sheet([&](int s) {
-      // Sweep over the chart's u axis: only pieces whose exact u-ranges meet can share a border.
+      // Sweep over the chart's u axis: only pieces whose exact u-ranges meet can share a border,
+      // and only those whose closed outer boxes meet.
       std::vector<std::pair<int, std::shared_ptr<ConicRegion::Interval>>> xr;
+      std::map<int, ChartBox> box;
       for (int i : on_sheet[s])
-        if (auto r = P[i].region.u_range()) xr.emplace_back(i, std::move(r));
+        if (auto r = P[i].region.u_range()) {
+          xr.emplace_back(i, std::move(r));
+          P[i].region.outer_box(&box[i].lo, &box[i].hi);
+        }
       std::sort(xr.begin(), xr.end(), [](const auto& a, const auto& b) { return interval_lo_less(*a.second, *b.second); });
       for (size_t x = 0; x < xr.size(); ++x)
         for (size_t y = x + 1; y < xr.size() && !interval_ends_before(*xr[x].second, *xr[y].second); ++y) {
           const int i = xr[x].first, j = xr[y].first;
-          if (P[i].instance == P[j].instance) continue;
+          if (P[i].instance == P[j].instance || !box.at(i).meets(box.at(j))) continue;
           in_sheet[s].emplace_back(i, j, SharedBorder::of_regions(P[i].region, P[j].region, sheets_[s].chart));
         }
     });
@@ -1679,10 +1692,14 @@ Decomposition Engine::run() {
     for (int id : first_on_sheet[s]) {
       const Piece& piece = P[inst_pieces[id][0]];
       const auto range = piece.region.u_range();
+      ChartBox box;
+      if (!piece.region.outer_box(&box.lo, &box.hi)) continue;
       for (int f : sh.faces) {
         const auto& t = tris_[f];
         if (!range || u_apart(*range, *u_reach(sh.chart, tri_boxes_[f], 0))) continue;
-        RatPolygonSet tri = RatPolygonSet::from_triangles({{sh.chart.to2d(t[0]), sh.chart.to2d(t[1]), sh.chart.to2d(t[2])}});
+        const std::array<P2, 3> t2{sh.chart.to2d(t[0]), sh.chart.to2d(t[1]), sh.chart.to2d(t[2])};
+        if (!chart_box(std::vector<std::array<P2, 3>>{t2}).meets(box)) continue;
+        RatPolygonSet tri = RatPolygonSet::from_triangles({t2});
         if (piece.region.do_intersect(ConicRegion::from_rational(tri))) {
           D.instances[id].face = f;
           break;

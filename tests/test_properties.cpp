@@ -135,6 +135,15 @@ TEST_CASE("threads = 1 and threads = 2 give identical decomposition.json (timing
         json_without_seconds(decompose(l, options("1/4", false, 2))));
 }
 
+namespace {
+// A scene and options for a two-route comparison.
+struct Route {
+  const char* name;
+  Scene scene;
+  Options opt;
+};
+}  // namespace
+
 // Two routes to the cells: computed on every sheet, or computed once per orbit and carried to the
 // congruent places by the motions of their labels (Options::carry_congruent_cells). On scenes with
 // repeated parts, under both conventions and under a general rational rotation (charts mapped by
@@ -144,11 +153,6 @@ TEST_CASE("cells carried to congruent places agree with cells computed everywher
   const RigidMotion rq = quaternion_rotation(1, 2, 2, 4, Vec3(Q(1, 3), Q(-2, 7), Q(5, 2)));
   std::vector<Vec3> moved;
   for (const Vec3& p : l.vertices()) moved.push_back(rq.apply(p));
-  struct Route {
-    const char* name;
-    Scene scene;
-    Options opt;
-  };
   const std::vector<Route> routes = {
       {"keep", Scene::load(data_path("keep.off")), options("1/4")},
       {"keep oriented", Scene::load(data_path("keep.off")), options("1/4", true)},
@@ -173,11 +177,6 @@ TEST_CASE("cells carried to congruent places agree with cells computed everywher
 }
 
 TEST_CASE("window erosions decided from generators agree with the conic erosion", "[properties][covering]") {
-  struct Route {
-    const char* name;
-    Scene scene;
-    Options opt;
-  };
   const std::vector<Route> routes = {
       {"L-prism", Scene::load(data_path("l_prism.off")), options("1/4")},
       {"keep oriented", Scene::load(data_path("keep.off")), options("1/4", true)},

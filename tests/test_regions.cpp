@@ -24,6 +24,14 @@ bool covers(const ConicRegion& region, const Rational& u, const Rational& v) {
   return region.do_intersect(ConicRegion::from_rational(tiny));
 }
 
+// Exact point-set equality: both differences are empty.
+bool same_set(const ConicRegion& a, const ConicRegion& b) {
+  ConicRegion extra = a, missing = b;
+  extra.difference(b);
+  missing.difference(a);
+  return extra.empty() && missing.empty();
+}
+
 }  // namespace
 
 // The chart plane z = 0 and a triangle of Δ standing on it in the plane x = 0: (0,0,0), (0,2,0),
@@ -85,11 +93,7 @@ TEST_CASE("translated: equals the neighbourhood of the translated input", "[regi
     const ConicRegion b = ConicRegion::near(chart, input(c.t), q(1, 8), P2{-4 + du, -4 + dv}, P2{4 + du, 4 + dv});
     REQUIRE_FALSE(a.empty());
     const ConicRegion moved = a.translated(du, dv);
-    ConicRegion extra = moved, missing = b;
-    extra.difference(b);
-    missing.difference(moved);
-    CHECK(extra.empty());
-    CHECK(missing.empty());
+    CHECK(same_set(moved, b));
     INFO("areas " << std::setprecision(15) << a.chart_area() << " " << moved.chart_area() << " " << b.chart_area());
     CHECK(std::fabs(moved.chart_area() - a.chart_area()) < 1e-12 * a.chart_area());
     // Every straight border of the translate still lies on a recorded exact line.
@@ -139,16 +143,9 @@ TEST_CASE("moved: equals the neighbourhood of the moved input", "[regions]") {
     const ConicRegion b = ConicRegion::near(to, input(c.T), q(1, 8), P2{-60, -60}, P2{60, 60});
     REQUIRE_FALSE(a.empty());
     const ConicRegion moved = a.moved(from, c.T, to);
-    ConicRegion extra = moved, missing = b;
-    extra.difference(b);
-    missing.difference(moved);
-    CHECK(extra.empty());
-    CHECK(missing.empty());
+    CHECK(same_set(moved, b));
     CHECK_NOTHROW(moved.exact_boundary_json());
-    // The way back lands on the region itself.
-    ConicRegion back = moved.moved(to, c.T.inverse(), from);
-    back.difference(a);
-    CHECK(back.empty());
+    CHECK(same_set(moved.moved(to, c.T.inverse(), from), a));  // the way back lands on the region
   }
 }
 
@@ -208,11 +205,7 @@ TEST_CASE("subtract_near: equals the difference with the whole neighbourhood", "
     a.subtract_near(chart, in, r2, P2{-8, -8}, P2{8, 8});
     b.difference(ConicRegion::near(chart, in, r2, P2{-8, -8}, P2{8, 8}));
     CHECK(a.empty() == c.emptied);
-    ConicRegion extra = a, missing = b;
-    extra.difference(b);
-    missing.difference(a);
-    CHECK(extra.empty());
-    CHECK(missing.empty());
+    CHECK(same_set(a, b));
     CHECK_NOTHROW(a.exact_boundary_json());
   }
 }
