@@ -11,6 +11,14 @@
 namespace microtiles {
 
 inline Box3 triangle_box(const std::array<Vec3, 3>& t) { return merge(merge(box_of(t[0]), box_of(t[1])), box_of(t[2])); }
+// The box of the images of b's eight corners under the affine map f: it holds f(b).
+template <class F>
+Box3 image_box(const Box3& b, const F& f) {
+  Box3 out = box_of(f(b.lo));
+  for (int c = 1; c < 8; ++c)
+    out = merge(out, box_of(f(Vec3((c & 1) ? b.hi.x : b.lo.x, (c & 2) ? b.hi.y : b.lo.y, (c & 4) ? b.hi.z : b.lo.z))));
+  return out;
+}
 
 class BoxGrid {
  public:

@@ -10,6 +10,7 @@
 #include <tuple>
 
 #include "biquadratic.hpp"
+#include "box_grid.hpp"
 #include "parallel.hpp"
 
 namespace microtiles {
@@ -349,11 +350,8 @@ struct Builder {
     }
     for (int i = 0; i < 3; ++i) {
       if (A.patch[i] < 0) continue;
-      const Box3& a = patches[A.patch[i]].box;  // bounded by the rotated box of the patch's box
-      Box3 b = box_of(R.rotate(a.lo));
-      for (int c = 1; c < 8; ++c)
-        b = merge(b, box_of(R.rotate(Vec3((c & 1) ? a.hi.x : a.lo.x, (c & 2) ? a.hi.y : a.lo.y,
-                                          (c & 4) ? a.hi.z : a.lo.z))));
+      // bounded by the rotated box of the patch's box
+      const Box3 b = image_box(patches[A.patch[i]].box, [&](const Vec3& p) { return R.rotate(p); });
       x.rel.patch[i] = {b.lo - x.anchor, b.hi - x.anchor};
       if (!rot.axis_permuting)
         for (int t : near_faces(A, i)) {

@@ -872,14 +872,7 @@ MotionRegion Engine::motion_region(int m, int sheet) {
   };
   const bool permutes_axes = T.is_signed_permutation();
   for (const Box3& w : boxes) {
-    if (narrow) {
-      Box3 tw;
-      for (int c = 0; c < 8; ++c) {
-        const Vec3 tp = T.apply(Vec3((c & 1) ? w.hi.x : w.lo.x, (c & 2) ? w.hi.y : w.lo.y, (c & 4) ? w.hi.z : w.lo.z));
-        tw = c == 0 ? Box3{tp, tp} : merge(tw, Box3{tp, tp});
-      }
-      if (!boxes_meet(tw, *sh.remaining_box)) continue;
-    }
+    if (narrow && !boxes_meet(image_box(w, [&](const Vec3& p) { return T.apply(p); }), *sh.remaining_box)) continue;
     auto cached = sh.windows.omega_ids.find(w);
     if (cached == sh.windows.omega_ids.end()) {
       auto section = box_section(sh.chart, w, sh.lo, sh.hi);
@@ -925,13 +918,7 @@ MotionRegion Engine::motion_region(int m, int sheet) {
     // erode_window needs these faces anyway).
     auto moved_faces = [&] {
       std::vector<std::array<Vec3, 3>> moved;
-      Box3 tq;
-      for (int c = 0; c < 8; ++c) {
-        Vec3 p((c & 1) ? q.hi.x : q.lo.x, (c & 2) ? q.hi.y : q.lo.y, (c & 4) ? q.hi.z : q.lo.z);
-        Vec3 tp = T.apply(p);
-        tq = c == 0 ? Box3{tp, tp} : merge(tq, Box3{tp, tp});
-      }
-      for (int f : grid_->query(tq)) {
+      for (int f : grid_->query(image_box(q, [&](const Vec3& p) { return T.apply(p); }))) {
         std::array<Vec3, 3> t{Ti().apply(tris_[f][0]), Ti().apply(tris_[f][1]), Ti().apply(tris_[f][2])};
         if (!boxes_meet(triangle_box(t), q)) continue;
         std::rotate(t.begin(), std::min_element(t.begin(), t.end()), t.end());  // keeps orientation
@@ -1005,9 +992,9 @@ void Engine::overlay(int sheet) {
   if (!sh.known.empty()) {
     std::vector<const ConicRegion*> parts;
     for (const auto& kv : sh.known) parts.push_back(&kv.second);
-    ConicRegion carried;
-    carried.join_all(parts);
-    sh.remaining.difference(carried);
+    ConicRegion known_union;
+    known_union.join_all(parts);
+    sh.remaining.difference(known_union);
   }
   sh.partly_known = !sh.known.empty();
   std::map<MotionRegion, std::vector<int>> groups;  // P_T by its window ids -> motions
@@ -1177,13 +1164,13 @@ void Engine::compute_sheets() {
         }
       });
       // Then to the later waves, in order (so the result does not depend on the threads).
-      std::vector<char> later(n, 0), pending(n, 0);
+      std::vector<char> later(n, 0), to_carry(n, 0);
       for (int s = 0; s < n; ++s) later[s] = !started[s];
-      for (int s : wave) pending[s] = 1;
+      for (int s : wave) to_carry[s] = 1;
       std::set<std::pair<int, std::vector<int>>> covered;
       for (int s : wave) {
-        pending[s] = 0;
-        carry_cells(s, later, &families, &pending, &covered);
+        to_carry[s] = 0;
+        carry_cells(s, later, &families, &to_carry, &covered);
       }
     }
   }
