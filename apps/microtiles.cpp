@@ -109,6 +109,7 @@ int all_cores() {
 struct DecomposeArgs {
   std::string mesh, r, r_rel = "0.016", out = "out";
   bool oriented = false, reflections = false, exact_boundaries = false, json = false, png = false;
+  bool carry = true;
   double tolerance = 0;
   int threads = all_cores();
 };
@@ -154,6 +155,7 @@ int cmd_decompose(const DecomposeArgs& a) {
   o.tolerance = a.tolerance;
   o.exact_boundaries = a.exact_boundaries;
   o.threads = a.threads;
+  o.carry_congruent_cells = a.carry;
   Decomposition d = in_sandbox([&] { return decompose(s, o); });
   write_outputs(d, a.out);
   if (a.png) {  // iso view of the tiles just written
@@ -659,6 +661,9 @@ int main(int argc, char** argv) {
   dec->add_option("-o,--output", da.out, "output directory (default out)");
   dec->add_option("--tolerance", da.tolerance, "polyline tolerance of exported curves (default r/100)");
   dec->add_flag("--exact-boundaries", da.exact_boundaries, "write boundaries.json with exact arcs");
+  dec->add_flag("!--no-carry", da.carry,
+                "compute every sheet's cells instead of carrying them to congruent places (slower; the same "
+                "decomposition up to instance numbering)");
   dec->add_flag("--json", da.json, "print the summary as JSON");
   dec->add_option("--threads", da.threads, "worker threads (default: all cores)");
   dec->add_flag("--png", da.png, "also write tiles.png (iso view, 1200x900)");

@@ -120,6 +120,27 @@ TEST_CASE("CLI: a zero-area triangle is dropped with a warning and counted", "[c
   CHECK(fs::exists(out / "tiles.ply"));
 }
 
+// --no-carry computes every cell of the keep instead of carrying the congruent ones: no cell is
+// carried then, the two routes have as many cells in all, and the same classes and instances.
+TEST_CASE("CLI: decompose --no-carry computes every cell, with the same result", "[cli]") {
+  auto decomposed = [](const std::string& name, const std::vector<std::string>& extra) {
+    const fs::path out = temp_dir() / name;
+    std::vector<std::string> args{"decompose", scenes::data_path("keep.off"), "--r", "1/4", "-o", out.string()};
+    args.insert(args.end(), extra.begin(), extra.end());
+    Run r = run(args);
+    INFO("stderr: " << r.err);
+    REQUIRE(r.code == 0);
+    return nlohmann::json::parse(slurp(out / "decomposition.json"));
+  };
+  const nlohmann::json carried = decomposed("carry_out", {}), direct = decomposed("no_carry_out", {"--no-carry"});
+  CHECK(carried["stats"]["cells"]["carried"].get<int>() > 0);
+  CHECK(direct["stats"]["cells"]["carried"] == 0);
+  CHECK(carried["stats"]["cells"]["computed"].get<int>() + carried["stats"]["cells"]["carried"].get<int>() ==
+        direct["stats"]["cells"]["computed"].get<int>());
+  CHECK(carried["classes"].size() == direct["classes"].size());
+  CHECK(carried["instances"].size() == direct["instances"].size());
+}
+
 // data/box_2x3x5.off: 8 vertices, 2 triangles per face = 12, 6 planes, 12 feature edges (the box
 // edges; the face diagonals join coplanar faces), one connected component.
 TEST_CASE("CLI: the engine runs in a private directory, relative paths still work", "[cli]") {
