@@ -124,7 +124,6 @@ struct Sheet {
   std::map<std::vector<int>, ConicRegion> known;
   std::set<std::vector<int>> carried_labels;  // the label sets of the carried cells among `cells`
   ConicRegion remaining;
-  bool partly_known = false;
   // A 3D box holding `remaining` when motions onto this sheet itself can be narrowed by it.
   std::optional<Box3> remaining_box;
   bool carry_clash = false;  // a computed cell had the labels of a carried one (joined, not carried on)
@@ -422,7 +421,7 @@ class Engine {
   void compute_events();
   void slippage(Sheet& sh);
   NearInput faces_input(const std::vector<int>& faces) const;
-  MotionRegion motion_region(int m, int sheet);
+  MotionRegion motion_region(int m, int sheet, int target);
   int image_sheet(int sheet, int m);
   int erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vector<std::array<Vec3, 3>>& moved);
   bool delta_covers(const Sheet& sh, const Box3& q, const std::vector<int>& near, const FacesBySheet& by_sheet) const;
@@ -841,12 +840,12 @@ int Engine::image_sheet(int sheet, int m) {
   return image == sheet_index_.end() ? -1 : image->second;
 }
 
-// P_T restricted to the discrete region of a sheet and to the windows of T.
-MotionRegion Engine::motion_region(int m, int sheet) {
+// P_T restricted to the discrete region of a sheet and to the windows of T; `target` is
+// image_sheet(sheet, m).
+MotionRegion Engine::motion_region(int m, int sheet, int target) {
   MotionRegion result;
   Sheet& sh = sheets_[sheet];
   const RigidMotion& T = C_.motions[m];
-  const int target = image_sheet(sheet, m);
   if (target < 0) return result;  // T must carry the sheet onto a sheet of S
   // Onto this sheet itself, T x for x in the rest must lie in the rest again (see overlay()).
   const bool narrow = sh.remaining_box && target == sheet;
@@ -881,7 +880,7 @@ MotionRegion Engine::motion_region(int m, int sheet) {
         omega = ConicRegion::from_rational(RatPolygonSet::from_convex(section));
         omega.intersect(sh.discrete);
       }
-      sh.windows.live.push_back(!omega.empty() && (!sh.partly_known || omega.do_intersect(sh.remaining)));
+      sh.windows.live.push_back(!omega.empty() && (sh.known.empty() || omega.do_intersect(sh.remaining)));
       cached = sh.windows.omega_ids.emplace(w, static_cast<int>(sh.windows.omegas.size())).first;
       sh.windows.omegas.push_back(std::move(omega));
       sh.windows.sections.push_back(std::move(section));
@@ -996,7 +995,6 @@ void Engine::overlay(int sheet) {
     known_union.join_all(parts);
     sh.remaining.difference(known_union);
   }
-  sh.partly_known = !sh.known.empty();
   std::map<MotionRegion, std::vector<int>> groups;  // P_T by its window ids -> motions
   // A motion T onto a sheet whose every cell was offered here is in no F_o(x) of the rest: T x
   // would lie in a cell there, and that cell's image by T^-1 (a label of it) was carried here.
@@ -1005,7 +1003,7 @@ void Engine::overlay(int sheet) {
   const bool prune = !offered_.empty() && !offer_incomplete_[sheet];
   sh.remaining_box.reset();
   P2 rlo, rhi;
-  if (prune && sh.partly_known && sh.remaining.outer_box(&rlo, &rhi)) {
+  if (prune && !sh.known.empty() && sh.remaining.outer_box(&rlo, &rhi)) {
     Box3 b;
     for (int c = 0; c < 4; ++c) {
       const Vec3 x = sh.chart.to3d(P2{(c & 1) ? rhi.u : rlo.u, (c & 2) ? rhi.v : rlo.v});
@@ -1016,14 +1014,12 @@ void Engine::overlay(int sheet) {
   long long pruned = 0;
   if (!sh.remaining.empty())
     for (int m : sheet_motions_[sheet]) {
-      if (prune) {
-        const int b = image_sheet(sheet, m);
-        if (b >= 0 && offered_[sheet][b]) {
-          ++pruned;
-          continue;
-        }
+      const int target = image_sheet(sheet, m);
+      if (prune && target >= 0 && offered_[sheet][target]) {
+        ++pruned;
+        continue;
       }
-      MotionRegion mr = motion_region(m, sheet);
+      MotionRegion mr = motion_region(m, sheet, target);
       if (!mr.clean.empty() || !mr.eroded.empty()) groups[mr].push_back(m);
     }
   // Region k: omega k, or eroded k - omegas.size(); the groups (by index) using it.
