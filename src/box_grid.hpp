@@ -11,6 +11,15 @@
 namespace microtiles {
 
 inline Box3 triangle_box(const std::array<Vec3, 3>& t) { return merge(merge(box_of(t[0]), box_of(t[1])), box_of(t[2])); }
+// The common part of two boxes that meet.
+inline Box3 box_meet(const Box3& a, const Box3& b) {
+  Box3 c = a;
+  for (int k = 0; k < 3; ++k) {
+    if (b.lo[k] > c.lo[k]) c.lo[k] = b.lo[k];
+    if (b.hi[k] < c.hi[k]) c.hi[k] = b.hi[k];
+  }
+  return c;
+}
 // The box of the images of b's eight corners under the affine map f: it holds f(b).
 template <class F>
 Box3 image_box(const Box3& b, const F& f) {

@@ -120,12 +120,17 @@ struct Sheet {
   };
   WindowCaches windows;
   // Whole cells carried here from sheets done before (F_o(T x) = F_o(x) T^-1, Engine::carry_cells),
-  // by label set, and the part of the discrete region left to compute while overlay() runs.
+  // by label set, in the order they came.
   std::map<std::vector<int>, ConicRegion> known;
+  std::vector<const std::vector<int>*> known_order;  // keys of `known` (stable in a std::map)
   std::set<std::vector<int>> carried_labels;  // the label sets of the carried cells among `cells`
+  // Until the cells are built: the discrete region minus the first `subtracted` cells of
+  // known_order, and a 3D box holding it (none when it is empty); Engine::update_remaining.
+  bool has_remaining = false;
+  size_t subtracted = 0;
   ConicRegion remaining;
-  // A 3D box holding `remaining` when motions onto this sheet itself can be narrowed by it.
   std::optional<Box3> remaining_box;
+  bool computed = false;     // overlay() has built the cells
   bool carry_clash = false;  // a computed cell had the labels of a carried one (joined, not carried on)
   // Per distinct rotation R of the motions: R n = sign * c (c canonical) and c . R o, o the
   // chart's origin (filled on first use).
@@ -421,7 +426,8 @@ class Engine {
   void compute_events();
   void slippage(Sheet& sh);
   NearInput faces_input(const std::vector<int>& faces) const;
-  MotionRegion motion_region(int m, int sheet, int target);
+  MotionRegion motion_region(int m, int sheet, int target, const Box3* landing);
+  void update_remaining(Sheet& sh);
   int image_sheet(int sheet, int m);
   int erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vector<std::array<Vec3, 3>>& moved);
   bool delta_covers(const Sheet& sh, const Box3& q, const std::vector<int>& near, const FacesBySheet& by_sheet) const;
@@ -461,6 +467,7 @@ class Engine {
   // offer_incomplete_[b]: a carry into b was dropped (some V U^-1 is not a candidate).
   std::vector<std::vector<char>> offered_;
   std::vector<char> offer_incomplete_;
+  std::vector<int> family_root_;  // per sheet, its family when the current wave started
   template <class F>
   void for_each_sheet(const F& f) const {
     parallel_for(static_cast<int>(families_.size()), opt_.threads, [&](int k) {
@@ -841,14 +848,13 @@ int Engine::image_sheet(int sheet, int m) {
 }
 
 // P_T restricted to the discrete region of a sheet and to the windows of T; `target` is
-// image_sheet(sheet, m).
-MotionRegion Engine::motion_region(int m, int sheet, int target) {
+// image_sheet(sheet, m). With `landing`, T x for x in the part left lies in that box whenever
+// T is in F_o(x) (see overlay()): windows whose image misses it are skipped.
+MotionRegion Engine::motion_region(int m, int sheet, int target, const Box3* landing) {
   MotionRegion result;
   Sheet& sh = sheets_[sheet];
   const RigidMotion& T = C_.motions[m];
   if (target < 0) return result;  // T must carry the sheet onto a sheet of S
-  // Onto this sheet itself, T x for x in the rest must lie in the rest again (see overlay()).
-  const bool narrow = sh.remaining_box && target == sheet;
   // Cluster overlapping windows.
   std::vector<Box3> boxes;
   for (const Box3& w : C_.windows[m])
@@ -871,7 +877,12 @@ MotionRegion Engine::motion_region(int m, int sheet, int target) {
   };
   const bool permutes_axes = T.is_signed_permutation();
   for (const Box3& w : boxes) {
-    if (narrow && !boxes_meet(image_box(w, [&](const Vec3& p) { return T.apply(p); }), *sh.remaining_box)) continue;
+    if (landing) {
+      // Only the part of w in the box of the part left matters.
+      if (!sh.remaining_box || !boxes_meet(w, *sh.remaining_box)) continue;
+      const Box3 part = box_meet(w, *sh.remaining_box);
+      if (!boxes_meet(image_box(part, [&](const Vec3& p) { return T.apply(p); }), *landing)) continue;
+    }
     auto cached = sh.windows.omega_ids.find(w);
     if (cached == sh.windows.omega_ids.end()) {
       auto section = box_section(sh.chart, w, sh.lo, sh.hi);
@@ -972,6 +983,32 @@ MotionRegion Engine::motion_region(int m, int sheet, int target) {
   return result;
 }
 
+// Brings Sheet::remaining and its box up to date with the cells carried in since the last call.
+void Engine::update_remaining(Sheet& sh) {
+  bool changed = !sh.has_remaining;
+  if (changed) {
+    sh.remaining = sh.discrete;
+    sh.has_remaining = true;
+  }
+  if (sh.subtracted < sh.known_order.size()) {
+    std::vector<const ConicRegion*> parts;
+    for (size_t k = sh.subtracted; k < sh.known_order.size(); ++k) parts.push_back(&sh.known.at(*sh.known_order[k]));
+    ConicRegion carried;
+    carried.join_all(parts);
+    sh.remaining.difference(carried);
+    sh.subtracted = sh.known_order.size();
+    changed = true;
+  }
+  if (!changed) return;
+  sh.remaining_box.reset();
+  P2 lo, hi;
+  if (!sh.remaining.outer_box(&lo, &hi)) return;
+  for (int c = 0; c < 4; ++c) {
+    const Vec3 x = sh.chart.to3d(P2{(c & 1) ? hi.u : lo.u, (c & 2) ? hi.v : lo.v});
+    sh.remaining_box = c == 0 ? box_of(x) : merge(*sh.remaining_box, box_of(x));
+  }
+}
+
 // The cells of a sheet: its discrete region split by label set, T being a label where x ∈ P_T.
 // Every P_T is a union of cached window regions (Sheet::omegas, Sheet::eroded), so the sheet is
 // first cut into the atoms of the overlay of the distinct regions (each region cuts once, however
@@ -987,30 +1024,15 @@ void Engine::overlay(int sheet) {
   if (sh.discrete.empty()) return;
   // Carried cells are whole cells: only the rest of the discrete region is computed, and only
   // windows meeting it are eroded (whole, so that congruent windows still share their outcomes).
-  sh.remaining = sh.discrete;
-  if (!sh.known.empty()) {
-    std::vector<const ConicRegion*> parts;
-    for (const auto& kv : sh.known) parts.push_back(&kv.second);
-    ConicRegion known_union;
-    known_union.join_all(parts);
-    sh.remaining.difference(known_union);
-  }
+  update_remaining(sh);
   std::map<MotionRegion, std::vector<int>> groups;  // P_T by its window ids -> motions
-  // A motion T onto a sheet whose every cell was offered here is in no F_o(x) of the rest: T x
-  // would lie in a cell there, and that cell's image by T^-1 (a label of it) was carried here.
-  // For the same reason a motion onto this sheet itself maps x in the rest into the rest, so a
-  // window whose image misses a box of the rest is skipped (motion_region()).
+  // Let x be in the rest, T in F_o(x) and T x on sheet b. Then T x lies in no cell that was carried
+  // into b before this sheet started: that cell's source also offered its image by T^-1 (a label
+  // of it) here, and x would lie in a carried cell. So a motion onto a sheet whose every cell was
+  // offered here is skipped; onto this sheet, or one of its family not computed yet (they run on
+  // this thread), T must land in that sheet's rest as it stands now: a motion onto an empty rest
+  // is skipped, and a window whose image misses the rest's box (motion_region()).
   const bool prune = !offered_.empty() && !offer_incomplete_[sheet];
-  sh.remaining_box.reset();
-  P2 rlo, rhi;
-  if (prune && !sh.known.empty() && sh.remaining.outer_box(&rlo, &rhi)) {
-    Box3 b;
-    for (int c = 0; c < 4; ++c) {
-      const Vec3 x = sh.chart.to3d(P2{(c & 1) ? rhi.u : rlo.u, (c & 2) ? rhi.v : rlo.v});
-      b = c == 0 ? Box3{x, x} : merge(b, Box3{x, x});
-    }
-    sh.remaining_box = b;
-  }
   long long pruned = 0;
   if (!sh.remaining.empty())
     for (int m : sheet_motions_[sheet]) {
@@ -1019,7 +1041,18 @@ void Engine::overlay(int sheet) {
         ++pruned;
         continue;
       }
-      MotionRegion mr = motion_region(m, sheet, target);
+      const Box3* landing = nullptr;
+      if (prune && target >= 0 &&
+          (target == sheet || (!sheets_[target].computed && family_root_[target] == family_root_[sheet]))) {
+        Sheet& tb = sheets_[target];
+        update_remaining(tb);
+        if (!tb.remaining_box) {
+          ++pruned;
+          continue;
+        }
+        landing = &*tb.remaining_box;
+      }
+      MotionRegion mr = motion_region(m, sheet, target, landing);
       if (!mr.clean.empty() || !mr.eroded.empty()) groups[mr].push_back(m);
     }
   // Region k: omega k, or eroded k - omegas.size(); the groups (by index) using it.
@@ -1093,8 +1126,10 @@ void Engine::overlay(int sheet) {
     sh.carried_labels.insert(labels);
   }
   sh.known.clear();
+  sh.known_order.clear();
   sh.remaining = ConicRegion();
   sh.remaining_box.reset();
+  sh.computed = true;
   // A canonical order (by labels), whatever order the regions cut in.
   std::sort(sh.cells.begin(), sh.cells.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
   overlay_seconds_[sheet] += since(t_split);
@@ -1143,6 +1178,8 @@ void Engine::compute_sheets() {
           ++k;
         }
       for (int s : wave) started[s] = 1;
+      family_root_.resize(n);
+      for (int s = 0; s < n; ++s) family_root_[s] = families.find(s);
       // Sheets holding cells carried from one family run on one thread, one after the other,
       // each carrying its cells to the next ones of its job at once.
       std::map<int, std::vector<int>> jobs;
@@ -1231,7 +1268,8 @@ void Engine::carry_cells(int sheet, const std::vector<char>& open, UnionFind* fa
       }
       Sheet& B = sheets_[b];
       if (B.known.count(image)) continue;  // the same cell, from another cell of its orbit
-      B.known.emplace(std::move(image), region.moved(A.chart, C_.motions[u], B.chart));
+      auto placed = B.known.emplace(std::move(image), region.moved(A.chart, C_.motions[u], B.chart)).first;
+      B.known_order.push_back(&placed->first);
       if (families) families->unite(sheet, b);
     }
   }
