@@ -14,10 +14,12 @@
 #include <iterator>
 #include <functional>
 #include <list>
+#include <map>
 #include <optional>
 #include <set>
 #include <sstream>
 #include <stdexcept>
+#include <tuple>
 
 namespace microtiles {
 
@@ -459,40 +461,41 @@ void ConicRegion::difference(const ConicRegion& o) {
 bool ConicRegion::do_intersect(const ConicRegion& o) const { return impl_->set.do_intersect(o.impl_->set); }
 bool ConicRegion::empty() const { return impl_->set.is_empty(); }
 
+namespace {
+// A rational box holding an x-monotone arc: certified enclosures of its ends (it spans their
+// u-range) and, for a curved arc, the v-range of its whole ellipse: the roots of the
+// discriminant in u, (t v + p)^2 - 4 r (s v^2 + q v + w) >= 0.
+ChartBox arc_box(const XCurve& e) {
+  const auto su = CGAL::to_interval(e.source().x()), sv = CGAL::to_interval(e.source().y());
+  const auto tu = CGAL::to_interval(e.target().x()), tv = CGAL::to_interval(e.target().y());
+  ChartBox b{{Rational(std::min(su.first, tu.first)), Rational(std::min(sv.first, tv.first))},
+             {Rational(std::max(su.second, tu.second)), Rational(std::max(sv.second, tv.second))}};
+  if (e.orientation() == CGAL::COLLINEAR) return b;
+  auto z = [](const auto& c) { return Rational(mpz_class(c.get_mp())); };  // integer coefficients
+  const Rational r = z(e.r()), s = z(e.s()), t = z(e.t()), p = z(e.u()), q = z(e.v()), w = z(e.w());
+  const Rational A = t * t - 4 * r * s, B = 2 * t * p - 4 * r * q, C = p * p - 4 * r * w;
+  if (sgn(A) >= 0) throw std::logic_error("internal error: a curved border that is no ellipse");
+  const Rational centre = -B / (2 * A), half = sqrt_upper(B * B - 4 * A * C) / (2 * abs(A));
+  if (centre - half < b.lo.v) b.lo.v = centre - half;
+  if (centre + half > b.hi.v) b.hi.v = centre + half;
+  return b;
+}
+}  // namespace
+
 bool ConicRegion::outer_box(P2* lo, P2* hi) const {
   bool any = false;
-  auto grow = [&](const Rational& u0, const Rational& u1, const Rational& v0, const Rational& v1) {
-    if (!any) {
-      *lo = {u0, v0};
-      *hi = {u1, v1};
-      any = true;
-      return;
-    }
-    if (u0 < lo->u) lo->u = u0;
-    if (v0 < lo->v) lo->v = v0;
-    if (u1 > hi->u) hi->u = u1;
-    if (v1 > hi->v) hi->v = v1;
-  };
-  auto grow_point = [&](const Point& p) {
-    const auto x = CGAL::to_interval(p.x()), y = CGAL::to_interval(p.y());  // certified
-    grow(Rational(x.first), Rational(x.second), Rational(y.first), Rational(y.second));
-  };
+  ChartBox all;
   std::list<Pwh> res;
   impl_->set.polygons_with_holes(std::back_inserter(res));
   for (const Pwh& pwh : res)
     for (auto e = pwh.outer_boundary().curves_begin(); e != pwh.outer_boundary().curves_end(); ++e) {
-      // An x-monotone arc spans the u-range of its ends; a curved one stays on its ellipse, whose v
-      // are the roots of the discriminant in u: (t v + p)^2 - 4 r (s v^2 + q v + w) >= 0.
-      grow_point(e->source());
-      grow_point(e->target());
-      if (e->orientation() == CGAL::COLLINEAR) continue;
-      auto z = [](const auto& c) { return Rational(mpz_class(c.get_mp())); };  // integer coefficients
-      const Rational r = z(e->r()), s = z(e->s()), t = z(e->t()), p = z(e->u()), q = z(e->v()), w = z(e->w());
-      const Rational A = t * t - 4 * r * s, B = 2 * t * p - 4 * r * q, C = p * p - 4 * r * w;
-      if (sgn(A) >= 0) throw std::logic_error("internal error: a curved border that is no ellipse");
-      const Rational centre = -B / (2 * A), half = sqrt_upper(B * B - 4 * A * C) / (2 * abs(A));
-      grow(lo->u, hi->u, centre - half, centre + half);
+      all = any ? all.join(arc_box(*e)) : arc_box(*e);
+      any = true;
     }
+  if (any) {
+    *lo = all.lo;
+    *hi = all.hi;
+  }
   return any;
 }
 
@@ -1034,6 +1037,59 @@ std::unique_ptr<SharedBorder> SharedBorder::of_regions(const ConicRegion& a, con
           out->impl_->arcs.push_back(*c);
         }
     }
+  return out;
+}
+
+std::vector<SharedBorder::Found> SharedBorder::among(const std::vector<const ConicRegion*>& regions,
+                                                    const std::vector<int>& group, const PlaneChart& chart) {
+  // Every border arc with a double box that holds its certified rational one, swept along u.
+  struct Arc {
+    int region, index;
+    double u0, u1, v0, v1;
+  };
+  auto down = [](const Rational& x) { return std::nextafter(x.get_d(), -HUGE_VAL); };  // get_d truncates
+  auto up = [](const Rational& x) { return std::nextafter(x.get_d(), HUGE_VAL); };
+  std::vector<std::vector<XCurve>> curves(regions.size());
+  std::vector<Arc> arcs;
+  for (size_t i = 0; i < regions.size(); ++i) {
+    curves[i] = border_curves(regions[i]->impl_->set);
+    for (size_t k = 0; k < curves[i].size(); ++k) {
+      const ChartBox b = arc_box(curves[i][k]);
+      arcs.push_back({static_cast<int>(i), static_cast<int>(k), down(b.lo.u), up(b.hi.u), down(b.lo.v), up(b.hi.v)});
+    }
+  }
+  std::sort(arcs.begin(), arcs.end(), [](const Arc& a, const Arc& b) { return a.u0 < b.u0; });
+  // (i, j), i < j -> (arc of i, arc of j, common piece), in the order found.
+  std::map<std::pair<int, int>, std::vector<std::tuple<int, int, XCurve>>> common;
+  std::vector<const Arc*> active;
+  for (const Arc& a : arcs) {
+    active.erase(std::remove_if(active.begin(), active.end(), [&](const Arc* b) { return b->u1 < a.u0; }), active.end());
+    for (const Arc* b : active) {
+      if (b->region == a.region || group[b->region] == group[a.region] || b->v1 < a.v0 || a.v1 < b->v0) continue;
+      const Arc& x = a.region < b->region ? a : *b;
+      const Arc& y = a.region < b->region ? *b : a;
+      const XCurve &cx = curves[x.region][x.index], &cy = curves[y.region][y.index];
+      if (!may_overlap(cx, cy)) continue;
+      std::vector<boost::variant<std::pair<Point, unsigned int>, XCurve>> res;
+      traits().intersect_2_object()(cx, cy, std::back_inserter(res));
+      for (auto& o : res)
+        if (const XCurve* c = boost::get<XCurve>(&o)) common[{x.region, y.region}].emplace_back(x.index, y.index, *c);
+    }
+    active.push_back(&a);
+  }
+  std::vector<Found> out;
+  for (auto& [pair, pieces] : common) {
+    // The order of of_regions: by the arc of i, then by the arc of j.
+    std::stable_sort(pieces.begin(), pieces.end(), [](const auto& a, const auto& b) {
+      return std::tie(std::get<0>(a), std::get<1>(a)) < std::tie(std::get<0>(b), std::get<1>(b));
+    });
+    std::unique_ptr<SharedBorder> border(new SharedBorder);
+    border->impl_->chart = chart;
+    border->impl_->lines = regions[pair.first]->impl_->lines;
+    merge_keys(border->impl_->lines, regions[pair.second]->impl_->lines);
+    for (auto& piece : pieces) border->impl_->arcs.push_back(std::move(std::get<2>(piece)));
+    out.push_back({pair.first, pair.second, std::move(border)});
+  }
   return out;
 }
 

@@ -112,6 +112,15 @@ class SharedBorder {
   // Every common border arc of positive length of the closures of a and b (regions of the same
   // chart); nullptr when they share at most finitely many points.
   static std::unique_ptr<SharedBorder> of_regions(const ConicRegion& a, const ConicRegion& b, const PlaneChart& chart);
+  // The same for every pair (i, j), i < j, of regions of one chart with group[i] != group[j], in
+  // one sweep over all their border arcs (certified boxes first); the pairs that share a border,
+  // in increasing order.
+  struct Found {
+    int i, j;
+    std::unique_ptr<SharedBorder> border;
+  };
+  static std::vector<Found> among(const std::vector<const ConicRegion*>& regions, const std::vector<int>& group,
+                                  const PlaneChart& chart);
   // The overlap of two border intervals of the line p + t d; nullptr unless of positive length.
   static std::unique_ptr<SharedBorder> of_intervals(const ConicRegion::Interval& a, const ConicRegion::Interval& b,
                                                     const Vec3& p, const Vec3& d);

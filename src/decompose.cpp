@@ -1634,22 +1634,14 @@ Decomposition Engine::run() {
     // One job per sheet: a sheet's pieces share exact numbers only with each other (as in overlay()).
     std::vector<std::vector<std::tuple<int, int, std::unique_ptr<SharedBorder>>>> in_sheet(sheets_.size());
     for_each_sheet([&](int s) {
-      // Sweep over the chart's u axis: only pieces whose exact u-ranges meet can share a border,
-      // and only those whose closed outer boxes meet.
-      std::vector<std::pair<int, std::shared_ptr<ConicRegion::Interval>>> xr;
-      std::map<int, ChartBox> box;
-      for (int i : on_sheet[s])
-        if (auto r = P[i].region.u_range()) {
-          xr.emplace_back(i, std::move(r));
-          P[i].region.outer_box(&box[i].lo, &box[i].hi);
-        }
-      std::sort(xr.begin(), xr.end(), [](const auto& a, const auto& b) { return interval_lo_less(*a.second, *b.second); });
-      for (size_t x = 0; x < xr.size(); ++x)
-        for (size_t y = x + 1; y < xr.size() && !interval_ends_before(*xr[x].second, *xr[y].second); ++y) {
-          const int i = xr[x].first, j = xr[y].first;
-          if (P[i].instance == P[j].instance || !box.at(i).meets(box.at(j))) continue;
-          in_sheet[s].emplace_back(i, j, SharedBorder::of_regions(P[i].region, P[j].region, sheets_[s].chart));
-        }
+      std::vector<const ConicRegion*> regions;
+      std::vector<int> group;
+      for (int i : on_sheet[s]) {
+        regions.push_back(&P[i].region);
+        group.push_back(P[i].instance);
+      }
+      for (auto& f : SharedBorder::among(regions, group, sheets_[s].chart))
+        in_sheet[s].emplace_back(on_sheet[s][f.i], on_sheet[s][f.j], std::move(f.border));
     });
     for (auto& found : in_sheet)
       for (auto& [i, j, b] : found) add(i, j, std::move(b));

@@ -177,6 +177,49 @@ TEST_CASE("outer_box holds the region", "[regions]") {
   CHECK_FALSE(ConicRegion().outer_box(&lo, &hi));
 }
 
+// SharedBorder::among (one sweep over all arcs) against of_regions (pair by pair). Two squares
+// W = [0,4]^2 and V = [4,6] x [0,4] sharing the edge u = 4, cut by N, the neighbourhood of a ball
+// crossing that edge, an oblique capsule and an irrational-offset strip (from a tilted face):
+// A = W ∩ N, B = W \ N, C = V ∩ N, D = V \ N. Borders of positive length: A-B and C-D (arcs of N),
+// A-C and B-D (pieces of u = 4 inside and outside N); A-D and B-C meet in finitely many points.
+TEST_CASE("SharedBorder::among agrees with of_regions pair by pair", "[regions][borders]") {
+  const PlaneChart chart(Plane{Vec3(0, 0, 1), 0});
+  NearInput in;
+  in.points.push_back(Vec3(4, 3, q(1, 10)));
+  in.segments.push_back({Vec3(1, 0, 0), Vec3(2, 4, 1)});
+  in.prisms.push_back({Plane{Vec3(1, 0, 1), 5}, {Vec3(5, 0, 0), Vec3(5, 4, 0), Vec3(4, 0, 1)}});
+  const ConicRegion N = ConicRegion::near(chart, in, q(1, 4), P2{-10, -10}, P2{10, 10});
+  auto square = [](Rational u0, Rational u1) {
+    return ConicRegion::from_rational(RatPolygonSet::from_convex({P2{u0, 0}, P2{u1, 0}, P2{u1, 4}, P2{u0, 4}}));
+  };
+  ConicRegion A = square(0, 4), B = square(0, 4), C = square(4, 6), D = square(4, 6);
+  A.intersect(N);
+  B.difference(N);
+  C.intersect(N);
+  D.difference(N);
+  const std::vector<const ConicRegion*> regions{&A, &B, &C, &D};
+  const std::vector<std::pair<int, int>> sharing{{0, 1}, {0, 2}, {1, 3}, {2, 3}};
+  for (const std::vector<int>& group : {std::vector<int>{0, 1, 2, 3}, std::vector<int>{0, 0, 1, 1}}) {
+    const auto found = SharedBorder::among(regions, group, chart);
+    std::vector<std::pair<int, int>> pairs;
+    for (const auto& f : found) {
+      pairs.emplace_back(f.i, f.j);
+      const auto direct = SharedBorder::of_regions(*regions[f.i], *regions[f.j], chart);
+      REQUIRE(direct);
+      CHECK(f.border->length() == Approx(direct->length()).epsilon(1e-12));
+      CHECK(f.border->length() > 0);
+    }
+    std::vector<std::pair<int, int>> expected;
+    for (const auto& [i, j] : sharing)
+      if (group[i] != group[j]) expected.emplace_back(i, j);
+    CHECK(pairs == expected);
+  }
+  for (int i = 0; i < 4; ++i)
+    for (int j = i + 1; j < 4; ++j)
+      CHECK(static_cast<bool>(SharedBorder::of_regions(*regions[i], *regions[j], chart)) ==
+            std::count(sharing.begin(), sharing.end(), std::make_pair(i, j)) > 0);
+}
+
 // ConicRegion::subtract_near against difference(near()): exact point-set equality on a square
 // window minus an input with a slab, an irrational-offset strip, an oblique capsule and a ball,
 // three cases: the slab covers the whole window (subtract_near stops after it), it covers part
