@@ -623,21 +623,46 @@ bool on_line(const LineKey& k, const Point& p) {
   return CGAL::sign(al(k.a) * p.x() + al(k.b) * p.y() + al(k.c) + root) == CGAL::ZERO;
 }
 
-// The line of `keys` holding both end points of the straight arc c, decided exactly; doubles
-// only order the search (the likely line is tried first).
-const LineKey& line_of(const XCurve& c, const LineKeys& keys) {
+// The line of `keys` holding both end points of the straight arc c, decided exactly (nullptr when
+// none does); doubles only order the search: the likeliest line first, then all by likelihood.
+const LineKey* find_line(const XCurve& c, const LineKeys& keys) {
   const double sx = CGAL::to_double(c.source().x()), sy = CGAL::to_double(c.source().y());
   const double tx = CGAL::to_double(c.target().x()), ty = CGAL::to_double(c.target().y());
   std::vector<std::pair<double, const LineKey*>> order;
+  order.reserve(keys.size());
   for (const LineKey& k : keys) {
     const double a = k.a.get_d(), b = k.b.get_d(), cc = k.c.get_d() + k.k * std::sqrt(k.q.get_d());
     order.emplace_back(std::fabs(a * sx + b * sy + cc) + std::fabs(a * tx + b * ty + cc), &k);
   }
+  auto holds = [&](const LineKey& k) { return on_line(k, c.source()) && on_line(k, c.target()); };
+  if (order.empty()) return nullptr;
+  const auto best = std::min_element(order.begin(), order.end());
+  if (holds(*best->second)) return best->second;
   std::sort(order.begin(), order.end());
   for (const auto& [miss, k] : order)
-    if (on_line(*k, c.source()) && on_line(*k, c.target())) return *k;
+    if (holds(*k)) return k;
+  return nullptr;
+}
+
+const LineKey& line_of(const XCurve& c, const LineKeys& keys) {
+  if (const LineKey* k = find_line(c, keys)) return *k;
   throw std::logic_error("internal error: a straight border arc lies on no recorded line");
 }
+
+}  // namespace
+
+void ConicRegion::compact_lines() {
+  LineKeys used;
+  for_each_loop(impl_->set, [&](int, const Polygon& pg, bool) {
+    for (auto it = pg.curves_begin(); it != pg.curves_end(); ++it)
+      if (it->orientation() == CGAL::COLLINEAR) used.push_back(line_of(*it, impl_->lines));
+  });
+  std::sort(used.begin(), used.end());
+  used.erase(std::unique(used.begin(), used.end()), used.end());
+  impl_->lines = std::move(used);
+}
+
+namespace {
 
 // A straight arc's exact line a u + b v + c + k sqrt(q) = 0 and the rational conic holding it:
 // the line itself (k = 0) or the line pair (a u + b v + c)^2 = q.
@@ -876,7 +901,7 @@ struct Line3 {
 struct SharedBorder::Impl {
   PlaneChart chart;
   std::vector<XCurve> arcs;  // chart arcs (of_regions)
-  LineKeys lines;            // the lines of both regions' straight borders
+  LineKeys lines;            // the lines of its straight arcs
   bool on_line = false;      // of_intervals: p + t d, t in [t0, t1]
   Vec3 p, d;
   Alg t0, t1;
@@ -1012,6 +1037,22 @@ std::shared_ptr<ConicRegion::Interval> ConicRegion::u_range() const {
 bool interval_lo_less(const ConicRegion::Interval& a, const ConicRegion::Interval& b) { return a.lo < b.lo; }
 bool interval_ends_before(const ConicRegion::Interval& a, const ConicRegion::Interval& b) { return a.hi < b.lo; }
 
+namespace {
+// The lines of the straight arcs of a border between two regions, from the regions' own lines
+// (the whole lists can be long: a border keeps only its own).
+LineKeys keys_of(const std::vector<XCurve>& arcs, const LineKeys& a, const LineKeys& b) {
+  LineKeys out;
+  for (const XCurve& c : arcs) {
+    if (c.orientation() != CGAL::COLLINEAR) continue;
+    const LineKey* k = find_line(c, a);
+    out.push_back(k ? *k : line_of(c, b));
+  }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+}  // namespace
+
 std::unique_ptr<SharedBorder> SharedBorder::of_regions(const ConicRegion& a, const ConicRegion& b,
                                                        const PlaneChart& chart) {
   const std::vector<XCurve> ca = border_curves(a.impl_->set), cb = border_curves(b.impl_->set);
@@ -1031,12 +1072,11 @@ std::unique_ptr<SharedBorder> SharedBorder::of_regions(const ConicRegion& a, con
           if (!out) {
             out.reset(new SharedBorder);
             out->impl_->chart = chart;
-            out->impl_->lines = a.impl_->lines;
-            merge_keys(out->impl_->lines, b.impl_->lines);
           }
           out->impl_->arcs.push_back(*c);
         }
     }
+  if (out) out->impl_->lines = keys_of(out->impl_->arcs, a.impl_->lines, b.impl_->lines);
   return out;
 }
 
@@ -1085,9 +1125,8 @@ std::vector<SharedBorder::Found> SharedBorder::among(const std::vector<const Con
     });
     std::unique_ptr<SharedBorder> border(new SharedBorder);
     border->impl_->chart = chart;
-    border->impl_->lines = regions[pair.first]->impl_->lines;
-    merge_keys(border->impl_->lines, regions[pair.second]->impl_->lines);
     for (auto& piece : pieces) border->impl_->arcs.push_back(std::move(std::get<2>(piece)));
+    border->impl_->lines = keys_of(border->impl_->arcs, regions[pair.first]->impl_->lines, regions[pair.second]->impl_->lines);
     out.push_back({pair.first, pair.second, std::move(border)});
   }
   return out;

@@ -49,6 +49,11 @@ class ConicRegion {
   // the plane of `from` onto the plane of `to`); exact like translated().
   ConicRegion moved(const PlaneChart& from, const RigidMotion& T, const PlaneChart& to) const;
 
+  // Forgets the recorded lines that no straight border lies on any more. Boolean operations keep
+  // the lines of both operands, so regions built from many others carry long lists, which every
+  // copy, move and join then pays for.
+  void compact_lines();
+
   void join(const ConicRegion& o);
   // Joins many regions in one aggregated sweep (far cheaper than one join after the other).
   void join_all(const std::vector<const ConicRegion*>& parts);

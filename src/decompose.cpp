@@ -620,6 +620,9 @@ void Engine::slippage(Sheet& sh) {
     sh.discrete.difference(ext);  // discrete ⊂ notplanar: discrete ∩ u = discrete \ (notplanar \ u)
     sh.extrusion.emplace_back(d, std::move(ext));
   }
+  sh.planar.compact_lines();
+  sh.discrete.compact_lines();
+  for (auto& e : sh.extrusion) e.second.compact_lines();
 }
 
 // The border of S ∩ q as a sorted list of (plane normal, (d, side, 0), a, b): directed edges a -> b
@@ -1114,6 +1117,7 @@ void Engine::overlay(int sheet) {
     else
       sh.cells[it.first->second].first.join(atoms[a].region);
   }
+  for (auto& cell : sh.cells) cell.first.compact_lines();  // before they are carried and joined
   const size_t carried = sh.known.size();
   for (auto& [labels, region] : sh.known) {
     auto it = cell_of.emplace(labels, sh.cells.size());
