@@ -651,6 +651,8 @@ const LineKey& line_of(const XCurve& c, const LineKeys& keys) {
 
 }  // namespace
 
+size_t ConicRegion::line_count() const { return impl_->lines.size(); }
+
 void ConicRegion::compact_lines() {
   LineKeys used;
   for_each_loop(impl_->set, [&](int, const Polygon& pg, bool) {

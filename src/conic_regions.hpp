@@ -53,6 +53,7 @@ class ConicRegion {
   // the lines of both operands, so regions built from many others carry long lists, which every
   // copy, move and join then pays for.
   void compact_lines();
+  size_t line_count() const;  // the lines recorded (a superset of those its straight borders lie on)
 
   void join(const ConicRegion& o);
   // Joins many regions in one aggregated sweep (far cheaper than one join after the other).

@@ -220,6 +220,36 @@ TEST_CASE("SharedBorder::among agrees with of_regions pair by pair", "[regions][
             std::count(sharing.begin(), sharing.end(), std::make_pair(i, j)) > 0);
 }
 
+// ConicRegion::compact_lines on W \ N cut to its left half: the lines of the irrational-offset strip
+// u = 5 -/+ sqrt(2)/2 (from the face on x + z = 5) and of u = 6 bound nothing any more and are
+// dropped; the set, its exact boundary text and its moved copy stay the same.
+TEST_CASE("compact_lines drops only the lines no border lies on", "[regions]") {
+  const PlaneChart chart(Plane{Vec3(0, 0, 1), 0});
+  NearInput in;
+  in.points.push_back(Vec3(2, 3, q(1, 10)));
+  in.segments.push_back({Vec3(1, 0, 0), Vec3(2, 4, 1)});
+  in.prisms.push_back({Plane{Vec3(1, 0, 1), 5}, {Vec3(5, 0, 0), Vec3(5, 4, 0), Vec3(4, 0, 1)}});
+  const ConicRegion N = ConicRegion::near(chart, in, q(1, 4), P2{-10, -10}, P2{10, 10});
+  auto box = [](Rational u1) {
+    return ConicRegion::from_rational(RatPolygonSet::from_convex({P2{0, 0}, P2{u1, 0}, P2{u1, 4}, P2{0, 4}}));
+  };
+  ConicRegion R = box(6);
+  R.difference(N);
+  R.intersect(box(3));
+  ConicRegion C = R;
+  C.compact_lines();
+  CHECK(C.line_count() + 3 <= R.line_count());
+  CHECK(same_set(C, R));
+  CHECK(C.exact_boundary_json() == R.exact_boundary_json());
+  RigidMotion quarter;
+  quarter.R = {0, -1, 0, 1, 0, 0, 0, 0, 1};
+  quarter.t = Vec3(1, 2, 0);
+  CHECK(same_set(C.moved(chart, quarter, chart), R.moved(chart, quarter, chart)));
+  ConicRegion twice = C;
+  twice.compact_lines();
+  CHECK(twice.line_count() == C.line_count());
+}
+
 // ConicRegion::subtract_near against difference(near()): exact point-set equality on a square
 // window minus an input with a slab, an irrational-offset strip, an oblique capsule and a ball,
 // three cases: the slab covers the whole window (subtract_near stops after it), it covers part
