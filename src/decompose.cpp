@@ -168,6 +168,15 @@ std::vector<P2> box_section(const PlaneChart& ch, const Box3& b, const P2& lo, c
   return poly;
 }
 
+// The smallest box holding T(b): T(centre) -/+ |R| (half size).
+Box3 rigid_image_box(const Box3& b, const RigidMotion& T) {
+  const Rational half(1, 2);
+  const Vec3 c = T.apply(half * (b.lo + b.hi)), h = half * (b.hi - b.lo);
+  Vec3 e;
+  for (int k = 0; k < 3; ++k) e[k] = abs(T.R[3 * k]) * h.x + abs(T.R[3 * k + 1]) * h.y + abs(T.R[3 * k + 2]) * h.z;
+  return {c - e, c + e};
+}
+
 // Triangles on the plane of `ch` in its coordinates.
 std::vector<std::array<P2, 3>> in_chart(const PlaneChart& ch, const std::vector<std::array<Vec3, 3>>& tris) {
   std::vector<std::array<P2, 3>> out;
@@ -429,6 +438,9 @@ class Engine {
   MotionRegion motion_region(int m, int sheet, int target, const Box3* landing);
   void update_remaining(Sheet& sh);
   int image_sheet(int sheet, int m);
+  int image_sheet_const(int sheet, int m) const;
+  int image_sheet(int sheet, int m, const Sheet::RotatedPlane& rp) const;
+  static Sheet::RotatedPlane rotated_plane(const Sheet& sh, const RigidMotion& T);
   int erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vector<std::array<Vec3, 3>>& moved);
   bool delta_covers(const Sheet& sh, const Box3& q, const std::vector<int>& near, const FacesBySheet& by_sheet) const;
   int translated_outcome(Sheet& sh, int src, const Vec3& src_o, const Vec3& o, int omega_id);
@@ -834,16 +846,30 @@ int Engine::translated_outcome(Sheet& sh, int src, const Vec3& src_o, const Vec3
 // The sheet that motion m carries `sheet` onto, -1 when its image plane holds no sheet. The
 // image plane is c . x = c . R o + c . t: all but the last term depend on the rotation only.
 int Engine::image_sheet(int sheet, int m) {
-  Sheet& sh = sheets_[sheet];
+  Sheet::RotatedPlane& rp = sheets_[sheet].rotated[rotation_id_[m]];
+  if (!rp.known) rp = rotated_plane(sheets_[sheet], C_.motions[m]);
+  return image_sheet(sheet, m, rp);
+}
+
+// image_sheet without filling the cache (safe on several threads at once).
+int Engine::image_sheet_const(int sheet, int m) const {
+  const Sheet::RotatedPlane& rp = sheets_[sheet].rotated[rotation_id_[m]];
+  return image_sheet(sheet, m, rp.known ? rp : rotated_plane(sheets_[sheet], C_.motions[m]));
+}
+
+Sheet::RotatedPlane Engine::rotated_plane(const Sheet& sh, const RigidMotion& T) {
+  Sheet::RotatedPlane rp;
+  const Vec3 n2 = T.rotate(sh.chart.plane.n);
+  rp.c = canonical_direction(n2);
+  rp.sign = sgn(dot(rp.c, n2));  // n2 = s c with s of this sign
+  rp.offset = dot(rp.c, T.rotate(sh.chart.o));
+  rp.known = true;
+  return rp;
+}
+
+int Engine::image_sheet(int sheet, int m, const Sheet::RotatedPlane& rp) const {
+  const Sheet& sh = sheets_[sheet];
   const RigidMotion& T = C_.motions[m];
-  Sheet::RotatedPlane& rp = sh.rotated[rotation_id_[m]];
-  if (!rp.known) {
-    const Vec3 n2 = T.rotate(sh.chart.plane.n);
-    rp.c = canonical_direction(n2);
-    rp.sign = sgn(dot(rp.c, n2));  // n2 = s c with s of this sign
-    rp.offset = dot(rp.c, T.rotate(sh.chart.o));
-    rp.known = true;
-  }
   auto it = plane_index_.find(Plane{rp.c, rp.offset + dot(rp.c, T.t)});
   if (it == plane_index_.end()) return -1;
   auto image = sheet_index_.find({it->second, opt_.oriented ? (rp.sign * sh.key.side) : 0});
@@ -1729,14 +1755,51 @@ Decomposition Engine::run() {
   std::vector<std::vector<int>> holders(C_.motions.size());
   for (const auto& inst : D.instances)
     for (int m : inst.motions) holders[m].push_back(inst.id);
+  auto label_count = [&](int j) { return D.instances[j].motions.size(); };
+  for (auto& h : holders)  // by label count, so that those with as many labels are one range
+    std::stable_sort(h.begin(), h.end(), [&](int a, int b) { return label_count(a) < label_count(b); });
   // Candidates narrowed on the thread pool (rational motions and lookups only); the rare ties are
   // settled afterwards by exact point location, in instance order.
   std::vector<int> discrete_ids;
   for (const auto& inst : D.instances)
     if (inst.kind == TileKind::Discrete) discrete_ids.push_back(inst.id);
   std::vector<std::vector<std::pair<size_t, std::vector<int>>>> ties(ni);  // (motion slot, candidates)
+  // The image holds T^-1 among as many labels, and a piece on the sheet T carries tau's first
+  // piece onto; most often that leaves one. The inverses of the labels are looked up once.
+  std::vector<int> inverse_of(C_.motions.size(), -2);
+  for (int id : discrete_ids)
+    for (int m : D.instances[id].motions) inverse_of[m] = -1;
+  {
+    const int nm = static_cast<int>(C_.motions.size()), parts = std::max(1, std::min(nm, 16 * opt_.threads));
+    parallel_for(parts, opt_.threads, [&](int c) {
+      for (int m = static_cast<int>(static_cast<long long>(nm) * c / parts); m < static_cast<long long>(nm) * (c + 1) / parts; ++m)
+        if (inverse_of[m] == -1) {
+          auto it = motion_index_.find(C_.motions[m].inverse());
+          if (it != motion_index_.end()) inverse_of[m] = it->second;
+        }
+    });
+  }
+  // T(tau) is the image itself, so the image's box meets the box of T(box of tau): boxes of the
+  // discrete instances from their pieces' outer boxes.
+  std::vector<std::optional<Box3>> inst_box(ni);
+  for (const Piece& piece : P) {
+    ChartBox c;
+    if (piece.kind != TileKind::Discrete || !piece.region.outer_box(&c.lo, &c.hi)) continue;
+    const PlaneChart& ch = sheets_[piece.sheet].chart;
+    Box3 b = box_of(ch.to3d(c.lo));
+    for (int k = 1; k < 4; ++k) b = merge(b, box_of(ch.to3d(P2{(k & 1) ? c.hi.u : c.lo.u, (k & 2) ? c.hi.v : c.lo.v})));
+    std::optional<Box3>& all = inst_box[piece.instance];
+    all = all ? merge(*all, b) : b;
+  }
+  std::vector<std::vector<int>> sheets_of(ni);  // per instance, sorted
+  for (size_t i = 0; i < P.size(); ++i) sheets_of[P[i].instance].push_back(P[i].sheet);
+  for (auto& v : sheets_of) {
+    std::sort(v.begin(), v.end());
+    v.erase(std::unique(v.begin(), v.end()), v.end());
+  }
   parallel_for(static_cast<int>(discrete_ids.size()), opt_.threads, [&](int n) {
     TileInstance& inst = D.instances[discrete_ids[n]];
+    const int first_sheet = P[inst_pieces[inst.id][0]].sheet;
     inst.images.assign(inst.motions.size(), -1);
     for (size_t mk = 0; mk < inst.motions.size(); ++mk) {
       const int m = inst.motions[mk];
@@ -1744,16 +1807,28 @@ Decomposition Engine::run() {
         inst.images[mk] = inst.id;
         continue;
       }
-      RigidMotion Ti = C_.motions[m].inverse();
-      auto inv = motion_index_.find(Ti);
+      const int target = image_sheet_const(first_sheet, m);
       std::vector<int> same;
-      if (inv != motion_index_.end())
-        for (int j : holders[inv->second])
-          if (D.instances[j].motions.size() == inst.motions.size()) same.push_back(j);
+      if (inverse_of[m] >= 0 && target >= 0 && inst_box[inst.id]) {
+        const Box3 image = rigid_image_box(*inst_box[inst.id], C_.motions[m]);
+        const std::vector<int>& h = holders[inverse_of[m]];
+        const size_t count = inst.motions.size();
+        auto lo = std::partition_point(h.begin(), h.end(), [&](int j) { return label_count(j) < count; });
+        for (auto it = lo; it != h.end() && label_count(*it) == count; ++it)
+          if (std::binary_search(sheets_of[*it].begin(), sheets_of[*it].end(), target) && inst_box[*it] &&
+              boxes_meet(*inst_box[*it], image))
+            same.push_back(*it);
+      }
+      std::optional<RigidMotion> Ti_;  // T^-1, once needed
+      auto Ti = [&]() -> const RigidMotion& {
+        if (!Ti_) Ti_ = C_.motions[m].inverse();
+        return *Ti_;
+      };
       // Narrow the candidates to those whose F_o holds U T^-1 for the labels U of tau, one label at
       // a time, until at most one is left (the image's F_o is exactly F_o(tau) T^-1).
       for (size_t k = 0; k < inst.motions.size() && same.size() > 1; ++k) {
-        auto it = motion_index_.find(C_.motions[inst.motions[k]] * Ti);
+        if (inst.motions[k] == 0) continue;  // U = id gives T^-1, which they all hold
+        auto it = motion_index_.find(C_.motions[inst.motions[k]] * Ti());
         if (it == motion_index_.end()) {
           same.clear();
           break;
