@@ -95,13 +95,16 @@ struct Sheet {
   // again, and they are freed (the castle kept every sheet's to the end and used ~10 GB; freed,
   // its peak is 3.9 GB).
   struct WindowCaches {
-    // Disc ∩ W for the window boxes W seen on this sheet (shared by all motions with that window)
+    // Disc ∩ W for the window boxes W seen on this sheet (shared by all motions with that window),
+    // only the part of it left to compute when cells were carried in
     std::map<Box3, int> omega_ids;
     std::vector<ConicRegion> omegas;
     std::vector<std::vector<P2>> sections;  // W ∩ plane in chart coordinates, per omega
     std::vector<Box3> reaches;              // W grown by r_up, per omega
     std::vector<const LocalBorder*> reach_borders;  // the border of S there, once asked (signed permutations)
     std::vector<char> live;  // per omega: it meets the part of the discrete region left to compute
+    std::vector<char> whole;  // per omega: that part holds all of Disc ∩ W (omegas hold only that part)
+    std::map<int, ConicRegion> full_omegas;  // Disc ∩ W of the omegas that are not whole
     // Eroded window regions Disc ∩ W \ (Δ ⊕ B_r), keyed by the window and the exact Δ near it:
     // repetitive scenes give thousands of motions with the same partial match near one window.
     std::map<std::string, int> eroded_ids;
@@ -117,6 +120,7 @@ struct Sheet {
     // corner of q = the window grown by r_up -> (outcome, that corner): congruent windows.
     using WindowShape = std::tuple<Vec3, Rational, int, int>;
     std::map<WindowShape, std::pair<int, Vec3>> window_shapes;
+    int seen_in_part = 0, repeats_in_part = 0;  // shapes first eroded in part, and seen again
   };
   WindowCaches windows;
   // Whole cells carried here from sheets done before (F_o(T x) = F_o(x) T^-1, Engine::carry_cells),
@@ -361,6 +365,7 @@ std::vector<std::array<Vec3, 4>> moved_border(const RigidMotion& T, const std::v
 // near W ("clean"), plus cached eroded window regions elsewhere. Both are shared by every motion
 // that sees the same windows and the same Δ, so P_T is named by the two id lists.
 constexpr int kCleanWindow = -2;
+constexpr int kSeenInPart = -3;  // WindowCaches::window_shapes: seen once, eroded in part only
 
 struct MotionRegion {
   std::vector<int> clean;   // ids into Sheet::omegas
@@ -441,9 +446,11 @@ class Engine {
   int image_sheet_const(int sheet, int m) const;
   int image_sheet(int sheet, int m, const Sheet::RotatedPlane& rp) const;
   static Sheet::RotatedPlane rotated_plane(const Sheet& sh, const RigidMotion& T);
-  int erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vector<std::array<Vec3, 3>>& moved);
+  int erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vector<std::array<Vec3, 3>>& moved,
+                   bool whole_window = false);
   bool delta_covers(const Sheet& sh, const Box3& q, const std::vector<int>& near, const FacesBySheet& by_sheet) const;
   int translated_outcome(Sheet& sh, int src, const Vec3& src_o, const Vec3& o, int omega_id);
+  int part_outcome(Sheet& sh, int outcome, int omega_id);
   const LocalBorder& local_border(const Box3& q);
   // Shared by the sheets (guarded): S ∩ q is a 3D notion, every sheet asks for the same boxes.
   std::mutex border_mutex_;
@@ -758,7 +765,8 @@ bool Engine::delta_covers(const Sheet& sh, const Box3& q, const std::vector<int>
 // Disc ∩ W \ (Δ ⊕ B_r) for the window w (Sheet::omegas[omega_id]) and the faces `moved` of
 // T^-1 S near it: kCleanWindow when S and T^-1 S agree near w, -1 when nothing is left, else an
 // id into Sheet::eroded (shared by every motion with the same exact Δ).
-int Engine::erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vector<std::array<Vec3, 3>>& moved) {
+int Engine::erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vector<std::array<Vec3, 3>>& moved,
+                         bool whole_window) {
   const Box3 q = inflate(w, r_up_);
   // Faces of S and of T^-1 S near q, grouped by sheet.
   FacesBySheet by_sheet;
@@ -813,13 +821,15 @@ int Engine::erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vect
     }
   }
   if (in.prisms.empty() && in.segments.empty()) return kCleanWindow;
-  std::string key = std::to_string(omega_id) + "#" + near_key(in);
+  const bool part = !whole_window && !sh.windows.whole[omega_id];
+  std::string key = std::to_string(omega_id) + (part ? "p#" : "#") + near_key(in);
   auto known = sh.windows.eroded_ids.find(key);
   if (known != sh.windows.eroded_ids.end()) return known->second;
   ++sh.eroded_windows;
-  ConicRegion omega = sh.windows.omegas[omega_id];
+  ConicRegion omega = sh.windows.whole[omega_id] || part ? sh.windows.omegas[omega_id] : sh.windows.full_omegas.at(omega_id);
   {
-    const ChartBox b = chart_box(sh.windows.sections[omega_id]);
+    ChartBox b = chart_box(sh.windows.sections[omega_id]);
+    if (part) omega.outer_box(&b.lo, &b.hi);  // a smaller box
     omega.subtract_near(sh.chart, in, opt_.r2, b.lo, b.hi, &w);
   }
   int id = -1;
@@ -839,6 +849,18 @@ int Engine::translated_outcome(Sheet& sh, int src, const Vec3& src_o, const Vec3
   if (src < 0) return src;
   const P2 a = sh.chart.to2d(src_o), b = sh.chart.to2d(o);
   sh.windows.eroded.push_back(sh.windows.eroded[src].translated(b.u - a.u, b.v - a.v));
+  sh.windows.eroded_omega.push_back(omega_id);
+  const int id = static_cast<int>(sh.windows.eroded.size()) - 1;
+  return sh.windows.whole[omega_id] ? id : part_outcome(sh, id, omega_id);
+}
+
+// The outcome of the whole window omega_id cut to the part of it left (Sheet::WindowCaches::omegas).
+int Engine::part_outcome(Sheet& sh, int outcome, int omega_id) {
+  if (outcome < 0) return outcome;
+  ConicRegion part = sh.windows.eroded[outcome];
+  part.intersect(sh.windows.omegas[omega_id]);
+  if (part.empty()) return -1;
+  sh.windows.eroded.push_back(std::move(part));
   sh.windows.eroded_omega.push_back(omega_id);
   return static_cast<int>(sh.windows.eroded.size()) - 1;
 }
@@ -916,11 +938,25 @@ MotionRegion Engine::motion_region(int m, int sheet, int target, const Box3* lan
     if (cached == sh.windows.omega_ids.end()) {
       auto section = box_section(sh.chart, w, sh.lo, sh.hi);
       ConicRegion omega;
+      bool whole = true;
       if (!section.empty()) {
-        omega = ConicRegion::from_rational(RatPolygonSet::from_convex(section));
+        const ConicRegion square = ConicRegion::from_rational(RatPolygonSet::from_convex(section));
+        omega = square;
         omega.intersect(sh.discrete);
+        if (!sh.known.empty() && !omega.empty()) {
+          // Only the part left is computed: erode that part of the window (cheaper), and keep
+          // whether it is the whole window region (only those outcomes move to congruent windows).
+          ConicRegion left = square;
+          left.intersect(sh.remaining);
+          ConicRegion cut = omega;
+          cut.difference(left);
+          whole = cut.empty();
+          if (!whole) sh.windows.full_omegas.emplace(static_cast<int>(sh.windows.omegas.size()), std::move(omega));
+          omega = std::move(left);
+        }
       }
-      sh.windows.live.push_back(!omega.empty() && (sh.known.empty() || omega.do_intersect(sh.remaining)));
+      sh.windows.live.push_back(!omega.empty());
+      sh.windows.whole.push_back(whole);
       cached = sh.windows.omega_ids.emplace(w, static_cast<int>(sh.windows.omegas.size())).first;
       sh.windows.omegas.push_back(std::move(omega));
       sh.windows.sections.push_back(std::move(section));
@@ -979,17 +1015,29 @@ MotionRegion Engine::motion_region(int m, int sheet, int target, const Box3* lan
       auto known = sh.windows.pullback_outcomes.find(window_key);
       if (known == sh.windows.pullback_outcomes.end()) {
         // The outcome depends on the window only through S near it (within 2 r_up), the sheet's
-        // offset and the pull-back, all relative to q's corner: congruent windows get translates.
+        // offset and the pull-back, all relative to q's corner: congruent windows get translates
+        // of the whole window's outcome. A window of which only a part is left is eroded in that
+        // part alone, unless its shape was seen before (then it repeats: erode it whole once) or
+        // shapes have kept repeating on this sheet.
         const Box3 around = inflate(w, 2 * r_up_);
         const Sheet::WindowCaches::WindowShape shape{w.hi - w.lo, sh.chart.plane.d - dot(sh.chart.plane.n, q.lo),
                                        local_border(around).shape, id->second};
         auto seen = sh.windows.window_shapes.find(shape);
+        const bool whole = sh.windows.whole[omega_id];
         int outcome;
-        if (seen != sh.windows.window_shapes.end()) {
+        const bool repeated = seen != sh.windows.window_shapes.end();
+        if (repeated && seen->second.first == kSeenInPart) ++sh.windows.repeats_in_part;
+        const bool part_first = sh.windows.repeats_in_part < 4 || 4 * sh.windows.repeats_in_part <= sh.windows.seen_in_part;
+        if (repeated && seen->second.first != kSeenInPart) {
           outcome = translated_outcome(sh, seen->second.first, seen->second.second, q.lo, omega_id);
+        } else if (whole || repeated || !part_first) {
+          outcome = erode_window(sh, omega_id, w, moved_faces(), true);
+          sh.windows.window_shapes.insert_or_assign(shape, std::make_pair(outcome, q.lo));
+          if (!whole) outcome = part_outcome(sh, outcome, omega_id);
         } else {
-          outcome = erode_window(sh, omega_id, w, moved_faces());
-          sh.windows.window_shapes.emplace(shape, std::make_pair(outcome, q.lo));
+          outcome = erode_window(sh, omega_id, w, moved_faces(), false);
+          sh.windows.window_shapes.emplace(shape, std::make_pair(kSeenInPart, q.lo));
+          ++sh.windows.seen_in_part;
         }
         known = sh.windows.pullback_outcomes.emplace(window_key, outcome).first;
       }
