@@ -1238,9 +1238,14 @@ void Engine::compute_sheets() {
     std::iota(order.begin(), order.end(), 0);
     std::stable_sort(order.begin(), order.end(),
                      [&](int a, int b) { return sheet_motions_[a].size() < sheet_motions_[b].size(); });
-    // A wave takes the next sheets in that order, but not two with the same number of motions
-    // (likely congruent: the second one is then mostly carried in), looking a few sheets ahead.
+    // A wave takes the next sheets in that order, but not two with the same number of motions or
+    // the same discrete area to 1e-6 (likely congruent: the second one is then mostly carried in),
+    // looking a few sheets ahead. Doubles only order the work here.
     constexpr size_t kWave = 4, kLookahead = 8;
+    std::vector<long long> area_key(n);
+    for (int s = 0; s < n; ++s)
+      area_key[s] = std::llround(std::fabs(sheets_[s].discrete.chart_area()) *
+                                 std::sqrt(sheets_[s].chart.area_scale2().get_d()) * 1e6);
     offered_.assign(n, std::vector<char>(n, 0));
     offer_incomplete_.assign(n, 0);
     std::vector<char> started(n, 0);
@@ -1248,8 +1253,11 @@ void Engine::compute_sheets() {
     while (!pending.empty()) {
       std::vector<int> wave;
       std::set<size_t> counts;
+      std::set<long long> areas;
       for (size_t k = 0; k < pending.size() && k < kLookahead && wave.size() < kWave;)
-        if (counts.insert(sheet_motions_[pending[k]].size()).second) {
+        if (!counts.count(sheet_motions_[pending[k]].size()) && !areas.count(area_key[pending[k]])) {
+          counts.insert(sheet_motions_[pending[k]].size());
+          areas.insert(area_key[pending[k]]);
           wave.push_back(pending[k]);
           pending.erase(pending.begin() + k);
         } else {
