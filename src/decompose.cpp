@@ -104,7 +104,11 @@ struct Sheet {
     std::vector<const LocalBorder*> reach_borders;  // the border of S there, once asked (signed permutations)
     std::vector<char> live;  // per omega: it meets the part of the discrete region left to compute
     std::vector<char> whole;  // per omega: that part holds all of Disc ∩ W (omegas hold only that part)
-    std::map<int, ConicRegion> full_omegas;  // Disc ∩ W of the omegas that are not whole
+    std::map<int, ConicRegion> full_omegas;  // Disc ∩ W of the omegas that are not whole, once asked
+    // The connected parts of the part left (Sheet::remaining) and the carried cells, with chart
+    // boxes holding them.
+    std::vector<std::pair<ChartBox, ConicRegion>> parts;
+    std::vector<std::pair<ChartBox, const ConicRegion*>> known_boxes;
     // Eroded window regions Disc ∩ W \ (Δ ⊕ B_r), keyed by the window and the exact Δ near it:
     // repetitive scenes give thousands of motions with the same partial match near one window.
     std::map<std::string, int> eroded_ids;
@@ -826,6 +830,11 @@ int Engine::erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vect
   auto known = sh.windows.eroded_ids.find(key);
   if (known != sh.windows.eroded_ids.end()) return known->second;
   ++sh.eroded_windows;
+  if (!sh.windows.whole[omega_id] && !part && !sh.windows.full_omegas.count(omega_id)) {
+    ConicRegion full = ConicRegion::from_rational(RatPolygonSet::from_convex(sh.windows.sections[omega_id]));
+    full.intersect(sh.discrete);
+    sh.windows.full_omegas.emplace(omega_id, std::move(full));
+  }
   ConicRegion omega = sh.windows.whole[omega_id] || part ? sh.windows.omegas[omega_id] : sh.windows.full_omegas.at(omega_id);
   {
     ChartBox b = chart_box(sh.windows.sections[omega_id]);
@@ -940,20 +949,27 @@ MotionRegion Engine::motion_region(int m, int sheet, int target, const Box3* lan
       ConicRegion omega;
       bool whole = true;
       if (!section.empty()) {
+        // The part left to compute (all of Disc without carried cells) in the window, cut from the
+        // connected parts that meet it (far cheaper than one cut of the whole region); whether
+        // it is all of Disc ∩ W (only those outcomes move to congruent windows).
         const ConicRegion square = ConicRegion::from_rational(RatPolygonSet::from_convex(section));
-        omega = square;
-        omega.intersect(sh.discrete);
-        if (!sh.known.empty() && !omega.empty()) {
-          // Only the part left is computed: erode that part of the window (cheaper), and keep
-          // whether it is the whole window region (only those outcomes move to congruent windows).
-          ConicRegion left = square;
-          left.intersect(sh.remaining);
-          ConicRegion cut = omega;
-          cut.difference(left);
-          whole = cut.empty();
-          if (!whole) sh.windows.full_omegas.emplace(static_cast<int>(sh.windows.omegas.size()), std::move(omega));
-          omega = std::move(left);
+        const ChartBox sb = chart_box(section);
+        std::vector<ConicRegion> bits;
+        for (const auto& [box, part] : sh.windows.parts)
+          if (box.interiors_meet(sb)) {
+            bits.push_back(square);
+            bits.back().intersect(part);
+            if (bits.back().empty()) bits.pop_back();
+          }
+        if (bits.size() == 1) {
+          omega = std::move(bits[0]);
+        } else if (!bits.empty()) {
+          std::vector<const ConicRegion*> ptrs;
+          for (const ConicRegion& b : bits) ptrs.push_back(&b);
+          omega.join_all(ptrs);
         }
+        for (const auto& [box, cell] : sh.windows.known_boxes)
+          if (whole && !omega.empty() && box.interiors_meet(sb) && square.do_intersect(*cell)) whole = false;
       }
       sh.windows.live.push_back(!omega.empty());
       sh.windows.whole.push_back(whole);
@@ -1102,6 +1118,14 @@ void Engine::overlay(int sheet) {
   // Carried cells are whole cells: only the rest of the discrete region is computed, and only
   // windows meeting it are eroded (whole, so that congruent windows still share their outcomes).
   update_remaining(sh);
+  for (ConicRegion& part : sh.remaining.components()) {
+    ChartBox box;
+    if (part.outer_box(&box.lo, &box.hi)) sh.windows.parts.emplace_back(box, std::move(part));
+  }
+  for (const auto& [labels, cell] : sh.known) {
+    ChartBox box;
+    if (cell.outer_box(&box.lo, &box.hi)) sh.windows.known_boxes.emplace_back(box, &cell);
+  }
   std::map<MotionRegion, std::vector<int>> groups;  // P_T by its window ids -> motions
   // Let x be in the rest, T in F_o(x) and T x on sheet b. Then T x lies in no cell that was carried
   // into b before this sheet started: that cell's source also offered its image by T^-1 (a label
