@@ -1877,6 +1877,11 @@ Decomposition Engine::run() {
     std::sort(v.begin(), v.end());
     v.erase(std::unique(v.begin(), v.end()), v.end());
   }
+  for (int id : discrete_ids) {  // the rotated planes, once per sheet and rotation, before the threads read them
+    Sheet& first = sheets_[P[inst_pieces[id][0]].sheet];
+    for (int m : D.instances[id].motions)
+      if (!first.rotated[rotation_id_[m]].known) first.rotated[rotation_id_[m]] = rotated_plane(first, C_.motions[m]);
+  }
   parallel_for(static_cast<int>(discrete_ids.size()), opt_.threads, [&](int n) {
     TileInstance& inst = D.instances[discrete_ids[n]];
     const int first_sheet = P[inst_pieces[inst.id][0]].sheet;
