@@ -1038,6 +1038,9 @@ std::shared_ptr<ConicRegion::Interval> ConicRegion::u_range() const {
 
 bool interval_lo_less(const ConicRegion::Interval& a, const ConicRegion::Interval& b) { return a.lo < b.lo; }
 bool interval_ends_before(const ConicRegion::Interval& a, const ConicRegion::Interval& b) { return a.hi < b.lo; }
+std::pair<double, double> interval_bounds(const ConicRegion::Interval& a) {
+  return {CGAL::to_interval(a.lo).first, CGAL::to_interval(a.hi).second};
+}
 
 namespace {
 // The lines of the straight arcs of a border between two regions, from the regions' own lines

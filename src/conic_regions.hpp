@@ -104,6 +104,8 @@ bool intervals_overlap(const ConicRegion::Interval& a, const ConicRegion::Interv
 // a.lo < b.lo, and a.hi < b.lo (exact).
 bool interval_lo_less(const ConicRegion::Interval& a, const ConicRegion::Interval& b);
 bool interval_ends_before(const ConicRegion::Interval& a, const ConicRegion::Interval& b);
+// Doubles lo <= the interval's ends <= hi (certified enclosures), for filters before exact tests.
+std::pair<double, double> interval_bounds(const ConicRegion::Interval& a);
 
 // The common border of two tiles (adjacency, Sec. 6 docking sites): exact pieces of positive
 // length, either conic arcs in a sheet's chart (two regions of one sheet) or a parameter interval

@@ -1759,12 +1759,22 @@ Decomposition Engine::run() {
       const FeatureLine& L = F_.lines[l];
       const Vec3 d = L.q - L.p;
       const auto& iv = on_lines[l];
-      for (size_t a = 0; a < iv.size(); ++a)
-        for (size_t b = a + 1; b < iv.size(); ++b) {
-          const int i = iv[a].first, j = iv[b].first;
-          if (P[i].sheet == P[j].sheet || P[i].instance == P[j].instance) continue;
-          add(i, j, SharedBorder::of_intervals(*iv[a].second, *iv[b].second, L.p, d));
-        }
+      // Pairs whose certified enclosures overlap, swept along the line, then in index order.
+      std::vector<std::pair<double, double>> bounds;
+      std::vector<size_t> order(iv.size());
+      for (size_t a = 0; a < iv.size(); ++a) bounds.push_back(interval_bounds(*iv[a].second));
+      std::iota(order.begin(), order.end(), 0);
+      std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return bounds[a].first < bounds[b].first; });
+      std::vector<std::pair<size_t, size_t>> pairs;
+      for (size_t x = 0; x < order.size(); ++x)
+        for (size_t y = x + 1; y < order.size() && bounds[order[y]].first <= bounds[order[x]].second; ++y)
+          pairs.emplace_back(std::min(order[x], order[y]), std::max(order[x], order[y]));
+      std::sort(pairs.begin(), pairs.end());
+      for (const auto& [a, b] : pairs) {
+        const int i = iv[a].first, j = iv[b].first;
+        if (P[i].sheet == P[j].sheet || P[i].instance == P[j].instance) continue;
+        add(i, j, SharedBorder::of_intervals(*iv[a].second, *iv[b].second, L.p, d));
+      }
     }
     const double tol = opt_.tolerance > 0 ? opt_.tolerance : std::sqrt(opt_.r2.get_d()) / 100;
     for (auto& [key, parts] : shared) {
