@@ -177,6 +177,26 @@ TEST_CASE("outer_box holds the region", "[regions]") {
   CHECK_FALSE(ConicRegion().outer_box(&lo, &hi));
 }
 
+namespace {
+
+// The r = 1/2 neighbourhood, in the chart of z = 0, of a ball centre, the oblique segment
+// (1,0,0)-(2,4,1) (a capsule) and the face (5,0,0) (5,4,0) (4,0,1) on x + z = 5 (normal of
+// irrational length: a strip with borders u = 5 -/+ sqrt(2)/2).
+ConicRegion ball_capsule_strip(const PlaneChart& chart, const Vec3& ball) {
+  NearInput in;
+  in.points.push_back(ball);
+  in.segments.push_back({Vec3(1, 0, 0), Vec3(2, 4, 1)});
+  in.prisms.push_back({Plane{Vec3(1, 0, 1), 5}, {Vec3(5, 0, 0), Vec3(5, 4, 0), Vec3(4, 0, 1)}});
+  return ConicRegion::near(chart, in, q(1, 4), P2{-10, -10}, P2{10, 10});
+}
+
+// The chart rectangle [u0, u1] x [0, 4].
+ConicRegion band(const Rational& u0, const Rational& u1) {
+  return ConicRegion::from_rational(RatPolygonSet::from_convex({P2{u0, 0}, P2{u1, 0}, P2{u1, 4}, P2{u0, 4}}));
+}
+
+}  // namespace
+
 // SharedBorder::among (one sweep over all arcs) against of_regions (pair by pair). Two squares
 // W = [0,4]^2 and V = [4,6] x [0,4] sharing the edge u = 4, cut by N, the neighbourhood of a ball
 // crossing that edge, an oblique capsule and an irrational-offset strip (from a tilted face):
@@ -184,15 +204,8 @@ TEST_CASE("outer_box holds the region", "[regions]") {
 // A-C and B-D (pieces of u = 4 inside and outside N); A-D and B-C meet in finitely many points.
 TEST_CASE("SharedBorder::among agrees with of_regions pair by pair", "[regions][borders]") {
   const PlaneChart chart(Plane{Vec3(0, 0, 1), 0});
-  NearInput in;
-  in.points.push_back(Vec3(4, 3, q(1, 10)));
-  in.segments.push_back({Vec3(1, 0, 0), Vec3(2, 4, 1)});
-  in.prisms.push_back({Plane{Vec3(1, 0, 1), 5}, {Vec3(5, 0, 0), Vec3(5, 4, 0), Vec3(4, 0, 1)}});
-  const ConicRegion N = ConicRegion::near(chart, in, q(1, 4), P2{-10, -10}, P2{10, 10});
-  auto square = [](Rational u0, Rational u1) {
-    return ConicRegion::from_rational(RatPolygonSet::from_convex({P2{u0, 0}, P2{u1, 0}, P2{u1, 4}, P2{u0, 4}}));
-  };
-  ConicRegion A = square(0, 4), B = square(0, 4), C = square(4, 6), D = square(4, 6);
+  const ConicRegion N = ball_capsule_strip(chart, Vec3(4, 3, q(1, 10)));
+  ConicRegion A = band(0, 4), B = band(0, 4), C = band(4, 6), D = band(4, 6);
   A.intersect(N);
   B.difference(N);
   C.intersect(N);
@@ -225,17 +238,10 @@ TEST_CASE("SharedBorder::among agrees with of_regions pair by pair", "[regions][
 // dropped; the set, its exact boundary text and its moved copy stay the same.
 TEST_CASE("compact_lines drops only the lines no border lies on", "[regions]") {
   const PlaneChart chart(Plane{Vec3(0, 0, 1), 0});
-  NearInput in;
-  in.points.push_back(Vec3(2, 3, q(1, 10)));
-  in.segments.push_back({Vec3(1, 0, 0), Vec3(2, 4, 1)});
-  in.prisms.push_back({Plane{Vec3(1, 0, 1), 5}, {Vec3(5, 0, 0), Vec3(5, 4, 0), Vec3(4, 0, 1)}});
-  const ConicRegion N = ConicRegion::near(chart, in, q(1, 4), P2{-10, -10}, P2{10, 10});
-  auto box = [](Rational u1) {
-    return ConicRegion::from_rational(RatPolygonSet::from_convex({P2{0, 0}, P2{u1, 0}, P2{u1, 4}, P2{0, 4}}));
-  };
-  ConicRegion R = box(6);
+  const ConicRegion N = ball_capsule_strip(chart, Vec3(2, 3, q(1, 10)));
+  ConicRegion R = band(0, 6);
   R.difference(N);
-  R.intersect(box(3));
+  R.intersect(band(0, 3));
   ConicRegion C = R;
   C.compact_lines();
   CHECK(C.line_count() + 3 <= R.line_count());
