@@ -1902,17 +1902,21 @@ Decomposition Engine::run() {
         inst.images[mk] = inst.id;
         continue;
       }
-      const int target = image_sheet_const(first_sheet, m);
       std::vector<int> same;
-      if (inverse_of[m] >= 0 && target >= 0 && inst_box[inst.id]) {
-        const Box3 image = rigid_image_box(*inst_box[inst.id], C_.motions[m]);
+      if (inverse_of[m] >= 0) {
         const std::vector<int>& h = holders[inverse_of[m]];
         const size_t count = inst.motions.size();
-        auto lo = std::partition_point(h.begin(), h.end(), [&](int j) { return label_count(j) < count; });
-        for (auto it = lo; it != h.end() && label_count(*it) == count; ++it)
-          if (std::binary_search(sheets_of[*it].begin(), sheets_of[*it].end(), target) && inst_box[*it] &&
-              boxes_meet(*inst_box[*it], image))
-            same.push_back(*it);
+        const auto lo = std::partition_point(h.begin(), h.end(), [&](int j) { return label_count(j) < count; });
+        const auto hi = std::partition_point(lo, h.end(), [&](int j) { return label_count(j) == count; });
+        if (hi - lo == 1) {
+          same.push_back(*lo);
+        } else if (const int target = image_sheet_const(first_sheet, m); target >= 0 && inst_box[inst.id]) {
+          const Box3 image = rigid_image_box(*inst_box[inst.id], C_.motions[m]);
+          for (auto it = lo; it != hi; ++it)
+            if (std::binary_search(sheets_of[*it].begin(), sheets_of[*it].end(), target) && inst_box[*it] &&
+                boxes_meet(*inst_box[*it], image))
+              same.push_back(*it);
+        }
       }
       std::optional<RigidMotion> Ti_;  // T^-1, once needed
       auto Ti = [&]() -> const RigidMotion& {
