@@ -105,6 +105,7 @@ struct Sheet {
     std::vector<char> live;  // per omega: it meets the part of the discrete region left to compute
     std::vector<char> whole;  // per omega: that part holds all of Disc ∩ W (omegas hold only that part)
     std::map<int, ConicRegion> full_omegas;  // Disc ∩ W of the omegas that are not whole, once asked
+    std::map<int, Box3> part_boxes;          // 3D boxes holding the omegas that are not whole
     // The connected parts of the part left (Sheet::remaining) and the carried cells, with chart
     // boxes holding them.
     std::vector<std::pair<ChartBox, ConicRegion>> parts;
@@ -174,6 +175,13 @@ std::vector<P2> box_section(const PlaneChart& ch, const Box3& b, const P2& lo, c
   }
   if (poly.size() < 3) poly.clear();
   return poly;
+}
+
+// A 3D box holding the part of the chart's plane over the chart box b (its corners' box).
+Box3 space_box(const PlaneChart& ch, const ChartBox& b) {
+  Box3 out = box_of(ch.to3d(b.lo));
+  for (int c = 1; c < 4; ++c) out = merge(out, box_of(ch.to3d(P2{(c & 1) ? b.hi.u : b.lo.u, (c & 2) ? b.hi.v : b.lo.v})));
+  return out;
 }
 
 // The smallest box holding T(b): T(centre) -/+ |R| (half size).
@@ -788,14 +796,20 @@ int Engine::erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vect
   // The usual failed candidate first: Δ covers all of S in the window on the sheet's own plane,
   // so the window region (inside S ∩ w) is eroded away without any conic. S ∩ w \ Δ is
   // S ∩ T^-1 S ∩ w there (w lies in q), empty when no face of S and no face of T^-1 S overlap in w.
+  // For the part of a window left to compute, both tests below look only at its box (and the
+  // features within r of it): they are then more often conclusive.
+  const bool part = !whole_window && !sh.windows.whole[omega_id];
+  const Box3* part_box = part ? &sh.windows.part_boxes.at(omega_id) : nullptr;
   const std::pair<Plane, int> own{sh.chart.plane, sh.key.side};
   {
     auto it = by_sheet.find(own);
-    if (it != by_sheet.end() && !triangles_overlap_in(sh.windows.sections[omega_id], in_chart(sh.chart, it->second.first),
+    const std::vector<P2> sec =
+        part ? box_section(sh.chart, box_meet(w, *part_box), sh.lo, sh.hi) : sh.windows.sections[omega_id];
+    if (it != by_sheet.end() && !triangles_overlap_in(sec, in_chart(sh.chart, it->second.first),
                                                       in_chart(sh.chart, it->second.second)))
       return -1;
   }
-  if (opt_.generator_covering && delta_covers(sh, q, near, by_sheet)) {
+  if (opt_.generator_covering && delta_covers(sh, part ? box_meet(q, inflate(*part_box, r_up_)) : q, near, by_sheet)) {
     ++sh.covered_windows;
     return -1;
   }
@@ -825,7 +839,6 @@ int Engine::erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vect
     }
   }
   if (in.prisms.empty() && in.segments.empty()) return kCleanWindow;
-  const bool part = !whole_window && !sh.windows.whole[omega_id];
   std::string key = std::to_string(omega_id) + (part ? "p#" : "#") + near_key(in);
   auto known = sh.windows.eroded_ids.find(key);
   if (known != sh.windows.eroded_ids.end()) return known->second;
@@ -970,6 +983,8 @@ MotionRegion Engine::motion_region(int m, int sheet, int target, const Box3* lan
         }
         for (const auto& [box, cell] : sh.windows.known_boxes)
           if (whole && !omega.empty() && box.interiors_meet(sb) && square.do_intersect(*cell)) whole = false;
+        if (ChartBox pb; !whole && omega.outer_box(&pb.lo, &pb.hi))
+          sh.windows.part_boxes.emplace(static_cast<int>(sh.windows.omegas.size()), space_box(sh.chart, pb));
       }
       sh.windows.live.push_back(!omega.empty());
       sh.windows.whole.push_back(whole);
@@ -1094,12 +1109,8 @@ void Engine::update_remaining(Sheet& sh) {
   }
   if (!changed) return;
   sh.remaining_box.reset();
-  P2 lo, hi;
-  if (!sh.remaining.outer_box(&lo, &hi)) return;
-  for (int c = 0; c < 4; ++c) {
-    const Vec3 x = sh.chart.to3d(P2{(c & 1) ? hi.u : lo.u, (c & 2) ? hi.v : lo.v});
-    sh.remaining_box = c == 0 ? box_of(x) : merge(*sh.remaining_box, box_of(x));
-  }
+  ChartBox b;
+  if (sh.remaining.outer_box(&b.lo, &b.hi)) sh.remaining_box = space_box(sh.chart, b);
 }
 
 // The cells of a sheet: its discrete region split by label set, T being a label where x ∈ P_T.
@@ -1875,9 +1886,7 @@ Decomposition Engine::run() {
   for (const Piece& piece : P) {
     ChartBox c;
     if (piece.kind != TileKind::Discrete || !piece.region.outer_box(&c.lo, &c.hi)) continue;
-    const PlaneChart& ch = sheets_[piece.sheet].chart;
-    Box3 b = box_of(ch.to3d(c.lo));
-    for (int k = 1; k < 4; ++k) b = merge(b, box_of(ch.to3d(P2{(k & 1) ? c.hi.u : c.lo.u, (k & 2) ? c.hi.v : c.lo.v})));
+    const Box3 b = space_box(sheets_[piece.sheet].chart, c);
     std::optional<Box3>& all = inst_box[piece.instance];
     all = all ? merge(*all, b) : b;
   }
