@@ -1154,8 +1154,9 @@ void Engine::overlay(int sheet) {
         continue;
       }
       const Box3* landing = nullptr;
+      // (The family first: sheets of other families may be written on other threads.)
       if (prune && target >= 0 &&
-          (target == sheet || (!sheets_[target].computed && family_root_[target] == family_root_[sheet]))) {
+          (target == sheet || (family_root_[target] == family_root_[sheet] && !sheets_[target].computed))) {
         Sheet& tb = sheets_[target];
         update_remaining(tb);
         if (!tb.remaining_box) {
