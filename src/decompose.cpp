@@ -455,14 +455,13 @@ class Engine {
   MotionRegion motion_region(int m, int sheet, int target, const Box3* landing);
   void update_remaining(Sheet& sh);
   int image_sheet(int sheet, int m);
-  int image_sheet_const(int sheet, int m) const;
-  int image_sheet(int sheet, int m, const Sheet::RotatedPlane& rp) const;
+  int image_sheet(int sheet, int m, const Sheet::RotatedPlane& rp) const;  // rp filled: safe on threads
   static Sheet::RotatedPlane rotated_plane(const Sheet& sh, const RigidMotion& T);
   int erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vector<std::array<Vec3, 3>>& moved,
                    bool whole_window = false);
   bool delta_covers(const Sheet& sh, const Box3& q, const std::vector<int>& near, const FacesBySheet& by_sheet) const;
   int translated_outcome(Sheet& sh, int src, const Vec3& src_o, const Vec3& o, int omega_id);
-  int part_outcome(Sheet& sh, int outcome, int omega_id);
+  int add_outcome(Sheet& sh, ConicRegion region, int omega_id);
   const LocalBorder& local_border(const Box3& q);
   // Shared by the sheets (guarded): S ∩ q is a 3D notion, every sheet asks for the same boxes.
   std::mutex border_mutex_;
@@ -870,19 +869,17 @@ int Engine::translated_outcome(Sheet& sh, int src, const Vec3& src_o, const Vec3
   ++sh.translated;
   if (src < 0) return src;
   const P2 a = sh.chart.to2d(src_o), b = sh.chart.to2d(o);
-  sh.windows.eroded.push_back(sh.windows.eroded[src].translated(b.u - a.u, b.v - a.v));
-  sh.windows.eroded_omega.push_back(omega_id);
-  const int id = static_cast<int>(sh.windows.eroded.size()) - 1;
-  return sh.windows.whole[omega_id] ? id : part_outcome(sh, id, omega_id);
+  return add_outcome(sh, sh.windows.eroded[src].translated(b.u - a.u, b.v - a.v), omega_id);
 }
 
-// The outcome of the whole window omega_id cut to the part of it left (Sheet::WindowCaches::omegas).
-int Engine::part_outcome(Sheet& sh, int outcome, int omega_id) {
-  if (outcome < 0) return outcome;
-  ConicRegion part = sh.windows.eroded[outcome];
-  part.intersect(sh.windows.omegas[omega_id]);
-  if (part.empty()) return -1;
-  sh.windows.eroded.push_back(std::move(part));
+// A new eroded region, an outcome of the whole window omega_id, cut to the part of it left when
+// that is not all of it (Sheet::WindowCaches::omegas); -1 when nothing is left.
+int Engine::add_outcome(Sheet& sh, ConicRegion region, int omega_id) {
+  if (!sh.windows.whole[omega_id]) {
+    region.intersect(sh.windows.omegas[omega_id]);
+    if (region.empty()) return -1;
+  }
+  sh.windows.eroded.push_back(std::move(region));
   sh.windows.eroded_omega.push_back(omega_id);
   return static_cast<int>(sh.windows.eroded.size()) - 1;
 }
@@ -893,12 +890,6 @@ int Engine::image_sheet(int sheet, int m) {
   Sheet::RotatedPlane& rp = sheets_[sheet].rotated[rotation_id_[m]];
   if (!rp.known) rp = rotated_plane(sheets_[sheet], C_.motions[m]);
   return image_sheet(sheet, m, rp);
-}
-
-// image_sheet without filling the cache (safe on several threads at once).
-int Engine::image_sheet_const(int sheet, int m) const {
-  const Sheet::RotatedPlane& rp = sheets_[sheet].rotated[rotation_id_[m]];
-  return image_sheet(sheet, m, rp.known ? rp : rotated_plane(sheets_[sheet], C_.motions[m]));
 }
 
 Sheet::RotatedPlane Engine::rotated_plane(const Sheet& sh, const RigidMotion& T) {
@@ -1064,7 +1055,7 @@ MotionRegion Engine::motion_region(int m, int sheet, int target, const Box3* lan
         } else if (whole || repeated || !part_first) {
           outcome = erode_window(sh, omega_id, w, moved_faces(), true);
           sh.windows.window_shapes.insert_or_assign(shape, std::make_pair(outcome, q.lo));
-          if (!whole) outcome = part_outcome(sh, outcome, omega_id);
+          if (!whole && outcome >= 0) outcome = add_outcome(sh, sh.windows.eroded[outcome], omega_id);
         } else {
           outcome = erode_window(sh, omega_id, w, moved_faces(), false);
           sh.windows.window_shapes.emplace(shape, std::make_pair(kSeenInPart, q.lo));
@@ -1127,7 +1118,7 @@ void Engine::overlay(int sheet) {
   Sheet& sh = sheets_[sheet];
   if (sh.discrete.empty()) return;
   // Carried cells are whole cells: only the rest of the discrete region is computed, and only
-  // windows meeting it are eroded (whole, so that congruent windows still share their outcomes).
+  // windows meeting it are eroded (in that part, see motion_region()).
   update_remaining(sh);
   for (ConicRegion& part : sh.remaining.components()) {
     ChartBox box;
@@ -1871,16 +1862,11 @@ Decomposition Engine::run() {
   std::vector<int> inverse_of(C_.motions.size(), -2);
   for (int id : discrete_ids)
     for (int m : D.instances[id].motions) inverse_of[m] = -1;
-  {
-    const int nm = static_cast<int>(C_.motions.size()), parts = std::max(1, std::min(nm, 16 * opt_.threads));
-    parallel_for(parts, opt_.threads, [&](int c) {
-      for (int m = static_cast<int>(static_cast<long long>(nm) * c / parts); m < static_cast<long long>(nm) * (c + 1) / parts; ++m)
-        if (inverse_of[m] == -1) {
-          auto it = motion_index_.find(C_.motions[m].inverse());
-          if (it != motion_index_.end()) inverse_of[m] = it->second;
-        }
-    });
-  }
+  parallel_for(static_cast<int>(C_.motions.size()), opt_.threads, [&](int m) {
+    if (inverse_of[m] != -1) return;
+    auto it = motion_index_.find(C_.motions[m].inverse());
+    if (it != motion_index_.end()) inverse_of[m] = it->second;
+  });
   // T(tau) is the image itself, so the image's box meets the box of T(box of tau): boxes of the
   // discrete instances from their pieces' outer boxes.
   std::vector<std::optional<Box3>> inst_box(ni);
@@ -1920,7 +1906,8 @@ Decomposition Engine::run() {
         const auto hi = std::partition_point(lo, h.end(), [&](int j) { return label_count(j) == count; });
         if (hi - lo == 1) {
           same.push_back(*lo);
-        } else if (const int target = image_sheet_const(first_sheet, m); target >= 0 && inst_box[inst.id]) {
+        } else if (const int target = image_sheet(first_sheet, m, sheets_[first_sheet].rotated[rotation_id_[m]]);
+                   target >= 0 && inst_box[inst.id]) {
           const Box3 image = rigid_image_box(*inst_box[inst.id], C_.motions[m]);
           for (auto it = lo; it != hi; ++it)
             if (std::binary_search(sheets_of[*it].begin(), sheets_of[*it].end(), target) && inst_box[*it] &&
