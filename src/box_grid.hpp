@@ -1,8 +1,9 @@
-// A uniform grid over axis boxes (internal, light): which boxes meet a query box. Cell indices
-// come from exact rational floor division; the cell size only decides speed.
+// A uniform grid over axis boxes (internal, light): which boxes meet a query box, decided exactly.
+// The cell size only decides speed.
 #pragma once
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <map>
 #include <vector>
 
@@ -29,27 +30,52 @@ Box3 image_box(const Box3& b, const F& f) {
   return out;
 }
 
+// A box in doubles holding an exact one (each end rounded outwards by one ulp: mpq's conversion
+// is within one ulp), for filters in front of exact box tests.
+struct OuterBox {
+  std::array<double, 3> lo, hi;
+  explicit OuterBox(const Box3& b) {
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = std::nextafter(b.lo[k].get_d(), -HUGE_VAL);
+      hi[k] = std::nextafter(b.hi[k].get_d(), HUGE_VAL);
+    }
+  }
+  // Certainly apart: then the exact boxes share no point.
+  bool apart(const OuterBox& o) const {
+    for (int k = 0; k < 3; ++k)
+      if (hi[k] < o.lo[k] || o.hi[k] < lo[k]) return true;
+    return false;
+  }
+};
+
 class BoxGrid {
  public:
   // boxes must outlive the grid.
-  BoxGrid(const std::vector<Box3>& boxes, const Rational& cell) : boxes_(boxes), cell_(cell) {
-    for (int i = 0; i < static_cast<int>(boxes.size()); ++i)
-      for_cells(boxes[i], [&](const Key& k) { cells_[k].push_back(i); });
+  BoxGrid(const std::vector<Box3>& boxes, const Rational& cell) : boxes_(boxes), inv_cell_(1 / cell.get_d()) {
+    if (!std::isfinite(inv_cell_) || !(inv_cell_ > 0)) inv_cell_ = 1;  // any positive scale is right
+    outer_.reserve(boxes.size());
+    for (int i = 0; i < static_cast<int>(boxes.size()); ++i) {
+      outer_.emplace_back(boxes[i]);
+      for_cells(keys(outer_.back()), [&](const Key& k) { cells_[k].push_back(i); });
+    }
   }
   std::vector<int> query(const Box3& q) const {
     std::vector<int> out;
-    long long count = 1;
-    for (int k = 0; k < 3; ++k) count *= (index(q.hi[k]) - index(q.lo[k]) + 1);
-    if (count > static_cast<long long>(cells_.size())) {
-      for (int i = 0; i < static_cast<int>(boxes_.size()); ++i)
-        if (boxes_meet(boxes_[i], q)) out.push_back(i);
+    const OuterBox oq(q);
+    const auto [lo, hi] = keys(oq);
+    double count = 1;  // cells to visit (only decides the route)
+    for (int k = 0; k < 3; ++k) count *= static_cast<double>(hi[k] - lo[k] + 1);
+    auto test = [&](int i) {
+      if (!outer_[i].apart(oq) && boxes_meet(boxes_[i], q)) out.push_back(i);
+    };
+    if (count > static_cast<double>(cells_.size())) {
+      for (int i = 0; i < static_cast<int>(boxes_.size()); ++i) test(i);
       return out;
     }
-    for_cells(q, [&](const Key& k) {
+    for_cells({lo, hi}, [&](const Key& k) {
       auto it = cells_.find(k);
       if (it == cells_.end()) return;
-      for (int i : it->second)
-        if (boxes_meet(boxes_[i], q)) out.push_back(i);
+      for (int i : it->second) test(i);
     });
     std::sort(out.begin(), out.end());
     out.erase(std::unique(out.begin(), out.end()), out.end());
@@ -58,21 +84,27 @@ class BoxGrid {
 
  private:
   using Key = std::array<long, 3>;
-  long index(const Rational& x) const {
-    Rational y = x / cell_;
-    mpz_class f;
-    mpz_fdiv_q(f.get_mpz_t(), y.get_num_mpz_t(), y.get_den_mpz_t());
-    return f.get_si();
+  // Cells from a non-decreasing map of the coordinate (outer ends, a positive scale, floor): two
+  // boxes that share a point x share the cell of x, so the exact test below sees every pair that
+  // meets. Doubles only decide which boxes are tested.
+  long index(double x) const {
+    const double c = std::floor(x * inv_cell_);
+    return c < -kFar ? -kFar : (c > kFar ? kFar : static_cast<long>(c));
+  }
+  std::pair<Key, Key> keys(const OuterBox& b) const {
+    return {Key{index(b.lo[0]), index(b.lo[1]), index(b.lo[2])}, Key{index(b.hi[0]), index(b.hi[1]), index(b.hi[2])}};
   }
   template <class F>
-  void for_cells(const Box3& b, F f) const {
-    Key lo{index(b.lo.x), index(b.lo.y), index(b.lo.z)}, hi{index(b.hi.x), index(b.hi.y), index(b.hi.z)};
+  void for_cells(const std::pair<Key, Key>& range, F f) const {
+    const auto& [lo, hi] = range;
     for (long i = lo[0]; i <= hi[0]; ++i)
       for (long j = lo[1]; j <= hi[1]; ++j)
         for (long k = lo[2]; k <= hi[2]; ++k) f(Key{i, j, k});
   }
+  static constexpr long kFar = 1L << 40;
   const std::vector<Box3>& boxes_;
-  Rational cell_;
+  double inv_cell_;
+  std::vector<OuterBox> outer_;
   std::map<Key, std::vector<int>> cells_;
 };
 
