@@ -814,16 +814,16 @@ int Engine::erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vect
   }
   NearInput in;
   for (auto& [key, ab] : by_sheet) {
+    // Δ ∩ q = (S ∩ q) Δ (T^-1 S ∩ q): the faces are cut to q first (everything farther than r
+    // from w does not matter), which keeps the polygon sets small.
     PlaneChart ch(key.first);
-    RatPolygonSet D = RatPolygonSet::from_triangles(in_chart(ch, ab.first));
-    D.symmetric_difference(RatPolygonSet::from_triangles(in_chart(ch, ab.second)));
-    if (D.empty()) continue;
-    // Clip to q (everything farther than r from w does not matter).
-    P2 clo, chi;
-    if (!D.bbox(&clo, &chi)) continue;
-    auto qs = box_section(ch, q, clo, chi);
+    const auto mine = in_chart(ch, ab.first), moved = in_chart(ch, ab.second);
+    ChartBox b = chart_box(mine.empty() ? moved : mine);
+    if (!mine.empty() && !moved.empty()) b = b.join(chart_box(moved));
+    const auto qs = box_section(ch, q, b.lo, b.hi);
     if (qs.empty()) continue;
-    D.intersect(RatPolygonSet::from_convex(qs));
+    RatPolygonSet D = RatPolygonSet::from_polygons(pieces_in(qs, mine));
+    D.symmetric_difference(RatPolygonSet::from_polygons(pieces_in(qs, moved)));
     if (D.empty()) continue;
     for (const auto& t : D.triangles())
       in.prisms.push_back({key.first, {ch.to3d(t[0]), ch.to3d(t[1]), ch.to3d(t[2])}});

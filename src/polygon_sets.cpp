@@ -47,18 +47,33 @@ RatPolygonSet& RatPolygonSet::operator=(const RatPolygonSet& o) {
 RatPolygonSet::RatPolygonSet(RatPolygonSet&&) noexcept = default;
 RatPolygonSet& RatPolygonSet::operator=(RatPolygonSet&&) noexcept = default;
 
-RatPolygonSet RatPolygonSet::from_triangles(const std::vector<std::array<P2, 3>>& tris) {
-  RatPolygonSet s;
+namespace {
+template <class Loops>
+PSet union_of(const Loops& loops) {
+  PSet s;
   std::vector<Polygon> polys;
-  for (const auto& t : tris) {
+  for (const auto& loop : loops) {
     Polygon p;
-    for (const P2& q : t) p.push_back(pt(q));
-    CGAL::Orientation o = p.orientation();
+    for (const P2& q : loop) p.push_back(pt(q));
+    CGAL::Orientation o = p.size() < 3 ? CGAL::COLLINEAR : p.orientation();
     if (o == CGAL::COLLINEAR) continue;
     if (o == CGAL::CLOCKWISE) p.reverse_orientation();
-    polys.push_back(p);
+    polys.push_back(std::move(p));
   }
-  if (!polys.empty()) s.impl_->set.join(polys.begin(), polys.end());
+  if (!polys.empty()) s.join(polys.begin(), polys.end());
+  return s;
+}
+}  // namespace
+
+RatPolygonSet RatPolygonSet::from_triangles(const std::vector<std::array<P2, 3>>& tris) {
+  RatPolygonSet s;
+  s.impl_->set = union_of(tris);
+  return s;
+}
+
+RatPolygonSet RatPolygonSet::from_polygons(const std::vector<std::vector<P2>>& polys) {
+  RatPolygonSet s;
+  s.impl_->set = union_of(polys);
   return s;
 }
 

@@ -21,6 +21,8 @@ class RatPolygonSet {
 
   // Union of triangles (either orientation; degenerate ones ignored).
   static RatPolygonSet from_triangles(const std::vector<std::array<P2, 3>>& tris);
+  // Union of simple polygons (either orientation; those without area ignored).
+  static RatPolygonSet from_polygons(const std::vector<std::vector<P2>>& polys);
   // A convex polygon given counterclockwise or clockwise.
   static RatPolygonSet from_convex(std::vector<P2> poly);
 
