@@ -8,10 +8,12 @@
 #include <optional>
 #include <set>
 #include <tuple>
+#include <unordered_map>
 
 #include "biquadratic.hpp"
 #include "box_grid.hpp"
 #include "parallel.hpp"
+#include "splitmix64.hpp"
 
 namespace microtiles {
 
@@ -226,7 +228,15 @@ struct Builder {
   // Found motions as (rotation id, translation) -> the source frames generating them.
   std::vector<RigidMotion> rotation_table;
   std::map<std::array<Rational, 9>, int> rotation_ids;
-  std::map<std::pair<int, Vec3>, std::vector<int>> found;
+  struct FoundHash {
+    size_t operator()(const std::pair<int, Vec3>& k) const {
+      uint64_t h = splitmix64(static_cast<uint64_t>(k.first));
+      for (int c = 0; c < 3; ++c) h = mix_rational(h, k.second[c]);
+      return static_cast<size_t>(h);
+    }
+  };
+  // (Hashed: millions of alignments land on a few hundred thousand motions.)
+  std::unordered_map<std::pair<int, Vec3>, std::vector<int>, FoundHash> found;
   const std::vector<Frame>* all_frames = nullptr;
 
   // Everything the pair tests compare, relative to the frame's anchor: a motion aligning A with B
@@ -830,41 +840,70 @@ CandidateSet generate_candidates(const Scene& scene, const Features& f, const Ca
     k = static_cast<int>(rotation_of.size());
     rotation_of.push_back(&R);
   }
-  std::map<std::pair<int, Vec3>, std::vector<int>> found;  // -> the source frames
+  // (rotation, translation) -> the source frames, over all workers; then in that order.
+  std::unordered_map<std::pair<int, Vec3>, std::vector<int>, Builder::FoundHash> found;
   for (Builder& b : workers) {
     std::vector<int> global;
     for (const RigidMotion& m : b.rotation_table) global.push_back(rotation_order.at(m.R));
-    while (!b.found.empty()) {
-      auto node = b.found.extract(b.found.begin());
-      std::vector<int>& sources = found[{global[node.key().first], std::move(node.key().second)}];
-      sources.insert(sources.end(), node.mapped().begin(), node.mapped().end());
+    for (auto& [key, from] : b.found) {
+      std::vector<int>& sources = found[{global[key.first], key.second}];
+      if (sources.empty())
+        sources = std::move(from);
+      else
+        sources.insert(sources.end(), from.begin(), from.end());
     }
+    b.found.clear();
     out.alignments += b.alignments;
     out.irrational_alignments += b.irrational;
     out.irrational_unresolved += b.unresolved;
   }
-  // Reserved: a growing vector of motions would copy every rational (mpq_class's move may throw).
-  const RigidMotion id = RigidMotion::identity();
-  out.motions.reserve(found.size() + 1);
-  out.windows.reserve(found.size() + 1);
-  out.motions.push_back(id);
-  out.windows.emplace_back();
-  for (auto& [key, sources] : found) {
-    RigidMotion m;
-    m.R = *rotation_of[key.first];
-    m.t = key.second;
-    if (m == id) continue;
-    out.motions.push_back(std::move(m));
-    // The distinct windows, in their order.
-    auto window_less = [&](int a, int b) { return frames[a].window < frames[b].window; };
-    std::sort(sources.begin(), sources.end(), window_less);
-    std::vector<int> distinct;
-    for (size_t k = 0; k < sources.size(); ++k)
-      if (k == 0 || window_less(sources[k - 1], sources[k])) distinct.push_back(sources[k]);
-    std::vector<Box3>& w = out.windows.emplace_back();
-    w.reserve(distinct.size());  // a growing vector of boxes would copy their rationals
-    for (int a : distinct) w.push_back(frames[a].window);
+  using Found = std::pair<const std::pair<int, Vec3>, std::vector<int>>;
+  std::vector<Found*> order;
+  order.reserve(found.size());
+  for (Found& e : found) order.push_back(&e);
+  std::sort(order.begin(), order.end(), [](const Found* a, const Found* b) { return a->first < b->first; });
+  // The distinct windows in their order, and each frame's.
+  std::vector<int> by_window(frames.size()), window_id(frames.size());
+  std::iota(by_window.begin(), by_window.end(), 0);
+  std::sort(by_window.begin(), by_window.end(), [&](int a, int b) { return frames[a].window < frames[b].window; });
+  for (int a : by_window) {
+    if (out.window_boxes.empty() || out.window_boxes.back() < frames[a].window) out.window_boxes.push_back(frames[a].window);
+    window_id[a] = static_cast<int>(out.window_boxes.size()) - 1;
   }
+  // Sized first and filled in place (a growing vector would copy every rational: mpq_class's
+  // move may throw), on the threads: each motion is independent.
+  const RigidMotion id = RigidMotion::identity();
+  const int n = static_cast<int>(order.size());
+  out.motions.resize(n + 1);
+  out.windows.resize(n + 1);
+  out.motions[0] = id;
+  std::vector<char> is_identity(n + 1, 0);
+  const int chunks = std::max(1, std::min(n, 16 * opt.threads));
+  parallel_for(chunks, opt.threads, [&](int c) {
+    for (int k = static_cast<int>(static_cast<long long>(n) * c / chunks);
+         k < static_cast<int>(static_cast<long long>(n) * (c + 1) / chunks); ++k) {
+      const auto& [key, sources] = *order[k];
+      RigidMotion& m = out.motions[k + 1];
+      m.R = *rotation_of[key.first];
+      m.t = key.second;
+      if (m == id) {
+        is_identity[k + 1] = 1;
+        continue;
+      }
+      std::vector<int>& w = out.windows[k + 1];
+      w.reserve(sources.size());
+      for (int a : sources) w.push_back(window_id[a]);
+      std::sort(w.begin(), w.end());
+      w.erase(std::unique(w.begin(), w.end()), w.end());
+    }
+  });
+  // The identity, when some frames align with themselves, stays only at the front.
+  for (int k = 1; k <= n; ++k)
+    if (is_identity[k]) {
+      out.motions.erase(out.motions.begin() + k);
+      out.windows.erase(out.windows.begin() + k);
+      break;
+    }
   return out;
 }
 

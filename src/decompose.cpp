@@ -921,8 +921,8 @@ MotionRegion Engine::motion_region(int m, int sheet, int target, const Box3* lan
   if (target < 0) return result;  // T must carry the sheet onto a sheet of S
   // Cluster overlapping windows.
   std::vector<Box3> boxes;
-  for (const Box3& w : C_.windows[m])
-    if (boxes_meet(w, sh.box)) boxes.push_back(w);
+  for (int w : C_.windows[m])
+    if (boxes_meet(C_.window_boxes[w], sh.box)) boxes.push_back(C_.window_boxes[w]);
   for (bool changed = true; changed;) {
     changed = false;
     for (size_t i = 0; i < boxes.size() && !changed; ++i)
@@ -1619,9 +1619,12 @@ Decomposition Engine::run() {
   motion_index_.reserve(C_.motions.size());
   for (int i = 0; i < static_cast<int>(C_.motions.size()); ++i) motion_index_.emplace(C_.motions[i], i);
   {
+    // The motions come sorted by rotation (the identity first): most share the previous one's.
     std::map<std::array<Rational, 9>, int> rotations;
-    for (const RigidMotion& T : C_.motions)
-      rotation_id_.push_back(rotations.emplace(T.R, static_cast<int>(rotations.size())).first->second);
+    for (size_t m = 0; m < C_.motions.size(); ++m)
+      rotation_id_.push_back(m > 0 && C_.motions[m].R == C_.motions[m - 1].R
+                                 ? rotation_id_.back()
+                                 : rotations.emplace(C_.motions[m].R, static_cast<int>(rotations.size())).first->second);
   }
   D.stats.seconds.candidates = since(t);
   record_irrational_alignments(D, C_);
@@ -1642,7 +1645,11 @@ Decomposition Engine::run() {
     std::vector<Box3> sheet_boxes;
     for (const Sheet& sh : sheets_) sheet_boxes.push_back(sh.box);
     BoxGrid sheet_grid(sheet_boxes, 4 * r_up_ + 1);
-    // Contiguous ranges of motions on the thread pool (rational box tests), merged in order.
+    // The sheets each distinct window meets, then per motion the union of its windows', on
+    // contiguous ranges of the thread pool, merged in order.
+    std::vector<std::vector<int>> window_sheets(C_.window_boxes.size());
+    parallel_for(static_cast<int>(window_sheets.size()), opt_.threads,
+                 [&](int w) { window_sheets[w] = sheet_grid.query(C_.window_boxes[w]); });
     const int nm = static_cast<int>(C_.motions.size()), parts = std::max(1, std::min(nm - 1, 16 * opt_.threads));
     std::vector<std::vector<std::pair<int, int>>> found(parts);  // (sheet, motion)
     parallel_for(parts, opt_.threads, [&](int c) {
@@ -1650,8 +1657,7 @@ Decomposition Engine::run() {
       const int hi = 1 + static_cast<int>(static_cast<long long>(nm - 1) * (c + 1) / parts);
       for (int m = lo; m < hi; ++m) {
         std::vector<int> hit;
-        for (const Box3& w : C_.windows[m])
-          for (int s : sheet_grid.query(w)) hit.push_back(s);
+        for (int w : C_.windows[m]) hit.insert(hit.end(), window_sheets[w].begin(), window_sheets[w].end());
         std::sort(hit.begin(), hit.end());
         hit.erase(std::unique(hit.begin(), hit.end()), hit.end());
         for (int s : hit) found[c].emplace_back(s, m);

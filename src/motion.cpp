@@ -100,18 +100,9 @@ bool operator==(const RigidMotion& a, const RigidMotion& b) {
 }
 
 size_t RigidMotionHash::operator()(const RigidMotion& m) const {
-  // GMP keeps rationals canonical (coprime, positive denominator): equal values have equal
-  // lowest limbs and sizes.
   uint64_t h = 0;
-  auto mix = [&h](const Rational& q) {
-    const mpz_srcptr n = q.get_num_mpz_t(), d = q.get_den_mpz_t();
-    h = splitmix64(h ^ static_cast<uint64_t>(n->_mp_size) ^ (n->_mp_size ? static_cast<uint64_t>(mpz_getlimbn(n, 0)) << 8 : 0));
-    h = splitmix64(h ^ static_cast<uint64_t>(mpz_getlimbn(d, 0)));
-  };
-  for (const Rational& q : m.R) mix(q);
-  mix(m.t.x);
-  mix(m.t.y);
-  mix(m.t.z);
+  for (const Rational& q : m.R) h = mix_rational(h, q);
+  for (int k = 0; k < 3; ++k) h = mix_rational(h, m.t[k]);
   return static_cast<size_t>(h);
 }
 

@@ -787,7 +787,8 @@ std::vector<int> VoxelEngine::annotate(int m) const {
   // Cube boxes meeting the windows; overlapping boxes merge when their union is no larger than
   // the two apart (the distance transform then runs once over the shared part).
   std::vector<std::pair<Idx, Idx>> boxes;
-  for (const Box3& w : C_.windows[m]) {
+  for (int wid : C_.windows[m]) {
+    const Box3& w = C_.window_boxes[wid];
     Idx lo, hi;
     for (int k = 0; k < 3; ++k) {
       lo[k] = int(ceil_q(grid(w.lo[k], k)).get_si()) - 1;
@@ -1160,7 +1161,8 @@ VoxelPruning VoxelEngine::prune_candidates() {
       // anchor, so a window's x range is one run), then the rest: the order only saves time.
       auto valid_pair = [&]() {
         std::vector<char> tried(sources.size(), 0);
-        for (const Box3& w : C_.windows[m]) {
+        for (int wid : C_.windows[m]) {
+          const Box3& w = C_.window_boxes[wid];
           auto first = std::lower_bound(sources.begin(), sources.end(), w.lo.x,
                                         [](const Source& s, const Rational& x) { return s.anchor.x < x; });
           for (auto it = first; it != sources.end() && it->anchor.x <= w.hi.x; ++it) {

@@ -37,8 +37,10 @@ struct CandidateOptions {
 struct CandidateSet {
   std::vector<RigidMotion> motions;          // motions[0] is the identity; sorted otherwise
   // For each motion, boxes that contain every discrete point x with T in F_o(x) found through one
-  // of the frames generating T (x lies within r of every element of that frame).
-  std::vector<std::vector<Box3>> windows;
+  // of the frames generating T (x lies within r of every element of that frame): increasing ids
+  // into window_boxes, the distinct boxes in their order (motions share most of them).
+  std::vector<std::vector<int>> windows;
+  std::vector<Box3> window_boxes;
   std::vector<PlanePatch> patches;
   long long frames = 0;                      // frames built (all orderings)
   long long alignments = 0;                  // rational alignments tried (before deduplication)
