@@ -825,17 +825,28 @@ int Engine::erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vect
     RatPolygonSet D = RatPolygonSet::from_polygons(pieces_in(qs, mine));
     D.symmetric_difference(RatPolygonSet::from_polygons(pieces_in(qs, moved)));
     if (D.empty()) continue;
-    for (const auto& t : D.triangles())
-      in.prisms.push_back({key.first, {ch.to3d(t[0]), ch.to3d(t[1]), ch.to3d(t[2])}});
+    // In a canonical order (each triangle from its least vertex, edges from their least end), so
+    // that one Δ gives one cache key however its arrangement was built.
+    std::vector<std::array<Vec3, 3>> tris;
+    for (const auto& t : D.triangles()) {
+      std::array<Vec3, 3> t3{ch.to3d(t[0]), ch.to3d(t[1]), ch.to3d(t[2])};
+      std::rotate(t3.begin(), std::min_element(t3.begin(), t3.end()), t3.end());  // keeps orientation
+      tris.push_back(std::move(t3));
+    }
+    std::sort(tris.begin(), tris.end());
+    for (auto& t : tris) in.prisms.push_back({key.first, std::move(t)});
     // Border edges on the faces of q come from the clipping; they are at distance >= r_up >= r
     // from w, so their open r-neighbourhoods miss w: skip them.
+    const size_t first_segment = in.segments.size();
     for (const auto& [a, b] : D.boundary_edges()) {
       Vec3 A = ch.to3d(a), B = ch.to3d(b);
       bool on_q = false;
       for (int k = 0; k < 3; ++k)
         if ((A[k] == q.lo[k] && B[k] == q.lo[k]) || (A[k] == q.hi[k] && B[k] == q.hi[k])) on_q = true;
-      if (!on_q) in.segments.emplace_back(A, B);
+      if (B < A) std::swap(A, B);
+      if (!on_q) in.segments.emplace_back(std::move(A), std::move(B));
     }
+    std::sort(in.segments.begin() + first_segment, in.segments.end());
   }
   if (in.prisms.empty() && in.segments.empty()) return kCleanWindow;
   std::string key = std::to_string(omega_id) + (part ? "p#" : "#") + near_key(in);

@@ -111,9 +111,27 @@ std::vector<std::vector<std::vector<P2>>> RatPolygonSet::polygons() const {
   return out;
 }
 
+namespace {
+// The loops without the vertices inside straight runs: the set's corners alone, whatever
+// operations built it (those decide the vertices its arrangement keeps).
+std::vector<std::vector<std::vector<P2>>> corner_loops(std::vector<std::vector<std::vector<P2>>> polys) {
+  for (auto& poly : polys)
+    for (auto& loop : poly) {
+      std::vector<P2> keep;
+      const size_t n = loop.size();
+      for (size_t i = 0; i < n; ++i) {
+        const P2 &p = loop[(i + n - 1) % n], &c = loop[i], &x = loop[(i + 1) % n];
+        if (sgn(twice_area(p, c, x)) != 0) keep.push_back(c);
+      }
+      loop = std::move(keep);
+    }
+  return polys;
+}
+}  // namespace
+
 std::vector<std::pair<P2, P2>> RatPolygonSet::boundary_edges() const {
   std::vector<std::pair<P2, P2>> out;
-  for (const auto& poly : polygons())
+  for (const auto& poly : corner_loops(polygons()))
     for (const auto& loop : poly)
       for (size_t i = 0; i < loop.size(); ++i) out.emplace_back(loop[i], loop[(i + 1) % loop.size()]);
   return out;
@@ -149,7 +167,7 @@ using CDT = CGAL::Constrained_Delaunay_triangulation_2<K, Tds, CGAL::Exact_inter
 
 std::vector<std::array<P2, 3>> RatPolygonSet::triangles() const {
   CDT cdt;
-  for (const auto& poly : polygons())
+  for (const auto& poly : corner_loops(polygons()))
     for (const auto& loop : poly)
       for (size_t i = 0; i < loop.size(); ++i)
         cdt.insert_constraint(pt(loop[i]), pt(loop[(i + 1) % loop.size()]));

@@ -34,9 +34,9 @@ class RatPolygonSet {
 
   // Polygons with holes: [polygon][loop 0 outer ccw, holes cw][vertex].
   std::vector<std::vector<std::vector<P2>>> polygons() const;
-  // Boundary edges of the regularised set.
+  // Boundary edges of the regularised set, between its corners (straight runs are one edge).
   std::vector<std::pair<P2, P2>> boundary_edges() const;
-  // A triangulation of the set (constrained Delaunay, inside triangles only).
+  // A triangulation of the set (constrained Delaunay on its corners, inside triangles only).
   std::vector<std::array<P2, 3>> triangles() const;
   // The same with extra constraint segments and points (anywhere; their crossings become
   // vertices): the triangles inside the set, each in one face of the constrained arrangement.
