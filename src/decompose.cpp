@@ -1868,12 +1868,11 @@ Decomposition Engine::run() {
   auto label_count = [&](int j) { return D.instances[j].motions.size(); };
   for (auto& h : holders)  // by label count, so that those with as many labels are one range
     std::stable_sort(h.begin(), h.end(), [&](int a, int b) { return label_count(a) < label_count(b); });
-  // Candidates narrowed on the thread pool (rational motions and lookups only); the rare ties are
-  // settled afterwards by exact point location, in instance order.
+  // Candidates narrowed by rational motions and lookups; the rare ties settled by exact point
+  // location.
   std::vector<int> discrete_ids;
   for (const auto& inst : D.instances)
     if (inst.kind == TileKind::Discrete) discrete_ids.push_back(inst.id);
-  std::vector<std::vector<std::pair<size_t, std::vector<int>>>> ties(ni);  // (motion slot, candidates)
   // The image holds T^-1 among as many labels, and a piece on the sheet T carries tau's first
   // piece onto; most often that leaves one. The inverses of the labels are looked up once.
   std::vector<int> inverse_of(C_.motions.size(), -2);
@@ -1905,78 +1904,117 @@ Decomposition Engine::run() {
     for (int m : D.instances[id].motions)
       if (!first.rotated[rotation_id_[m]].known) first.rotated[rotation_id_[m]] = rotated_plane(first, C_.motions[m]);
   }
+  // The image of instance `inst` under its label slot mk, by narrowing (safe on threads): set
+  // when one candidate is left, else the candidates are kept in `tied` (settled by settle()).
+  auto direct_image = [&](TileInstance& inst, size_t mk, std::vector<std::pair<size_t, std::vector<int>>>& tied) {
+    const int m = inst.motions[mk];
+    if (m == 0) {
+      inst.images[mk] = inst.id;
+      return;
+    }
+    const int first_sheet = P[inst_pieces[inst.id][0]].sheet;
+    std::vector<int> same;
+    if (inverse_of[m] >= 0) {
+      const std::vector<int>& h = holders[inverse_of[m]];
+      const size_t count = inst.motions.size();
+      const auto lo = std::partition_point(h.begin(), h.end(), [&](int j) { return label_count(j) < count; });
+      const auto hi = std::partition_point(lo, h.end(), [&](int j) { return label_count(j) == count; });
+      if (hi - lo == 1) {
+        same.push_back(*lo);
+      } else if (const int target = image_sheet(first_sheet, m, sheets_[first_sheet].rotated[rotation_id_[m]]);
+                 target >= 0 && inst_box[inst.id]) {
+        const Box3 image = rigid_image_box(*inst_box[inst.id], C_.motions[m]);
+        for (auto it = lo; it != hi; ++it)
+          if (std::binary_search(sheets_of[*it].begin(), sheets_of[*it].end(), target) && inst_box[*it] &&
+              boxes_meet(*inst_box[*it], image))
+            same.push_back(*it);
+      }
+    }
+    std::optional<RigidMotion> Ti_;  // T^-1, once needed
+    auto Ti = [&]() -> const RigidMotion& {
+      if (!Ti_) Ti_ = C_.motions[m].inverse();
+      return *Ti_;
+    };
+    // Narrow the candidates to those whose F_o holds U T^-1 for the labels U of tau, one label at
+    // a time, until at most one is left (the image's F_o is exactly F_o(tau) T^-1).
+    for (size_t k = 0; k < inst.motions.size() && same.size() > 1; ++k) {
+      if (inst.motions[k] == 0) continue;  // U = id gives T^-1, which they all hold
+      auto it = motion_index_.find(C_.motions[inst.motions[k]] * Ti());
+      if (it == motion_index_.end()) {
+        same.clear();
+        break;
+      }
+      std::vector<int> keep;
+      for (int j : same)
+        if (std::binary_search(D.instances[j].motions.begin(), D.instances[j].motions.end(), it->second))
+          keep.push_back(j);
+      same.swap(keep);
+    }
+    if (same.size() == 1)
+      inst.images[mk] = same[0];
+    else if (!same.empty())
+      tied.emplace_back(mk, std::move(same));
+  };
+  // Ties settled by exact point location (CORE: not on the threads).
+  auto settle = [&](TileInstance& inst, const std::vector<std::pair<size_t, std::vector<int>>>& tied) {
+    const Piece& src = P[inst_pieces[inst.id][0]];
+    for (const auto& [mk, candidates] : tied)
+      for (int j : candidates) {
+        for (int pi : inst_pieces[j])
+          if (src.region.maps_into(sheets_[src.sheet].chart, C_.motions[inst.motions[mk]], P[pi].region,
+                                   sheets_[P[pi].sheet].chart)) {
+            inst.images[mk] = j;
+            break;
+          }
+        if (inst.images[mk] >= 0) break;
+      }
+  };
+  // One instance per orbit, in instance order, gets its images directly; each of its images
+  // U(tau) then follows from them: T'(U tau) = (T' U)(tau), and T' U is a label of tau (F_o(U tau)
+  // = F_o(tau) U^-1). Labels where that fails are found directly too.
+  std::vector<int> source(ni, -1);  // the orbit's first instance
+  std::vector<size_t> via(ni, 0);   // its label slot U with U(first) = this instance
+  for (int id : discrete_ids) {
+    TileInstance& inst = D.instances[id];
+    inst.images.assign(inst.motions.size(), -1);
+    if (source[id] >= 0) continue;
+    std::vector<std::pair<size_t, std::vector<int>>> tied;
+    for (size_t mk = 0; mk < inst.motions.size(); ++mk) direct_image(inst, mk, tied);
+    settle(inst, tied);
+    for (size_t mk = 0; mk < inst.motions.size(); ++mk) {
+      const int j = inst.images[mk];
+      if (j > id && source[j] < 0) {
+        source[j] = id;
+        via[j] = mk;
+      }
+    }
+  }
+  std::vector<std::vector<std::pair<size_t, std::vector<int>>>> ties(ni);  // (label slot, candidates)
   parallel_for(static_cast<int>(discrete_ids.size()), opt_.threads, [&](int n) {
     TileInstance& inst = D.instances[discrete_ids[n]];
-    const int first_sheet = P[inst_pieces[inst.id][0]].sheet;
-    inst.images.assign(inst.motions.size(), -1);
+    if (source[inst.id] < 0) return;
+    const TileInstance& first = D.instances[source[inst.id]];
+    const RigidMotion& U = C_.motions[first.motions[via[inst.id]]];
     for (size_t mk = 0; mk < inst.motions.size(); ++mk) {
-      const int m = inst.motions[mk];
-      if (m == 0) {
-        inst.images[mk] = inst.id;
-        continue;
-      }
-      std::vector<int> same;
-      if (inverse_of[m] >= 0) {
-        const std::vector<int>& h = holders[inverse_of[m]];
-        const size_t count = inst.motions.size();
-        const auto lo = std::partition_point(h.begin(), h.end(), [&](int j) { return label_count(j) < count; });
-        const auto hi = std::partition_point(lo, h.end(), [&](int j) { return label_count(j) == count; });
-        if (hi - lo == 1) {
-          same.push_back(*lo);
-        } else if (const int target = image_sheet(first_sheet, m, sheets_[first_sheet].rotated[rotation_id_[m]]);
-                   target >= 0 && inst_box[inst.id]) {
-          const Box3 image = rigid_image_box(*inst_box[inst.id], C_.motions[m]);
-          for (auto it = lo; it != hi; ++it)
-            if (std::binary_search(sheets_of[*it].begin(), sheets_of[*it].end(), target) && inst_box[*it] &&
-                boxes_meet(*inst_box[*it], image))
-              same.push_back(*it);
+      if (inst.motions[mk] != 0) {
+        auto v = motion_index_.find(C_.motions[inst.motions[mk]] * U);
+        if (v != motion_index_.end()) {
+          auto at = std::lower_bound(first.motions.begin(), first.motions.end(), v->second);
+          if (at != first.motions.end() && *at == v->second && first.images[at - first.motions.begin()] >= 0) {
+            inst.images[mk] = first.images[at - first.motions.begin()];
+            continue;
+          }
         }
       }
-      std::optional<RigidMotion> Ti_;  // T^-1, once needed
-      auto Ti = [&]() -> const RigidMotion& {
-        if (!Ti_) Ti_ = C_.motions[m].inverse();
-        return *Ti_;
-      };
-      // Narrow the candidates to those whose F_o holds U T^-1 for the labels U of tau, one label at
-      // a time, until at most one is left (the image's F_o is exactly F_o(tau) T^-1).
-      for (size_t k = 0; k < inst.motions.size() && same.size() > 1; ++k) {
-        if (inst.motions[k] == 0) continue;  // U = id gives T^-1, which they all hold
-        auto it = motion_index_.find(C_.motions[inst.motions[k]] * Ti());
-        if (it == motion_index_.end()) {
-          same.clear();
-          break;
-        }
-        std::vector<int> keep;
-        for (int j : same)
-          if (std::binary_search(D.instances[j].motions.begin(), D.instances[j].motions.end(), it->second))
-            keep.push_back(j);
-        same.swap(keep);
-      }
-      if (same.size() == 1)
-        inst.images[mk] = same[0];
-      else if (!same.empty())
-        ties[inst.id].emplace_back(mk, std::move(same));
+      direct_image(inst, mk, ties[inst.id]);
     }
   });
   long long inconsistent = 0;
   for (int id : discrete_ids) {
     TileInstance& inst = D.instances[id];
-    auto tie = ties[id].begin();
+    settle(inst, ties[id]);
     for (size_t mk = 0; mk < inst.motions.size(); ++mk) {
       if (inst.motions[mk] == 0) continue;
-      if (tie != ties[id].end() && tie->first == mk) {
-        const Piece& src = P[inst_pieces[id][0]];
-        for (int j : tie->second) {
-          for (int pi : inst_pieces[j])
-            if (src.region.maps_into(sheets_[src.sheet].chart, C_.motions[inst.motions[mk]], P[pi].region,
-                                     sheets_[P[pi].sheet].chart)) {
-              inst.images[mk] = j;
-              break;
-            }
-          if (inst.images[mk] >= 0) break;
-        }
-        ++tie;
-      }
       if (inst.images[mk] < 0) {
         ++inconsistent;
         continue;
