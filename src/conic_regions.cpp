@@ -549,15 +549,20 @@ std::vector<std::array<double, 2>> approx_loop(const Polygon& pg, double tol) {
 }  // namespace
 
 namespace {
-// (1/2) closed integral of (x dy - y dx) along one arc, source to target, in closed form: for a
-// segment (1/2) X0 x X1; for an arc of the ellipse X = c + M (cos th, sin th) it is
-// (1/2) c x (X1 - X0) + (1/2) det M (th1 - th0). Display only (doubles), but free of the chord
-// error that a polyline leaves at vertical tangents (~1e-7 on a quarter circle of radius 1/4).
-double green_area(const XCurve& c) {
-  const double x0 = CGAL::to_double(c.source().x()), y0 = CGAL::to_double(c.source().y());
-  const double x1 = CGAL::to_double(c.target().x()), y1 = CGAL::to_double(c.target().y());
-  const double chord = 0.5 * (x0 * y1 - x1 * y0);
-  if (c.orientation() == CGAL::COLLINEAR) return chord;
+// A conic arc as a piece of the ellipse X = c + sqrt(kk) L^-T (cos th, sin th), Q = L L^T
+// (Cholesky, Q the quadratic part scaled to a positive definite matrix), th from th0 by dth (its
+// sign the arc's orientation). Doubles: display only. False when the arc is straight or its conic
+// is not an ellipse (never built by this module).
+struct EllipseArc {
+  double cx, cy, kk, l11, l21, l22, th0, dth;
+  // X'(th) in the chart.
+  std::array<double, 2> tangent(double th) const {
+    const double r = std::sqrt(kk), eu = -std::sin(th), ev = std::cos(th);
+    return {r * (eu / l11 - l21 * ev / (l11 * l22)), r * ev / l22};
+  }
+};
+bool ellipse_arc(const XCurve& c, EllipseArc* e) {
+  if (c.orientation() == CGAL::COLLINEAR) return false;
   // r x^2 + s y^2 + t xy + u x + v y + w = 0, scaled so the largest coefficient is 1.
   double k[6] = {CGAL::to_double(c.r()), CGAL::to_double(c.s()), CGAL::to_double(c.t()),
                  CGAL::to_double(c.u()), CGAL::to_double(c.v()), CGAL::to_double(c.w())};
@@ -567,33 +572,88 @@ double green_area(const XCurve& c) {
   for (double& x : k) x /= big;
   const double a = k[0], b = k[2] / 2, d = k[1];  // Q = [[a, b], [b, d]]
   const double det = a * d - b * b;
-  auto polyline = [&] {
+  if (!(det > 0)) return false;
+  // Centre: Q c = -(u, v) / 2; then (X - c)^T Q (X - c) = kk with kk = -(w + (u cx + v cy) / 2).
+  e->cx = (-k[3] / 2 * d + k[4] / 2 * b) / det;
+  e->cy = (-k[4] / 2 * a + k[3] / 2 * b) / det;
+  e->kk = -(k[5] + (k[3] * e->cx + k[4] * e->cy) / 2);
+  if (!(e->kk > 0) || !(a > 0)) return false;
+  e->l11 = std::sqrt(a);
+  e->l21 = b / e->l11;
+  e->l22 = std::sqrt(d - e->l21 * e->l21);
+  auto angle = [&](double x, double y) {
+    const double px = x - e->cx, py = y - e->cy;  // (cos th, sin th) ~ L^T (X - c)
+    return std::atan2(e->l22 * py, e->l11 * px + e->l21 * py);
+  };
+  e->th0 = angle(CGAL::to_double(c.source().x()), CGAL::to_double(c.source().y()));
+  e->dth = angle(CGAL::to_double(c.target().x()), CGAL::to_double(c.target().y())) - e->th0;
+  const double two_pi = 2 * std::acos(-1.0);
+  if (c.orientation() == CGAL::COUNTERCLOCKWISE) {
+    while (e->dth <= 0) e->dth += two_pi;
+  } else {
+    while (e->dth >= 0) e->dth -= two_pi;
+  }
+  return true;
+}
+
+// (1/2) closed integral of (x dy - y dx) along one arc, source to target, in closed form: for a
+// segment (1/2) X0 x X1; for an elliptic arc (1/2) c x (X1 - X0) + (1/2) det M (th1 - th0),
+// det M = kk / sqrt(det Q). Display only (doubles), but free of the chord error that a polyline
+// leaves at vertical tangents (~1e-7 on a quarter circle of radius 1/4).
+double green_area(const XCurve& c) {
+  const double x0 = CGAL::to_double(c.source().x()), y0 = CGAL::to_double(c.source().y());
+  const double x1 = CGAL::to_double(c.target().x()), y1 = CGAL::to_double(c.target().y());
+  const double chord = 0.5 * (x0 * y1 - x1 * y0);
+  if (c.orientation() == CGAL::COLLINEAR) return chord;
+  EllipseArc e;
+  if (!ellipse_arc(c, &e)) {
     std::vector<std::pair<double, double>> ap;
     c.polyline_approximation(4096, std::back_inserter(ap));
     if (!c.is_directed_right()) std::reverse(ap.begin(), ap.end());
     double sum = 0;
     for (size_t i = 0; i + 1 < ap.size(); ++i) sum += 0.5 * (ap[i].first * ap[i + 1].second - ap[i + 1].first * ap[i].second);
     return sum;
-  };
-  if (!(det > 0)) return polyline();  // not an ellipse (never built by this module)
-  // Centre: Q c = -(u, v) / 2; then (X - c)^T Q (X - c) = kk with kk = -(w + (u cx + v cy) / 2).
-  const double cx = (-k[3] / 2 * d + k[4] / 2 * b) / det, cy = (-k[4] / 2 * a + k[3] / 2 * b) / det;
-  const double kk = -(k[5] + (k[3] * cx + k[4] * cy) / 2);
-  if (!(kk > 0) || !(a > 0)) return polyline();
-  // Q = L L^T (Cholesky); X - c = sqrt(kk) L^-T e with |e| = 1, det M = kk / sqrt(det Q).
-  const double l11 = std::sqrt(a), l21 = b / l11, l22 = std::sqrt(d - l21 * l21);
-  auto angle = [&](double x, double y) {
-    const double px = x - cx, py = y - cy;  // e ~ L^T (X - c)
-    return std::atan2(l22 * py, l11 * px + l21 * py);
-  };
-  double dth = angle(x1, y1) - angle(x0, y0);
-  const double two_pi = 2 * std::acos(-1.0);
-  if (c.orientation() == CGAL::COUNTERCLOCKWISE) {
-    while (dth <= 0) dth += two_pi;
-  } else {
-    while (dth >= 0) dth -= two_pi;
   }
-  return 0.5 * (cx * (y1 - y0) - cy * (x1 - x0)) + 0.5 * kk / std::sqrt(det) * dth;
+  const double det_m = e.kk / (e.l11 * e.l22);  // sqrt(det Q) = l11 l22
+  return 0.5 * (e.cx * (y1 - y0) - e.cy * (x1 - x0)) + 0.5 * det_m * e.dth;
+}
+
+// The 3D length of one arc in the chart `ch`: the chord of a segment; for an elliptic arc the
+// integral of |X'(th)| (mapped to 3D) by 8-point Gauss-Legendre on pieces of at most pi/8, far
+// below 1e-12 relative for these smooth integrands. Display only (doubles).
+double arc_length(const XCurve& c, const PlaneChart& ch) {
+  std::array<double, 3> ea, eb;
+  for (int k = 0; k < 3; ++k) {
+    ea[k] = ch.ea[k].get_d();
+    eb[k] = ch.eb[k].get_d();
+  }
+  auto norm3 = [&](double du, double dv) {
+    double s = 0;
+    for (int k = 0; k < 3; ++k) s += (du * ea[k] + dv * eb[k]) * (du * ea[k] + dv * eb[k]);
+    return std::sqrt(s);
+  };
+  EllipseArc e;
+  if (!ellipse_arc(c, &e)) {  // a segment (or, never, another conic: its polyline)
+    std::vector<std::pair<double, double>> ap;
+    c.polyline_approximation(c.orientation() == CGAL::COLLINEAR ? 1 : 4096, std::back_inserter(ap));
+    double len = 0;
+    for (size_t i = 0; i + 1 < ap.size(); ++i) len += norm3(ap[i + 1].first - ap[i].first, ap[i + 1].second - ap[i].second);
+    return len;
+  }
+  static const double x[4] = {0.1834346424956498, 0.5255324099163290, 0.7966664774136267, 0.9602898564975363};
+  static const double w[4] = {0.3626837833783620, 0.3137066458778873, 0.2223810344533745, 0.1012285362903763};
+  const int pieces = std::max(1, static_cast<int>(std::ceil(std::fabs(e.dth) / (std::acos(-1.0) / 8))));
+  const double h = e.dth / pieces;
+  double len = 0;
+  for (int p = 0; p < pieces; ++p) {
+    const double mid = e.th0 + (p + 0.5) * h, half = 0.5 * h;
+    for (int i = 0; i < 4; ++i)
+      for (int sgn_ = -1; sgn_ <= 1; sgn_ += 2) {
+        const auto t = e.tangent(mid + sgn_ * x[i] * half);
+        len += w[i] * std::fabs(half) * norm3(t[0], t[1]);
+      }
+  }
+  return len;
 }
 }  // namespace
 
@@ -1180,13 +1240,13 @@ std::vector<std::vector<std::array<double, 3>>> SharedBorder::polylines(double t
 }
 
 double SharedBorder::length() const {
+  if (impl_->on_line) {
+    double s = 0;
+    for (int k = 0; k < 3; ++k) s += impl_->d[k].get_d() * impl_->d[k].get_d();
+    return std::fabs(CGAL::to_double(impl_->t1) - CGAL::to_double(impl_->t0)) * std::sqrt(s);
+  }
   double len = 0;
-  for (const auto& line : polylines(1e-10))
-    for (size_t i = 0; i + 1 < line.size(); ++i) {
-      double s = 0;
-      for (int k = 0; k < 3; ++k) s += (line[i + 1][k] - line[i][k]) * (line[i + 1][k] - line[i][k]);
-      len += std::sqrt(s);
-    }
+  for (const XCurve& c : impl_->arcs) len += arc_length(c, impl_->chart);
   return len;
 }
 

@@ -233,6 +233,35 @@ TEST_CASE("SharedBorder::among agrees with of_regions pair by pair", "[regions][
             std::count(sharing.begin(), sharing.end(), std::make_pair(i, j)) > 0);
 }
 
+// SharedBorder::length on the tilted plane x = z, whose chart is not orthonormal: the ball of
+// radius r = 1/4 centred at the origin (on the plane) cuts it in a circle of radius 1/4 in 3D,
+// an ellipse in the chart. The disc N and a square W around it share the whole circle, of
+// length 2 pi r = pi / 2; cut by a chart half-plane through the centre (a 3D line through it),
+// they share a half circle, pi / 4. Chords would be off by ~1e-7 near vertical tangents.
+TEST_CASE("SharedBorder::length of elliptic arcs in a tilted chart", "[regions][borders]") {
+  const PlaneChart chart(Plane{Vec3(1, 0, -1), 0});
+  const P2 c = chart.to2d(Vec3(0, 0, 0));
+  NearInput ball;
+  ball.points.push_back(Vec3(0, 0, 0));
+  const ConicRegion N = ConicRegion::near(chart, ball, q(1, 16), P2{c.u - 4, c.v - 4}, P2{c.u + 4, c.v + 4});
+  auto square = [&](const Rational& u0) {
+    return ConicRegion::from_rational(
+        RatPolygonSet::from_convex({{u0, c.v - 2}, {c.u + 2, c.v - 2}, {c.u + 2, c.v + 2}, {u0, c.v + 2}}));
+  };
+  const double pi = std::acos(-1.0);
+  ConicRegion W = square(c.u - 2);
+  W.difference(N);
+  const auto whole = SharedBorder::of_regions(N, W, chart);
+  REQUIRE(whole);
+  CHECK(whole->length() == Approx(pi / 2).epsilon(1e-12));
+  ConicRegion A = N, B = square(c.u);
+  A.intersect(B);
+  B.difference(N);
+  const auto half = SharedBorder::of_regions(A, B, chart);
+  REQUIRE(half);
+  CHECK(half->length() == Approx(pi / 4).epsilon(1e-12));
+}
+
 // ConicRegion::compact_lines on W \ N cut to its left half: the lines of the irrational-offset strip
 // u = 5 -/+ sqrt(2)/2 (from the face on x + z = 5) and of u = 6 bound nothing any more and are
 // dropped; the set, its exact boundary text and its moved copy stay the same.
