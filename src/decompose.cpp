@@ -28,6 +28,7 @@
 #include "microtiles/candidates.hpp"
 #include "microtiles/features.hpp"
 #include "polygon_sets.hpp"
+#include "splitmix64.hpp"
 
 namespace microtiles {
 
@@ -483,6 +484,34 @@ class Engine {
     return onto;
   }
   std::vector<int> rotation_id_;  // per motion: index of its rotation among the distinct ones
+  // Products of candidate motions (carrying a cell composes |L|^2 pairs): the rotation from a
+  // table of rotation pairs, the translation composed exactly, the motion found by (rotation,
+  // translation); -1 when the product is not a candidate. Without tables (too many rotations)
+  // the motions are composed whole.
+  struct ByRotation {
+    int rotation;
+    const Vec3* t;
+    bool operator==(const ByRotation& o) const { return rotation == o.rotation && *t == *o.t; }
+  };
+  struct ByRotationHash {
+    size_t operator()(const ByRotation& k) const {
+      uint64_t h = splitmix64(static_cast<uint64_t>(k.rotation));
+      for (int c = 0; c < 3; ++c) h = mix_rational(h, (*k.t)[c]);
+      return static_cast<size_t>(h);
+    }
+  };
+  std::vector<std::array<Rational, 9>> rotations_;
+  std::vector<int> rotation_product_, rotation_times_transpose_;  // [a * n + b]: R_a R_b, R_a R_b^T
+  std::unordered_map<ByRotation, int, ByRotationHash> motion_by_rotation_;
+  void build_products();
+  int motion_with(int rotation, const Vec3& t) const {
+    auto it = motion_by_rotation_.find({rotation, &t});
+    return it == motion_by_rotation_.end() ? -1 : it->second;
+  }
+  int product(int a, int b) const;        // motions[a] * motions[b]
+  int times_inverse(int a, int b) const;  // motions[a] * motions[b]^-1
+  // The same for every a in `as` (in order), with R t_b computed once per product rotation.
+  std::vector<int> each_times_inverse(const std::vector<int>& as, int b) const;
   std::vector<double> overlay_seconds_;  // per sheet: time spent splitting cells
   std::vector<double> sheet_seconds_;    // per sheet: all of overlay(), regions included
   void overlay(int sheet);
@@ -922,6 +951,84 @@ int Engine::image_sheet(int sheet, int m, const Sheet::RotatedPlane& rp) const {
   return image == sheet_index_.end() ? -1 : image->second;
 }
 
+void Engine::build_products() {
+  std::map<std::array<Rational, 9>, int> index;
+  rotations_.clear();
+  for (size_t m = 0; m < C_.motions.size(); ++m)
+    if (static_cast<int>(rotations_.size()) <= rotation_id_[m]) {
+      rotations_.push_back(C_.motions[m].R);
+      index.emplace(C_.motions[m].R, rotation_id_[m]);
+    }
+  const int n = static_cast<int>(rotations_.size());
+  constexpr int kMaxTable = 256;
+  if (n > kMaxTable) return;
+  rotation_product_.assign(n * n, -1);
+  rotation_times_transpose_.assign(n * n, -1);
+  for (int a = 0; a < n; ++a)
+    for (int b = 0; b < n; ++b)
+      for (int transpose = 0; transpose < 2; ++transpose) {
+        std::array<Rational, 9> P;
+        for (int i = 0; i < 3; ++i)
+          for (int j = 0; j < 3; ++j) {
+            Rational e = 0;
+            for (int k = 0; k < 3; ++k) e += rotations_[a][3 * i + k] * rotations_[b][transpose ? 3 * j + k : 3 * k + j];
+            P[3 * i + j] = e;
+          }
+        auto it = index.find(P);
+        (transpose ? rotation_times_transpose_ : rotation_product_)[a * n + b] = it == index.end() ? -1 : it->second;
+      }
+  motion_by_rotation_.reserve(C_.motions.size());
+  for (size_t m = 0; m < C_.motions.size(); ++m)
+    motion_by_rotation_.emplace(ByRotation{rotation_id_[m], &C_.motions[m].t}, static_cast<int>(m));
+}
+
+namespace {
+Vec3 rotate_by(const std::array<Rational, 9>& R, const Vec3& v) {
+  return {R[0] * v.x + R[1] * v.y + R[2] * v.z, R[3] * v.x + R[4] * v.y + R[5] * v.z, R[6] * v.x + R[7] * v.y + R[8] * v.z};
+}
+}  // namespace
+
+int Engine::product(int a, int b) const {
+  if (rotation_product_.empty()) {
+    auto it = motion_index_.find(C_.motions[a] * C_.motions[b]);
+    return it == motion_index_.end() ? -1 : it->second;
+  }
+  // (R_a, t_a)(R_b, t_b) = (R_a R_b, R_a t_b + t_a)
+  const int r = rotation_product_[rotation_id_[a] * rotations_.size() + rotation_id_[b]];
+  return r < 0 ? -1 : motion_with(r, rotate_by(rotations_[rotation_id_[a]], C_.motions[b].t) + C_.motions[a].t);
+}
+
+int Engine::times_inverse(int a, int b) const {
+  if (rotation_times_transpose_.empty()) {
+    auto it = motion_index_.find(C_.motions[a] * C_.motions[b].inverse());
+    return it == motion_index_.end() ? -1 : it->second;
+  }
+  // (R_a, t_a)(R_b, t_b)^-1 = (R_a R_b^T, t_a - R_a R_b^T t_b)
+  const int r = rotation_times_transpose_[rotation_id_[a] * rotations_.size() + rotation_id_[b]];
+  return r < 0 ? -1 : motion_with(r, C_.motions[a].t - rotate_by(rotations_[r], C_.motions[b].t));
+}
+
+std::vector<int> Engine::each_times_inverse(const std::vector<int>& as, int b) const {
+  std::vector<int> out;
+  out.reserve(as.size());
+  if (rotation_times_transpose_.empty()) {
+    for (int a : as) out.push_back(times_inverse(a, b));
+    return out;
+  }
+  const size_t n = rotations_.size();
+  std::vector<std::optional<Vec3>> shifted(n);  // per product rotation R: R t_b
+  for (int a : as) {
+    const int r = rotation_times_transpose_[rotation_id_[a] * n + rotation_id_[b]];
+    if (r < 0) {
+      out.push_back(-1);
+      continue;
+    }
+    if (!shifted[r]) shifted[r] = rotate_by(rotations_[r], C_.motions[b].t);
+    out.push_back(motion_with(r, C_.motions[a].t - *shifted[r]));
+  }
+  return out;
+}
+
 // P_T restricted to the discrete region of a sheet and to the windows of T; `target` is
 // image_sheet(sheet, m). With `landing`, T x for x in the part left lies in that box whenever
 // T is in F_o(x) (see overlay()): windows whose image misses it are skipped.
@@ -1347,14 +1454,8 @@ void Engine::carry_cells(int sheet, const std::vector<char>& open, UnionFind* fa
   const Sheet& A = sheets_[sheet];
   // L U^-1, sorted; empty when some V U^-1 is not a candidate.
   auto labels_moved = [&](const std::vector<int>& L, int u) {
-    const RigidMotion Ui = C_.motions[u].inverse();
-    std::vector<int> image;
-    image.reserve(L.size());
-    for (int v : L) {
-      auto it = motion_index_.find(C_.motions[v] * Ui);
-      if (it == motion_index_.end()) return std::vector<int>{};
-      image.push_back(it->second);
-    }
+    std::vector<int> image = each_times_inverse(L, u);
+    if (std::find(image.begin(), image.end(), -1) != image.end()) return std::vector<int>{};
     std::sort(image.begin(), image.end());
     return image;
   };
@@ -1382,7 +1483,7 @@ void Engine::carry_cells(int sheet, const std::vector<char>& open, UnionFind* fa
       if (b < 0 || !open[b]) continue;
       if (!stabiliser.empty()) {
         int first = u;
-        for (int w : stabiliser) first = std::min(first, motion_index_.at(C_.motions[u] * C_.motions[w]));
+        for (int w : stabiliser) first = std::min(first, product(u, w));
         if (!cosets.insert(first).second) continue;
       }
       std::vector<int> image = labels_moved(L, u);
@@ -1637,6 +1738,7 @@ Decomposition Engine::run() {
                                  ? rotation_id_.back()
                                  : rotations.emplace(C_.motions[m].R, static_cast<int>(rotations.size())).first->second);
   }
+  build_products();
   D.stats.seconds.candidates = since(t);
   record_irrational_alignments(D, C_);
 
@@ -1930,23 +2032,18 @@ Decomposition Engine::run() {
             same.push_back(*it);
       }
     }
-    std::optional<RigidMotion> Ti_;  // T^-1, once needed
-    auto Ti = [&]() -> const RigidMotion& {
-      if (!Ti_) Ti_ = C_.motions[m].inverse();
-      return *Ti_;
-    };
     // Narrow the candidates to those whose F_o holds U T^-1 for the labels U of tau, one label at
     // a time, until at most one is left (the image's F_o is exactly F_o(tau) T^-1).
     for (size_t k = 0; k < inst.motions.size() && same.size() > 1; ++k) {
       if (inst.motions[k] == 0) continue;  // U = id gives T^-1, which they all hold
-      auto it = motion_index_.find(C_.motions[inst.motions[k]] * Ti());
-      if (it == motion_index_.end()) {
+      const int ut = times_inverse(inst.motions[k], m);
+      if (ut < 0) {
         same.clear();
         break;
       }
       std::vector<int> keep;
       for (int j : same)
-        if (std::binary_search(D.instances[j].motions.begin(), D.instances[j].motions.end(), it->second))
+        if (std::binary_search(D.instances[j].motions.begin(), D.instances[j].motions.end(), ut))
           keep.push_back(j);
       same.swap(keep);
     }
@@ -1994,13 +2091,12 @@ Decomposition Engine::run() {
     TileInstance& inst = D.instances[discrete_ids[n]];
     if (source[inst.id] < 0) return;
     const TileInstance& first = D.instances[source[inst.id]];
-    const RigidMotion& U = C_.motions[first.motions[via[inst.id]]];
     for (size_t mk = 0; mk < inst.motions.size(); ++mk) {
       if (inst.motions[mk] != 0) {
-        auto v = motion_index_.find(C_.motions[inst.motions[mk]] * U);
-        if (v != motion_index_.end()) {
-          auto at = std::lower_bound(first.motions.begin(), first.motions.end(), v->second);
-          if (at != first.motions.end() && *at == v->second && first.images[at - first.motions.begin()] >= 0) {
+        const int v = product(inst.motions[mk], first.motions[via[inst.id]]);
+        if (v >= 0) {
+          auto at = std::lower_bound(first.motions.begin(), first.motions.end(), v);
+          if (at != first.motions.end() && *at == v && first.images[at - first.motions.begin()] >= 0) {
             inst.images[mk] = first.images[at - first.motions.begin()];
             continue;
           }
