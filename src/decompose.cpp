@@ -1944,16 +1944,24 @@ Decomposition Engine::run() {
   for (const auto& inst : D.instances) first_on_sheet[P[inst_pieces[inst.id][0]].sheet].push_back(inst.id);
   for_each_sheet([&](int s) {
     const Sheet& sh = sheets_[s];
+    if (first_on_sheet[s].empty()) return;
+    // The sheet's faces in its chart, with their chart boxes (once, not per instance).
+    std::vector<std::array<P2, 3>> face2;
+    std::vector<ChartBox> face_box;
+    for (int f : sh.faces) {
+      const auto& t = tris_[f];
+      face2.push_back({sh.chart.to2d(t[0]), sh.chart.to2d(t[1]), sh.chart.to2d(t[2])});
+      face_box.push_back(chart_box(std::vector<std::array<P2, 3>>{face2.back()}));
+    }
     for (int id : first_on_sheet[s]) {
       const Piece& piece = P[inst_pieces[id][0]];
       const auto range = piece.region.u_range();
       ChartBox box;
-      if (!piece.region.outer_box(&box.lo, &box.hi)) continue;
-      for (int f : sh.faces) {
-        const auto& t = tris_[f];
-        if (!range || u_apart(*range, *u_reach(sh.chart, tri_boxes_[f], 0))) continue;
-        const std::array<P2, 3> t2{sh.chart.to2d(t[0]), sh.chart.to2d(t[1]), sh.chart.to2d(t[2])};
-        if (!chart_box(std::vector<std::array<P2, 3>>{t2}).meets(box)) continue;
+      if (!range || !piece.region.outer_box(&box.lo, &box.hi)) continue;
+      for (size_t k = 0; k < sh.faces.size(); ++k) {
+        const int f = sh.faces[k];
+        if (!face_box[k].meets(box) || u_apart(*range, *u_reach(sh.chart, tri_boxes_[f], 0))) continue;
+        const std::array<P2, 3>& t2 = face2[k];
         RatPolygonSet tri = RatPolygonSet::from_triangles({t2});
         if (piece.region.do_intersect(ConicRegion::from_rational(tri))) {
           D.instances[id].face = f;
