@@ -982,11 +982,9 @@ void Engine::build_products() {
     motion_by_rotation_.emplace(ByRotation{rotation_id_[m], &C_.motions[m].t}, static_cast<int>(m));
 }
 
-namespace {
 Vec3 rotate_by(const std::array<Rational, 9>& R, const Vec3& v) {
   return {R[0] * v.x + R[1] * v.y + R[2] * v.z, R[3] * v.x + R[4] * v.y + R[5] * v.z, R[6] * v.x + R[7] * v.y + R[8] * v.z};
 }
-}  // namespace
 
 int Engine::product(int a, int b) const {
   if (rotation_product_.empty()) {
