@@ -2084,7 +2084,7 @@ Decomposition Engine::run() {
     std::vector<std::pair<size_t, std::vector<int>>> tied;
     for (size_t mk = 0; mk < inst.motions.size(); ++mk) direct_image(inst, mk, tied);
     settle(inst, tied);
-    for (size_t mk = 0; mk < inst.motions.size(); ++mk) {
+    for (size_t mk = 0; mk < inst.motions.size() && opt_.orbit_images; ++mk) {
       const int j = inst.images[mk];
       if (j > id && source[j] < 0) {
         source[j] = id;

@@ -176,6 +176,42 @@ TEST_CASE("cells carried to congruent places agree with cells computed everywher
   }
 }
 
+// Motion images derived along orbits (Options::orbit_images: the first instance of each orbit by
+// narrowing, the others by T'(U tau) = (T'U)(tau)) against narrowing for every instance: the
+// same image for every (instance, label). Each scene has a discrete class of two or more
+// instances, so images were derived.
+TEST_CASE("motion images derived along orbits agree with images found for every instance", "[properties][images]") {
+  const Scene l = Scene::load(data_path("l_prism.off"));
+  const RigidMotion rq = quaternion_rotation(1, 2, 2, 4, Vec3(Q(1, 3), Q(-2, 7), Q(5, 2)));
+  std::vector<Vec3> moved;
+  for (const Vec3& p : l.vertices()) moved.push_back(rq.apply(p));
+  const std::vector<Route> routes = {
+      {"keep", Scene::load(data_path("keep.off")), options("1/4")},
+      {"keep oriented", Scene::load(data_path("keep.off")), options("1/4", true)},
+      {"castle wing", Scene::load(data_path("castle_wing.off")), options("1/4")},
+      {"L-prism rotated", Scene::from_triangles(moved, l.triangles()), options("1/4")},
+  };
+  for (const Route& r : routes) {
+    DYNAMIC_SECTION(r.name) {
+      Options each = r.opt;
+      each.orbit_images = false;
+      const Decomposition derived = decompose(r.scene, r.opt), direct = decompose(r.scene, each);
+      bool repeated = false;
+      for (const auto& c : derived.classes) repeated |= c.kind == TileKind::Discrete && c.instances.size() >= 2;
+      CHECK(repeated);
+      REQUIRE(derived.instances.size() == direct.instances.size());
+      long long images = 0;
+      for (size_t i = 0; i < derived.instances.size(); ++i) {
+        CHECK(derived.instances[i].motions == direct.instances[i].motions);
+        CHECK(derived.instances[i].images == direct.instances[i].images);
+        for (int j : derived.instances[i].images) images += j >= 0;
+      }
+      CHECK(images > 0);
+      check_same_classes(direct, derived);
+    }
+  }
+}
+
 TEST_CASE("window erosions decided from generators agree with the conic erosion", "[properties][covering]") {
   const std::vector<Route> routes = {
       {"L-prism", Scene::load(data_path("l_prism.off")), options("1/4")},

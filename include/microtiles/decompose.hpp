@@ -24,6 +24,9 @@ struct Options {
   // Carry every computed cell to the places its motions map it to (F_o(T x) = F_o(x) T^-1), so
   // congruent parts of later sheets are not computed again (off only to compare the two routes).
   bool carry_congruent_cells = true;
+  // Find the motion images of one instance per orbit by narrowing candidates and derive the rest
+  // from them (T'(U tau) = (T'U)(tau)); off: every instance by narrowing (to compare the routes).
+  bool orbit_images = true;
 };
 
 // Unassigned: surface a voxel decomposition could not put into a class (tiles of at most the class
