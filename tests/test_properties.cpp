@@ -142,6 +142,26 @@ struct Route {
   Scene scene;
   Options opt;
 };
+
+// The L prism under the rotation of the quaternion (1, 2, 2, 4) and a translation: charts mapped
+// by non-signed-permutation matrices, arcs split again.
+Scene rotated_l_prism() {
+  const Scene l = Scene::load(data_path("l_prism.off"));
+  const RigidMotion rq = quaternion_rotation(1, 2, 2, 4, Vec3(Q(1, 3), Q(-2, 7), Q(5, 2)));
+  std::vector<Vec3> moved;
+  for (const Vec3& p : l.vertices()) moved.push_back(rq.apply(p));
+  return Scene::from_triangles(moved, l.triangles());
+}
+
+// Repeated parts under both conventions and under a general rational rotation.
+std::vector<Route> repetitive_routes() {
+  return {
+      {"keep", Scene::load(data_path("keep.off")), options("1/4")},
+      {"keep oriented", Scene::load(data_path("keep.off")), options("1/4", true)},
+      {"castle wing", Scene::load(data_path("castle_wing.off")), options("1/4")},
+      {"L-prism rotated", rotated_l_prism(), options("1/4")},
+  };
+}
 }  // namespace
 
 // Two routes to the cells: computed on every sheet, or computed once per orbit and carried to the
@@ -149,17 +169,8 @@ struct Route {
 // repeated parts, under both conventions and under a general rational rotation (charts mapped by
 // non-signed-permutation matrices, arcs split again), the classes and F_o sets must agree exactly.
 TEST_CASE("cells carried to congruent places agree with cells computed everywhere", "[properties][carry]") {
-  const Scene l = Scene::load(data_path("l_prism.off"));
-  const RigidMotion rq = quaternion_rotation(1, 2, 2, 4, Vec3(Q(1, 3), Q(-2, 7), Q(5, 2)));
-  std::vector<Vec3> moved;
-  for (const Vec3& p : l.vertices()) moved.push_back(rq.apply(p));
-  const std::vector<Route> routes = {
-      {"keep", Scene::load(data_path("keep.off")), options("1/4")},
-      {"keep oriented", Scene::load(data_path("keep.off")), options("1/4", true)},
-      {"castle wing", Scene::load(data_path("castle_wing.off")), options("1/4")},
-      {"sculptures", Scene::load(data_path("sculptures.off")), options("1/4")},
-      {"L-prism rotated", Scene::from_triangles(moved, l.triangles()), options("1/4")},
-  };
+  std::vector<Route> routes = repetitive_routes();
+  routes.push_back({"sculptures", Scene::load(data_path("sculptures.off")), options("1/4")});
   for (const Route& r : routes) {
     DYNAMIC_SECTION(r.name) {
       Options everywhere = r.opt;
@@ -181,17 +192,7 @@ TEST_CASE("cells carried to congruent places agree with cells computed everywher
 // same image for every (instance, label). Each scene has a discrete class of two or more
 // instances, so images were derived.
 TEST_CASE("motion images derived along orbits agree with images found for every instance", "[properties][images]") {
-  const Scene l = Scene::load(data_path("l_prism.off"));
-  const RigidMotion rq = quaternion_rotation(1, 2, 2, 4, Vec3(Q(1, 3), Q(-2, 7), Q(5, 2)));
-  std::vector<Vec3> moved;
-  for (const Vec3& p : l.vertices()) moved.push_back(rq.apply(p));
-  const std::vector<Route> routes = {
-      {"keep", Scene::load(data_path("keep.off")), options("1/4")},
-      {"keep oriented", Scene::load(data_path("keep.off")), options("1/4", true)},
-      {"castle wing", Scene::load(data_path("castle_wing.off")), options("1/4")},
-      {"L-prism rotated", Scene::from_triangles(moved, l.triangles()), options("1/4")},
-  };
-  for (const Route& r : routes) {
+  for (const Route& r : repetitive_routes()) {
     DYNAMIC_SECTION(r.name) {
       Options each = r.opt;
       each.orbit_images = false;
