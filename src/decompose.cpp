@@ -714,17 +714,7 @@ const LocalBorder& Engine::local_border(const Box3& q) {
       edges.clear();
       RatPolygonSet reg = RatPolygonSet::from_triangles(tris);
       reg.intersect(RatPolygonSet::from_convex(qs));
-      for (const auto& poly : reg.polygons())
-        for (const auto& loop : poly) {
-          // Drop vertices inside straight runs.
-          std::vector<P2> keep;
-          const size_t n = loop.size();
-          for (size_t i = 0; i < n; ++i) {
-            const P2 &p = loop[(i + n - 1) % n], &c = loop[i], &x = loop[(i + 1) % n];
-            if (sgn(twice_area(p, c, x)) != 0) keep.push_back(c);
-          }
-          for (size_t i = 0; i < keep.size(); ++i) edges.emplace_back(keep[i], keep[(i + 1) % keep.size()]);
-        }
+      edges = reg.boundary_edges();  // between corners: straight runs are one edge
     }
     const bool flip = sgn(dot(cross(ch.ea, ch.eb), ch.plane.n)) < 0;
     for (const auto& [a2, b2] : edges) {
