@@ -500,10 +500,10 @@ class Engine {
       return static_cast<size_t>(h);
     }
   };
-  std::vector<std::array<Rational, 9>> rotations_;
+  std::vector<RigidMotion> rotations_;  // the distinct rotations (t = 0), by rotation_id_
   std::vector<int> rotation_product_, rotation_times_transpose_;  // [a * n + b]: R_a R_b, R_a R_b^T
   std::unordered_map<ByRotation, int, ByRotationHash> motion_by_rotation_;
-  void build_products();
+  void intern_rotations();  // rotation_id_, rotations_ and the product tables
   int motion_with(int rotation, const Vec3& t) const {
     auto it = motion_by_rotation_.find({rotation, &t});
     return it == motion_by_rotation_.end() ? -1 : it->second;
@@ -941,39 +941,38 @@ int Engine::image_sheet(int sheet, int m, const Sheet::RotatedPlane& rp) const {
   return image == sheet_index_.end() ? -1 : image->second;
 }
 
-void Engine::build_products() {
+void Engine::intern_rotations() {
+  // The motions come sorted by rotation (the identity first): most share the previous one's.
   std::map<std::array<Rational, 9>, int> index;
-  rotations_.clear();
-  for (size_t m = 0; m < C_.motions.size(); ++m)
-    if (static_cast<int>(rotations_.size()) <= rotation_id_[m]) {
-      rotations_.push_back(C_.motions[m].R);
-      index.emplace(C_.motions[m].R, rotation_id_[m]);
+  for (size_t m = 0; m < C_.motions.size(); ++m) {
+    if (m == 0 || C_.motions[m].R != C_.motions[m - 1].R) {
+      auto [it, fresh] = index.emplace(C_.motions[m].R, static_cast<int>(rotations_.size()));
+      if (fresh) {
+        rotations_.push_back(RigidMotion::identity());
+        rotations_.back().R = C_.motions[m].R;
+      }
+      rotation_id_.push_back(it->second);
+    } else {
+      rotation_id_.push_back(rotation_id_.back());
     }
+  }
   const int n = static_cast<int>(rotations_.size());
   constexpr int kMaxTable = 256;
   if (n > kMaxTable) return;
   rotation_product_.assign(n * n, -1);
   rotation_times_transpose_.assign(n * n, -1);
+  auto id_of = [&](const RigidMotion& P) {
+    auto it = index.find(P.R);
+    return it == index.end() ? -1 : it->second;
+  };
   for (int a = 0; a < n; ++a)
-    for (int b = 0; b < n; ++b)
-      for (int transpose = 0; transpose < 2; ++transpose) {
-        std::array<Rational, 9> P;
-        for (int i = 0; i < 3; ++i)
-          for (int j = 0; j < 3; ++j) {
-            Rational e = 0;
-            for (int k = 0; k < 3; ++k) e += rotations_[a][3 * i + k] * rotations_[b][transpose ? 3 * j + k : 3 * k + j];
-            P[3 * i + j] = e;
-          }
-        auto it = index.find(P);
-        (transpose ? rotation_times_transpose_ : rotation_product_)[a * n + b] = it == index.end() ? -1 : it->second;
-      }
+    for (int b = 0; b < n; ++b) {
+      rotation_product_[a * n + b] = id_of(rotations_[a] * rotations_[b]);
+      rotation_times_transpose_[a * n + b] = id_of(rotations_[a] * rotations_[b].inverse());
+    }
   motion_by_rotation_.reserve(C_.motions.size());
   for (size_t m = 0; m < C_.motions.size(); ++m)
     motion_by_rotation_.emplace(ByRotation{rotation_id_[m], &C_.motions[m].t}, static_cast<int>(m));
-}
-
-Vec3 rotate_by(const std::array<Rational, 9>& R, const Vec3& v) {
-  return {R[0] * v.x + R[1] * v.y + R[2] * v.z, R[3] * v.x + R[4] * v.y + R[5] * v.z, R[6] * v.x + R[7] * v.y + R[8] * v.z};
 }
 
 int Engine::product(int a, int b) const {
@@ -983,7 +982,7 @@ int Engine::product(int a, int b) const {
   }
   // (R_a, t_a)(R_b, t_b) = (R_a R_b, R_a t_b + t_a)
   const int r = rotation_product_[rotation_id_[a] * rotations_.size() + rotation_id_[b]];
-  return r < 0 ? -1 : motion_with(r, rotate_by(rotations_[rotation_id_[a]], C_.motions[b].t) + C_.motions[a].t);
+  return r < 0 ? -1 : motion_with(r, C_.motions[a].rotate(C_.motions[b].t) + C_.motions[a].t);
 }
 
 int Engine::times_inverse(int a, int b) const {
@@ -993,7 +992,7 @@ int Engine::times_inverse(int a, int b) const {
   }
   // (R_a, t_a)(R_b, t_b)^-1 = (R_a R_b^T, t_a - R_a R_b^T t_b)
   const int r = rotation_times_transpose_[rotation_id_[a] * rotations_.size() + rotation_id_[b]];
-  return r < 0 ? -1 : motion_with(r, C_.motions[a].t - rotate_by(rotations_[r], C_.motions[b].t));
+  return r < 0 ? -1 : motion_with(r, C_.motions[a].t - rotations_[r].rotate(C_.motions[b].t));
 }
 
 std::vector<int> Engine::each_times_inverse(const std::vector<int>& as, int b) const {
@@ -1011,7 +1010,7 @@ std::vector<int> Engine::each_times_inverse(const std::vector<int>& as, int b) c
       out.push_back(-1);
       continue;
     }
-    if (!shifted[r]) shifted[r] = rotate_by(rotations_[r], C_.motions[b].t);
+    if (!shifted[r]) shifted[r] = rotations_[r].rotate(C_.motions[b].t);
     out.push_back(motion_with(r, C_.motions[a].t - *shifted[r]));
   }
   return out;
@@ -1471,7 +1470,11 @@ void Engine::carry_cells(int sheet, const std::vector<char>& open, UnionFind* fa
       if (b < 0 || !open[b]) continue;
       if (!stabiliser.empty()) {
         int first = u;
-        for (int w : stabiliser) first = std::min(first, product(u, w));
+        for (int w : stabiliser) {
+          const int uw = product(u, w);  // in L: L W = L
+          if (uw < 0) throw std::logic_error("internal error: a label times a stabiliser element is not a candidate");
+          first = std::min(first, uw);
+        }
         if (!cosets.insert(first).second) continue;
       }
       std::vector<int> image = labels_moved(L, u);
@@ -1718,15 +1721,7 @@ Decomposition Engine::run() {
   progress(std::to_string(C_.frames) + " frames, " + std::to_string(C_.motions.size()) + " motions");
   motion_index_.reserve(C_.motions.size());
   for (int i = 0; i < static_cast<int>(C_.motions.size()); ++i) motion_index_.emplace(C_.motions[i], i);
-  {
-    // The motions come sorted by rotation (the identity first): most share the previous one's.
-    std::map<std::array<Rational, 9>, int> rotations;
-    for (size_t m = 0; m < C_.motions.size(); ++m)
-      rotation_id_.push_back(m > 0 && C_.motions[m].R == C_.motions[m - 1].R
-                                 ? rotation_id_.back()
-                                 : rotations.emplace(C_.motions[m].R, static_cast<int>(rotations.size())).first->second);
-  }
-  build_products();
+  intern_rotations();
   D.stats.seconds.candidates = since(t);
   record_irrational_alignments(D, C_);
 
@@ -1977,9 +1972,7 @@ Decomposition Engine::run() {
   for (int id : discrete_ids)
     for (int m : D.instances[id].motions) inverse_of[m] = -1;
   parallel_for(static_cast<int>(C_.motions.size()), opt_.threads, [&](int m) {
-    if (inverse_of[m] != -1) return;
-    auto it = motion_index_.find(C_.motions[m].inverse());
-    if (it != motion_index_.end()) inverse_of[m] = it->second;
+    if (inverse_of[m] == -1) inverse_of[m] = times_inverse(0, m);  // motions[0] is the identity
   });
   // T(tau) is the image itself, so the image's box meets the box of T(box of tau): boxes of the
   // discrete instances from their pieces' outer boxes.
