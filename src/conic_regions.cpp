@@ -632,10 +632,13 @@ double arc_length(const XCurve& c, const PlaneChart& ch) {
     for (int k = 0; k < 3; ++k) s += (du * ea[k] + dv * eb[k]) * (du * ea[k] + dv * eb[k]);
     return std::sqrt(s);
   };
+  if (c.orientation() == CGAL::COLLINEAR)
+    return norm3(CGAL::to_double(c.target().x()) - CGAL::to_double(c.source().x()),
+                 CGAL::to_double(c.target().y()) - CGAL::to_double(c.source().y()));
   EllipseArc e;
-  if (!ellipse_arc(c, &e)) {  // a segment (or, never, another conic: its polyline)
+  if (!ellipse_arc(c, &e)) {  // never built by this module: its polyline
     std::vector<std::pair<double, double>> ap;
-    c.polyline_approximation(c.orientation() == CGAL::COLLINEAR ? 1 : 4096, std::back_inserter(ap));
+    c.polyline_approximation(4096, std::back_inserter(ap));
     double len = 0;
     for (size_t i = 0; i + 1 < ap.size(); ++i) len += norm3(ap[i + 1].first - ap[i].first, ap[i + 1].second - ap[i].second);
     return len;
