@@ -1,6 +1,7 @@
 // The parked thread pool (see parallel.hpp).
 #include "parallel.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <condition_variable>
 #include <exception>
@@ -63,6 +64,62 @@ void parallel_for(int n, int threads, const std::function<void(int)>& f) {
   lock.lock();
   P.done.wait(lock, [&] { return P.busy == 0; });
   if (P.error) std::rethrow_exception(P.error);
+}
+
+TaskBatch::TaskBatch(size_t n, std::function<void(size_t)> task, size_t ahead)
+    : n_(n), ahead_(ahead), task_(std::move(task)), done_(new std::atomic<bool>[n]) {
+  for (size_t k = 0; k < n; ++k) done_[k] = false;
+}
+
+bool TaskBatch::run_next() {
+  const size_t k = next_++;
+  if (k >= n_) return false;
+  try {
+    task_(k);
+  } catch (...) {
+    std::lock_guard<std::mutex> g(error_mutex_);
+    if (!error_) error_ = std::current_exception();
+  }
+  done_[k] = true;
+  return true;
+}
+
+void TaskBatch::wait_for(size_t k) {
+  wanted_ = k;
+  while (!done_[k])
+    if (!run_next()) std::this_thread::yield();  // a helper is on task k
+  std::lock_guard<std::mutex> g(error_mutex_);
+  if (error_) std::rethrow_exception(error_);
+}
+
+void HelpBoard::post(TaskBatch* b) {
+  std::lock_guard<std::mutex> g(mutex_);
+  open_.push_back(b);
+}
+
+void HelpBoard::retire(TaskBatch* b) {
+  {
+    std::lock_guard<std::mutex> g(mutex_);
+    open_.erase(std::remove(open_.begin(), open_.end(), b), open_.end());
+  }
+  while (b->helpers_ > 0) std::this_thread::yield();
+}
+
+bool HelpBoard::help() {
+  TaskBatch* b = nullptr;
+  {
+    std::lock_guard<std::mutex> g(mutex_);
+    for (TaskBatch* o : open_)
+      if (o->open_to_helpers()) {
+        b = o;
+        ++b->helpers_;
+        break;
+      }
+  }
+  if (!b) return false;
+  const bool ran = b->run_next();
+  --b->helpers_;
+  return ran;
 }
 
 }  // namespace microtiles

@@ -1,6 +1,12 @@
 // A parked thread pool shared by the exact engine and the voxel method (private header).
 #pragma once
+#include <atomic>
+#include <cstddef>
+#include <exception>
 #include <functional>
+#include <memory>
+#include <mutex>
+#include <vector>
 
 namespace microtiles {
 
@@ -9,5 +15,50 @@ namespace microtiles {
 // and a pool must outlive every number allocated from it (results cross threads). The first
 // exception thrown by f is rethrown in the caller.
 void parallel_for(int n, int threads, const std::function<void(int)>& f);
+
+// n independent tasks that one thread (the owner) needs in order, and that idle threads may run
+// ahead of it (HelpBoard). Whoever runs a task, its result is the same: only the order in which the
+// owner uses them matters.
+class TaskBatch {
+ public:
+  // Helpers stay at most `ahead` tasks ahead of the owner (their results wait in memory).
+  TaskBatch(size_t n, std::function<void(size_t)> task, size_t ahead = static_cast<size_t>(-1));
+  // The owner: runs unclaimed tasks (the next first) until task k is done; rethrows a task's exception.
+  void wait_for(size_t k);
+  bool run_next();  // claims and runs the next unclaimed task; false when none is left
+  bool open_to_helpers() const {
+    const size_t next = next_.load(), wanted = wanted_.load();
+    return next < n_ && (next <= wanted || next - wanted < ahead_);
+  }
+
+ private:
+  friend class HelpBoard;
+  size_t n_, ahead_;
+  std::function<void(size_t)> task_;
+  std::atomic<size_t> next_{0}, wanted_{0};
+  std::unique_ptr<std::atomic<bool>[]> done_;
+  std::atomic<int> helpers_{0};  // HelpBoard threads inside run_next()
+  std::mutex error_mutex_;
+  std::exception_ptr error_;
+};
+
+// Batches posted for idle threads to help with.
+class HelpBoard {
+ public:
+  void post(TaskBatch* b);
+  void retire(TaskBatch* b);  // no helper is inside b when this returns
+  bool help();                // runs one task of a posted batch; false when there is none
+  // Posts a batch for the lifetime of this object.
+  struct Posted {
+    HelpBoard& board;
+    TaskBatch* batch;
+    Posted(HelpBoard& h, TaskBatch* b) : board(h), batch(b) { board.post(batch); }
+    ~Posted() { board.retire(batch); }
+  };
+
+ private:
+  std::mutex mutex_;
+  std::vector<TaskBatch*> open_;
+};
 
 }  // namespace microtiles
