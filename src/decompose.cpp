@@ -3,6 +3,7 @@
 #include "microtiles/decompose.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdlib>
 #include <functional>
@@ -16,6 +17,7 @@
 #include <unistd.h>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 #include <tuple>
 #include <unordered_map>
 
@@ -116,14 +118,13 @@ struct Sheet {
     std::map<std::string, int> eroded_ids;
     std::vector<ConicRegion> eroded;
     std::vector<int> eroded_omega;  // per eroded region: the window (omega id) it lies in
-    std::map<std::string, int> window_outcomes;  // other motions: window + T^-1 S faces near it -> erode_window()
-    // T^-1 (S ∩ T(q)) relative to q's corner depends only on (rotation, shape of S ∩ T(q)): interned,
-    // it names T^-1 S ∩ q with q, so (window, pull-back id) -> outcome merges rotations.
-    std::map<std::array<int, 2>, int> pullback_of;
-    std::map<std::vector<std::array<Vec3, 4>>, int> pullback_ids;
+    // The planned outcomes (SheetPlan steps) of a window: for other motions by the window and the
+    // faces of T^-1 S near it, for signed permutations by the window and the pull-back id
+    // (Engine::pullback_id).
+    std::map<std::string, int> window_outcomes;
     std::map<std::array<int, 2>, int> pullback_outcomes;
     // (window size, sheet offset, shape of S around the window, pull-back id), all relative to the
-    // corner of q = the window grown by r_up -> (outcome, that corner): congruent windows.
+    // corner of q = the window grown by r_up -> (step, that corner): congruent windows.
     using WindowShape = std::tuple<Vec3, Rational, int, int>;
     std::map<WindowShape, std::pair<int, Vec3>> window_shapes;
     int seen_in_part = 0, repeats_in_part = 0;  // shapes first eroded in part, and seen again
@@ -388,6 +389,68 @@ struct MotionRegion {
   }
 };
 
+// A window erosion in two halves: its exact rational input (Δ near the window, Engine::
+// prepare_erosion), which any thread may build, and the conic erosion (Engine::finish_erosion) on
+// the sheet's thread, in plan order.
+struct ErosionJob {
+  int omega_id;
+  Box3 w;
+  bool part;            // erode only the part of the window left (see Engine::prepare_erosion)
+  int motion;           // T
+  bool have_moved;      // `moved` holds T^-1 S near the window already
+  std::vector<std::array<Vec3, 3>> moved;
+  // The rational half: decided without a conic (nothing left; `covered` when delta_covers said
+  // so), or the input to erode by and its cache key.
+  bool nothing_left = false, covered = false;
+  NearInput in;
+  std::string key;
+};
+
+// The window regions of a sheet's motions as planned (Engine::plan_window) before any conic
+// erosion: outcomes are steps, resolved in order (so that eroded ids come out as if each step ran
+// when planned).
+struct SheetPlan {
+  enum class Kind { Erode, Translate, Cut };
+  struct Step {
+    Kind kind;
+    int arg;  // Erode: the job; Translate, Cut: an earlier step (its outcome)
+    int omega_id;
+    Vec3 src_o, o;  // Translate: the corners of the source window and of this one
+  };
+  struct Motion {
+    int m;
+    std::vector<int> clean;                    // omega ids
+    std::vector<std::pair<int, int>> windows;  // (omega id, step): the outcome of the step there
+  };
+  // A live window of a motion, and what it needs from S (Engine::query_window, no conic).
+  struct Query {
+    int m, omega_id;
+    Box3 w;
+    bool clean = false;  // T carries S ∩ q onto S ∩ T(q)
+    int pullback = -1;   // signed permutations: the id of T^-1 (S ∩ T(q)) relative to q's corner,
+    int around = -1;     // and the shape of S around the window
+    std::vector<std::array<Vec3, 3>> moved;  // other motions: T^-1 S near q,
+    std::string key;                         // and its text
+  };
+  std::vector<Query> queries;
+  std::vector<ErosionJob> jobs;
+  std::vector<Step> steps;
+  std::vector<Motion> motions;
+  int erode(int omega_id, const Box3& w, bool part, int m, std::vector<std::array<Vec3, 3>>* moved = nullptr) {
+    jobs.push_back({omega_id, w, part, m, moved != nullptr, moved ? std::move(*moved) : std::vector<std::array<Vec3, 3>>{}});
+    steps.push_back({Kind::Erode, static_cast<int>(jobs.size()) - 1, omega_id, {}, {}});
+    return static_cast<int>(steps.size()) - 1;
+  }
+  int translate(int src, const Vec3& src_o, const Vec3& o, int omega_id) {
+    steps.push_back({Kind::Translate, src, omega_id, src_o, o});
+    return static_cast<int>(steps.size()) - 1;
+  }
+  int cut(int src, int omega_id) {
+    steps.push_back({Kind::Cut, src, omega_id, {}, {}});
+    return static_cast<int>(steps.size()) - 1;
+  }
+};
+
 // Exact text of a near-input, the cache key of its erosion.
 std::string near_key(const NearInput& in) {
   std::string k;
@@ -453,13 +516,20 @@ class Engine {
   void compute_events();
   void slippage(Sheet& sh);
   NearInput faces_input(const std::vector<int>& faces) const;
-  MotionRegion motion_region(int m, int sheet, int target, const Box3* landing);
+  // P_T on a sheet, planned in three steps: its live windows (collect_windows, on the sheet's
+  // thread: it builds the window regions), what each needs from S (query_window, on any thread)
+  // and, from that, the erosions (plan_window, on the sheet's thread in order).
+  void collect_windows(int m, int sheet, int target, const Box3* landing, SheetPlan& plan);
+  void query_window(const Sheet& sh, SheetPlan::Query& query);
+  void plan_window(Sheet& sh, SheetPlan::Query& query, SheetPlan& plan);
+  std::vector<std::array<Vec3, 3>> moved_faces(const RigidMotion& Ti, const RigidMotion& T, const Box3& q) const;
   void update_remaining(Sheet& sh);
   int image_sheet(int sheet, int m);
   int image_sheet(int sheet, int m, const Sheet::RotatedPlane& rp) const;  // rp filled: safe on threads
   static Sheet::RotatedPlane rotated_plane(const Sheet& sh, const RigidMotion& T);
-  int erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vector<std::array<Vec3, 3>>& moved,
-                   bool whole_window = false);
+  void prepare_erosion(const Sheet& sh, ErosionJob& job) const;  // safe on any thread
+  int finish_erosion(Sheet& sh, ErosionJob& job);
+  HelpBoard help_;  // the rational halves of erosions, for idle threads of a wave
   bool delta_covers(const Sheet& sh, const Box3& q, const std::vector<int>& near, const FacesBySheet& by_sheet) const;
   int translated_outcome(Sheet& sh, int src, const Vec3& src_o, const Vec3& o, int omega_id);
   int add_outcome(Sheet& sh, ConicRegion region, int omega_id);
@@ -472,6 +542,26 @@ class Engine {
   // other (see LocalBorder). A 3D question: shared by the sheets (guarded).
   std::mutex clean_mutex_;
   std::map<std::array<int, 3>, bool> clean_shapes_;
+  // Signed permutations: T^-1 (S ∩ T(q)) relative to q's corner depends only on (rotation, shape
+  // of S ∩ T(q)). Interned, it names T^-1 S ∩ q with q, so (window, pull-back id) -> outcome
+  // merges rotations. Shared by the sheets (guarded).
+  std::mutex pullback_mutex_;
+  std::map<std::array<int, 2>, int> pullback_of_;
+  std::map<std::vector<std::array<Vec3, 4>>, int> pullback_ids_;
+  int pullback_id(int rotation, const LocalBorder& dst, const RigidMotion& T, const Vec3& corner) {
+    const std::array<int, 2> key{rotation, dst.shape};
+    {
+      std::lock_guard<std::mutex> lock(pullback_mutex_);
+      auto known = pullback_of_.find(key);
+      if (known != pullback_of_.end()) return known->second;
+    }
+    std::vector<std::array<Vec3, 4>> rel;
+    append_relative(moved_border(T.inverse(), dst.edges), corner, rel);
+    std::lock_guard<std::mutex> lock(pullback_mutex_);
+    const int id = pullback_ids_.emplace(std::move(rel), static_cast<int>(pullback_ids_.size())).first->second;
+    pullback_of_.emplace(key, id);
+    return id;
+  }
   bool carries_onto(const RigidMotion& T, const std::array<int, 3>& key, const LocalBorder& src, const LocalBorder& dst) {
     {
       std::lock_guard<std::mutex> lock(clean_mutex_);
@@ -792,12 +882,30 @@ bool Engine::delta_covers(const Sheet& sh, const Box3& q, const std::vector<int>
   return false;
 }
 
-// Disc ∩ W \ (Δ ⊕ B_r) for the window w (Sheet::omegas[omega_id]) and the faces `moved` of
-// T^-1 S near it: kCleanWindow when S and T^-1 S agree near w, -1 when nothing is left, else an
-// id into Sheet::eroded (shared by every motion with the same exact Δ).
-int Engine::erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vector<std::array<Vec3, 3>>& moved,
-                         bool whole_window) {
+// T^-1 S near q as a sorted triangle list, each from its least vertex.
+std::vector<std::array<Vec3, 3>> Engine::moved_faces(const RigidMotion& Ti, const RigidMotion& T, const Box3& q) const {
+  std::vector<std::array<Vec3, 3>> moved;
+  for (int f : grid_->query(image_box(q, [&](const Vec3& p) { return T.apply(p); }))) {
+    std::array<Vec3, 3> t{Ti.apply(tris_[f][0]), Ti.apply(tris_[f][1]), Ti.apply(tris_[f][2])};
+    if (!boxes_meet(triangle_box(t), q)) continue;
+    std::rotate(t.begin(), std::min_element(t.begin(), t.end()), t.end());  // keeps orientation
+    moved.push_back(t);
+  }
+  std::sort(moved.begin(), moved.end());
+  return moved;
+}
+
+// The rational half of eroding the window w (Sheet::omegas[omega_id]) by T's Δ: the faces of S
+// and of T^-1 S near it, the tests that need no conic, and else the exact Δ ⊕ B_r input. Reads
+// only what the sheet's plan no longer changes.
+void Engine::prepare_erosion(const Sheet& sh, ErosionJob& job) const {
+  const Box3& w = job.w;
+  const int omega_id = job.omega_id;
   const Box3 q = inflate(w, r_up_);
+  if (!job.have_moved) {
+    const RigidMotion& T = C_.motions[job.motion];
+    job.moved = moved_faces(T.inverse(), T, q);
+  }
   // Faces of S and of T^-1 S near q, grouped by sheet.
   FacesBySheet by_sheet;
   const std::vector<int> near = grid_->query(q);
@@ -805,33 +913,35 @@ int Engine::erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vect
     int side = opt_.oriented ? F_.face_side[f] : 0;
     by_sheet[{F_.planes[F_.face_plane[f]], side}].first.push_back(tris_[f]);
   }
-  for (const auto& t : moved) {
+  for (auto& t : job.moved) {
     Vec3 nrm = cross(t[1] - t[0], t[2] - t[0]);
     Vec3 c = canonical_direction(nrm);
     int side = opt_.oriented ? (sgn(dot(c, nrm)) > 0 ? 1 : -1) : 0;
-    by_sheet[{Plane{c, dot(c, t[0])}, side}].second.push_back(t);
+    by_sheet[{Plane{c, dot(c, t[0])}, side}].second.push_back(std::move(t));
   }
+  job.moved = {};
   // The usual failed candidate first: Δ covers all of S in the window on the sheet's own plane,
   // so the window region (inside S ∩ w) is eroded away without any conic. S ∩ w \ Δ is
   // S ∩ T^-1 S ∩ w there (w lies in q), empty when no face of S and no face of T^-1 S overlap in w.
   // For the part of a window left to compute, both tests below look only at its box (and the
   // features within r of it): they are then more often conclusive.
-  const bool part = !whole_window && !sh.windows.whole[omega_id];
-  const Box3* part_box = part ? &sh.windows.part_boxes.at(omega_id) : nullptr;
+  const Box3* part_box = job.part ? &sh.windows.part_boxes.at(omega_id) : nullptr;
   const std::pair<Plane, int> own{sh.chart.plane, sh.key.side};
   {
     auto it = by_sheet.find(own);
     const std::vector<P2> sec =
-        part ? box_section(sh.chart, box_meet(w, *part_box), sh.lo, sh.hi) : sh.windows.sections[omega_id];
+        job.part ? box_section(sh.chart, box_meet(w, *part_box), sh.lo, sh.hi) : sh.windows.sections[omega_id];
     if (it != by_sheet.end() && !triangles_overlap_in(sec, in_chart(sh.chart, it->second.first),
-                                                      in_chart(sh.chart, it->second.second)))
-      return -1;
+                                                      in_chart(sh.chart, it->second.second))) {
+      job.nothing_left = true;
+      return;
+    }
   }
-  if (opt_.generator_covering && delta_covers(sh, part ? box_meet(q, inflate(*part_box, r_up_)) : q, near, by_sheet)) {
-    ++sh.covered_windows;
-    return -1;
+  if (opt_.generator_covering && delta_covers(sh, job.part ? box_meet(q, inflate(*part_box, r_up_)) : q, near, by_sheet)) {
+    job.nothing_left = job.covered = true;
+    return;
   }
-  NearInput in;
+  NearInput& in = job.in;
   for (auto& [key, ab] : by_sheet) {
     // Δ ∩ q = (S ∩ q) Δ (T^-1 S ∩ q): the faces are cut to q first (everything farther than r
     // from w does not matter), which keeps the polygon sets small.
@@ -867,21 +977,33 @@ int Engine::erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vect
     }
     std::sort(in.segments.begin() + first_segment, in.segments.end());
   }
-  if (in.prisms.empty() && in.segments.empty()) return kCleanWindow;
-  std::string key = std::to_string(omega_id) + (part ? "p#" : "#") + near_key(in);
-  auto known = sh.windows.eroded_ids.find(key);
+  if (!in.prisms.empty() || !in.segments.empty())
+    job.key = std::to_string(omega_id) + (job.part ? "p#" : "#") + near_key(in);
+}
+
+// Disc ∩ W \ (Δ ⊕ B_r) for a prepared job: kCleanWindow when S and T^-1 S agree near the window,
+// -1 when nothing is left, else an id into Sheet::eroded (shared by every motion with the same
+// exact Δ).
+int Engine::finish_erosion(Sheet& sh, ErosionJob& job) {
+  const int omega_id = job.omega_id;
+  if (job.nothing_left) {
+    sh.covered_windows += job.covered;
+    return -1;
+  }
+  if (job.key.empty()) return kCleanWindow;
+  auto known = sh.windows.eroded_ids.find(job.key);
   if (known != sh.windows.eroded_ids.end()) return known->second;
   ++sh.eroded_windows;
-  if (!sh.windows.whole[omega_id] && !part && !sh.windows.full_omegas.count(omega_id)) {
+  if (!sh.windows.whole[omega_id] && !job.part && !sh.windows.full_omegas.count(omega_id)) {
     ConicRegion full = ConicRegion::from_rational(RatPolygonSet::from_convex(sh.windows.sections[omega_id]));
     full.intersect(sh.discrete);
     sh.windows.full_omegas.emplace(omega_id, std::move(full));
   }
-  ConicRegion omega = sh.windows.whole[omega_id] || part ? sh.windows.omegas[omega_id] : sh.windows.full_omegas.at(omega_id);
+  ConicRegion omega = sh.windows.whole[omega_id] || job.part ? sh.windows.omegas[omega_id] : sh.windows.full_omegas.at(omega_id);
   {
     ChartBox b = chart_box(sh.windows.sections[omega_id]);
-    if (part) omega.outer_box(&b.lo, &b.hi);  // a smaller box
-    omega.subtract_near(sh.chart, in, opt_.r2, b.lo, b.hi, &w);
+    if (job.part) omega.outer_box(&b.lo, &b.hi);  // a smaller box
+    omega.subtract_near(sh.chart, job.in, opt_.r2, b.lo, b.hi, &job.w);
   }
   int id = -1;
   if (!omega.empty()) {
@@ -889,7 +1011,7 @@ int Engine::erode_window(Sheet& sh, int omega_id, const Box3& w, const std::vect
     sh.windows.eroded.push_back(std::move(omega));
     sh.windows.eroded_omega.push_back(omega_id);
   }
-  sh.windows.eroded_ids.emplace(std::move(key), id);
+  sh.windows.eroded_ids.emplace(std::move(job.key), id);
   return id;
 }
 
@@ -1019,11 +1141,10 @@ std::vector<int> Engine::each_times_inverse(const std::vector<int>& as, int b) c
 // P_T restricted to the discrete region of a sheet and to the windows of T; `target` is
 // image_sheet(sheet, m). With `landing`, T x for x in the part left lies in that box whenever
 // T is in F_o(x) (see overlay()): windows whose image misses it are skipped.
-MotionRegion Engine::motion_region(int m, int sheet, int target, const Box3* landing) {
-  MotionRegion result;
+void Engine::collect_windows(int m, int sheet, int target, const Box3* landing, SheetPlan& plan) {
+  if (target < 0) return;  // T must carry the sheet onto a sheet of S
   Sheet& sh = sheets_[sheet];
   const RigidMotion& T = C_.motions[m];
-  if (target < 0) return result;  // T must carry the sheet onto a sheet of S
   // Cluster overlapping windows.
   std::vector<Box3> boxes;
   for (int w : C_.windows[m])
@@ -1039,11 +1160,6 @@ MotionRegion Engine::motion_region(int m, int sheet, int target, const Box3* lan
           break;
         }
   }
-  std::optional<RigidMotion> Ti_;  // T^-1, once needed
-  auto Ti = [&]() -> const RigidMotion& {
-    if (!Ti_) Ti_ = T.inverse();
-    return *Ti_;
-  };
   const bool permutes_axes = T.is_signed_permutation();
   for (const Box3& w : boxes) {
     if (landing) {
@@ -1092,99 +1208,87 @@ MotionRegion Engine::motion_region(int m, int sheet, int target, const Box3* lan
     }
     const int omega_id = cached->second;
     if (!sh.windows.live[omega_id]) continue;
-    const Box3& q = sh.windows.reaches[omega_id];
-    // Fast exact test: when T carries S ∩ q onto S ∩ T(q) (T(q) is a box for axis-permuting T),
-    // S and T^-1 S agree near w and P_T ∩ w is the whole window region. Whether it does depends
-    // only on the rotation and the two shapes; T^-1 S ∩ q, hence the window's outcome, only on
-    // the window and the pull-back of S ∩ T(q).
-    std::array<int, 2> pullback{-1, -1};  // (rotation, shape of S ∩ T(q)) for signed permutations
-    Box3 tq;
-    if (permutes_axes) {
-      const Vec3 a = T.apply(q.lo), b = T.apply(q.hi);
-      tq = merge(Box3{a, a}, Box3{b, b});
-      if (!sh.windows.reach_borders[omega_id]) sh.windows.reach_borders[omega_id] = &local_border(q);
-      const LocalBorder& src = *sh.windows.reach_borders[omega_id];
-      const LocalBorder& dst = local_border(tq);
-      const std::array<int, 3> pair{rotation_id_[m], src.shape, dst.shape};
-      if (carries_onto(T, pair, src, dst)) {
-        result.clean.push_back(omega_id);
-        continue;
-      }
-      pullback = {rotation_id_[m], dst.shape};
-    }
-    auto record = [&](int outcome) {
-      if (outcome == kCleanWindow) result.clean.push_back(omega_id);
-      if (outcome >= 0) result.eroded.push_back(outcome);
-    };
-    // T^-1 S near q as a sorted triangle list (a sound key for any other T, cheaper than Δ;
-    // erode_window needs these faces anyway).
-    auto moved_faces = [&] {
-      std::vector<std::array<Vec3, 3>> moved;
-      for (int f : grid_->query(image_box(q, [&](const Vec3& p) { return T.apply(p); }))) {
-        std::array<Vec3, 3> t{Ti().apply(tris_[f][0]), Ti().apply(tris_[f][1]), Ti().apply(tris_[f][2])};
-        if (!boxes_meet(triangle_box(t), q)) continue;
-        std::rotate(t.begin(), std::min_element(t.begin(), t.end()), t.end());  // keeps orientation
-        moved.push_back(t);
-      }
-      std::sort(moved.begin(), moved.end());
-      return moved;
-    };
-    // Otherwise the exact T^-1 S ∩ q names the outcome: many motions bring the same faces here.
-    if (pullback[0] >= 0) {
-      auto id = sh.windows.pullback_of.find(pullback);
-      if (id == sh.windows.pullback_of.end()) {
-        std::vector<std::array<Vec3, 4>> rel;
-        append_relative(moved_border(Ti(), local_border(tq).edges), q.lo, rel);
-        const int fresh = static_cast<int>(sh.windows.pullback_ids.size());
-        id = sh.windows.pullback_of.emplace(pullback, sh.windows.pullback_ids.emplace(std::move(rel), fresh).first->second).first;
-      }
-      const std::array<int, 2> window_key{omega_id, id->second};
-      auto known = sh.windows.pullback_outcomes.find(window_key);
-      if (known == sh.windows.pullback_outcomes.end()) {
-        // The outcome depends on the window only through S near it (within 2 r_up), the sheet's
-        // offset and the pull-back, all relative to q's corner: congruent windows get translates
-        // of the whole window's outcome. A window of which only a part is left is eroded in that
-        // part alone, unless its shape was seen before (then it repeats: erode it whole once) or
-        // shapes have kept repeating on this sheet.
-        const Box3 around = inflate(w, 2 * r_up_);
-        const Sheet::WindowCaches::WindowShape shape{w.hi - w.lo, sh.chart.plane.d - dot(sh.chart.plane.n, q.lo),
-                                       local_border(around).shape, id->second};
-        auto seen = sh.windows.window_shapes.find(shape);
-        const bool whole = sh.windows.whole[omega_id];
-        int outcome;
-        const bool repeated = seen != sh.windows.window_shapes.end();
-        if (repeated && seen->second.first == kSeenInPart) ++sh.windows.repeats_in_part;
-        const bool part_first = sh.windows.repeats_in_part < 4 || 4 * sh.windows.repeats_in_part <= sh.windows.seen_in_part;
-        if (repeated && seen->second.first != kSeenInPart) {
-          outcome = translated_outcome(sh, seen->second.first, seen->second.second, q.lo, omega_id);
-        } else if (whole || repeated || !part_first) {
-          outcome = erode_window(sh, omega_id, w, moved_faces(), true);
-          sh.windows.window_shapes.insert_or_assign(shape, std::make_pair(outcome, q.lo));
-          if (!whole && outcome >= 0) outcome = add_outcome(sh, sh.windows.eroded[outcome], omega_id);
-        } else {
-          outcome = erode_window(sh, omega_id, w, moved_faces(), false);
-          sh.windows.window_shapes.emplace(shape, std::make_pair(kSeenInPart, q.lo));
-          ++sh.windows.seen_in_part;
-        }
-        known = sh.windows.pullback_outcomes.emplace(window_key, outcome).first;
-      }
-      record(known->second);
-      continue;
-    }
-    const std::vector<std::array<Vec3, 3>> moved = moved_faces();
-    std::string key = std::to_string(omega_id) + "@";
-    for (const auto& t : moved)
-      for (const Vec3& v : t) append(key, v);
-    auto known = sh.windows.window_outcomes.find(key);
-    if (known == sh.windows.window_outcomes.end())
-      known = sh.windows.window_outcomes.emplace(std::move(key), erode_window(sh, omega_id, w, moved)).first;
-    record(known->second);
+    if (permutes_axes && !sh.windows.reach_borders[omega_id])
+      sh.windows.reach_borders[omega_id] = &local_border(sh.windows.reaches[omega_id]);
+    plan.queries.push_back({m, omega_id, w});
   }
-  for (auto* ids : {&result.clean, &result.eroded}) {
-    std::sort(ids->begin(), ids->end());
-    ids->erase(std::unique(ids->begin(), ids->end()), ids->end());
+}
+
+void Engine::query_window(const Sheet& sh, SheetPlan::Query& query) {
+  const RigidMotion& T = C_.motions[query.m];
+  const Box3& q = sh.windows.reaches[query.omega_id];
+  // Fast exact test: when T carries S ∩ q onto S ∩ T(q) (T(q) is a box for axis-permuting T),
+  // S and T^-1 S agree near w and P_T ∩ w is the whole window region. Whether it does depends
+  // only on the rotation and the two shapes; T^-1 S ∩ q, hence the window's outcome, only on
+  // the window and the pull-back of S ∩ T(q).
+  if (T.is_signed_permutation()) {
+    const Vec3 a = T.apply(q.lo), b = T.apply(q.hi);
+    const LocalBorder& src = *sh.windows.reach_borders[query.omega_id];
+    const LocalBorder& dst = local_border(merge(Box3{a, a}, Box3{b, b}));
+    const int rotation = rotation_id_[query.m];
+    if (carries_onto(T, {rotation, src.shape, dst.shape}, src, dst)) {
+      query.clean = true;
+      return;
+    }
+    query.pullback = pullback_id(rotation, dst, T, q.lo);
+    query.around = local_border(inflate(query.w, 2 * r_up_)).shape;
+    return;
   }
-  return result;
+  // T^-1 S near q as a sorted triangle list: a sound key for any other T, cheaper than Δ (and
+  // the erosion needs these faces anyway).
+  query.moved = moved_faces(T.inverse(), T, q);
+  query.key = std::to_string(query.omega_id) + "@";
+  for (const auto& t : query.moved)
+    for (const Vec3& v : t) append(query.key, v);
+}
+
+void Engine::plan_window(Sheet& sh, SheetPlan::Query& query, SheetPlan& plan) {
+  const int m = query.m, omega_id = query.omega_id;
+  const Box3& w = query.w;
+  const Box3& q = sh.windows.reaches[omega_id];
+  SheetPlan::Motion& result = plan.motions.back();
+  if (query.clean) {
+    result.clean.push_back(omega_id);
+    return;
+  }
+  // Otherwise the exact T^-1 S ∩ q names the outcome: many motions bring the same faces here.
+  if (query.pullback >= 0) {
+    const std::array<int, 2> window_key{omega_id, query.pullback};
+    auto known = sh.windows.pullback_outcomes.find(window_key);
+    if (known == sh.windows.pullback_outcomes.end()) {
+      // The outcome depends on the window only through S near it (within 2 r_up), the sheet's
+      // offset and the pull-back, all relative to q's corner: congruent windows get translates
+      // of the whole window's outcome. A window of which only a part is left is eroded in that
+      // part alone, unless its shape was seen before (then it repeats: erode it whole once) or
+      // shapes have kept repeating on this sheet.
+      const Sheet::WindowCaches::WindowShape shape{w.hi - w.lo, sh.chart.plane.d - dot(sh.chart.plane.n, q.lo),
+                                                   query.around, query.pullback};
+      auto seen = sh.windows.window_shapes.find(shape);
+      const bool whole = sh.windows.whole[omega_id];
+      int step;
+      const bool repeated = seen != sh.windows.window_shapes.end();
+      if (repeated && seen->second.first == kSeenInPart) ++sh.windows.repeats_in_part;
+      const bool part_first = sh.windows.repeats_in_part < 4 || 4 * sh.windows.repeats_in_part <= sh.windows.seen_in_part;
+      if (repeated && seen->second.first != kSeenInPart) {
+        step = plan.translate(seen->second.first, seen->second.second, q.lo, omega_id);
+      } else if (whole || repeated || !part_first) {
+        const int eroded = plan.erode(omega_id, w, false, m);  // the whole window
+        sh.windows.window_shapes.insert_or_assign(shape, std::make_pair(eroded, q.lo));
+        step = whole ? eroded : plan.cut(eroded, omega_id);
+      } else {
+        step = plan.erode(omega_id, w, true, m);
+        sh.windows.window_shapes.emplace(shape, std::make_pair(kSeenInPart, q.lo));
+        ++sh.windows.seen_in_part;
+      }
+      known = sh.windows.pullback_outcomes.emplace(window_key, step).first;
+    }
+    result.windows.emplace_back(omega_id, known->second);
+    return;
+  }
+  auto known = sh.windows.window_outcomes.find(query.key);
+  if (known == sh.windows.window_outcomes.end())
+    known = sh.windows.window_outcomes.emplace(std::move(query.key), plan.erode(omega_id, w, !sh.windows.whole[omega_id], m, &query.moved)).first;
+  result.windows.emplace_back(omega_id, known->second);
 }
 
 // Brings Sheet::remaining and its box up to date with the cells carried in since the last call.
@@ -1223,7 +1327,7 @@ void Engine::overlay(int sheet) {
   Sheet& sh = sheets_[sheet];
   if (sh.discrete.empty()) return;
   // Carried cells are whole cells: only the rest of the discrete region is computed, and only
-  // windows meeting it are eroded (in that part, see motion_region()).
+  // windows meeting it are eroded (in that part, see collect_windows()).
   update_remaining(sh);
   for (ConicRegion& part : sh.remaining.components()) {
     ChartBox box;
@@ -1239,9 +1343,10 @@ void Engine::overlay(int sheet) {
   // of it) here, and x would lie in a carried cell. So a motion onto a sheet whose every cell was
   // offered here is skipped; onto this sheet, or one of its family not computed yet (they run on
   // this thread), T must land in that sheet's rest as it stands now: a motion onto an empty rest
-  // is skipped, and a window whose image misses the rest's box (motion_region()).
+  // is skipped, and a window whose image misses the rest's box (collect_windows()).
   const bool prune = !offered_.empty() && !offer_incomplete_[sheet];
   long long pruned = 0;
+  SheetPlan plan;
   if (!sh.remaining.empty())
     for (int m : sheet_motions_[sheet]) {
       const int target = image_sheet(sheet, m);
@@ -1261,9 +1366,66 @@ void Engine::overlay(int sheet) {
         }
         landing = &*tb.remaining_box;
       }
-      MotionRegion mr = motion_region(m, sheet, target, landing);
-      if (!mr.clean.empty() || !mr.eroded.empty()) groups[mr].push_back(m);
+      collect_windows(m, sheet, target, landing, plan);
     }
+  // What the windows need from S, on any idle thread ahead of the plan here.
+  {
+    constexpr size_t kAhead = 4096;  // queries of other motions hold faces and keys: bound them
+    TaskBatch batch(plan.queries.size(), [&](size_t k) { query_window(sh, plan.queries[k]); }, kAhead);
+    HelpBoard::Posted posted(help_, &batch);
+    for (size_t k = 0; k < plan.queries.size(); ++k) {
+      batch.wait_for(k);
+      SheetPlan::Query& query = plan.queries[k];
+      if (plan.motions.empty() || plan.motions.back().m != query.m) plan.motions.push_back({query.m, {}, {}});
+      plan_window(sh, query, plan);
+      query = {};
+    }
+  }
+  plan.queries = {};
+  const double plan_seconds = since(timer.start);
+  double wait_seconds = 0, conic_seconds = 0;
+  // The erosions planned: their rational halves on any idle thread, ahead of the conic halves here.
+  {
+    TaskBatch batch(plan.jobs.size(), [&](size_t k) { prepare_erosion(sh, plan.jobs[k]); });
+    HelpBoard::Posted posted(help_, &batch);
+    std::vector<int> outcome(plan.steps.size());
+    for (size_t k = 0; k < plan.steps.size(); ++k) {
+      const SheetPlan::Step& step = plan.steps[k];
+      switch (step.kind) {
+        case SheetPlan::Kind::Erode:
+          {
+            auto t0 = Clock::now();
+            batch.wait_for(step.arg);
+            auto t1 = Clock::now();
+            wait_seconds += std::chrono::duration<double>(t1 - t0).count();
+            outcome[k] = finish_erosion(sh, plan.jobs[step.arg]);
+            conic_seconds += since(t1);
+          }
+          plan.jobs[step.arg] = {};
+          break;
+        case SheetPlan::Kind::Translate:
+          outcome[k] = translated_outcome(sh, outcome[step.arg], step.src_o, step.o, step.omega_id);
+          break;
+        case SheetPlan::Kind::Cut: {
+          const int src = outcome[step.arg];
+          outcome[k] = src >= 0 ? add_outcome(sh, sh.windows.eroded[src], step.omega_id) : src;
+          break;
+        }
+      }
+    }
+    for (const SheetPlan::Motion& pm : plan.motions) {
+      MotionRegion mr{pm.clean, {}};
+      for (const auto& [omega_id, step] : pm.windows) {
+        if (outcome[step] == kCleanWindow) mr.clean.push_back(omega_id);
+        if (outcome[step] >= 0) mr.eroded.push_back(outcome[step]);
+      }
+      for (auto* ids : {&mr.clean, &mr.eroded}) {
+        std::sort(ids->begin(), ids->end());
+        ids->erase(std::unique(ids->begin(), ids->end()), ids->end());
+      }
+      if (!mr.clean.empty() || !mr.eroded.empty()) groups[mr].push_back(pm.m);
+    }
+  }
   // Region k: omega k, or eroded k - omegas.size(); the groups (by index) using it.
   const int n_omega = static_cast<int>(sh.windows.omegas.size());
   std::vector<std::vector<int>> users(n_omega + sh.windows.eroded.size());
@@ -1349,7 +1511,9 @@ void Engine::overlay(int sheet) {
            std::to_string(n_atoms) + " atoms, " + std::to_string(sh.cells.size()) + " cells (" + std::to_string(carried) +
            " carried in, " + std::to_string(pruned) + " motions onto done sheets); windows " +
            std::to_string(sh.eroded_windows) + " eroded, " + std::to_string(sh.covered_windows) + " covered, " +
-           std::to_string(since(timer.start)) + " s");
+           std::to_string(since(timer.start)) + " s (plan " + std::to_string(plan_seconds) + " s, " +
+           std::to_string(plan.jobs.size()) + " erosions: waited " + std::to_string(wait_seconds) + " s, conic " +
+           std::to_string(conic_seconds) + " s)");
   sh.windows = {};  // nothing reads them after the cells
 }
 
@@ -1404,15 +1568,27 @@ void Engine::compute_sheets() {
       for (int s : wave) jobs[families.find(s)].push_back(s);
       std::vector<std::vector<int>> list;
       for (auto& [root, sheets] : jobs) list.push_back(std::move(sheets));
-      parallel_for(static_cast<int>(list.size()), opt_.threads, [&](int j) {
-        const std::vector<int>& job = list[j];
-        for (size_t k = 0; k < job.size(); ++k) {
-          overlay(job[k]);
-          if (k + 1 == job.size()) break;
-          std::vector<char> next(n, 0);
-          for (size_t l = k + 1; l < job.size(); ++l) next[job[l]] = 1;
-          carry_cells(job[k], next, nullptr);
+      // A thread without a job of its own helps with the others' erosions (HelpBoard).
+      std::atomic<size_t> next_job{0}, jobs_left{list.size()};
+      parallel_for(opt_.threads, opt_.threads, [&](int) {
+        for (size_t j; (j = next_job++) < list.size();) {
+          const std::vector<int>& job = list[j];
+          try {
+            for (size_t k = 0; k < job.size(); ++k) {
+              overlay(job[k]);
+              if (k + 1 == job.size()) break;
+              std::vector<char> next(n, 0);
+              for (size_t l = k + 1; l < job.size(); ++l) next[job[l]] = 1;
+              carry_cells(job[k], next, nullptr);
+            }
+          } catch (...) {
+            --jobs_left;
+            throw;
+          }
+          --jobs_left;
         }
+        while (jobs_left > 0)
+          if (!help_.help()) std::this_thread::sleep_for(std::chrono::microseconds(100));
       });
       // Then to the later waves, in order (so the result does not depend on the threads).
       std::vector<char> later(n, 0), to_carry(n, 0);
