@@ -324,6 +324,46 @@ bool segment_in_delta(const Vec3& a, const Vec3& b, const Box3& q, ChartFaces& p
 }
 
 // The triangles cut to the convex polygon `sec`, as counterclockwise convex pieces with an area.
+// Drops the triangles that a and b have in common (the same three vertices). When the triangles
+// of each list are interior-disjoint, A Δ B is unchanged (a common one counts twice); otherwise only
+// equal lists are dropped (then A = B).
+void drop_common(std::vector<std::array<Vec3, 3>>& a, std::vector<std::array<Vec3, 3>>& b, bool disjoint) {
+  auto sorted_keys = [](const std::vector<std::array<Vec3, 3>>& t) {
+    std::vector<std::pair<std::array<Vec3, 3>, size_t>> keys;
+    for (size_t i = 0; i < t.size(); ++i) {
+      keys.emplace_back(t[i], i);
+      std::sort(keys.back().first.begin(), keys.back().first.end());
+    }
+    std::sort(keys.begin(), keys.end());
+    return keys;
+  };
+  const auto ka = sorted_keys(a), kb = sorted_keys(b);
+  std::vector<char> drop_a(a.size(), 0), drop_b(b.size(), 0);
+  size_t common = 0;
+  for (size_t i = 0, j = 0; i < ka.size() && j < kb.size();) {
+    if (ka[i].first < kb[j].first) {
+      ++i;
+    } else if (kb[j].first < ka[i].first) {
+      ++j;
+    } else {
+      drop_a[ka[i++].second] = drop_b[kb[j++].second] = 1;
+      ++common;
+    }
+  }
+  if (!disjoint) {
+    if (common == a.size() && common == b.size()) a.clear(), b.clear();
+    return;
+  }
+  auto keep = [](std::vector<std::array<Vec3, 3>>& t, const std::vector<char>& drop) {
+    size_t n = 0;
+    for (size_t i = 0; i < t.size(); ++i)
+      if (!drop[i]) t[n++] = std::move(t[i]);
+    t.resize(n);
+  };
+  keep(a, drop_a);
+  keep(b, drop_b);
+}
+
 std::vector<std::vector<P2>> pieces_in(const std::vector<P2>& sec, const std::vector<std::array<P2, 3>>& tris) {
   std::vector<std::vector<P2>> out;
   for (const auto& t : tris)
@@ -499,6 +539,7 @@ class Engine {
   std::vector<Box3> tri_boxes_;
   std::unique_ptr<BoxGrid> grid_;
   std::vector<Sheet> sheets_;
+  bool faces_disjoint_ = false;  // no two faces of a sheet overlap in area (Sheet::faces_disjoint)
   std::map<SheetKey, int> sheet_index_;
   std::vector<std::pair<Vec3, Vec3>> feature_segments_;
   std::vector<Vec3> feature_dirs_;
@@ -682,6 +723,7 @@ void Engine::build_sheets() {
     sh.hi.u += m;
     sh.hi.v += m;
   }
+  faces_disjoint_ = std::all_of(sheets_.begin(), sheets_.end(), [](const Sheet& sh) { return sh.faces_disjoint; });
   const auto& Vv = scene_.vertices();
   face_edges_.resize(tris_.size());
   for (const FeatureEdge& e : F_.edges) {
@@ -943,8 +985,10 @@ void Engine::prepare_erosion(const Sheet& sh, ErosionJob& job) const {
   }
   NearInput& in = job.in;
   for (auto& [key, ab] : by_sheet) {
-    // Δ ∩ q = (S ∩ q) Δ (T^-1 S ∩ q): the faces are cut to q first (everything farther than r
-    // from w does not matter), which keeps the polygon sets small.
+    // Δ ∩ q = (S ∩ q) Δ (T^-1 S ∩ q): faces of both cancel, and the rest are cut to q first
+    // (everything farther than r from w does not matter), which keeps the polygon sets small.
+    drop_common(ab.first, ab.second, faces_disjoint_);
+    if (ab.first.empty() && ab.second.empty()) continue;
     PlaneChart ch(key.first);
     const auto mine = in_chart(ch, ab.first), moved = in_chart(ch, ab.second);
     ChartBox b = chart_box(mine.empty() ? moved : mine);
