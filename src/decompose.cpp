@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstdint>
 #include <cstdlib>
 #include <functional>
 #include <cmath>
@@ -639,6 +640,50 @@ class Engine {
     auto it = motion_by_rotation_.find({rotation, &t});
     return it == motion_by_rotation_.end() ? -1 : it->second;
   }
+  // The same on integers, when every translation lies on the lattice Z^3 / D with |D t| < 2^62
+  // and every rotation is N / q with q < 2^40 (decimal input gives both): D t' is then computed
+  // exactly in 128 bits, and a t' off the lattice is no candidate's.
+  struct LatticeKey {
+    int rotation;
+    std::array<int64_t, 3> t;  // D t
+    bool operator==(const LatticeKey& o) const { return rotation == o.rotation && t == o.t; }
+  };
+  struct LatticeKeyHash {
+    size_t operator()(const LatticeKey& k) const {
+      uint64_t h = splitmix64(static_cast<uint64_t>(k.rotation));
+      for (int64_t c : k.t) h = splitmix64(h ^ static_cast<uint64_t>(c));
+      return static_cast<size_t>(h);
+    }
+  };
+  std::vector<std::array<int64_t, 3>> lattice_t_;     // per motion: D t (empty: no lattice)
+  std::vector<std::array<int64_t, 9>> rotation_num_;  // per rotation: N = q R
+  std::vector<int64_t> rotation_den_;                 // per rotation: q
+  std::unordered_map<LatticeKey, int, LatticeKeyHash> motion_by_lattice_;
+  void intern_lattice();
+  // The motion with rotation r and D t = (q x + sign N y) / q for the rotation (N, q) of `by`; -1
+  // when there is none (q does not divide, or out of range).
+  int lattice_motion(int r, int by, const std::array<int64_t, 3>& x, const std::array<__int128, 3>& Ny) const {
+    const __int128 q = rotation_den_[by];
+    LatticeKey key{r, {}};
+    for (int i = 0; i < 3; ++i) {
+      const __int128 num = q * x[i] + Ny[i];
+      if (num % q != 0) return -1;
+      const __int128 v = num / q;
+      if (v > INT64_MAX || v < INT64_MIN) return -1;
+      key.t[i] = static_cast<int64_t>(v);
+    }
+    auto it = motion_by_lattice_.find(key);
+    return it == motion_by_lattice_.end() ? -1 : it->second;
+  }
+  std::array<__int128, 3> lattice_rotate(int rotation, const std::array<int64_t, 3>& y, int sign) const {
+    const auto& N = rotation_num_[rotation];
+    std::array<__int128, 3> out{};
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) out[i] += static_cast<__int128>(N[3 * i + j]) * y[j];
+    if (sign < 0)
+      for (auto& v : out) v = -v;
+    return out;
+  }
   int product(int a, int b) const;        // motions[a] * motions[b]
   int times_inverse(int a, int b) const;  // motions[a] * motions[b]^-1
   // The same for every a in `as` (in order), with R t_b computed once per product rotation.
@@ -1136,9 +1181,50 @@ void Engine::intern_rotations() {
       rotation_product_[a * n + b] = id_of(rotations_[a] * rotations_[b]);
       rotation_times_transpose_[a * n + b] = id_of(rotations_[a] * rotations_[b].inverse());
     }
+  intern_lattice();
+  if (!lattice_t_.empty()) return;
   motion_by_rotation_.reserve(C_.motions.size());
   for (size_t m = 0; m < C_.motions.size(); ++m)
     motion_by_rotation_.emplace(ByRotation{rotation_id_[m], &C_.motions[m].t}, static_cast<int>(m));
+}
+
+void Engine::intern_lattice() {
+  if (!opt_.integer_products) return;
+  auto fits = [](const mpz_class& z, size_t bits) { return mpz_sizeinbase(z.get_mpz_t(), 2) <= bits; };
+  mpz_class D = 1;
+  for (const RigidMotion& T : C_.motions)
+    for (int c = 0; c < 3; ++c) {
+      mpz_lcm(D.get_mpz_t(), D.get_mpz_t(), T.t[c].get_den_mpz_t());
+      if (!fits(D, 62)) return;
+    }
+  std::vector<std::array<int64_t, 9>> num;
+  std::vector<int64_t> den;
+  for (const RigidMotion& R : rotations_) {
+    mpz_class q = 1;
+    for (const Rational& e : R.R) mpz_lcm(q.get_mpz_t(), q.get_mpz_t(), e.get_den_mpz_t());
+    if (!fits(q, 40)) return;
+    std::array<int64_t, 9> n{};
+    for (int k = 0; k < 9; ++k) n[k] = mpz_class(R.R[k] * q).get_si();  // |R_k| <= 1
+    num.push_back(n);
+    den.push_back(q.get_si());
+  }
+  std::vector<std::array<int64_t, 3>> lt;
+  lt.reserve(C_.motions.size());
+  for (const RigidMotion& T : C_.motions) {
+    std::array<int64_t, 3> x{};
+    for (int c = 0; c < 3; ++c) {
+      const mpz_class v = mpz_class(T.t[c] * D);
+      if (!fits(v, 62)) return;
+      x[c] = v.get_si();
+    }
+    lt.push_back(x);
+  }
+  lattice_t_ = std::move(lt);
+  rotation_num_ = std::move(num);
+  rotation_den_ = std::move(den);
+  motion_by_lattice_.reserve(C_.motions.size());
+  for (size_t m = 0; m < C_.motions.size(); ++m)
+    motion_by_lattice_.emplace(LatticeKey{rotation_id_[m], lattice_t_[m]}, static_cast<int>(m));
 }
 
 int Engine::product(int a, int b) const {
@@ -1148,7 +1234,10 @@ int Engine::product(int a, int b) const {
   }
   // (R_a, t_a)(R_b, t_b) = (R_a R_b, R_a t_b + t_a)
   const int r = rotation_product_[rotation_id_[a] * rotations_.size() + rotation_id_[b]];
-  return r < 0 ? -1 : motion_with(r, C_.motions[a].rotate(C_.motions[b].t) + C_.motions[a].t);
+  if (r < 0) return -1;
+  if (!lattice_t_.empty())
+    return lattice_motion(r, rotation_id_[a], lattice_t_[a], lattice_rotate(rotation_id_[a], lattice_t_[b], 1));
+  return motion_with(r, C_.motions[a].rotate(C_.motions[b].t) + C_.motions[a].t);
 }
 
 int Engine::times_inverse(int a, int b) const {
@@ -1158,7 +1247,9 @@ int Engine::times_inverse(int a, int b) const {
   }
   // (R_a, t_a)(R_b, t_b)^-1 = (R_a R_b^T, t_a - R_a R_b^T t_b)
   const int r = rotation_times_transpose_[rotation_id_[a] * rotations_.size() + rotation_id_[b]];
-  return r < 0 ? -1 : motion_with(r, C_.motions[a].t - rotations_[r].rotate(C_.motions[b].t));
+  if (r < 0) return -1;
+  if (!lattice_t_.empty()) return lattice_motion(r, r, lattice_t_[a], lattice_rotate(r, lattice_t_[b], -1));
+  return motion_with(r, C_.motions[a].t - rotations_[r].rotate(C_.motions[b].t));
 }
 
 std::vector<int> Engine::each_times_inverse(const std::vector<int>& as, int b) const {
@@ -1169,6 +1260,19 @@ std::vector<int> Engine::each_times_inverse(const std::vector<int>& as, int b) c
     return out;
   }
   const size_t n = rotations_.size();
+  if (!lattice_t_.empty()) {
+    std::vector<std::optional<std::array<__int128, 3>>> shifted(n);  // per product rotation R: -N D t_b
+    for (int a : as) {
+      const int r = rotation_times_transpose_[rotation_id_[a] * n + rotation_id_[b]];
+      if (r < 0) {
+        out.push_back(-1);
+        continue;
+      }
+      if (!shifted[r]) shifted[r] = lattice_rotate(r, lattice_t_[b], -1);
+      out.push_back(lattice_motion(r, r, lattice_t_[a], *shifted[r]));
+    }
+    return out;
+  }
   std::vector<std::optional<Vec3>> shifted(n);  // per product rotation R: R t_b
   for (int a : as) {
     const int r = rotation_times_transpose_[rotation_id_[a] * n + rotation_id_[b]];

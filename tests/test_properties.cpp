@@ -213,6 +213,29 @@ TEST_CASE("motion images derived along orbits agree with images found for every 
   }
 }
 
+// Products of candidate motions (carried cells, motion images) composed on integers against
+// composed on rationals (Options::integer_products). Every coordinate of these scenes is a short
+// decimal, and the rotated L prism's rotation has denominator 25, so the integer route is taken;
+// a wrong product there would change a carried label set or an image.
+TEST_CASE("motion products on the translation lattice agree with rational products", "[properties][products]") {
+  for (const Route& r : repetitive_routes()) {
+    DYNAMIC_SECTION(r.name) {
+      Options rational = r.opt;
+      rational.integer_products = false;
+      const Decomposition lattice = decompose(r.scene, r.opt), exact = decompose(r.scene, rational);
+      CHECK(lattice.stats.cells_carried > 0);
+      CHECK(lattice.stats.cells_carried == exact.stats.cells_carried);
+      CHECK(lattice.stats.cells_computed == exact.stats.cells_computed);
+      REQUIRE(lattice.instances.size() == exact.instances.size());
+      for (size_t i = 0; i < lattice.instances.size(); ++i) {
+        CHECK(lattice.instances[i].motions == exact.instances[i].motions);
+        CHECK(lattice.instances[i].images == exact.instances[i].images);
+      }
+      check_same_classes(exact, lattice);
+    }
+  }
+}
+
 TEST_CASE("window erosions decided from generators agree with the conic erosion", "[properties][covering]") {
   const std::vector<Route> routes = {
       {"L-prism", Scene::load(data_path("l_prism.off")), options("1/4")},
@@ -225,8 +248,8 @@ TEST_CASE("window erosions decided from generators agree with the conic erosion"
       conics.generator_covering = false;
       const Decomposition fast = decompose(r.scene, r.opt), slow = decompose(r.scene, conics);
       // The shortcut must have decided windows here, or the comparison says nothing. Without it
-      // those windows are built with conics, except repeats of one exact Δ that the cache of
-      // erode_window answers: more built, at most as many more as were decided.
+      // those windows are built with conics, except repeats of one exact Δ that the erosion
+      // cache answers: more built, at most as many more as were decided.
       CHECK(fast.stats.windows_covered > 0);
       CHECK(slow.stats.windows_covered == 0);
       CHECK(slow.stats.windows_eroded > fast.stats.windows_eroded);

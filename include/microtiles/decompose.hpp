@@ -27,6 +27,9 @@ struct Options {
   // Find the motion images of one instance per orbit by narrowing candidates and derive the rest
   // from them (T'(U tau) = (T'U)(tau)); off: every instance by narrowing (to compare the routes).
   bool orbit_images = true;
+  // Compose candidate motions on integers (exactly, in 128 bits) when their translations lie on a
+  // common lattice Z^3 / D; off: on rationals (to compare the routes).
+  bool integer_products = true;
 };
 
 // Unassigned: surface a voxel decomposition could not put into a class (tiles of at most the class
