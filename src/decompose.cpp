@@ -547,7 +547,7 @@ class Engine {
   std::vector<std::vector<int>> face_edges_;  // per face: the feature edges (into feature_segments_) on it
   std::map<Vec3, std::vector<int>> edges_at_;  // per vertex: the feature edges ending there
   std::vector<std::vector<Vec3>> line_events_;  // event points per feature line
-  std::unordered_map<RigidMotion, int, RigidMotionHash> motion_index_;
+  std::unordered_map<RigidMotion, int, RigidMotionHash> motion_index_;  // only without rotation tables
   std::map<Plane, int> plane_index_;
   std::vector<std::vector<int>> sheet_motions_;  // motions with a window meeting the sheet
 
@@ -2043,9 +2043,11 @@ Decomposition Engine::run() {
   progress("candidates...");
   C_ = generate_candidates(scene_, F_, {opt_.r2, opt_.oriented, opt_.reflections, opt_.threads});
   progress(std::to_string(C_.frames) + " frames, " + std::to_string(C_.motions.size()) + " motions");
-  motion_index_.reserve(C_.motions.size());
-  for (int i = 0; i < static_cast<int>(C_.motions.size()); ++i) motion_index_.emplace(C_.motions[i], i);
   intern_rotations();
+  if (rotation_product_.empty()) {  // products compose whole motions (Engine::product)
+    motion_index_.reserve(C_.motions.size());
+    for (int i = 0; i < static_cast<int>(C_.motions.size()); ++i) motion_index_.emplace(C_.motions[i], i);
+  }
   D.stats.seconds.candidates = since(t);
   record_irrational_alignments(D, C_);
 
@@ -2518,13 +2520,12 @@ Decomposition Engine::run() {
         if (rho.images[k] == sigma.id) j = static_cast<int>(k);
       std::vector<int> slot;  // slot[k]: that of V = U S in F_o(ρ) for U = motions[k] of σ, or -1
       if (j >= 0) {
-        const RigidMotion& S = C_.motions[rho.motions[j]];
         for (size_t k = 0; k < sigma.motions.size(); ++k) {
           int v = -1;
-          auto V = motion_index_.find(C_.motions[sigma.motions[k]] * S);
-          if (V != motion_index_.end()) {
-            auto it = std::lower_bound(rho.motions.begin(), rho.motions.end(), V->second);
-            if (it != rho.motions.end() && *it == V->second) v = static_cast<int>(it - rho.motions.begin());
+          const int V = product(sigma.motions[k], rho.motions[j]);  // U S
+          if (V >= 0) {
+            auto it = std::lower_bound(rho.motions.begin(), rho.motions.end(), V);
+            if (it != rho.motions.end() && *it == V) v = static_cast<int>(it - rho.motions.begin());
           }
           // Identities answer by definition (the adjacency's other end), not by the point test.
           if (v >= 0 && (sigma.motions[k] == 0 || rho.motions[v] == 0 || sigma.images[k] < 0 ||
