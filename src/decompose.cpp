@@ -1531,7 +1531,7 @@ void Engine::overlay(int sheet) {
   }
   plan.queries = {};
   const double plan_seconds = since(timer.start);
-  double wait_seconds = 0, conic_seconds = 0;
+  double wait_seconds = 0, conic_seconds = 0;  // (progress only)
   // The erosions planned: their rational halves on any idle thread, ahead of the conic halves here.
   {
     TaskBatch batch(plan.jobs.size(), [&](size_t k) { prepare_erosion(sh, plan.jobs[k]); });
@@ -1540,17 +1540,16 @@ void Engine::overlay(int sheet) {
     for (size_t k = 0; k < plan.steps.size(); ++k) {
       const SheetPlan::Step& step = plan.steps[k];
       switch (step.kind) {
-        case SheetPlan::Kind::Erode:
-          {
-            auto t0 = Clock::now();
-            batch.wait_for(step.arg);
-            auto t1 = Clock::now();
-            wait_seconds += std::chrono::duration<double>(t1 - t0).count();
-            outcome[k] = finish_erosion(sh, plan.jobs[step.arg]);
-            conic_seconds += since(t1);
-          }
+        case SheetPlan::Kind::Erode: {
+          const auto asked = Clock::now();
+          batch.wait_for(step.arg);
+          const auto ready = Clock::now();
+          wait_seconds += std::chrono::duration<double>(ready - asked).count();
+          outcome[k] = finish_erosion(sh, plan.jobs[step.arg]);
+          conic_seconds += since(ready);
           plan.jobs[step.arg] = {};
           break;
+        }
         case SheetPlan::Kind::Translate:
           outcome[k] = translated_outcome(sh, outcome[step.arg], step.src_o, step.o, step.omega_id);
           break;
@@ -1659,9 +1658,9 @@ void Engine::overlay(int sheet) {
            std::to_string(n_atoms) + " atoms, " + std::to_string(sh.cells.size()) + " cells (" + std::to_string(carried) +
            " carried in, " + std::to_string(pruned) + " motions onto done sheets); windows " +
            std::to_string(sh.eroded_windows) + " eroded, " + std::to_string(sh.covered_windows) + " covered, " +
-           std::to_string(since(timer.start)) + " s (plan " + std::to_string(plan_seconds) + " s, " +
-           std::to_string(plan.jobs.size()) + " erosions: waited " + std::to_string(wait_seconds) + " s, conic " +
-           std::to_string(conic_seconds) + " s)");
+           std::to_string(since(timer.start)) + " s (planned in " + std::to_string(plan_seconds) + " s; " +
+           std::to_string(plan.jobs.size()) + " erosions: " + std::to_string(wait_seconds) + " s for their rational halves, " +
+           std::to_string(conic_seconds) + " s conic)");
   sh.windows = {};  // nothing reads them after the cells
 }
 
