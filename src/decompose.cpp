@@ -1040,8 +1040,12 @@ void Engine::prepare_erosion(const Sheet& sh, ErosionJob& job) const {
     if (!mine.empty() && !moved.empty()) b = b.join(chart_box(moved));
     const auto qs = box_section(ch, q, b.lo, b.hi);
     if (qs.empty()) continue;
-    RatPolygonSet D = RatPolygonSet::from_polygons(pieces_in(qs, mine));
-    D.symmetric_difference(RatPolygonSet::from_polygons(pieces_in(qs, moved)));
+    auto union_of = [&](const std::vector<std::array<P2, 3>>& tris) {
+      return faces_disjoint_ ? RatPolygonSet::from_disjoint_convex(pieces_in(qs, tris))
+                             : RatPolygonSet::from_polygons(pieces_in(qs, tris));
+    };
+    RatPolygonSet D = union_of(mine);
+    D.symmetric_difference(union_of(moved));
     if (D.empty()) continue;
     // In a canonical order (each triangle from its least vertex, edges from their least end), so
     // that one Δ gives one cache key however its arrangement was built.

@@ -9,6 +9,7 @@
 #include <CGAL/Triangulation_face_base_with_info_2.h>
 
 #include <list>
+#include <map>
 
 namespace microtiles {
 
@@ -75,6 +76,31 @@ RatPolygonSet RatPolygonSet::from_polygons(const std::vector<std::vector<P2>>& p
   RatPolygonSet s;
   s.impl_->set = union_of(polys);
   return s;
+}
+
+RatPolygonSet RatPolygonSet::from_disjoint_convex(const std::vector<std::vector<P2>>& pieces) {
+  if (pieces.size() < 2) return from_polygons(pieces);
+  std::vector<std::pair<P2, P2>> border;
+  if (union_border(pieces, &border) && !border.empty()) {
+    // One loop: following the edges from the first one comes back after all of them.
+    std::map<P2, size_t> from;
+    bool pinched = false;
+    for (size_t i = 0; i < border.size() && !pinched; ++i) pinched = !from.emplace(border[i].first, i).second;
+    Polygon p;
+    for (size_t i = 0, n = 0; !pinched && n < border.size(); ++n) {
+      p.push_back(pt(border[i].first));
+      auto next = from.find(border[i].second);
+      if (next == from.end()) break;
+      i = next->second;
+      if (i == 0) break;
+    }
+    if (!pinched && p.size() == border.size() && p.is_simple() && p.orientation() == CGAL::COUNTERCLOCKWISE) {
+      RatPolygonSet s;
+      s.impl_->set.insert(p);
+      return s;
+    }
+  }
+  return from_polygons(pieces);
 }
 
 RatPolygonSet RatPolygonSet::from_convex(std::vector<P2> poly) {

@@ -23,6 +23,10 @@ class RatPolygonSet {
   static RatPolygonSet from_triangles(const std::vector<std::array<P2, 3>>& tris);
   // Union of simple polygons (either orientation; those without area ignored).
   static RatPolygonSet from_polygons(const std::vector<std::vector<P2>>& polys);
+  // The union of convex counterclockwise polygons with pairwise disjoint interiors (the caller
+  // knows they are: see union_border): built from its border when that is one simple loop, which
+  // is far cheaper than a union, else as from_polygons.
+  static RatPolygonSet from_disjoint_convex(const std::vector<std::vector<P2>>& pieces);
   // A convex polygon given counterclockwise or clockwise.
   static RatPolygonSet from_convex(std::vector<P2> poly);
 

@@ -2,6 +2,7 @@
 // points ConicRegion::near covers, decided by exact intersection with tiny rational triangles.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <iomanip>
 
@@ -365,4 +366,37 @@ TEST_CASE("union_border: shared pieces cancel, straight runs merge, overlaps are
   CHECK(border.size() == 6);
   // Overlapping interiors are detected where one side is covered twice.
   CHECK_FALSE(union_border({sq(0, 0, 2, 1), sq(0, 0, 1, 1)}, &border));
+}
+
+// Two routes to the union of disjoint convex pieces: built from the border loop, or by CGAL's
+// union (from_polygons). Equal sets have empty symmetric differences; the loop route is taken
+// for one simple loop, and the others (a hole, two pieces touching at a corner) fall back.
+TEST_CASE("from_disjoint_convex agrees with the union of the pieces", "[regions][borders]") {
+  auto sq = [](int u0, int v0, int u1, int v1) {
+    return std::vector<P2>{{Rational(u0), Rational(v0)}, {Rational(u1), Rational(v0)},
+                           {Rational(u1), Rational(v1)}, {Rational(u0), Rational(v1)}};
+  };
+  const std::vector<std::pair<std::string, std::vector<std::vector<P2>>>> cases = {
+      {"two triangles of a square", {{{0, 0}, {1, 0}, {1, 1}}, {{0, 0}, {1, 1}, {0, 1}}}},
+      {"a T-junction", {sq(0, 0, 2, 1), sq(0, 1, 1, 2), sq(1, 1, 2, 2)}},
+      {"an L", {sq(0, 0, 1, 1), sq(1, 0, 2, 1), sq(0, 1, 1, 2)}},
+      {"a ring (one hole)", {sq(0, 0, 3, 1), sq(0, 2, 3, 3), sq(0, 1, 1, 2), sq(2, 1, 3, 2)}},
+      {"corners touching", {sq(0, 0, 1, 1), sq(1, 1, 2, 2)}},
+      {"apart", {sq(0, 0, 1, 1), sq(2, 0, 3, 1)}},
+  };
+  for (const auto& [name, pieces] : cases) {
+    DYNAMIC_SECTION(name) {
+      const RatPolygonSet fast = RatPolygonSet::from_disjoint_convex(pieces), slow = RatPolygonSet::from_polygons(pieces);
+      RatPolygonSet d = fast;
+      d.symmetric_difference(slow);
+      CHECK(d.empty());
+      CHECK_FALSE(fast.empty());
+      // The same corners either way (what the erosion keys are built from).
+      auto sorted = [](std::vector<std::pair<P2, P2>> e) {
+        std::sort(e.begin(), e.end());
+        return e;
+      };
+      CHECK(sorted(fast.boundary_edges()) == sorted(slow.boundary_edges()));
+    }
+  }
 }
