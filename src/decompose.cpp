@@ -1044,8 +1044,8 @@ void Engine::prepare_erosion(const Sheet& sh, ErosionJob& job) const {
       return faces_disjoint_ ? RatPolygonSet::from_disjoint_convex(pieces_in(qs, tris))
                              : RatPolygonSet::from_polygons(pieces_in(qs, tris));
     };
-    RatPolygonSet D = union_of(mine);
-    D.symmetric_difference(union_of(moved));
+    RatPolygonSet D = union_of(mine.empty() ? moved : mine);
+    if (!mine.empty() && !moved.empty()) D.symmetric_difference(union_of(moved));
     if (D.empty()) continue;
     // In a canonical order (each triangle from its least vertex, edges from their least end), so
     // that one Δ gives one cache key however its arrangement was built.
