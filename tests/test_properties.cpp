@@ -187,6 +187,28 @@ TEST_CASE("cells carried to congruent places agree with cells computed everywher
   }
 }
 
+namespace {
+// A route decomposed as given and with one option switched off.
+std::pair<Decomposition, Decomposition> with_and_without(const Route& r, bool Options::*option) {
+  Options off = r.opt;
+  off.*option = false;
+  return {decompose(r.scene, r.opt), decompose(r.scene, off)};
+}
+
+// The same instances with the same F_o sets and motion images; returns how many images (instance,
+// label) are defined.
+long long check_same_instances(const Decomposition& a, const Decomposition& b) {
+  REQUIRE(a.instances.size() == b.instances.size());
+  long long images = 0;
+  for (size_t i = 0; i < a.instances.size(); ++i) {
+    CHECK(a.instances[i].motions == b.instances[i].motions);
+    CHECK(a.instances[i].images == b.instances[i].images);
+    for (int j : a.instances[i].images) images += j >= 0;
+  }
+  return images;
+}
+}  // namespace
+
 // Motion images derived along orbits (Options::orbit_images: the first instance of each orbit by
 // narrowing, the others by T'(U tau) = (T'U)(tau)) against narrowing for every instance: the
 // same image for every (instance, label). Each scene has a discrete class of two or more
@@ -194,20 +216,11 @@ TEST_CASE("cells carried to congruent places agree with cells computed everywher
 TEST_CASE("motion images derived along orbits agree with images found for every instance", "[properties][images]") {
   for (const Route& r : repetitive_routes()) {
     DYNAMIC_SECTION(r.name) {
-      Options each = r.opt;
-      each.orbit_images = false;
-      const Decomposition derived = decompose(r.scene, r.opt), direct = decompose(r.scene, each);
+      const auto [derived, direct] = with_and_without(r, &Options::orbit_images);
       bool repeated = false;
       for (const auto& c : derived.classes) repeated |= c.kind == TileKind::Discrete && c.instances.size() >= 2;
       CHECK(repeated);
-      REQUIRE(derived.instances.size() == direct.instances.size());
-      long long images = 0;
-      for (size_t i = 0; i < derived.instances.size(); ++i) {
-        CHECK(derived.instances[i].motions == direct.instances[i].motions);
-        CHECK(derived.instances[i].images == direct.instances[i].images);
-        for (int j : derived.instances[i].images) images += j >= 0;
-      }
-      CHECK(images > 0);
+      CHECK(check_same_instances(derived, direct) > 0);
       check_same_classes(direct, derived);
     }
   }
@@ -220,17 +233,11 @@ TEST_CASE("motion images derived along orbits agree with images found for every 
 TEST_CASE("motion products on the translation lattice agree with rational products", "[properties][products]") {
   for (const Route& r : repetitive_routes()) {
     DYNAMIC_SECTION(r.name) {
-      Options rational = r.opt;
-      rational.integer_products = false;
-      const Decomposition lattice = decompose(r.scene, r.opt), exact = decompose(r.scene, rational);
+      const auto [lattice, exact] = with_and_without(r, &Options::integer_products);
       CHECK(lattice.stats.cells_carried > 0);
       CHECK(lattice.stats.cells_carried == exact.stats.cells_carried);
       CHECK(lattice.stats.cells_computed == exact.stats.cells_computed);
-      REQUIRE(lattice.instances.size() == exact.instances.size());
-      for (size_t i = 0; i < lattice.instances.size(); ++i) {
-        CHECK(lattice.instances[i].motions == exact.instances[i].motions);
-        CHECK(lattice.instances[i].images == exact.instances[i].images);
-      }
+      CHECK(check_same_instances(lattice, exact) > 0);
       check_same_classes(exact, lattice);
     }
   }
