@@ -430,9 +430,9 @@ struct MotionRegion {
   }
 };
 
-// A window erosion in two halves: its exact rational input (Δ near the window, Engine::
-// prepare_erosion), which any thread may build, and the conic erosion (Engine::finish_erosion) on
-// the sheet's thread, in plan order.
+// A window erosion in two halves: its exact rational input (Δ near the window,
+// Engine::prepare_erosion), which any thread may build, and the conic erosion
+// (Engine::finish_erosion) on the sheet's thread, in plan order.
 struct ErosionJob {
   int omega_id;
   Box3 w;
