@@ -467,6 +467,7 @@ struct SheetPlan {
   struct Query {
     int m, omega_id;
     Box3 w;
+    bool permutes_axes;  // T is a signed permutation
     bool clean = false;  // T carries S ∩ q onto S ∩ T(q)
     int pullback = -1;   // signed permutations: the id of T^-1 (S ∩ T(q)) relative to q's corner,
     int around = -1;     // and the shape of S around the window
@@ -477,6 +478,7 @@ struct SheetPlan {
   std::vector<ErosionJob> jobs;
   std::vector<Step> steps;
   std::vector<Motion> motions;
+  double waited_seconds = 0, conic_seconds = 0;  // the erosions' rational and conic halves (progress)
   int erode(int omega_id, const Box3& w, bool part, int m, std::vector<std::array<Vec3, 3>>* moved = nullptr) {
     jobs.push_back({omega_id, w, part, m, moved != nullptr, moved ? std::move(*moved) : std::vector<std::array<Vec3, 3>>{}});
     steps.push_back({Kind::Erode, static_cast<int>(jobs.size()) - 1, omega_id, {}, {}});
@@ -564,6 +566,8 @@ class Engine {
   void collect_windows(int m, int sheet, int target, const Box3* landing, SheetPlan& plan);
   void query_window(const Sheet& sh, SheetPlan::Query& query);
   void plan_window(Sheet& sh, SheetPlan::Query& query, SheetPlan& plan);
+  void plan_windows(Sheet& sh, SheetPlan& plan);
+  std::map<MotionRegion, std::vector<int>> run_plan(Sheet& sh, SheetPlan& plan);
   std::vector<std::array<Vec3, 3>> moved_faces(const RigidMotion& Ti, const RigidMotion& T, const Box3& q) const;
   void update_remaining(Sheet& sh);
   int image_sheet(int sheet, int m);
@@ -1362,7 +1366,7 @@ void Engine::collect_windows(int m, int sheet, int target, const Box3* landing, 
     if (!sh.windows.live[omega_id]) continue;
     if (permutes_axes && !sh.windows.reach_borders[omega_id])
       sh.windows.reach_borders[omega_id] = &local_border(sh.windows.reaches[omega_id]);
-    plan.queries.push_back({m, omega_id, w});
+    plan.queries.push_back({m, omega_id, w, permutes_axes});
   }
 }
 
@@ -1373,7 +1377,7 @@ void Engine::query_window(const Sheet& sh, SheetPlan::Query& query) {
   // S and T^-1 S agree near w and P_T ∩ w is the whole window region. Whether it does depends
   // only on the rotation and the two shapes; T^-1 S ∩ q, hence the window's outcome, only on
   // the window and the pull-back of S ∩ T(q).
-  if (T.is_signed_permutation()) {
+  if (query.permutes_axes) {
     const Vec3 a = T.apply(q.lo), b = T.apply(q.hi);
     const LocalBorder& src = *sh.windows.reach_borders[query.omega_id];
     const LocalBorder& dst = local_border(merge(Box3{a, a}, Box3{b, b}));
@@ -1443,6 +1447,68 @@ void Engine::plan_window(Sheet& sh, SheetPlan::Query& query, SheetPlan& plan) {
   result.windows.emplace_back(omega_id, known->second);
 }
 
+// What the collected windows need from S (query_window, on any idle thread ahead of this one),
+// then the erosions they need, planned in order (plan_window).
+void Engine::plan_windows(Sheet& sh, SheetPlan& plan) {
+  constexpr size_t kAhead = 4096;  // queries of other motions hold faces and keys: bound them
+  TaskBatch batch(plan.queries.size(), [&](size_t k) { query_window(sh, plan.queries[k]); }, kAhead);
+  HelpBoard::Posted posted(help_, &batch);
+  for (size_t k = 0; k < plan.queries.size(); ++k) {
+    batch.wait_for(k);
+    SheetPlan::Query& query = plan.queries[k];
+    if (plan.motions.empty() || plan.motions.back().m != query.m) plan.motions.push_back({query.m, {}, {}});
+    plan_window(sh, query, plan);
+    query = {};
+  }
+  plan.queries = {};
+}
+
+// The plan's steps in order: the rational halves of its erosions on any idle thread ahead of this
+// one, the conic halves, translates and cuts here. P_T of each motion, by its window ids -> the
+// motions with that P_T.
+std::map<MotionRegion, std::vector<int>> Engine::run_plan(Sheet& sh, SheetPlan& plan) {
+  TaskBatch batch(plan.jobs.size(), [&](size_t k) { prepare_erosion(sh, plan.jobs[k]); });
+  HelpBoard::Posted posted(help_, &batch);
+  std::vector<int> outcome(plan.steps.size());
+  for (size_t k = 0; k < plan.steps.size(); ++k) {
+    const SheetPlan::Step& step = plan.steps[k];
+    switch (step.kind) {
+      case SheetPlan::Kind::Erode: {
+        const auto asked = Clock::now();
+        batch.wait_for(step.arg);
+        const auto ready = Clock::now();
+        plan.waited_seconds += std::chrono::duration<double>(ready - asked).count();
+        outcome[k] = finish_erosion(sh, plan.jobs[step.arg]);
+        plan.conic_seconds += since(ready);
+        plan.jobs[step.arg] = {};
+        break;
+      }
+      case SheetPlan::Kind::Translate:
+        outcome[k] = translated_outcome(sh, outcome[step.arg], step.src_o, step.o, step.omega_id);
+        break;
+      case SheetPlan::Kind::Cut: {
+        const int src = outcome[step.arg];
+        outcome[k] = src >= 0 ? add_outcome(sh, sh.windows.eroded[src], step.omega_id) : src;
+        break;
+      }
+    }
+  }
+  std::map<MotionRegion, std::vector<int>> groups;
+  for (const SheetPlan::Motion& pm : plan.motions) {
+    MotionRegion mr{pm.clean, {}};
+    for (const auto& [omega_id, step] : pm.windows) {
+      if (outcome[step] == kCleanWindow) mr.clean.push_back(omega_id);
+      if (outcome[step] >= 0) mr.eroded.push_back(outcome[step]);
+    }
+    for (auto* ids : {&mr.clean, &mr.eroded}) {
+      std::sort(ids->begin(), ids->end());
+      ids->erase(std::unique(ids->begin(), ids->end()), ids->end());
+    }
+    if (!mr.clean.empty() || !mr.eroded.empty()) groups[mr].push_back(pm.m);
+  }
+  return groups;
+}
+
 // Brings Sheet::remaining and its box up to date with the cells carried in since the last call.
 void Engine::update_remaining(Sheet& sh) {
   bool changed = !sh.has_remaining;
@@ -1489,7 +1555,6 @@ void Engine::overlay(int sheet) {
     ChartBox box;
     if (cell.outer_box(&box.lo, &box.hi)) sh.windows.known_boxes.emplace_back(box, &cell);
   }
-  std::map<MotionRegion, std::vector<int>> groups;  // P_T by its window ids -> motions
   // Let x be in the rest, T in F_o(x) and T x on sheet b. Then T x lies in no cell that was carried
   // into b before this sheet started: that cell's source also offered its image by T^-1 (a label
   // of it) here, and x would lie in a carried cell. So a motion onto a sheet whose every cell was
@@ -1520,63 +1585,9 @@ void Engine::overlay(int sheet) {
       }
       collect_windows(m, sheet, target, landing, plan);
     }
-  // What the windows need from S, on any idle thread ahead of the plan here.
-  {
-    constexpr size_t kAhead = 4096;  // queries of other motions hold faces and keys: bound them
-    TaskBatch batch(plan.queries.size(), [&](size_t k) { query_window(sh, plan.queries[k]); }, kAhead);
-    HelpBoard::Posted posted(help_, &batch);
-    for (size_t k = 0; k < plan.queries.size(); ++k) {
-      batch.wait_for(k);
-      SheetPlan::Query& query = plan.queries[k];
-      if (plan.motions.empty() || plan.motions.back().m != query.m) plan.motions.push_back({query.m, {}, {}});
-      plan_window(sh, query, plan);
-      query = {};
-    }
-  }
-  plan.queries = {};
+  plan_windows(sh, plan);
   const double plan_seconds = since(timer.start);
-  double wait_seconds = 0, conic_seconds = 0;  // (progress only)
-  // The erosions planned: their rational halves on any idle thread, ahead of the conic halves here.
-  {
-    TaskBatch batch(plan.jobs.size(), [&](size_t k) { prepare_erosion(sh, plan.jobs[k]); });
-    HelpBoard::Posted posted(help_, &batch);
-    std::vector<int> outcome(plan.steps.size());
-    for (size_t k = 0; k < plan.steps.size(); ++k) {
-      const SheetPlan::Step& step = plan.steps[k];
-      switch (step.kind) {
-        case SheetPlan::Kind::Erode: {
-          const auto asked = Clock::now();
-          batch.wait_for(step.arg);
-          const auto ready = Clock::now();
-          wait_seconds += std::chrono::duration<double>(ready - asked).count();
-          outcome[k] = finish_erosion(sh, plan.jobs[step.arg]);
-          conic_seconds += since(ready);
-          plan.jobs[step.arg] = {};
-          break;
-        }
-        case SheetPlan::Kind::Translate:
-          outcome[k] = translated_outcome(sh, outcome[step.arg], step.src_o, step.o, step.omega_id);
-          break;
-        case SheetPlan::Kind::Cut: {
-          const int src = outcome[step.arg];
-          outcome[k] = src >= 0 ? add_outcome(sh, sh.windows.eroded[src], step.omega_id) : src;
-          break;
-        }
-      }
-    }
-    for (const SheetPlan::Motion& pm : plan.motions) {
-      MotionRegion mr{pm.clean, {}};
-      for (const auto& [omega_id, step] : pm.windows) {
-        if (outcome[step] == kCleanWindow) mr.clean.push_back(omega_id);
-        if (outcome[step] >= 0) mr.eroded.push_back(outcome[step]);
-      }
-      for (auto* ids : {&mr.clean, &mr.eroded}) {
-        std::sort(ids->begin(), ids->end());
-        ids->erase(std::unique(ids->begin(), ids->end()), ids->end());
-      }
-      if (!mr.clean.empty() || !mr.eroded.empty()) groups[mr].push_back(pm.m);
-    }
-  }
+  const std::map<MotionRegion, std::vector<int>> groups = run_plan(sh, plan);  // P_T by window ids -> motions
   // Region k: omega k, or eroded k - omegas.size(); the groups (by index) using it.
   const int n_omega = static_cast<int>(sh.windows.omegas.size());
   std::vector<std::vector<int>> users(n_omega + sh.windows.eroded.size());
@@ -1663,8 +1674,8 @@ void Engine::overlay(int sheet) {
            " carried in, " + std::to_string(pruned) + " motions onto done sheets); windows " +
            std::to_string(sh.eroded_windows) + " eroded, " + std::to_string(sh.covered_windows) + " covered, " +
            std::to_string(since(timer.start)) + " s (planned in " + std::to_string(plan_seconds) + " s; " +
-           std::to_string(plan.jobs.size()) + " erosions: " + std::to_string(wait_seconds) + " s for their rational halves, " +
-           std::to_string(conic_seconds) + " s conic)");
+           std::to_string(plan.jobs.size()) + " erosions: " + std::to_string(plan.waited_seconds) + " s for their rational halves, " +
+           std::to_string(plan.conic_seconds) + " s conic)");
   sh.windows = {};  // nothing reads them after the cells
 }
 
@@ -1723,20 +1734,18 @@ void Engine::compute_sheets() {
       std::atomic<size_t> next_job{0}, jobs_left{list.size()};
       parallel_for(opt_.threads, opt_.threads, [&](int) {
         for (size_t j; (j = next_job++) < list.size();) {
+          struct Done {
+            std::atomic<size_t>& left;
+            ~Done() { --left; }  // also when the job throws: the helpers must stop
+          } done{jobs_left};
           const std::vector<int>& job = list[j];
-          try {
-            for (size_t k = 0; k < job.size(); ++k) {
-              overlay(job[k]);
-              if (k + 1 == job.size()) break;
-              std::vector<char> next(n, 0);
-              for (size_t l = k + 1; l < job.size(); ++l) next[job[l]] = 1;
-              carry_cells(job[k], next, nullptr);
-            }
-          } catch (...) {
-            --jobs_left;
-            throw;
+          for (size_t k = 0; k < job.size(); ++k) {
+            overlay(job[k]);
+            if (k + 1 == job.size()) break;
+            std::vector<char> next(n, 0);
+            for (size_t l = k + 1; l < job.size(); ++l) next[job[l]] = 1;
+            carry_cells(job[k], next, nullptr);
           }
-          --jobs_left;
         }
         while (jobs_left > 0)
           if (!help_.help()) std::this_thread::sleep_for(std::chrono::microseconds(100));
