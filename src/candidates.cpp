@@ -1,6 +1,7 @@
 #include "microtiles/candidates.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <functional>
 #include <limits>
 #include <map>
@@ -808,26 +809,33 @@ CandidateSet generate_candidates(const Scene& scene, const Features& f, const Ca
   builder.all_frames = &frames;
   for (const Frame& fr : frames) builder.targets.push_back(builder.target_data(fr));
   // The source frames and their target groups (by direction id: one set of aligning rotations
-  // each), dealt out round-robin to one Builder per thread (GMP numbers only, no CORE: each copy
-  // owns its caches); the found motions are merged by value, so the result does not depend on
-  // the number of threads.
+  // each), claimed by one Builder per thread (GMP numbers only, no CORE: each copy owns its
+  // caches); the found motions are merged by value, so the result depends neither on the number
+  // of threads nor on which thread aligned what.
   std::vector<std::pair<int, const std::vector<int>*>> jobs;
+  std::vector<size_t> unit_start;  // jobs of one source frame are one unit (its rotated elements are cached)
   std::vector<std::map<int, std::vector<int>>> groups;
   groups.reserve(buckets.size());
   for (auto& [key, ids] : buckets) {
     groups.emplace_back();
     for (int b : ids) groups.back()[frames[b].direction].push_back(b);
     for (int a : ids)
-      if (frames[a].source)
+      if (frames[a].source) {
+        unit_start.push_back(jobs.size());
         for (const auto& [direction, group] : groups.back()) jobs.emplace_back(a, &group);
+      }
   }
+  unit_start.push_back(jobs.size());
   const int parts = std::max(1, std::min(opt.threads, static_cast<int>(jobs.size())));
   std::vector<Builder> workers;
   workers.reserve(parts);
   for (int w = 1; w < parts; ++w) workers.push_back(builder);
   workers.push_back(std::move(builder));
+  // Units are claimed one at a time: their costs differ by orders of magnitude.
+  std::atomic<size_t> next_unit{0};
   parallel_for(parts, parts, [&](int w) {
-    for (size_t j = w; j < jobs.size(); j += parts) workers[w].align(jobs[j].first, *jobs[j].second);
+    for (size_t u; (u = next_unit++) + 1 < unit_start.size();)
+      for (size_t j = unit_start[u]; j < unit_start[u + 1]; ++j) workers[w].align(jobs[j].first, *jobs[j].second);
   });
 
   // Merged by value: each worker's rotations renumbered in their sorted order, so that
@@ -840,28 +848,55 @@ CandidateSet generate_candidates(const Scene& scene, const Features& f, const Ca
     k = static_cast<int>(rotation_of.size());
     rotation_of.push_back(&R);
   }
-  // (rotation, translation) -> the source frames, over all workers; then in that order.
-  std::unordered_map<std::pair<int, Vec3>, std::vector<int>, Builder::FoundHash> found;
-  for (Builder& b : workers) {
-    std::vector<int> global;
-    for (const RigidMotion& m : b.rotation_table) global.push_back(rotation_order.at(m.R));
-    for (auto& [key, from] : b.found) {
-      std::vector<int>& sources = found[{global[key.first], key.second}];
-      if (sources.empty())
-        sources = std::move(from);
+  // Each worker's (rotation, translation) -> source frames sorted by the global key, on the
+  // threads; then merged in that order, the source frames of a motion found twice joined.
+  using Found = std::pair<const std::pair<int, Vec3>, std::vector<int>>;
+  struct Sorted {
+    std::vector<int> global;  // local rotation id -> global
+    std::vector<Found*> entries;
+    int rotation(const Found* e) const { return global[e->first.first]; }
+  };
+  auto found_less = [](const Sorted& s, const Found* a, const Sorted& z, const Found* b) {
+    const int ra = s.rotation(a), rb = z.rotation(b);
+    return ra != rb ? ra < rb : a->first.second < b->first.second;
+  };
+  std::vector<Sorted> sorted(workers.size());
+  parallel_for(parts, parts, [&](int w) {
+    Builder& b = workers[w];
+    Sorted& s = sorted[w];
+    for (const RigidMotion& m : b.rotation_table) s.global.push_back(rotation_order.at(m.R));
+    s.entries.reserve(b.found.size());
+    for (Found& e : b.found) s.entries.push_back(&e);
+    std::sort(s.entries.begin(), s.entries.end(), [&](const Found* x, const Found* y) { return found_less(s, x, s, y); });
+  });
+  struct Motion {
+    int rotation;               // global id
+    const Vec3* t;
+    std::vector<int>* sources;  // the first worker's; the others' appended
+  };
+  std::vector<Motion> order;
+  {
+    std::vector<size_t> at(sorted.size(), 0);
+    for (;;) {
+      int w = -1;  // the worker with the least next key
+      for (int v = 0; v < static_cast<int>(sorted.size()); ++v)
+        if (at[v] < sorted[v].entries.size() &&
+            (w < 0 || found_less(sorted[v], sorted[v].entries[at[v]], sorted[w], sorted[w].entries[at[w]])))
+          w = v;
+      if (w < 0) break;
+      Found* e = sorted[w].entries[at[w]++];
+      const int rotation = sorted[w].rotation(e);
+      if (!order.empty() && order.back().rotation == rotation && *order.back().t == e->first.second)
+        order.back().sources->insert(order.back().sources->end(), e->second.begin(), e->second.end());
       else
-        sources.insert(sources.end(), from.begin(), from.end());
+        order.push_back({rotation, &e->first.second, &e->second});
     }
-    b.found.clear();
+  }
+  for (const Builder& b : workers) {
     out.alignments += b.alignments;
     out.irrational_alignments += b.irrational;
     out.irrational_unresolved += b.unresolved;
   }
-  using Found = std::pair<const std::pair<int, Vec3>, std::vector<int>>;
-  std::vector<Found*> order;
-  order.reserve(found.size());
-  for (Found& e : found) order.push_back(&e);
-  std::sort(order.begin(), order.end(), [](const Found* a, const Found* b) { return a->first < b->first; });
   // The distinct windows in their order, and each frame's.
   std::vector<int> by_window(frames.size()), window_id(frames.size());
   std::iota(by_window.begin(), by_window.end(), 0);
@@ -882,17 +917,17 @@ CandidateSet generate_candidates(const Scene& scene, const Features& f, const Ca
   parallel_for(chunks, opt.threads, [&](int c) {
     for (int k = static_cast<int>(static_cast<long long>(n) * c / chunks);
          k < static_cast<int>(static_cast<long long>(n) * (c + 1) / chunks); ++k) {
-      const auto& [key, sources] = *order[k];
+      const Motion& found = order[k];
       RigidMotion& m = out.motions[k + 1];
-      m.R = *rotation_of[key.first];
-      m.t = key.second;
+      m.R = *rotation_of[found.rotation];
+      m.t = *found.t;
       if (m == id) {
         is_identity[k + 1] = 1;
         continue;
       }
       std::vector<int>& w = out.windows[k + 1];
-      w.reserve(sources.size());
-      for (int a : sources) w.push_back(window_id[a]);
+      w.reserve(found.sources->size());
+      for (int a : *found.sources) w.push_back(window_id[a]);
       std::sort(w.begin(), w.end());
       w.erase(std::unique(w.begin(), w.end()), w.end());
     }
