@@ -124,6 +124,8 @@ void keep_tile_motions(Decomposition& D) {
   for (const TileInstance& inst : D.instances)
     for (int m : inst.motions) renumber[m] = 0;
   std::vector<RigidMotion> kept;
+  // Reserved: growth would copy every rational (mpq_class's move may throw).
+  kept.reserve(std::count(renumber.begin(), renumber.end(), 0));
   for (size_t m = 0; m < D.motions.size(); ++m)
     if (renumber[m] == 0) {
       renumber[m] = static_cast<int>(kept.size());
