@@ -105,7 +105,6 @@ struct Sheet {
     std::vector<ConicRegion> omegas;
     std::vector<std::vector<P2>> sections;  // W ∩ plane in chart coordinates, per omega
     std::vector<Box3> reaches;              // W grown by r_up, per omega
-    std::vector<const LocalBorder*> reach_borders;  // the border of S there, once asked (signed permutations)
     std::vector<char> live;  // per omega: it meets the part of the discrete region left to compute
     std::vector<char> whole;  // per omega: that part holds all of Disc ∩ W (omegas hold only that part)
     std::map<int, ConicRegion> full_omegas;  // Disc ∩ W of the omegas that are not whole, once asked
@@ -440,6 +439,10 @@ struct ErosionJob {
   int motion;           // T
   bool have_moved;      // `moved` holds T^-1 S near the window already
   std::vector<std::array<Vec3, 3>> moved;
+  // Copied from the window caches when planned (they grow while the job is prepared): the
+  // window's section of the sheet (whole windows), the box of the part left (parts).
+  std::vector<P2> section;
+  Box3 part_box;
   // The rational half: decided without a conic (nothing left; `covered` when delta_covers said
   // so), or the input to erode by and its cache key.
   bool nothing_left = false, covered = false;
@@ -466,7 +469,7 @@ struct SheetPlan {
   // A live window of a motion, and what it needs from S (Engine::query_window, no conic).
   struct Query {
     int m, omega_id;
-    Box3 w;
+    Box3 w, reach;       // the window, and grown by r_up
     bool permutes_axes;  // T is a signed permutation
     bool clean = false;  // T carries S ∩ q onto S ∩ T(q)
     int pullback = -1;   // signed permutations: the id of T^-1 (S ∩ T(q)) relative to q's corner,
@@ -479,8 +482,12 @@ struct SheetPlan {
   std::vector<Step> steps;
   std::vector<Motion> motions;
   double waited_seconds = 0, conic_seconds = 0;  // the erosions' rational and conic halves (progress)
-  int erode(int omega_id, const Box3& w, bool part, int m, std::vector<std::array<Vec3, 3>>* moved = nullptr) {
-    jobs.push_back({omega_id, w, part, m, moved != nullptr, moved ? std::move(*moved) : std::vector<std::array<Vec3, 3>>{}});
+  int erode(const Sheet::WindowCaches& windows, int omega_id, const Box3& w, bool part, int m,
+            std::vector<std::array<Vec3, 3>>* moved = nullptr) {
+    if (jobs.size() == jobs.capacity())  // helpers read them (see Engine::overlay())
+      throw std::logic_error("internal error: more erosions than window queries");
+    jobs.push_back({omega_id, w, part, m, moved != nullptr, moved ? std::move(*moved) : std::vector<std::array<Vec3, 3>>{},
+                    part ? std::vector<P2>{} : windows.sections[omega_id], part ? windows.part_boxes.at(omega_id) : Box3{}});
     steps.push_back({Kind::Erode, static_cast<int>(jobs.size()) - 1, omega_id, {}, {}});
     return static_cast<int>(steps.size()) - 1;
   }
@@ -560,14 +567,14 @@ class Engine {
   void compute_events();
   void slippage(Sheet& sh);
   NearInput faces_input(const std::vector<int>& faces) const;
-  // P_T on a sheet, planned in three steps: its live windows (collect_windows, on the sheet's
-  // thread: it builds the window regions), what each needs from S (query_window, on any thread)
-  // and, from that, the erosions (plan_window, on the sheet's thread in order).
+  // P_T on a sheet, planned in three steps (plan_windows): its live windows (collect_windows, on
+  // the sheet's thread: it builds the window regions), what each needs from S (query_window, on
+  // any thread) and, from that, the erosions (plan_window, on the sheet's thread in order).
   void collect_windows(int m, int sheet, int target, const Box3* landing, SheetPlan& plan);
-  void query_window(const Sheet& sh, SheetPlan::Query& query);
+  void query_window(SheetPlan::Query& query);
   void plan_window(Sheet& sh, SheetPlan::Query& query, SheetPlan& plan);
-  void plan_windows(Sheet& sh, SheetPlan& plan);
-  std::map<MotionRegion, std::vector<int>> run_plan(Sheet& sh, SheetPlan& plan);
+  long long plan_windows(int sheet, SheetPlan& plan, TaskBatch& prepare);
+  std::map<MotionRegion, std::vector<int>> run_plan(Sheet& sh, SheetPlan& plan, TaskBatch& prepare);
   std::vector<std::array<Vec3, 3>> moved_faces(const RigidMotion& Ti, const RigidMotion& T, const Box3& q) const;
   void update_remaining(Sheet& sh);
   int image_sheet(int sheet, int m);
@@ -1016,12 +1023,12 @@ void Engine::prepare_erosion(const Sheet& sh, ErosionJob& job) const {
   // S ∩ T^-1 S ∩ w there (w lies in q), empty when no face of S and no face of T^-1 S overlap in w.
   // For the part of a window left to compute, both tests below look only at its box (and the
   // features within r of it): they are then more often conclusive.
-  const Box3* part_box = job.part ? &sh.windows.part_boxes.at(omega_id) : nullptr;
+  const Box3* part_box = job.part ? &job.part_box : nullptr;
   const std::pair<Plane, int> own{sh.chart.plane, sh.key.side};
   {
     auto it = by_sheet.find(own);
     const std::vector<P2> sec =
-        job.part ? box_section(sh.chart, box_meet(w, *part_box), sh.lo, sh.hi) : sh.windows.sections[omega_id];
+        job.part ? box_section(sh.chart, box_meet(w, *part_box), sh.lo, sh.hi) : std::move(job.section);
     if (it != by_sheet.end() && !triangles_overlap_in(sec, in_chart(sh.chart, it->second.first),
                                                       in_chart(sh.chart, it->second.second))) {
       job.nothing_left = true;
@@ -1360,26 +1367,25 @@ void Engine::collect_windows(int m, int sheet, int target, const Box3* landing, 
       sh.windows.omegas.push_back(std::move(omega));
       sh.windows.sections.push_back(std::move(section));
       sh.windows.reaches.push_back(inflate(w, r_up_));
-      sh.windows.reach_borders.push_back(nullptr);
     }
     const int omega_id = cached->second;
     if (!sh.windows.live[omega_id]) continue;
-    if (permutes_axes && !sh.windows.reach_borders[omega_id])
-      sh.windows.reach_borders[omega_id] = &local_border(sh.windows.reaches[omega_id]);
-    plan.queries.push_back({m, omega_id, w, permutes_axes});
+    if (plan.queries.size() == plan.queries.capacity())  // helpers read them (see plan_windows())
+      throw std::logic_error("internal error: more window queries than windows");
+    plan.queries.push_back({m, omega_id, w, sh.windows.reaches[omega_id], permutes_axes});
   }
 }
 
-void Engine::query_window(const Sheet& sh, SheetPlan::Query& query) {
+void Engine::query_window(SheetPlan::Query& query) {
   const RigidMotion& T = C_.motions[query.m];
-  const Box3& q = sh.windows.reaches[query.omega_id];
+  const Box3& q = query.reach;
   // Fast exact test: when T carries S ∩ q onto S ∩ T(q) (T(q) is a box for axis-permuting T),
   // S and T^-1 S agree near w and P_T ∩ w is the whole window region. Whether it does depends
   // only on the rotation and the two shapes; T^-1 S ∩ q, hence the window's outcome, only on
   // the window and the pull-back of S ∩ T(q).
   if (query.permutes_axes) {
     const Vec3 a = T.apply(q.lo), b = T.apply(q.hi);
-    const LocalBorder& src = *sh.windows.reach_borders[query.omega_id];
+    const LocalBorder& src = local_border(q);
     const LocalBorder& dst = local_border(merge(Box3{a, a}, Box3{b, b}));
     const int rotation = rotation_id_[query.m];
     if (carries_onto(T, {rotation, src.shape, dst.shape}, src, dst)) {
@@ -1428,11 +1434,11 @@ void Engine::plan_window(Sheet& sh, SheetPlan::Query& query, SheetPlan& plan) {
       if (repeated && seen->second.first != kSeenInPart) {
         step = plan.translate(seen->second.first, seen->second.second, q.lo, omega_id);
       } else if (whole || repeated || !part_first) {
-        const int eroded = plan.erode(omega_id, w, false, m);  // the whole window
+        const int eroded = plan.erode(sh.windows, omega_id, w, false, m);  // the whole window
         sh.windows.window_shapes.insert_or_assign(shape, std::make_pair(eroded, q.lo));
         step = whole ? eroded : plan.cut(eroded, omega_id);
       } else {
-        step = plan.erode(omega_id, w, true, m);
+        step = plan.erode(sh.windows, omega_id, w, true, m);
         sh.windows.window_shapes.emplace(shape, std::make_pair(kSeenInPart, q.lo));
         ++sh.windows.seen_in_part;
       }
@@ -1443,32 +1449,66 @@ void Engine::plan_window(Sheet& sh, SheetPlan::Query& query, SheetPlan& plan) {
   }
   auto known = sh.windows.window_outcomes.find(query.key);
   if (known == sh.windows.window_outcomes.end())
-    known = sh.windows.window_outcomes.emplace(std::move(query.key), plan.erode(omega_id, w, !sh.windows.whole[omega_id], m, &query.moved)).first;
+    known = sh.windows.window_outcomes.emplace(std::move(query.key), plan.erode(sh.windows, omega_id, w, !sh.windows.whole[omega_id], m, &query.moved)).first;
   result.windows.emplace_back(omega_id, known->second);
 }
 
-// What the collected windows need from S (query_window, on any idle thread ahead of this one),
-// then the erosions they need, planned in order (plan_window).
-void Engine::plan_windows(Sheet& sh, SheetPlan& plan) {
-  constexpr size_t kAhead = 4096;  // queries of other motions hold faces and keys: bound them
-  TaskBatch batch(plan.queries.size(), [&](size_t k) { query_window(sh, plan.queries[k]); }, kAhead);
-  HelpBoard::Posted posted(help_, &batch);
-  for (size_t k = 0; k < plan.queries.size(); ++k) {
-    batch.wait_for(k);
-    SheetPlan::Query& query = plan.queries[k];
-    if (plan.motions.empty() || plan.motions.back().m != query.m) plan.motions.push_back({query.m, {}, {}});
-    plan_window(sh, query, plan);
-    query = {};
+// The sheet's motions in order (overlay() says which are skipped): their live windows
+// (collect_windows), what each needs from S (query_window, on any idle thread as soon as it is
+// collected) and the erosions they need (plan_window, in order), published to `prepare` as they
+// are planned. Returns the skipped count.
+long long Engine::plan_windows(int sheet, SheetPlan& plan, TaskBatch& prepare) {
+  Sheet& sh = sheets_[sheet];
+  long long pruned = 0;
+  {
+    constexpr size_t kAhead = 4096;  // queries of other motions hold faces and keys: bound them
+    SheetPlan::Query* const queries = plan.queries.data();
+    TaskBatch batch(plan.queries.capacity(), [&](size_t k) { query_window(queries[k]); }, kAhead, 0);
+    HelpBoard::Posted posted(help_, &batch);
+    size_t planned = 0;
+    auto plan_next = [&] {
+      batch.wait_for(planned);
+      SheetPlan::Query& query = queries[planned++];
+      if (plan.motions.empty() || plan.motions.back().m != query.m) plan.motions.push_back({query.m, {}, {}});
+      plan_window(sh, query, plan);
+      query = {};
+      prepare.publish(plan.jobs.size());
+    };
+    const bool prune = !offered_.empty() && !offer_incomplete_[sheet];
+    for (int m : sheet_motions_[sheet]) {
+      const int target = image_sheet(sheet, m);
+      if (prune && target >= 0 && offered_[sheet][target]) {
+        ++pruned;
+        continue;
+      }
+      const Box3* landing = nullptr;
+      // (The family first: sheets of other families may be written on other threads.)
+      if (prune && target >= 0 &&
+          (target == sheet || (family_root_[target] == family_root_[sheet] && !sheets_[target].computed))) {
+        Sheet& tb = sheets_[target];
+        update_remaining(tb);
+        if (!tb.remaining_box) {
+          ++pruned;
+          continue;
+        }
+        landing = &*tb.remaining_box;
+      }
+      collect_windows(m, sheet, target, landing, plan);
+      batch.publish(plan.queries.size());
+      // Plan what the helpers have done; with too many waiting (they hold memory), catch up.
+      while (planned < plan.queries.size() && (batch.done(planned) || plan.queries.size() - planned > kAhead))
+        plan_next();
+    }
+    while (planned < plan.queries.size()) plan_next();
   }
   plan.queries = {};
+  return pruned;
 }
 
-// The plan's steps in order: the rational halves of its erosions on any idle thread ahead of this
-// one, the conic halves, translates and cuts here. P_T of each motion, by its window ids -> the
-// motions with that P_T.
-std::map<MotionRegion, std::vector<int>> Engine::run_plan(Sheet& sh, SheetPlan& plan) {
-  TaskBatch batch(plan.jobs.size(), [&](size_t k) { prepare_erosion(sh, plan.jobs[k]); });
-  HelpBoard::Posted posted(help_, &batch);
+// The plan's steps in order: the rational halves of its erosions (`prepare`, on any idle thread
+// ahead of this one), the conic halves, translates and cuts here. P_T of each motion, by its
+// window ids -> the motions with that P_T.
+std::map<MotionRegion, std::vector<int>> Engine::run_plan(Sheet& sh, SheetPlan& plan, TaskBatch& batch) {
   std::vector<int> outcome(plan.steps.size());
   for (size_t k = 0; k < plan.steps.size(); ++k) {
     const SheetPlan::Step& step = plan.steps[k];
@@ -1560,34 +1600,21 @@ void Engine::overlay(int sheet) {
   // of it) here, and x would lie in a carried cell. So a motion onto a sheet whose every cell was
   // offered here is skipped; onto this sheet, or one of its family not computed yet (they run on
   // this thread), T must land in that sheet's rest as it stands now: a motion onto an empty rest
-  // is skipped, and a window whose image misses the rest's box (collect_windows()).
-  const bool prune = !offered_.empty() && !offer_incomplete_[sheet];
-  long long pruned = 0;
+  // is skipped (plan_windows()), and a window whose image misses the rest's box (collect_windows()).
   SheetPlan plan;
+  // At most one query per window of a motion, and one erosion per query: reserved, so that
+  // helpers read them while more are added.
+  size_t bound = 0;
   if (!sh.remaining.empty())
-    for (int m : sheet_motions_[sheet]) {
-      const int target = image_sheet(sheet, m);
-      if (prune && target >= 0 && offered_[sheet][target]) {
-        ++pruned;
-        continue;
-      }
-      const Box3* landing = nullptr;
-      // (The family first: sheets of other families may be written on other threads.)
-      if (prune && target >= 0 &&
-          (target == sheet || (family_root_[target] == family_root_[sheet] && !sheets_[target].computed))) {
-        Sheet& tb = sheets_[target];
-        update_remaining(tb);
-        if (!tb.remaining_box) {
-          ++pruned;
-          continue;
-        }
-        landing = &*tb.remaining_box;
-      }
-      collect_windows(m, sheet, target, landing, plan);
-    }
-  plan_windows(sh, plan);
+    for (int m : sheet_motions_[sheet]) bound += C_.windows[m].size();
+  plan.queries.reserve(bound);
+  plan.jobs.reserve(bound);
+  ErosionJob* const jobs = plan.jobs.data();
+  TaskBatch prepare(bound, [&](size_t k) { prepare_erosion(sh, jobs[k]); }, TaskBatch::kAll, 0);
+  HelpBoard::Posted posted(help_, &prepare);
+  const long long pruned = sh.remaining.empty() ? 0 : plan_windows(sheet, plan, prepare);
   const double plan_seconds = since(timer.start);
-  const std::map<MotionRegion, std::vector<int>> groups = run_plan(sh, plan);  // P_T by window ids -> motions
+  const std::map<MotionRegion, std::vector<int>> groups = run_plan(sh, plan, prepare);  // P_T by window ids -> motions
   // Region k: omega k, or eroded k - omegas.size(); the groups (by index) using it.
   const int n_omega = static_cast<int>(sh.windows.omegas.size());
   std::vector<std::vector<int>> users(n_omega + sh.windows.eroded.size());

@@ -66,14 +66,16 @@ void parallel_for(int n, int threads, const std::function<void(int)>& f) {
   if (P.error) std::rethrow_exception(P.error);
 }
 
-TaskBatch::TaskBatch(size_t n, std::function<void(size_t)> task, size_t ahead)
-    : n_(n), ahead_(ahead), task_(std::move(task)), done_(new std::atomic<bool>[n]) {
+TaskBatch::TaskBatch(size_t n, std::function<void(size_t)> task, size_t ahead, size_t published)
+    : n_(n), ahead_(ahead), task_(std::move(task)), published_(std::min(n, published)), done_(new std::atomic<bool>[n]) {
   for (size_t k = 0; k < n; ++k) done_[k] = false;
 }
 
 bool TaskBatch::run_next() {
-  const size_t k = next_++;
-  if (k >= n_) return false;
+  size_t k = next_.load();
+  do
+    if (k >= published_.load()) return false;
+  while (!next_.compare_exchange_weak(k, k + 1));
   try {
     task_(k);
   } catch (...) {

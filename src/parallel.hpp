@@ -21,21 +21,27 @@ void parallel_for(int n, int threads, const std::function<void(int)>& f);
 // owner uses them matters.
 class TaskBatch {
  public:
-  // Helpers stay at most `ahead` tasks ahead of the owner (their results wait in memory).
-  TaskBatch(size_t n, std::function<void(size_t)> task, size_t ahead = static_cast<size_t>(-1));
-  // The owner: runs unclaimed tasks (the next first) until task k is done; rethrows a task's exception.
+  static constexpr size_t kAll = static_cast<size_t>(-1);
+  // Helpers stay at most `ahead` tasks ahead of the owner (their results wait in memory). Only
+  // the first `published` tasks may run; the owner publishes more as their inputs are written.
+  TaskBatch(size_t n, std::function<void(size_t)> task, size_t ahead = kAll, size_t published = kAll);
+  // The owner: tasks 0..count-1 are ready (count only grows, and stays <= n).
+  void publish(size_t count) { published_ = count; }
+  // The owner: runs unclaimed tasks (the next first) until task k (published) is done; rethrows a
+  // task's exception.
   void wait_for(size_t k);
-  bool run_next();  // claims and runs the next unclaimed task; false when none is left
+  bool done(size_t k) const { return done_[k]; }
+  bool run_next();  // claims and runs the next unclaimed published task; false when none is left
   bool open_to_helpers() const {
     const size_t next = next_.load(), wanted = wanted_.load();
-    return next < n_ && (next <= wanted || next - wanted < ahead_);
+    return next < published_.load() && (next <= wanted || next - wanted < ahead_);
   }
 
  private:
   friend class HelpBoard;
   size_t n_, ahead_;
   std::function<void(size_t)> task_;
-  std::atomic<size_t> next_{0}, wanted_{0};
+  std::atomic<size_t> next_{0}, wanted_{0}, published_;
   std::unique_ptr<std::atomic<bool>[]> done_;
   std::atomic<int> helpers_{0};  // HelpBoard threads inside run_next()
   std::mutex error_mutex_;
