@@ -2301,6 +2301,7 @@ Decomposition Engine::run() {
       face2.push_back({sh.chart.to2d(t[0]), sh.chart.to2d(t[1]), sh.chart.to2d(t[2])});
       face_box.push_back(chart_box(std::vector<std::array<P2, 3>>{face2.back()}));
     }
+    std::vector<std::optional<ConicRegion>> face_region(sh.faces.size());  // built once asked
     for (int id : first_on_sheet[s]) {
       const Piece& piece = P[inst_pieces[id][0]];
       const auto range = piece.region.u_range();
@@ -2309,9 +2310,8 @@ Decomposition Engine::run() {
       for (size_t k = 0; k < sh.faces.size(); ++k) {
         const int f = sh.faces[k];
         if (!face_box[k].meets(box) || u_apart(*range, *u_reach(sh.chart, tri_boxes_[f], 0))) continue;
-        const std::array<P2, 3>& t2 = face2[k];
-        RatPolygonSet tri = RatPolygonSet::from_triangles({t2});
-        if (piece.region.do_intersect(ConicRegion::from_rational(tri))) {
+        if (!face_region[k]) face_region[k] = ConicRegion::from_rational(RatPolygonSet::from_triangles({face2[k]}));
+        if (piece.region.do_intersect(*face_region[k])) {
           D.instances[id].face = f;
           break;
         }
