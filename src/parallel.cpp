@@ -6,6 +6,7 @@
 #include <condition_variable>
 #include <exception>
 #include <mutex>
+#include <stdexcept>
 #include <thread>
 #include <vector>
 
@@ -87,6 +88,7 @@ bool TaskBatch::run_next() {
 }
 
 void TaskBatch::wait_for(size_t k) {
+  if (k >= published_) throw std::logic_error("internal error: waiting for a task not published");
   wanted_ = k;
   while (!done_[k])
     if (!run_next()) std::this_thread::yield();  // a helper is on task k
