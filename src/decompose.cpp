@@ -477,15 +477,14 @@ struct SheetPlan {
     std::vector<std::array<Vec3, 3>> moved;  // other motions: T^-1 S near q,
     std::string key;                         // and its text
   };
-  std::vector<Query> queries;
-  std::vector<ErosionJob> jobs;
+  // Read by helpers while more are added (see Engine::overlay()).
+  StableVector<Query> queries;
+  StableVector<ErosionJob> jobs;
   std::vector<Step> steps;
   std::vector<Motion> motions;
   double waited_seconds = 0, conic_seconds = 0;  // the erosions' rational and conic halves (progress)
   int erode(const Sheet::WindowCaches& windows, int omega_id, const Box3& w, bool part, int m,
             std::vector<std::array<Vec3, 3>>* moved = nullptr) {
-    if (jobs.size() == jobs.capacity())  // helpers read them (see Engine::overlay())
-      throw std::logic_error("internal error: more erosions than window queries");
     jobs.push_back({omega_id, w, part, m, moved != nullptr, moved ? std::move(*moved) : std::vector<std::array<Vec3, 3>>{},
                     part ? std::vector<P2>{} : windows.sections[omega_id], part ? windows.part_boxes.at(omega_id) : Box3{}});
     steps.push_back({Kind::Erode, static_cast<int>(jobs.size()) - 1, omega_id, {}, {}});
@@ -1370,8 +1369,6 @@ void Engine::collect_windows(int m, int sheet, int target, const Box3* landing, 
     }
     const int omega_id = cached->second;
     if (!sh.windows.live[omega_id]) continue;
-    if (plan.queries.size() == plan.queries.capacity())  // helpers read them (see plan_windows())
-      throw std::logic_error("internal error: more window queries than windows");
     plan.queries.push_back({m, omega_id, w, sh.windows.reaches[omega_id], permutes_axes});
   }
 }
@@ -1462,8 +1459,8 @@ long long Engine::plan_windows(int sheet, SheetPlan& plan, TaskBatch& prepare) {
   long long pruned = 0;
   {
     constexpr size_t kAhead = 4096;  // queries of other motions hold faces and keys: bound them
-    SheetPlan::Query* const queries = plan.queries.data();
-    TaskBatch batch(plan.queries.capacity(), [&](size_t k) { query_window(queries[k]); }, kAhead, 0);
+    StableVector<SheetPlan::Query>& queries = plan.queries;
+    TaskBatch batch(queries.capacity(), [&](size_t k) { query_window(queries[k]); }, kAhead, 0);
     HelpBoard::Posted posted(help_, &batch);
     size_t planned = 0;
     auto plan_next = [&] {
@@ -1501,7 +1498,7 @@ long long Engine::plan_windows(int sheet, SheetPlan& plan, TaskBatch& prepare) {
     }
     while (planned < plan.queries.size()) plan_next();
   }
-  plan.queries = {};
+  plan.queries = StableVector<SheetPlan::Query>();
   return pruned;
 }
 
@@ -1602,15 +1599,14 @@ void Engine::overlay(int sheet) {
   // this thread), T must land in that sheet's rest as it stands now: a motion onto an empty rest
   // is skipped (plan_windows()), and a window whose image misses the rest's box (collect_windows()).
   SheetPlan plan;
-  // At most one query per window of a motion, and one erosion per query: reserved, so that
-  // helpers read them while more are added.
+  // At most one query per window of a motion, and one erosion per query: at stable addresses, so
+  // that helpers read them while more are added.
   size_t bound = 0;
   if (!sh.remaining.empty())
     for (int m : sheet_motions_[sheet]) bound += C_.windows[m].size();
-  plan.queries.reserve(bound);
-  plan.jobs.reserve(bound);
-  ErosionJob* const jobs = plan.jobs.data();
-  TaskBatch prepare(bound, [&](size_t k) { prepare_erosion(sh, jobs[k]); }, TaskBatch::kAll, 0);
+  plan.queries = StableVector<SheetPlan::Query>(bound);
+  plan.jobs = StableVector<ErosionJob>(bound);
+  TaskBatch prepare(bound, [&](size_t k) { prepare_erosion(sh, plan.jobs[k]); }, TaskBatch::kAll, 0);
   HelpBoard::Posted posted(help_, &prepare);
   const long long pruned = sh.remaining.empty() ? 0 : plan_windows(sheet, plan, prepare);
   const double plan_seconds = since(timer.start);

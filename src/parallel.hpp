@@ -6,6 +6,7 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <stdexcept>
 #include <vector>
 
 namespace microtiles {
@@ -46,6 +47,31 @@ class TaskBatch {
   std::atomic<int> helpers_{0};  // HelpBoard threads inside run_next()
   std::mutex error_mutex_;
   std::exception_ptr error_;
+};
+
+// Elements at stable addresses, appended by one thread while others read those already handed
+// out (through a TaskBatch's publish): chunks are allocated as needed, the table of chunks once,
+// for at most `capacity` elements (so appending never moves what a reader holds).
+template <class T>
+class StableVector {
+ public:
+  explicit StableVector(size_t capacity = 0) : chunks_((capacity + kChunk - 1) / kChunk) {}
+  size_t size() const { return size_; }
+  size_t capacity() const { return chunks_.size() * kChunk; }
+  T& operator[](size_t k) { return chunks_[k / kChunk][k % kChunk]; }
+  const T& operator[](size_t k) const { return chunks_[k / kChunk][k % kChunk]; }
+  void push_back(T x) {
+    if (size_ == capacity()) throw std::logic_error("internal error: a StableVector outgrew its capacity");
+    std::unique_ptr<T[]>& chunk = chunks_[size_ / kChunk];
+    if (!chunk) chunk.reset(new T[kChunk]);
+    chunk[size_ % kChunk] = std::move(x);
+    ++size_;
+  }
+
+ private:
+  static constexpr size_t kChunk = 256;
+  std::vector<std::unique_ptr<T[]>> chunks_;
+  size_t size_ = 0;
 };
 
 // Batches posted for idle threads to help with.

@@ -65,3 +65,17 @@ TEST_CASE("TaskBatch: waiting for an unpublished task, and a task's exception, r
   batch.publish(10);
   REQUIRE_THROWS_WITH(batch.wait_for(5), "task 3");  // tasks 2..5 ran on this thread, 3 threw
 }
+
+TEST_CASE("StableVector: appending keeps addresses, and stops at its capacity", "[parallel]") {
+  microtiles::StableVector<std::vector<int>> v(1000);  // 4 chunks of 256
+  REQUIRE(v.capacity() == 1024);
+  std::vector<const std::vector<int>*> at;
+  for (int k = 0; k < 1024; ++k) {
+    v.push_back({k, k + 1});
+    at.push_back(&v[k]);
+  }
+  size_t same = 0;
+  for (int k = 0; k < 1024; ++k) same += &v[k] == at[k] && v[k] == std::vector<int>{k, k + 1};
+  CHECK(same == 1024);  // nothing moved while 1023 more were appended
+  REQUIRE_THROWS_AS(v.push_back({}), std::logic_error);
+}
