@@ -668,7 +668,27 @@ class Engine {
   std::vector<std::array<int64_t, 3>> lattice_t_;     // per motion: D t (empty: no lattice)
   std::vector<std::array<int64_t, 9>> rotation_num_;  // per rotation: N = q R
   std::vector<int64_t> rotation_den_;                 // per rotation: q
-  std::unordered_map<LatticeKey, int, LatticeKeyHash> motion_by_lattice_;
+  // (rotation, D t) -> motion by open addressing, keys in the slots: one cache line per lookup
+  // (products are asked millions of times; a node-based map missed the cache twice).
+  struct LatticeIndex {
+    struct Slot {
+      int rotation = -1, motion = -1;
+      std::array<int64_t, 3> t{};
+    };
+    std::vector<Slot> slots;
+    size_t mask = 0;
+    void insert(const LatticeKey& k, int motion) {  // the first motion of a key is kept
+      size_t i = LatticeKeyHash{}(k) & mask;
+      for (; slots[i].motion >= 0; i = (i + 1) & mask)
+        if (slots[i].rotation == k.rotation && slots[i].t == k.t) return;
+      slots[i] = {k.rotation, motion, k.t};
+    }
+    int find(const LatticeKey& k) const {
+      for (size_t i = LatticeKeyHash{}(k) & mask; slots[i].motion >= 0; i = (i + 1) & mask)
+        if (slots[i].rotation == k.rotation && slots[i].t == k.t) return slots[i].motion;
+      return -1;
+    }
+  } motion_by_lattice_;
   void intern_lattice();
   // The motion with rotation r and D t = (q x + sign N y) / q for the rotation (N, q) of `by`; -1
   // when there is none (q does not divide, or out of range).
@@ -682,8 +702,7 @@ class Engine {
       if (v > INT64_MAX || v < INT64_MIN) return -1;
       key.t[i] = static_cast<int64_t>(v);
     }
-    auto it = motion_by_lattice_.find(key);
-    return it == motion_by_lattice_.end() ? -1 : it->second;
+    return motion_by_lattice_.find(key);
   }
   std::array<__int128, 3> lattice_rotate(int rotation, const std::array<int64_t, 3>& y, int sign) const {
     const auto& N = rotation_num_[rotation];
@@ -1236,9 +1255,12 @@ void Engine::intern_lattice() {
   lattice_t_ = std::move(lt);
   rotation_num_ = std::move(num);
   rotation_den_ = std::move(den);
-  motion_by_lattice_.reserve(C_.motions.size());
+  size_t slots = 2;  // at most half full
+  while (slots < 2 * C_.motions.size()) slots *= 2;
+  motion_by_lattice_.slots.assign(slots, {});
+  motion_by_lattice_.mask = slots - 1;
   for (size_t m = 0; m < C_.motions.size(); ++m)
-    motion_by_lattice_.emplace(LatticeKey{rotation_id_[m], lattice_t_[m]}, static_cast<int>(m));
+    motion_by_lattice_.insert(LatticeKey{rotation_id_[m], lattice_t_[m]}, static_cast<int>(m));
 }
 
 int Engine::product(int a, int b) const {
