@@ -27,7 +27,10 @@ class TaskBatch {
   // the first `published` tasks may run; the owner publishes more as their inputs are written.
   TaskBatch(size_t n, std::function<void(size_t)> task, size_t ahead = kAll, size_t published = kAll);
   // The owner: tasks 0..count-1 are ready (count only grows, and stays <= n).
-  void publish(size_t count) { published_ = count; }
+  void publish(size_t count) {
+    if (count > n_) throw std::logic_error("internal error: publishing more tasks than a batch holds");
+    published_ = count;
+  }
   // The owner: runs unclaimed tasks (the next first) until task k (published) is done; rethrows a
   // task's exception.
   void wait_for(size_t k);

@@ -62,6 +62,7 @@ TEST_CASE("TaskBatch: waiting for an unpublished task, and a task's exception, r
   TaskBatch batch(10, [](size_t k) { if (k == 3) throw std::runtime_error("task 3"); }, TaskBatch::kAll, 2);
   batch.wait_for(1);
   REQUIRE_THROWS_AS(batch.wait_for(2), std::logic_error);  // only 0 and 1 are published
+  REQUIRE_THROWS_AS(batch.publish(11), std::logic_error);  // it holds 10
   batch.publish(10);
   REQUIRE_THROWS_WITH(batch.wait_for(5), "task 3");  // tasks 2..5 ran on this thread, 3 threw
 }
