@@ -515,6 +515,28 @@ def scene_staircase():
                                      ((2, 0, 2), (3, 2, 3))])
 
 
+# The "screw" tetracube (cells (0,0,0), (1,0,0), (1,1,0), (1,1,1)) beside its mirror image under
+# x -> -x, moved 5 along x: chiral, so only an improper motion maps one onto the other.
+SCREW = [(0, 0, 0), (1, 0, 0), (1, 1, 0), (1, 1, 1)]
+
+
+def scene_mirror_pair():
+    """The screw tetracube and its mirror image x -> 5 - x (cells x in [3,5]); surface area 36."""
+    s = CellSolid()
+    for (i, j, k) in SCREW:
+        s.box((i, j, k), (i + 1, j + 1, k + 1))
+        s.box((4 - i, j, k), (5 - i, j + 1, k + 1))
+    return s.build("mirror_pair")
+
+
+def scene_spiral_staircase():
+    """A column [0,1]x[0,1]x[0,4] with four 2x1x1 steps, each the one below turned 90 degrees
+    about the column's axis (x, y) = (1/2, 1/2) and raised by 1: a chiral screw pattern."""
+    return cells_solid("spiral_staircase", [((0, 0, 0), (1, 1, 4)),
+                                            ((1, 0, 0), (3, 1, 1)), ((0, 1, 1), (1, 3, 2)),
+                                            ((-2, 0, 2), (0, 1, 3)), ((0, -2, 3), (1, 0, 4))])
+
+
 def scene_courthouse():
     """Fig. 7 right: a hall [0,7]x[2,5]x[0,3], a row of four 1x1 pillars
     (x in [0,1], [2,3], [4,5], [6,7]; y in [0,1]; z in [0,3]) in front of it and a
@@ -569,6 +591,10 @@ SCENES = [
     ("castle_wing", scene_castle_wing, "Fig. 2: wall 7x2x4 with 3 merlons and a 3x4x6 tower stub"),
     ("sculptures", scene_sculptures, "Fig. 6: three unit-cube sculptures (one cube, L of 3, T of 4)"),
     ("staircase", scene_staircase, "Fig. 7: three steps (rise 1, run 1, width 2)"),
+    ("mirror_pair", scene_mirror_pair,
+     "the screw tetracube and its mirror image (x -> 5 - x): chiral, swapped only by reflections"),
+    ("spiral_staircase", scene_spiral_staircase,
+     "a column with four steps, each turned 90 degrees about it and raised by 1"),
     ("courthouse", scene_courthouse, "Fig. 7: hall 7x3x3, four pillars, roof slab 7x5x1"),
     ("spaceship", scene_spaceship, "Fig. 8: hull, two wings, cockpit, tail fin"),
     ("cascade1", scene_cascade(0), "Fig. 8 cascade: 4x3x1 slab"),
