@@ -499,15 +499,41 @@ bool ConicRegion::outer_box(P2* lo, P2* hi) const {
   return any;
 }
 
+namespace {
+// The bounded faces of g's arrangement that g contains, each as a set of its own. CGAL joins
+// contained faces that touch at a vertex into one polygon with holes (its boundary pinched
+// there), but a tile is a connected open set (SPEC §1): faces meeting at a point are apart.
+std::vector<Gps> contained_faces(Gps g) {
+  int count = 0;
+  for (auto f = g.arrangement().faces_begin(); f != g.arrangement().faces_end(); ++f)
+    if (f->contained() && !f->is_unbounded()) ++count;
+  if (count <= 1) return {std::move(g)};
+  std::vector<Gps> out;
+  for (int keep = 0; keep < count; ++keep) {
+    Gps one = g;  // a copy of the arrangement lists its faces in the same order
+    int k = 0;
+    for (auto f = one.arrangement().faces_begin(); f != one.arrangement().faces_end(); ++f)
+      if (f->contained() && !f->is_unbounded()) f->set_contained(k++ == keep);
+    one.remove_redundant_edges();
+    out.push_back(std::move(one));
+  }
+  return out;
+}
+}  // namespace
+
 std::vector<ConicRegion> ConicRegion::components() const {
   std::list<Pwh> res;
   impl_->set.polygons_with_holes(std::back_inserter(res));
   std::vector<ConicRegion> out;
   for (const Pwh& p : res) {
-    ConicRegion c;
-    c.impl_->set.insert(p);
-    c.impl_->lines = impl_->lines;
-    out.push_back(std::move(c));
+    Gps whole;
+    whole.insert(p);
+    for (Gps& face : contained_faces(std::move(whole))) {
+      ConicRegion c;
+      c.impl_->set = std::move(face);
+      c.impl_->lines = impl_->lines;
+      out.push_back(std::move(c));
+    }
   }
   return out;
 }
