@@ -401,14 +401,18 @@ void append(std::string& key, const Vec3& v) {
 std::vector<std::array<Vec3, 4>> moved_border(const RigidMotion& T, const std::vector<std::array<Vec3, 4>>& border) {
   std::vector<std::array<Vec3, 4>> img;
   img.reserve(border.size());
+  // S lies left of a border edge seen along its normal n. T carries n to R n and the edge's
+  // inward side m = n x (b - a) to R m = det(R) (R n x R(b - a)): an improper T puts S on the
+  // right, and so does flipping R n to its canonical sign; either flip reverses the edge.
+  const bool improper = sgn(T.det()) < 0;
   for (const auto& e : border) {
     Vec3 c = T.rotate(e[0]);
     const int lead = sgn(c.x) != 0 ? sgn(c.x) : (sgn(c.y) != 0 ? sgn(c.y) : sgn(c.z));
     const bool rev = lead < 0;
     if (rev) c = -c;
-    Rational side = rev ? -e[1].y : e[1].y;
+    Rational side = rev ? -e[1].y : e[1].y;  // the outward normal side·n goes to side·R n
     Vec3 a = T.apply(e[2]), b = T.apply(e[3]);
-    if (rev) std::swap(a, b);
+    if (rev != improper) std::swap(a, b);
     img.push_back({c, Vec3(dot(c, a), side, 0), a, b});
   }
   std::sort(img.begin(), img.end());
@@ -1001,9 +1005,13 @@ bool Engine::delta_covers(const Sheet& sh, const Box3& q, const std::vector<int>
 // T^-1 S near q as a sorted triangle list, each from its least vertex.
 std::vector<std::array<Vec3, 3>> Engine::moved_faces(const RigidMotion& Ti, const RigidMotion& T, const Box3& q) const {
   std::vector<std::array<Vec3, 3>> moved;
+  // The winding normal of a moved triangle is det(R) R n, but T carries the outward normal n to
+  // R n: an improper T^-1 reverses the winding, so two vertices swap back (SPEC §1, --oriented).
+  const bool improper = sgn(Ti.det()) < 0;
   for (int f : grid_->query(image_box(q, [&](const Vec3& p) { return T.apply(p); }))) {
     std::array<Vec3, 3> t{Ti.apply(tris_[f][0]), Ti.apply(tris_[f][1]), Ti.apply(tris_[f][2])};
     if (!boxes_meet(triangle_box(t), q)) continue;
+    if (improper) std::swap(t[1], t[2]);
     std::rotate(t.begin(), std::min_element(t.begin(), t.end()), t.end());  // keeps orientation
     moved.push_back(t);
   }
@@ -1973,14 +1981,54 @@ std::vector<Profile> Engine::extrusion_profiles(const std::vector<Piece>& P, con
                                                const std::vector<std::vector<int>>& pieces,
                                                const std::vector<Vec3>& dirs) {
   const auto unit = rational_interval(0, 1);  // the line's segment p + t (q - p)
+  // A segment of a feature line (the whole line, or one run of it) tested against a piece.
+  struct Query {
+    int n, segment, piece;
+  };
+  struct Segment {
+    Vec3 p, q;
+  };
+  std::vector<Segment> segments;
+  // Whether the pieces come within r of the segments, one job per sheet (a sheet's regions share
+  // exact numbers only with each other, as in overlay()).
+  auto strip_hits = [&](const std::vector<std::vector<Query>>& on_sheet) {
+    std::vector<std::vector<char>> hit(sheets_.size());
+    for_each_sheet([&](int s) {
+      const Sheet& sh = sheets_[s];
+      std::map<int, ConicRegion> strips;  // the r-neighbourhood of a segment on this sheet
+      for (const Query& q : on_sheet[s]) {
+        auto strip = strips.find(q.segment);
+        if (strip == strips.end()) {
+          NearInput in;
+          in.segments.push_back({segments[q.segment].p, segments[q.segment].q});
+          strip = strips.emplace(q.segment, ConicRegion::near(sh.chart, in, opt_.r2, sh.lo, sh.hi)).first;
+        }
+        hit[s].push_back(P[q.piece].region.do_intersect(strip->second));
+      }
+    });
+    return hit;
+  };
+  // Queues the pieces of instance n that may come within r of the segment.
+  auto ask = [&](std::vector<std::vector<Query>>& on_sheet, int n, int segment) {
+    const Segment& g = segments[segment];
+    const Box3 lb = triangle_box({g.p, g.q, g.p});
+    for (int pi : pieces[n]) {
+      const Sheet& sh = sheets_[P[pi].sheet];
+      const Plane& pl = sh.chart.plane;
+      Rational h = dot(pl.n, g.p) - pl.d;  // the line is parallel to the sheet: constant height
+      if (h * h >= opt_.r2 * norm2(pl.n)) continue;
+      if (!boxes_meet(inflate(lb, r_up_), sh.box)) continue;
+      const auto range = P[pi].region.u_range();
+      if (!range || u_apart(*range, *u_reach(sh.chart, lb, r_up_))) continue;
+      on_sheet[P[pi].sheet].push_back({n, segment, pi});
+    }
+  };
+
   // near[n][l]: line l is within r of instance n. A piece bordering the segment along a positive
   // length has points arbitrarily close to it; the other (instance, line) pairs are asked of the
-  // pieces geometrically, one job per sheet (a sheet's regions share exact numbers only with
-  // each other, as in overlay()).
+  // pieces geometrically.
   std::vector<std::vector<char>> near(pieces.size(), std::vector<char>(F_.lines.size(), 0));
-  struct Query {
-    int n, line, piece;
-  };
+  for (const FeatureLine& L : F_.lines) segments.push_back({L.p, L.q});
   std::vector<std::vector<Query>> on_sheet(sheets_.size());
   for (size_t n = 0; n < pieces.size(); ++n)
     for (size_t l = 0; l < F_.lines.size(); ++l) {
@@ -1989,51 +2037,72 @@ std::vector<Profile> Engine::extrusion_profiles(const std::vector<Piece>& P, con
       for (const auto& [pi, iv] : on_lines[l])
         if (std::find(pieces[n].begin(), pieces[n].end(), pi) != pieces[n].end() && intervals_overlap(*iv, *unit))
           near[n][l] = 1;
-      if (near[n][l]) continue;
-      const Box3 lb = triangle_box({L.p, L.q, L.p});
-      for (int pi : pieces[n]) {
-        const Sheet& sh = sheets_[P[pi].sheet];
-        const Plane& pl = sh.chart.plane;
-        Rational h = dot(pl.n, L.p) - pl.d;  // the line is parallel to the sheet: constant height
-        if (h * h >= opt_.r2 * norm2(pl.n)) continue;
-        if (!boxes_meet(inflate(lb, r_up_), sh.box)) continue;
-        const auto range = P[pi].region.u_range();
-        if (!range || u_apart(*range, *u_reach(sh.chart, lb, r_up_))) continue;
-        on_sheet[P[pi].sheet].push_back({static_cast<int>(n), static_cast<int>(l), pi});
-      }
+      if (!near[n][l]) ask(on_sheet, static_cast<int>(n), static_cast<int>(l));
     }
-  std::vector<std::vector<char>> hit(sheets_.size());
-  for_each_sheet([&](int s) {
-    const Sheet& sh = sheets_[s];
-    std::map<int, ConicRegion> strips;  // the r-neighbourhood of a line on this sheet
-    for (const Query& q : on_sheet[s]) {
-      auto strip = strips.find(q.line);
-      if (strip == strips.end()) {
-        NearInput in;
-        in.segments.push_back({F_.lines[q.line].p, F_.lines[q.line].q});
-        strip = strips.emplace(q.line, ConicRegion::near(sh.chart, in, opt_.r2, sh.lo, sh.hi)).first;
-      }
-      hit[s].push_back(P[q.piece].region.do_intersect(strip->second));
-    }
-  });
+  std::vector<std::vector<char>> hit = strip_hits(on_sheet);
   for (size_t s = 0; s < sheets_.size(); ++s)
     for (size_t k = 0; k < on_sheet[s].size(); ++k)
-      if (hit[s][k]) near[on_sheet[s][k].n][on_sheet[s][k].line] = 1;
+      if (hit[s][k]) near[on_sheet[s][k].n][on_sheet[s][k].segment] = 1;
+
+  // The faces along a line (in-face direction, and the outward normal under `oriented`) change
+  // only at its event points, which an extrusion instance stays r away from (SPEC §1): the
+  // profile takes the faces of the run between events that the instance is near.
+  std::vector<std::vector<std::vector<std::pair<Vec3, Vec3>>>> runs(F_.lines.size());  // faces per run
+  std::vector<std::vector<int>> run_segment(F_.lines.size());
+  for (size_t l = 0; l < F_.lines.size(); ++l) {
+    const FeatureLine& L = F_.lines[l];
+    for (int e_id : L.edges) {
+      const FeatureEdge& e = F_.edges[e_id];
+      std::vector<std::pair<Vec3, Vec3>> faces;
+      for (int f : e.faces) {
+        Vec3 nrm = opt_.oriented ? Rational(F_.face_side[f]) * F_.planes[F_.face_plane[f]].n : Vec3();
+        faces.push_back({in_face_direction(scene_, e, f), nrm});
+      }
+      std::sort(faces.begin(), faces.end());
+      const Vec3 &a = scene_.vertices()[e.a], &b = scene_.vertices()[e.b];
+      const bool fresh = runs[l].empty() || runs[l].back() != faces;
+      if (fresh) {
+        runs[l].push_back(std::move(faces));
+        run_segment[l].push_back(static_cast<int>(segments.size()));
+        segments.push_back({a, b});
+      }
+      Segment& g = segments[run_segment[l].back()];  // the run's ends, extreme along the line
+      for (const Vec3* v : {&a, &b}) {
+        if (dot(*v, L.dir) < dot(g.p, L.dir)) g.p = *v;
+        if (dot(*v, L.dir) > dot(g.q, L.dir)) g.q = *v;
+      }
+    }
+  }
+  std::vector<std::vector<int>> run_of(pieces.size(), std::vector<int>(F_.lines.size(), 0));
+  std::vector<std::vector<Query>> on_runs(sheets_.size());
+  for (size_t n = 0; n < pieces.size(); ++n)
+    for (size_t l = 0; l < F_.lines.size(); ++l)
+      if (near[n][l] && runs[l].size() > 1) {
+        run_of[n][l] = -1;
+        for (int seg : run_segment[l]) ask(on_runs, static_cast<int>(n), seg);
+      }
+  hit = strip_hits(on_runs);
+  for (size_t s = 0; s < sheets_.size(); ++s)
+    for (size_t k = 0; k < on_runs[s].size(); ++k) {
+      const Query& q = on_runs[s][k];
+      if (!hit[s][k]) continue;
+      for (size_t l = 0; l < F_.lines.size(); ++l) {
+        const auto& segs = run_segment[l];
+        auto it = std::find(segs.begin(), segs.end(), q.segment);
+        if (it == segs.end()) continue;
+        const int run = static_cast<int>(it - segs.begin());
+        if (run_of[q.n][l] < 0 || run < run_of[q.n][l]) run_of[q.n][l] = run;
+      }
+    }
 
   std::vector<Profile> out(pieces.size());
   for (size_t n = 0; n < pieces.size(); ++n) {
     out[n].d = dirs[n];
     for (size_t l = 0; l < F_.lines.size(); ++l) {
       if (!near[n][l]) continue;
-      const FeatureLine& L = F_.lines[l];
-      std::vector<std::pair<Vec3, Vec3>> faces;
-      const FeatureEdge& e = F_.edges[L.edges[0]];
-      for (int f : e.faces) {
-        Vec3 nrm = opt_.oriented ? Rational(F_.face_side[f]) * F_.planes[F_.face_plane[f]].n : Vec3();
-        faces.push_back({in_face_direction(scene_, e, f), nrm});
-      }
-      out[n].points.push_back(L.p);
-      out[n].faces.push_back(std::move(faces));
+      if (run_of[n][l] < 0) throw std::logic_error("internal error: an extrusion instance near a line is near none of its runs");
+      out[n].points.push_back(F_.lines[l].p);
+      out[n].faces.push_back(runs[l][run_of[n][l]]);
     }
   }
   return out;
