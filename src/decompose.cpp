@@ -1501,7 +1501,10 @@ long long Engine::plan_windows(int sheet, SheetPlan& plan, TaskBatch& prepare) {
       query = {};
       prepare.publish(plan.jobs.size());
     };
-    const bool prune = !offered_.empty() && !offer_incomplete_[sheet];
+    // Under --reflections the prune drops motions of F_o on the courthouse (its L-corners lose a
+    // quarter disc to a piece with 8 of their 32 motions; the carried cells alone are right):
+    // its invariant is not shown for improper motions, so they are all tested there.
+    const bool prune = !opt_.reflections && !offered_.empty() && !offer_incomplete_[sheet];
     for (int m : sheet_motions_[sheet]) {
       const int target = image_sheet(sheet, m);
       if (prune && target >= 0 && offered_[sheet][target]) {
