@@ -839,3 +839,89 @@ TEST_CASE("wedge, r = 1/4: exact straight borders in boundaries.json", "[engine]
   CHECK(straight > 0);
   CHECK(irrational > 0);
 }
+
+// The mirror pair (data/mirror_pair.off), r = 1/4: the "screw" tetracube S1 = cells (0,0,0),
+// (1,0,0), (1,1,0), (1,1,1) and its mirror image S2 under x -> 5 - x. Each solid has 18 unit
+// squares of surface (36 in all). Its tiles, derived per solid from the octants filled around each
+// lattice vertex (features are 1 >= 4r apart, so every r-ball sees at most one vertex):
+//  * 12 vertices with one octant: convex corners, tile 3 r^2 (see the top of this file).
+//    Proper self-alignments 3 (rotations about the diagonal), 6 with mirrors; achiral.
+//  * 2 vertices with an L of three octants, (1,1,0) and (2,1,1): a concave edge ending on an
+//    L-shaped face. Tile: quarter discs on the two faces of the concave edge and 3/4 of a disc on
+//    the L face, (1/4 + 1/4 + 3/4) pi r^2 = 5 pi / 64. Its only self-map is the mirror through
+//    the concave edge: |G| = 1, 2 with reflections; achiral.
+//  * 1 vertex, (1,1,1), with four octants in a chain (---, +--, ++-, +++ about it): the "screw
+//    vertex". Tile: quarter discs on the two faces y = 1 that have a corner there, half discs on
+//    z = 1 and x = 1 (their edges change from convex to concave there): 3/2 pi r^2 = 3 pi / 32.
+//    Its signed-permutation self-maps: the half-turn (x,y,z) -> (-z,-y,-x) and, as bare point
+//    sets (the surface of a set of octants is the surface of its complement), two proper motions
+//    onto the complementary chain. No improper one: chiral. |G| = 4, oriented 2 (the two onto
+//    the complement swap inside and outside).
+//  * 6 "rims": a face corner whose two edges are one concave and one convex (A's and C's faces at
+//    (1,1,0), D's face y = 1 and B's top at (2,1,1), the two faces y = 1 at (1,1,1)). The points
+//    of the r x r corner square at distance >= r from the vertex see the quadrant with a concave
+//    flange on one edge and a convex one on the other, which recurs at all six: tile
+//    r^2 - pi r^2 / 4. Self-maps: the half-turn about the quadrant's diagonal (it swaps the
+//    flanges, and inside and outside): |G| = 2, oriented 1. Chiral: the sign of
+//    det(outward normal, concave edge, convex edge) is +1 at four rims of S1 (A's face y = 1 and
+//    D's at (1,1,1), C's face at (1,1,0), B's top) and -1 at two; S2 has them the other way.
+//  * The 5 other vertices have two octants side by side: a straight edge runs through, nothing.
+//  * Faces: 10 maximal planar polygons (the two faces y = 1 touch at (1,1,1) only), each one
+//    planar instance; edges: V - E + F = 2 with the 15 vertices above gives 23, each one
+//    extrusion instance (the vertical line x = y = 1 and the line y = z = 1 are two edges each,
+//    concave on one side of (1,1,1), convex on the other; their two strips touch at one point of
+//    the circle around (1,1,1) and are apart, SPEC §1). Per solid 21 discrete + 10 + 23 = 54.
+// Classes, with the mirror maps admitted or not:
+//  default      8: corners, L-corners, screw x2 (chiral), rims x2 (chiral), planar, extrusion
+//                  (a convex and a concave 90 degree edge are congruent by a half-turn);
+//  oriented     9: the extrusion class splits, concave edges (2 per solid) apart;
+//  reflections  6: the chiral pairs merge (screw vertices, rims);
+//  both         7: merged as with reflections, the concave edges apart as when oriented.
+// F_o = instances of the class x |G|: corners 24 x 3 (x 6 with mirrors), L-corners 4 x 1 (x 2),
+// screw 1 x 4 (oriented x 2; with mirrors 2 x 4, both 2 x 2), rims 6 x 2 (oriented 6 x 1; with
+// mirrors 12 x 2, both 12 x 1).
+TEST_CASE("mirror pair, r = 1/4: classes in the four conventions", "[engine][mirror][conventions]") {
+  const Scene s = Scene::load(data_path("mirror_pair.off"));
+  struct Expected {
+    bool oriented, reflections;
+    int classes, extrusion_classes, convex_edges;
+    std::vector<int> discrete_class_sizes;
+    std::vector<std::size_t> fo;  // per discrete instance, sorted
+  };
+  auto fo_of = [](std::initializer_list<std::pair<int, int>> parts) {  // (instances, |F_o|)
+    std::vector<std::size_t> fo;
+    for (auto [n, size] : parts) fo.insert(fo.end(), n, size);
+    std::sort(fo.begin(), fo.end());
+    return fo;
+  };
+  const std::vector<Expected> cases = {
+      {false, false, 8, 1, 46, {1, 1, 4, 6, 6, 24}, fo_of({{24, 72}, {4, 4}, {2, 4}, {12, 12}})},
+      {true, false, 9, 2, 42, {1, 1, 4, 6, 6, 24}, fo_of({{24, 72}, {4, 4}, {2, 2}, {12, 6}})},
+      {false, true, 6, 1, 46, {2, 4, 12, 24}, fo_of({{24, 144}, {4, 8}, {2, 8}, {12, 24}})},
+      {true, true, 7, 2, 42, {2, 4, 12, 24}, fo_of({{24, 144}, {4, 8}, {2, 4}, {12, 12}})},
+  };
+  for (const Expected& e : cases) {
+    DYNAMIC_SECTION("oriented " << e.oriented << ", reflections " << e.reflections) {
+      Options o = options("1/4", e.oriented);
+      o.reflections = e.reflections;
+      const Decomposition d = decompose(s, o);
+      CHECK(d.complete);
+      CHECK(d.classes.size() == static_cast<std::size_t>(e.classes));
+      CHECK(d.instances.size() == 108);
+      CHECK(total_area(d) == Approx(36).epsilon(1e-12));
+      const KindSummary P = summary(d, TileKind::Planar), E = summary(d, TileKind::Extrusion),
+                        D = summary(d, TileKind::Discrete);
+      CHECK(P.classes == 1);
+      CHECK(P.instances == 20);
+      CHECK(E.classes == e.extrusion_classes);
+      CHECK(E.instances == 46);
+      if (e.oriented) CHECK(E.class_sizes == std::vector<int>{4, e.convex_edges});
+      CHECK(D.instances == 42);
+      CHECK(D.class_sizes == e.discrete_class_sizes);
+      CHECK(D.fo_sizes == e.fo);
+      const double r2 = 1.0 / 16;
+      CHECK(compare_areas(D.areas, join({times(exact(3 * r2), 24), times(arc(5 * kPi / 64), 4),
+                                         times(arc(3 * kPi / 32), 2), times(arc(r2 - kPi * r2 / 4), 12)})) == "");
+    }
+  }
+}

@@ -1,19 +1,21 @@
-// Properties every decomposition must have (SPEC §1), checked on the scenes of test_engine.cpp:
-// the box (three triangulations, two radii), the L-prism under both conventions, the wedge and
-// the seven boxes.
+// Properties every decomposition must have (SPEC §1), in each of the four conventions (default,
+// --oriented, --reflections, both): on the box (three triangulations, two radii), the rotated box,
+// and every bundled scene small enough for the checked build.
 //
 //  1. The instances tessellate |S| up to measure zero: sum of areas = surface area (exact triangle
 //     areas |cross|/2, compared with 1e-9 relative; curved borders are shared by two tiles, so
 //     their polyline errors cancel to rounding in the sum).
-//  2. motions[0] = identity; every motion exactly orthogonal, det +1 (no --reflections);
+//  2. motions[0] = identity; every motion exactly orthogonal, det +1 unless --reflections;
 //     identity in every discrete F_o; slippable instances carry no F_o.
 //  3. Group-like structure of F_o (see scenes.hpp check_fo_algebra): for T, U in F_o(tau),
 //     U T^-1 is in the motion set, and some instance of tau's class has F_o = F_o(tau) T^-1
 //     (in particular T^-1 is a motion and is in that instance's F_o).
 //  4. Classes are orbits: instances of one discrete class are congruent (same area, same
 //     |F_o|, F_o translates of each other); kinds agree between instances and their classes;
-//     every instance in exactly one class. (Slippable classes gather non-congruent instances --
-//     edges of different lengths -- so the same-area rule is for discrete classes only.)
+//     every instance in exactly one class; the recorded motion images form a groupoid
+//     (permutation_groups' consistency) and every image was found (complete, when no alignment
+//     is irrational). (Slippable classes gather non-congruent instances -- edges of different
+//     lengths -- so the same-area rule is for discrete classes only.)
 //  5. threads = 1 and threads = 2 give the same decomposition.json except for the timings.
 //  6. Two routes to every window erosion: deciding empty windows from their generators
 //     (Options::generator_covering) gives the same decomposition.json as building every one with
@@ -28,6 +30,7 @@
 
 #include "microtiles/decompose.hpp"
 #include "microtiles/export.hpp"
+#include "microtiles/queries.hpp"
 #include "scenes.hpp"
 
 using namespace scenes;
@@ -42,6 +45,20 @@ struct Case {
   double class_area_tol;  // kExactTol for polygonal tiles, kArcTol when tiles have arc borders
 };
 
+// The four conventions of SPEC §1.
+struct Convention {
+  const char* name;
+  bool oriented, reflections;
+};
+constexpr Convention kConventions[] = {
+    {"default", false, false}, {"oriented", true, false}, {"reflections", false, true}, {"oriented reflections", true, true}};
+
+Options in_convention(Options o, const Convention& c) {
+  o.oriented = c.oriented;
+  o.reflections = c.reflections;
+  return o;
+}
+
 std::vector<Case> cases() {
   std::vector<Case> c;
   c.push_back({"box 2x3x5", to_scene(box_mesh(2, 3, 5)), options("1/4"), kExactTol});
@@ -50,10 +67,11 @@ std::vector<Case> cases() {
                to_scene(transformed(box_mesh(2, 3, 5, QuadSplit::Flipped), rot_z_345(Vec3(Q(1, 3), 0, Q(-1, 2))))),
                options("1/4"), kExactTol});
   c.push_back({"box 2x3x5 r = 0.3", to_scene(box_mesh(2, 3, 5)), options("0.3"), kExactTol});
-  c.push_back({"L-prism", Scene::load(data_path("l_prism.off")), options("1/4"), kArcTol});
-  c.push_back({"L-prism oriented", Scene::load(data_path("l_prism.off")), options("1/4", true), kArcTol});
-  c.push_back({"wedge", Scene::load(data_path("wedge.off")), options("1/4"), kArcTol});
-  c.push_back({"seven boxes", Scene::load(data_path("seven_boxes.off")), options("1/4"), kExactTol});
+  // Bundled scenes (data/generate.py); the larger ones are in bench/verify.sh.
+  for (const char* name : {"l_prism", "wedge", "exemplar", "keep", "staircase", "spiral_staircase", "sculptures",
+                           "cascade1", "cascade2", "cascade3", "seven_boxes", "mirror_pair", "castle_wing",
+                           "courthouse", "spaceship"})
+    c.push_back({name, Scene::load(data_path(std::string(name) + ".off")), options("1/4"), kArcTol});
   return c;
 }
 
@@ -68,7 +86,10 @@ void check_properties(const Case& c) {
   CHECK(d.motions[0].is_identity());
   for (const RigidMotion& T : d.motions) {
     CHECK(T.is_orthogonal());
-    CHECK(T.det() == 1);
+    if (c.opt.reflections)
+      CHECK((T.det() == 1 || T.det() == -1));
+    else
+      CHECK(T.det() == 1);
   }
   for (const auto& i : d.instances) {
     if (i.kind != TileKind::Discrete) {
@@ -105,6 +126,12 @@ void check_properties(const Case& c) {
     CHECK(d.instances[i].id == static_cast<int>(i));
     CHECK(seen[i] == 1);
   }
+  for (const auto& g : microtiles::permutation_groups(d)) {
+    INFO("class " << g.cls << ": " << g.inconsistency);
+    CHECK(g.consistent);
+    CHECK(g.unknown_images == 0);
+  }
+  if (d.irrational_unresolved == 0) CHECK(d.complete);
 }
 
 std::string json_without_seconds(const Decomposition& d) {
@@ -119,10 +146,15 @@ std::string json_without_seconds(const Decomposition& d) {
 
 }  // namespace
 
-TEST_CASE("decomposition properties on the small scenes", "[properties]") {
-  for (const Case& c : cases()) {
-    DYNAMIC_SECTION(c.name) { check_properties(c); }
-  }
+TEST_CASE("decomposition properties on the small scenes, in every convention", "[properties]") {
+  for (const Case& c : cases())
+    for (const Convention& conv : kConventions) {
+      DYNAMIC_SECTION(c.name << ", " << conv.name) {
+        Case in = c;
+        in.opt = in_convention(c.opt, conv);
+        check_properties(in);
+      }
+    }
 }
 
 TEST_CASE("threads = 1 and threads = 2 give identical decomposition.json (timings aside)", "[properties][threads]") {
@@ -171,6 +203,9 @@ std::vector<Route> repetitive_routes() {
 TEST_CASE("cells carried to congruent places agree with cells computed everywhere", "[properties][carry]") {
   std::vector<Route> routes = repetitive_routes();
   routes.push_back({"sculptures", Scene::load(data_path("sculptures.off")), options("1/4")});
+  // A global mirror (x -> 7 - x) under --reflections.
+  routes.push_back({"courthouse reflections", Scene::load(data_path("courthouse.off")),
+                    in_convention(options("1/4"), kConventions[2])});
   for (const Route& r : routes) {
     DYNAMIC_SECTION(r.name) {
       Options everywhere = r.opt;
