@@ -38,6 +38,7 @@ add_library(microtiles STATIC
   src/voxel.cpp
   src/compare.cpp
   src/similar.cpp
+  src/verify.cpp
 )
 target_include_directories(microtiles PUBLIC include PRIVATE src)
 target_link_libraries(microtiles PUBLIC ${GMPXX_LIB} ${GMP_LIB} PRIVATE CGAL::CGAL Threads::Threads nlohmann_json::nlohmann_json)

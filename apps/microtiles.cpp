@@ -19,6 +19,7 @@
 #include "microtiles/queries.hpp"
 #include "microtiles/voxel.hpp"
 #include "microtiles/similar.hpp"
+#include "microtiles/verify.hpp"
 #include <nlohmann/json.hpp>
 
 using namespace microtiles;
@@ -637,6 +638,25 @@ int cmd_render(const RenderArgs& a) {
   return 0;
 }
 
+// ---- verify: an independent pointwise check of DIR against MESH (src/verify.cpp) ----
+
+struct VerifyArgs {
+  std::string mesh, dir, margin;
+  long long samples = 200;
+  uint64_t seed = 1;
+  bool json = false;
+};
+
+int cmd_verify(const VerifyArgs& a) {
+  VerifyOptions o;
+  o.samples = a.samples;
+  o.seed = a.seed;
+  o.margin = a.margin;
+  const VerifyReport r = verify_decomposition(a.mesh, a.dir, o);  // no CORE numbers: no sandbox
+  write_verify_report(r, std::cout, a.json);
+  return r.passed() ? 0 : 1;
+}
+
 // --r and --r-rel, mutually exclusive (SPEC §1 "Radius").
 void add_radius_options(CLI::App* cmd, std::string& r, std::string& r_rel) {
   auto* r_opt = cmd->add_option("--r", r, "radius r (exact decimal or p/q)");
@@ -745,6 +765,15 @@ int main(int argc, char** argv) {
   sim->add_flag("!--no-png", sa.png, "do not write similar.png");
   sim->add_flag("--json", sa.json, "print similarity.json on stdout instead of the summary");
 
+  VerifyArgs vfa;
+  auto* vfy = app.add_subcommand("verify", "check a decomposition pointwise and exactly against SPEC section 1");
+  vfy->add_option("MESH", vfa.mesh, "the mesh that was decomposed")->required();
+  vfy->add_option("DIR", vfa.dir, "a directory with decomposition.json and tiles.ply")->required();
+  vfy->add_option("--samples", vfa.samples, "sample points (default 200, at most 1000000)");
+  vfy->add_option("--seed", vfa.seed, "random seed (default 1)");
+  vfy->add_option("--margin", vfa.margin, "minimum distance to other instances' triangles (default r/20)");
+  vfy->add_flag("--json", vfa.json, "print the report as JSON");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -768,6 +797,7 @@ int main(int argc, char** argv) {
     if (*val) return cmd_validate(vla);
     if (*sim) return cmd_similar(sa);
     if (*rul) return cmd_rules(rules_dir, rules_out, rules_json);
+    if (*vfy) return cmd_verify(vfa);
   } catch (const InputError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;
