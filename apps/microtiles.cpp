@@ -644,7 +644,7 @@ struct VerifyArgs {
   std::string mesh, dir, margin;
   long long samples = 200;
   uint64_t seed = 1;
-  bool json = false;
+  bool json = false, cross_check = false;
 };
 
 int cmd_verify(const VerifyArgs& a) {
@@ -652,6 +652,7 @@ int cmd_verify(const VerifyArgs& a) {
   o.samples = a.samples;
   o.seed = a.seed;
   o.margin = a.margin;
+  o.cross_check = a.cross_check;
   const VerifyReport r = verify_decomposition(a.mesh, a.dir, o);  // no CORE numbers: no sandbox
   write_verify_report(r, std::cout, a.json);
   return r.passed() ? 0 : 1;
@@ -773,6 +774,7 @@ int main(int argc, char** argv) {
   vfy->add_option("--seed", vfa.seed, "random seed (default 1)");
   vfy->add_option("--margin", vfa.margin, "minimum distance to other instances' triangles (default r/20)");
   vfy->add_flag("--json", vfa.json, "print the report as JSON");
+  vfy->add_flag("--cross-check", vfa.cross_check, "also decide P_T by polygon-set differences (self-test, slower)");
 
   try {
     app.parse(argc, argv);

@@ -34,6 +34,7 @@
 #include <optional>
 #include <set>
 #include <sstream>
+#include <stdexcept>
 #include <unordered_map>
 
 #include "chart.hpp"
@@ -106,6 +107,11 @@ Box box_of(std::initializer_list<const Vec3*> pts) {
   Box b{**pts.begin(), **pts.begin()};
   for (const Vec3* p : pts) b.add(*p);
   return b;
+}
+bool boxes_meet(const Box& a, const Box& b) {
+  for (int k = 0; k < 3; ++k)
+    if (a.hi[k] < b.lo[k] || b.hi[k] < a.lo[k]) return false;
+  return true;
 }
 Rational box_dist2(const Box& a, const Box& b) {
   Rational s = 0;
@@ -422,8 +428,9 @@ struct Failure {
 class Verifier {
  public:
   Verifier(const Scene& scene, const Decomposition& d, const TriangleSoup& soup, const Rational& margin2,
-           VerifyReport& report)
+           bool cross_check, VerifyReport& report)
       : scene_(scene), V_(scene.vertices()), T_(scene.triangles()), d_(d), soup_(soup), report_(report) {
+    cross_check_ = cross_check;
     r2_ = d.options.r2;
     r_up_ = sqrt_upper(r2_);
     margin2_ = margin2;
@@ -523,10 +530,16 @@ class Verifier {
   NearSet near(const Vec3& y) const {
     NearSet s;
     const DBox q = dbox_around(y, r_up_);
+    const Box ball{y - Vec3(r_up_, r_up_, r_up_), y + Vec3(r_up_, r_up_, r_up_)};
     face_grid_.query(q, [&](int f) {
+      if (!boxes_meet(ball, face_box_[size_t(f)])) return;
+      const Plane& P = F_.planes[size_t(F_.face_plane[f])];
+      const Rational h = dot(P.n, y) - P.d;
+      if (h * h >= r2_ * norm2(P.n)) return;  // the plane alone is too far
       if (dist2_point_triangle(y, V_[T_[f][0]], V_[T_[f][1]], V_[T_[f][2]]) < r2_) s.faces.push_back(f);
     });
     edge_grid_.query(q, [&](int e) {
+      if (!boxes_meet(ball, edge_box_[size_t(e)])) return;
       if (dist2_point_segment(y, V_[F_.edges[size_t(e)].a], V_[F_.edges[size_t(e)].b]) < r2_) s.edges.push_back(e);
     });
     std::sort(s.faces.begin(), s.faces.end());
@@ -812,18 +825,190 @@ class Verifier {
     return diff_cache_.emplace(std::move(k), std::move(D)).first->second;
   }
 
-  // dist(y, |S| \ T⁻¹|S|) >= r, with ny the faces near y and nty those near Ty.
-  bool one_side(const Vec3& y, const std::vector<PlaneGroup>& ny, int m, const std::vector<PlaneGroup>& nty) {
+  // The directed border of Reg(plane, side) (the region on its left in the plane's chart), with
+  // each edge's 3D box; built once per plane and side.
+  struct Border {
+    std::vector<std::pair<P2, P2>> edges;
+    std::vector<Box> boxes;
+  };
+  const Border& border(int pl, int side) {
+    auto it = borders_.find({pl, side});
+    if (it != borders_.end()) return it->second;
+    const PlaneChart& ch = charts_[size_t(pl)];
+    std::vector<std::array<P2, 3>> tris;
+    for (int f : F_.plane_faces[size_t(pl)])
+      if (side_key(f) == side) tris.push_back({ch.to2d(V_[T_[f][0]]), ch.to2d(V_[T_[f][1]]), ch.to2d(V_[T_[f][2]])});
+    Border b;
+    b.edges = RatPolygonSet::from_triangles(tris).boundary_edges();
+    for (const auto& [p, q] : b.edges) {
+      const Vec3 a = ch.to3d(p), c = ch.to3d(q);
+      b.boxes.push_back(box_of({&a, &c}));
+    }
+    return borders_.emplace(std::make_pair(pl, side), std::move(b)).first->second;
+  }
+
+  // Directed border pieces inside an open chart box, merged per supporting line and direction:
+  // (vertical, slope, offset, direction) -> disjoint parameter intervals.
+  using Pieces = std::map<std::tuple<bool, Rational, Rational, int>, std::vector<std::pair<Rational, Rational>>>;
+  static void add_piece(Pieces& out, const P2& a, const P2& b, const P2& lo, const P2& hi) {
+    Rational t0 = 0, t1 = 1;
+    const Rational wu = b.u - a.u, wv = b.v - a.v;
+    auto cut = [&](const Rational& a0, const Rational& w, const Rational& l, const Rational& h) {
+      if (sgn(w) == 0) return l < a0 && a0 < h;
+      Rational s0 = (l - a0) / w, s1 = (h - a0) / w;
+      if (s1 < s0) std::swap(s0, s1);
+      if (s0 > t0) t0 = s0;
+      if (s1 < t1) t1 = s1;
+      return t0 < t1;
+    };
+    if (!cut(a.u, wu, lo.u, hi.u) || !cut(a.v, wv, lo.v, hi.v) || !(t0 < t1)) return;
+    const P2 p{a.u + t0 * wu, a.v + t0 * wv}, q{a.u + t1 * wu, a.v + t1 * wv};
+    if (sgn(wu) != 0) {
+      const Rational slope = wv / wu;
+      out[{false, slope, p.v - slope * p.u, sgn(wu)}].push_back(p.u < q.u ? std::make_pair(p.u, q.u) : std::make_pair(q.u, p.u));
+    } else {
+      out[{true, Rational(0), p.u, sgn(wv)}].push_back(p.v < q.v ? std::make_pair(p.v, q.v) : std::make_pair(q.v, p.v));
+    }
+  }
+  static void merge(Pieces& pieces) {
+    for (auto& [key, iv] : pieces) {
+      std::sort(iv.begin(), iv.end());
+      std::vector<std::pair<Rational, Rational>> out;
+      for (auto& i : iv)
+        if (!out.empty() && i.first <= out.back().second) {
+          if (i.second > out.back().second) out.back().second = i.second;
+        } else {
+          out.push_back(i);
+        }
+      iv = std::move(out);
+    }
+  }
+
+  // Route 1 (the decision). For a plane π with faces within r of y, Reg(π) and B = T⁻¹Reg(Tπ)
+  // (the faces of Tπ with the matching outward side under "oriented") agree on the open disc
+  // B(y, r) ∩ π iff their directed borders (region on the left) coincide inside it: equal sets
+  // have equal borders, and with equal borders every component of the disc minus the border
+  // touches a border piece whose direction says whether both sets hold it (with no piece inside,
+  // both fill the disc, each having a face within r of y). So the pieces inside an open chart box
+  // Q holding the disc are compared, and where they differ, whether the difference comes within
+  // r of y is decided by exact point-segment distances in 3D. The caller has checked that both
+  // sets have faces within r of y. This is SPEC §1's dist(y, Δ_T) ≥ r for the plane.
+  bool agree_on_disc(const Vec3& y, int pl, int side, int m, int j, int j_side) {
+    const PlaneChart& ch = charts_[size_t(pl)];
+    const int iu = (ch.drop + 1) % 3, iv = (ch.drop + 2) % 3;
+    // Chart coordinates are two of the 3D coordinates: |p_k - y_k| < r on the disc.
+    const P2 lo{y[iu] - r_up_, y[iv] - r_up_}, hi{y[iu] + r_up_, y[iv] + r_up_};
+    Pieces pa, pb;
+    const Border& ba = border(pl, side);
+    for (const auto& [a, b] : ba.edges) {
+      if (std::max(a.u, b.u) <= lo.u || std::min(a.u, b.u) >= hi.u || std::max(a.v, b.v) <= lo.v ||
+          std::min(a.v, b.v) >= hi.v)
+        continue;
+      add_piece(pa, a, b, lo, hi);
+    }
+    // Points of π in Q are within 2r_up of y per coordinate (the dropped one moves by at most
+    // |Δu| + |Δv|: it is the normal's dominant axis), so within 4r_up of y in 3D, and their
+    // images within 4r_up of Ty: B's border edges farther away cannot enter Q.
     const RigidMotion& T = motions_[m];
+    const Vec3 ty = T.apply(y);
+    const Rational w = 4 * r_up_;
+    const Box around{ty - Vec3(w, w, w), ty + Vec3(w, w, w)};
+    const RigidMotion& Tinv = motions_[motions_.inverse(m)];
+    const PlaneChart& cj = charts_[size_t(j)];
+    const Border& bb = border(j, j_side);
+    // The affine map chart_j -> chart_π; where it reverses orientation, so do the borders.
+    auto map = [&](const P2& p) { return ch.to2d(Tinv.apply(cj.to3d(p))); };
+    const bool flip = sgn(twice_area(map({0, 0}), map({1, 0}), map({0, 1}))) < 0;
+    for (size_t k = 0; k < bb.edges.size(); ++k) {
+      if (!boxes_meet(around, bb.boxes[k])) continue;
+      const P2 a = map(bb.edges[k].first), b = map(bb.edges[k].second);
+      if (flip) add_piece(pb, b, a, lo, hi);
+      else add_piece(pb, a, b, lo, hi);
+    }
+    merge(pa);
+    merge(pb);
+    if (pa == pb) return true;
+    // Where the pieces differ: elementary intervals between all endpoints of one line's pieces
+    // held by exactly one of the two.
+    auto differs_near = [&](const std::tuple<bool, Rational, Rational, int>& key,
+                            const std::vector<std::pair<Rational, Rational>>& ia,
+                            const std::vector<std::pair<Rational, Rational>>& ib) {
+      std::vector<Rational> ends;
+      for (const auto* iv2 : {&ia, &ib})
+        for (const auto& [s0, s1] : *iv2) {
+          ends.push_back(s0);
+          ends.push_back(s1);
+        }
+      std::sort(ends.begin(), ends.end());
+      ends.erase(std::unique(ends.begin(), ends.end()), ends.end());
+      auto holds = [](const std::vector<std::pair<Rational, Rational>>& iv2, const Rational& t) {
+        for (const auto& [s0, s1] : iv2)
+          if (s0 < t && t < s1) return true;
+        return false;
+      };
+      auto at = [&](const Rational& t) {
+        const auto& [vertical, slope, offset, dir] = key;
+        (void)dir;
+        return ch.to3d(vertical ? P2{offset, t} : P2{t, slope * t + offset});
+      };
+      for (size_t k = 0; k + 1 < ends.size(); ++k) {
+        const Rational mid = (ends[k] + ends[k + 1]) / 2;
+        if (holds(ia, mid) != holds(ib, mid) && dist2_point_segment(y, at(ends[k]), at(ends[k + 1])) < r2_) return true;
+      }
+      return false;
+    };
+    static const std::vector<std::pair<Rational, Rational>> none;
+    for (const auto& [key, iv2] : pa) {
+      auto f = pb.find(key);
+      if (differs_near(key, iv2, f == pb.end() ? none : f->second)) return false;
+    }
+    for (const auto& [key, iv2] : pb)
+      if (!pa.count(key) && differs_near(key, none, iv2)) return false;
+    return true;
+  }
+
+  // The outward side of Tπ's faces that agrees with side `side` of π: under "oriented" a face of
+  // Tπ agrees when its outward normal, carried back by R⁻¹ (not by the winding, which a
+  // reflection reverses), is π's; sigma says whether R n_π and n_Tπ point the same way.
+  int image_side(int m, int pl, int j, int side) const {
+    if (!oriented_) return 0;
+    const int sigma = sgn(dot(motions_[m].rotate(F_.planes[size_t(pl)].n), F_.planes[size_t(j)].n));
+    return side * sigma;
+  }
+  static bool has_group(const std::vector<PlaneGroup>& g, int pl, int side) {
+    for (const PlaneGroup& G : g)
+      if (G.plane == pl && G.side == side) return true;
+    return false;
+  }
+
+  // x ∈ P_T by route 1: every plane (and side) with faces within r of x or of Tx has a partner
+  // under T with faces within r of the other point, and the two agree on the disc.
+  bool in_PT_borders(const Vec3& x, const std::vector<PlaneGroup>& gx, int m, const std::vector<PlaneGroup>& gtx) {
+    for (const PlaneGroup& A : gx) {
+      const int j = image_plane(m, A.plane);
+      if (j < 0) return false;
+      const int js = image_side(m, A.plane, j, A.side);
+      if (!has_group(gtx, j, js) || !agree_on_disc(x, A.plane, A.side, m, j, js)) return false;
+    }
+    const int inv = motions_.inverse(m);
+    for (const PlaneGroup& A : gtx) {  // partners were compared above when they exist
+      const int j = image_plane(inv, A.plane);
+      if (j < 0 || !has_group(gx, j, image_side(inv, A.plane, j, A.side))) return false;
+    }
+    return true;
+  }
+
+  // Route 2 (--cross-check only; the brief's route): per plane near y,
+  // D = Reg(π) \ T⁻¹Reg(Tπ) as polygon sets from the faces within r of y and Ty (D ∩ B(y, r) is
+  // the same), and dist(y, D)² ≥ r².
+  bool one_side(const Vec3& y, const std::vector<PlaneGroup>& ny, int m, const std::vector<PlaneGroup>& nty) {
     for (const PlaneGroup& A : ny) {
       const int j = image_plane(m, A.plane);
       if (j < 0) return false;  // A's faces within r have no partner at all
-      // Under "oriented" a face of Tπ agrees when its outward normal, carried back by R⁻¹, is
-      // A's: sigma tells whether R n_π and n_Tπ point the same way.
-      const int sigma = sgn(dot(T.rotate(F_.planes[size_t(A.plane)].n), F_.planes[size_t(j)].n));
+      const int js = image_side(m, A.plane, j, A.side);
       std::vector<int> B;
       for (const PlaneGroup& G : nty)
-        if (G.plane == j && (!oriented_ || G.side * sigma == A.side)) B.insert(B.end(), G.faces.begin(), G.faces.end());
+        if (G.plane == j && G.side == js) B.insert(B.end(), G.faces.begin(), G.faces.end());
       if (B.empty()) return false;
       std::sort(B.begin(), B.end());
       const DiffSet& D = difference(A, m, B);
@@ -840,12 +1025,17 @@ class Verifier {
     const RigidMotion& T = motions_[m];
     bool ok = true;
     if (!reflections_ && T.det() < 0) ok = false;
-    Vec3 tx;
-    std::vector<PlaneGroup> gtx;
     if (ok) {
-      tx = T.apply(x);
-      gtx = groups(near(tx).faces);
-      ok = one_side(x, gx, m, gtx) && one_side(tx, gtx, motions_.inverse(m), gx);
+      const Vec3 tx = T.apply(x);
+      const std::vector<PlaneGroup> gtx = groups(near(tx).faces);
+      ok = in_PT_borders(x, gx, m, gtx);
+      if (cross_check_) {
+        const bool ok2 = one_side(x, gx, m, gtx) && one_side(tx, gtx, motions_.inverse(m), gx);
+        if (ok != ok2)
+          throw std::logic_error("verify: the border and polygon-set routes disagree on x in P_T at x = (" +
+                                 to_string(x.x) + ", " + to_string(x.y) + ", " + to_string(x.z) + ") for " +
+                                 motion_text(T));
+      }
     }
     memo.emplace(m, ok);
     return ok;
@@ -1002,7 +1192,7 @@ class Verifier {
   VerifyReport& report_;
   Features F_;
   Rational r2_, r_up_, margin2_, margin_up_;
-  bool oriented_ = false, reflections_ = false;
+  bool oriented_ = false, reflections_ = false, cross_check_ = false;
   std::map<Plane, int> plane_index_;
   std::vector<PlaneChart> charts_;
   std::vector<Box> face_box_, edge_box_;
@@ -1014,6 +1204,7 @@ class Verifier {
   std::vector<int> claimed_id_;  // decomposition motion index -> table id
   std::unordered_map<long long, int> image_plane_;
   std::unordered_map<std::string, DiffSet> diff_cache_;
+  std::map<std::pair<int, int>, Border> borders_;
   std::map<std::vector<Rational>, std::vector<Frame>> buckets_[3];
   bool built_[3] = {false, false, false};
   std::map<std::pair<int, int>, std::string> class_memo_;  // (instance, motion) -> "" or the problem
@@ -1333,7 +1524,7 @@ VerifyReport verify_decomposition(const std::string& mesh, const std::string& di
   report.oriented = d.options.oriented;
   report.reflections = d.options.reflections;
   report.samples_requested = options.samples;
-  Verifier v(scene, d, soup, margin2, report);
+  Verifier v(scene, d, soup, margin2, options.cross_check, report);
   v.run(options.samples, options.seed);
   if (report.samples == 0)
     throw InputError("no sample point found on S farther than the margin from other instances (" +

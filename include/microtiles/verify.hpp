@@ -15,6 +15,9 @@ struct VerifyOptions {
   long long samples = 200;  // sample points (1 .. kMaxVerifySamples)
   uint64_t seed = 1;        // deterministic RNG seed
   std::string margin;       // exact decimal or p/q; empty: r/20
+  // Also decide every x ∈ P_T by polygon-set differences (slower) and throw std::logic_error
+  // when the two exact routes disagree (a self-test of the checker).
+  bool cross_check = false;
 };
 
 inline constexpr long long kMaxVerifySamples = 1000000;
