@@ -3,6 +3,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cerrno>
 #include <cstdlib>
 #include <filesystem>
 #include <map>
@@ -641,16 +642,20 @@ int cmd_render(const RenderArgs& a) {
 // ---- verify: an independent pointwise check of DIR against MESH (src/verify.cpp) ----
 
 struct VerifyArgs {
-  std::string mesh, dir, margin;
+  std::string mesh, dir, margin, seed = "1";
   long long samples = 200;
-  uint64_t seed = 1;
   bool json = false, cross_check = false;
 };
 
 int cmd_verify(const VerifyArgs& a) {
   VerifyOptions o;
   o.samples = a.samples;
-  o.seed = a.seed;
+  // A decimal seed in [0, 2^64) (CLI11 would wrap "-1" silently).
+  if (a.seed.empty() || a.seed.size() > 20 || a.seed.find_first_not_of("0123456789") != std::string::npos)
+    throw InputError("bad --seed '" + a.seed + "': expected a non-negative integer");
+  errno = 0;
+  o.seed = std::strtoull(a.seed.c_str(), nullptr, 10);
+  if (errno == ERANGE) throw InputError("bad --seed '" + a.seed + "': larger than 2^64 - 1");
   o.margin = a.margin;
   o.cross_check = a.cross_check;
   const VerifyReport r = verify_decomposition(a.mesh, a.dir, o);  // no CORE numbers: no sandbox
