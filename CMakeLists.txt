@@ -93,6 +93,14 @@ if(MICROTILES_PYTHON3 AND MICROTILES_BASH)
     COMMAND ${MICROTILES_PYTHON3} ${CMAKE_SOURCE_DIR}/tests/check_figures.py
             $<TARGET_FILE:microtiles_cli> ${CMAKE_BINARY_DIR}/paper_figures_small)
   set_tests_properties(paper_figures_small PROPERTIES TIMEOUT 300)
+  # SHA-256 of every output on the bundled scenes (tests/golden.py). The hashes are of the checked
+  # build that scripts/test.sh makes: a Release build lists tiles.ply's vertices in another order
+  # and prints CORE's 20-digit numbers differently, so it is compared only with itself.
+  if(MICROTILES_CHECKED)
+    add_test(NAME golden_outputs
+      COMMAND ${MICROTILES_PYTHON3} ${CMAKE_SOURCE_DIR}/tests/golden.py $<TARGET_FILE:microtiles_cli>)
+    set_tests_properties(golden_outputs PROPERTIES TIMEOUT 900)
+  endif()
   # The whole set (minutes): cmake --build BUILD --target paper_figures
   add_custom_target(paper_figures
     COMMAND ${MICROTILES_BASH} ${CMAKE_SOURCE_DIR}/paper_figures/make_figures.sh $<TARGET_FILE:microtiles_cli>
