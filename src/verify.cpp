@@ -27,6 +27,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <deque>
 #include <filesystem>
 #include <limits>
 #include <map>
@@ -263,9 +264,20 @@ class MotionTable {
     return inverse_[size_t(id)];
   }
   const RigidMotion& operator[](int id) const { return motions_[size_t(id)]; }
+  int size() const { return int(motions_.size()); }
+  // Forgets the motions from id n on (a sample's candidates: the castle tests ~10^4 per sample).
+  void truncate(int n) {
+    while (size() > n) {
+      index_.erase(motions_.back());
+      motions_.pop_back();
+      inverse_.pop_back();
+    }
+    for (int& i : inverse_)
+      if (i >= n) i = -1;
+  }
 
  private:
-  std::vector<RigidMotion> motions_;
+  std::deque<RigidMotion> motions_;  // a deque: references stay valid while motions are added
   std::vector<int> inverse_;
   std::unordered_map<RigidMotion, int, RigidMotionHash> index_;
 };
@@ -583,15 +595,16 @@ class Verifier {
 
   // T(plane) as an index of S's planes (-1: not a plane of S), memoised per (motion, plane).
   int image_plane(int m, int pl) {
-    const long long key = (long long)m * (long long)F_.planes.size() + pl;
-    auto it = image_plane_.find(key);
-    if (it != image_plane_.end()) return it->second;
+    if (int(image_plane_.size()) <= m) image_plane_.resize(size_t(m) + 1);
+    std::vector<int>& row = image_plane_[size_t(m)];
+    if (row.empty()) row.assign(F_.planes.size(), -2);
+    if (row[size_t(pl)] != -2) return row[size_t(pl)];
     const RigidMotion& T = motions_[m];
     const Plane& p = F_.planes[size_t(pl)];
     const Vec3 n = T.rotate(p.n);
     auto f = plane_index_.find(canonical_plane(n, p.d + dot(n, T.t)));
     const int j = f == plane_index_.end() ? -1 : f->second;
-    image_plane_.emplace(key, j);
+    image_plane_[size_t(m)][size_t(pl)] = j;
     return j;
   }
 
@@ -1202,7 +1215,7 @@ class Verifier {
   std::vector<Tile> tile_;
   MotionTable motions_;
   std::vector<int> claimed_id_;  // decomposition motion index -> table id
-  std::unordered_map<long long, int> image_plane_;
+  std::vector<std::vector<int>> image_plane_;  // per motion id, per plane (-2: not yet known)
   std::unordered_map<std::string, DiffSet> diff_cache_;
   std::map<std::pair<int, int>, Border> borders_;
   std::map<std::vector<Rational>, std::vector<Frame>> buckets_[3];
@@ -1212,6 +1225,16 @@ class Verifier {
 };
 
 void Verifier::check_sample(long long index, const Vec3& x, int pl, int inst) {
+  // What this sample adds to the motion table is forgotten afterwards (failures keep their text).
+  struct Forget {
+    Verifier& v;
+    int mark;
+    ~Forget() {
+      v.motions_.truncate(mark);
+      if (v.image_plane_.size() > size_t(mark)) v.image_plane_.resize(size_t(mark));
+      v.diff_cache_.clear();  // keyed by motion ids, which are reused
+    }
+  } forget{*this, motions_.size()};
   const TileInstance& I = d_.instances[size_t(inst)];
   const NearSet nx = near(x);
   const std::vector<PlaneGroup> gx = groups(nx.faces);
@@ -1463,6 +1486,27 @@ void Verifier::partition() {
     os.precision(12);
     os << "tiles.ply triangles' areas sum to " << report_.area_tiles << ", the surface area of S is "
        << report_.area_scene;
+    // Where: the planes whose tiles.ply area differs from their region's (display doubles).
+    std::vector<double> scene_area(F_.planes.size(), 0), tile_area(F_.planes.size(), 0);
+    for (size_t f = 0; f < T_.size(); ++f)
+      scene_area[size_t(F_.face_plane[f])] +=
+          std::sqrt(norm2(cross(V_[T_[f][1]] - V_[T_[f][0]], V_[T_[f][2]] - V_[T_[f][0]])).get_d()) / 2;
+    for (const Tile& t : tile_) tile_area[size_t(t.plane)] += t.area;
+    std::vector<std::pair<double, size_t>> off_planes;
+    for (size_t p = 0; p < F_.planes.size(); ++p)
+      if (std::abs(tile_area[p] - scene_area[p]) > tol) off_planes.push_back({-std::abs(tile_area[p] - scene_area[p]), p});
+    std::sort(off_planes.begin(), off_planes.end());
+    os << "; " << off_planes.size() << " planes differ";
+    for (size_t k = 0; k < off_planes.size() && k < 3; ++k) {
+      const size_t p = off_planes[k].second;
+      const Plane& P = F_.planes[p];
+      std::set<int> insts;
+      for (const Tile& t : tile_)
+        if (t.plane == int(p)) insts.insert(t.instance);
+      os << (k ? "; " : ": ") << "(" << to_string(P.n.x) << ", " << to_string(P.n.y) << ", " << to_string(P.n.z)
+         << ") . x = " << to_string(P.d) << " has tiles " << tile_area[p] << " against " << scene_area[p] << " ("
+         << insts.size() << " instances)";
+    }
     record("partition", -1, Vec3(), -1, os.str());
   }
   // Every tiles.ply triangle on S: its centroid, projected exactly onto its plane, in a face.
