@@ -101,6 +101,9 @@ if(MICROTILES_PYTHON3 AND MICROTILES_BASH)
       COMMAND ${MICROTILES_PYTHON3} ${CMAKE_SOURCE_DIR}/tests/golden.py $<TARGET_FILE:microtiles_cli>)
     set_tests_properties(golden_outputs PROPERTIES TIMEOUT 900)
   endif()
+  add_test(NAME verify_scenes
+    COMMAND ${MICROTILES_PYTHON3} ${CMAKE_SOURCE_DIR}/tests/verify_scenes.py $<TARGET_FILE:microtiles_cli>)
+  set_tests_properties(verify_scenes PROPERTIES TIMEOUT 900)
   # The whole set (minutes): cmake --build BUILD --target paper_figures
   add_custom_target(paper_figures
     COMMAND ${MICROTILES_BASH} ${CMAKE_SOURCE_DIR}/paper_figures/make_figures.sh $<TARGET_FILE:microtiles_cli>
