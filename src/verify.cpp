@@ -439,7 +439,8 @@ struct Failure {
 
 class Verifier {
  public:
-  Verifier(const Scene& scene, const Decomposition& d, const TriangleSoup& soup, const Rational& margin2,
+  // Takes d's motions into its own table (the castle has 136,345).
+  Verifier(const Scene& scene, Decomposition& d, const TriangleSoup& soup, const Rational& margin2,
            bool cross_check, VerifyReport& report)
       : scene_(scene), V_(scene.vertices()), T_(scene.triangles()), d_(d), soup_(soup), report_(report) {
     cross_check_ = cross_check;
@@ -455,6 +456,7 @@ class Verifier {
     prepare_scene();
     prepare_tiles();
     for (const RigidMotion& m : d.motions) claimed_id_.push_back(motions_.intern(m));
+    std::vector<RigidMotion>().swap(d.motions);
   }
 
   void run(long long n_samples, uint64_t seed);
@@ -1542,7 +1544,7 @@ VerifyReport verify_decomposition(const std::string& mesh, const std::string& di
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) throw InputError("no decomposition directory " + dir);
   const Scene scene = Scene::load(mesh);
-  const Decomposition d = read_decomposition(dir);
+  Decomposition d = read_decomposition(dir);
   if (!(sgn(d.options.r2) > 0)) throw InputError(dir + "/decomposition.json: \"r2\" must be a positive rational");
   const std::string ply = (fs::path(dir) / "tiles.ply").string();
   if (!fs::exists(ply, ec)) throw InputError("cannot read " + ply);
