@@ -5,10 +5,12 @@
 // farther than the margin from every tiles.ply triangle of another instance. At each x, SPEC §1 is
 // re-derived from the faces and feature edges of S within r (squared distances, exact):
 //   kind          the slippage definitions of §1, read off those faces and edges;
-//   soundness     x ∈ P_T ⟺ dist(x, |S| \ T⁻¹|S|) ≥ r and dist(Tx, |S| \ T|S|) ≥ r; per plane π
-//                 near x, D = Reg(π) \ T⁻¹Reg(Tπ) (only 2D coincidence agrees; under "oriented" per
-//                 outward side, normals transported by R), restricted to the faces within r of x
-//                 and Tx (D ∩ B(x, r) does not change), and dist(x, D)² ≥ r² decided exactly;
+//   soundness     x ∈ P_T ⟺ dist(x, Δ_T) ≥ r: for every plane π with faces within r of x or Tx,
+//                 Reg(π) and T⁻¹Reg(Tπ) (only 2D coincidence agrees; under "oriented" per outward
+//                 side, normals carried by R) agree on the disc B(x, r) ∩ π, decided by comparing
+//                 their directed borders there (agree_on_disc); --cross-check also decides it the
+//                 brief's way, D = Reg(π) \ T⁻¹Reg(Tπ) as polygon sets and dist(x, D)² ≥ r², on both
+//                 sides (x with T, Tx with T⁻¹), and stops if the two routes ever disagree;
 //   completeness  one frame at x (§2.3: two lines, a line and a plane, three planes) aligned in
 //                 every admitted way with every congruent frame of S; the rational alignments
 //                 that pass the soundness test must be exactly the claimed F_o;
@@ -680,8 +682,8 @@ class Verifier {
     return found;
   }
 
-  // Squared distance (exact) from y to the nearest tiles.ply triangle of an instance other than
-  // `inst`, when it is at most `bound2`; otherwise some value > bound2.
+  // Every tiles.ply triangle of an instance other than `inst` is farther than the margin from y
+  // (squared distances, exact).
   bool farther_than_margin(const Vec3& y, int inst) const {
     bool far = true;
     tile_grid_.query(dbox_around(y, margin_up_), [&](int t) {
@@ -1222,7 +1224,7 @@ class Verifier {
   std::map<std::pair<int, int>, Border> borders_;
   std::map<std::vector<Rational>, std::vector<Frame>> buckets_[3];
   bool built_[3] = {false, false, false};
-  std::map<std::pair<int, int>, std::string> class_memo_;  // (instance, motion) -> "" or the problem
+  std::map<std::pair<int, int>, std::string> class_memo_;  // (instance, motion) -> "J=<J>:<problem or empty>"
   std::vector<Failure> failures_;
 };
 
