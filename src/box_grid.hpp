@@ -56,23 +56,26 @@ class BoxGrid {
     outer_.reserve(boxes.size());
     for (int i = 0; i < static_cast<int>(boxes.size()); ++i) {
       outer_.emplace_back(boxes[i]);
-      for_cells(keys(outer_.back()), [&](const Key& k) { cells_[k].push_back(i); });
+      const auto range = keys(outer_.back());
+      if (cell_count(range) > kSpread)
+        spread_.push_back(i);
+      else
+        for_cells(range, [&](const Key& k) { cells_[k].push_back(i); });
     }
   }
   std::vector<int> query(const Box3& q) const {
     std::vector<int> out;
     const OuterBox oq(q);
-    const auto [lo, hi] = keys(oq);
-    double count = 1;  // cells to visit (only decides the route)
-    for (int k = 0; k < 3; ++k) count *= static_cast<double>(hi[k] - lo[k] + 1);
+    const auto range = keys(oq);
     auto test = [&](int i) {
       if (!outer_[i].apart(oq) && boxes_meet(boxes_[i], q)) out.push_back(i);
     };
-    if (count > static_cast<double>(cells_.size())) {
+    if (cell_count(range) > static_cast<double>(cells_.size())) {  // cells to visit: only the route
       for (int i = 0; i < static_cast<int>(boxes_.size()); ++i) test(i);
       return out;
     }
-    for_cells({lo, hi}, [&](const Key& k) {
+    for (int i : spread_) test(i);
+    for_cells(range, [&](const Key& k) {
       auto it = cells_.find(k);
       if (it == cells_.end()) return;
       for (int i : it->second) test(i);
@@ -94,6 +97,11 @@ class BoxGrid {
   std::pair<Key, Key> keys(const OuterBox& b) const {
     return {Key{index(b.lo[0]), index(b.lo[1]), index(b.lo[2])}, Key{index(b.hi[0]), index(b.hi[1]), index(b.hi[2])}};
   }
+  static double cell_count(const std::pair<Key, Key>& range) {
+    double count = 1;
+    for (int k = 0; k < 3; ++k) count *= static_cast<double>(range.second[k] - range.first[k] + 1);
+    return count;
+  }
   template <class F>
   void for_cells(const std::pair<Key, Key>& range, F f) const {
     const auto& [lo, hi] = range;
@@ -102,10 +110,14 @@ class BoxGrid {
         for (long k = lo[2]; k <= hi[2]; ++k) f(Key{i, j, k});
   }
   static constexpr long kFar = 1L << 40;
+  // A box over more cells than this is kept apart and tested on every query: memory follows the
+  // number of boxes, not their extent over the cell size (a needle triangle 10^7 cells long).
+  static constexpr double kSpread = 512;
   const std::vector<Box3>& boxes_;
   double inv_cell_;
   std::vector<OuterBox> outer_;
   std::map<Key, std::vector<int>> cells_;
+  std::vector<int> spread_;
 };
 
 }  // namespace microtiles

@@ -2165,6 +2165,7 @@ Decomposition Engine::run() {
   auto t = Clock::now();
   F_ = extract_features(scene_);
   if (opt_.oriented) check_orientable(scene_, F_);
+  check_precision(scene_, F_, opt_.r2);
   D.stats.seconds.features = since(t);
   r_up_ = sqrt_upper(opt_.r2);
 

@@ -6,6 +6,7 @@
 #include <iostream>
 #include <map>
 #include <numeric>
+#include <sstream>
 
 namespace microtiles {
 
@@ -116,6 +117,40 @@ void check_orientable(const Scene& scene, const Features& F) {
     throw InputError(scene.path() + ": --oriented: " + std::to_string(scene.reversed_duplicate()) +
                      " triangle(s) lie on triangles of the opposite orientation (two-sided faces, as where two "
                      "closed parts touch face to face, are not supported)");
+}
+
+void check_precision(const Scene& scene, const Features& F, const Rational& r2) {
+  // CORE filters its exact numbers with doubles, which underflow on a scene 10^-150 across (a cube
+  // got 11 classes) and overflow far out: the scene stays within 10^30 of the origin and at least
+  // 10^-30 across, so the engine's polynomials of a few degrees in its numbers stay in range.
+  const Rational big("1000000000000000000000000000000");  // 10^30
+  const Rational big2 = big * big;
+  if (F.diag2 * big2 < 1)
+    throw InputError(scene.path() + ": the scene is less than 10^-30 across (beyond the supported range)");
+  for (const Vec3& v : scene.vertices())
+    for (int k = 0; k < 3; ++k)
+      if (abs(v[k]) > big) throw InputError(scene.path() + ": a coordinate beyond 10^30 (beyond the supported range)");
+  // (10^-15)^2 of the squared diagonal: below it the conic arrangements (CGAL's conic traits over
+  // CORE) were seen to crash (a box corner moved by 10^-30) or to slow down without bound.
+  const Rational floor2 = F.diag2 / Rational(mpz_class("1000000000000000000000000000000"));
+  if (r2 < floor2) throw InputError("r is below the input's precision (10^-15 of the bounding-box diagonal)");
+  const auto& V = scene.vertices();
+  for (int k = 0; k < 3; ++k) {
+    std::vector<Rational> values;
+    values.reserve(V.size());
+    for (const Vec3& v : V) values.push_back(v[k]);
+    std::sort(values.begin(), values.end());
+    values.erase(std::unique(values.begin(), values.end()), values.end());
+    for (size_t i = 1; i < values.size(); ++i) {
+      const Rational gap = values[i] - values[i - 1];
+      if (gap * gap < floor2) {
+        std::ostringstream msg;  // the gap in doubles: display only
+        msg << scene.path() << ": two vertices' " << "xyz"[k] << " coordinates differ by " << gap.get_d()
+            << ", less than 10^-15 of the bounding-box diagonal: below the supported precision";
+        throw InputError(msg.str());
+      }
+    }
+  }
 }
 
 void keep_tile_motions(Decomposition& D) {

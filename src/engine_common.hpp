@@ -31,6 +31,10 @@ void fill_scene_stats(Decomposition& D, const Scene& scene, const Features& F, C
 // triangle repeated with the opposite orientation (a two-sided face; the scene kept one side).
 void check_orientable(const Scene& scene, const Features& F);
 
+// Throws InputError when r or two distinct vertex coordinates on an axis are closer than 10^-15
+// of the bounding-box diagonal: the exact arrangements are not supported at that scale ratio.
+void check_precision(const Scene& scene, const Features& F, const Rational& r2);
+
 // Keeps in D.motions only the identity and the motions in some instance's F_o, renumbered in
 // order (D.stats.motions still counts every motion tested). The others passed the candidate
 // filters but carve no tile; those filters are box tests, so how many pass depends on the

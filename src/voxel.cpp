@@ -1250,6 +1250,7 @@ Decomposition VoxelEngine::run(VoxelPruning* pruning) {
   auto t = Clock::now();
   F_ = extract_features(scene_);
   if (opt_.oriented) check_orientable(scene_, F_);
+  check_precision(scene_, F_, opt_.r2);
   events_ = feature_line_events(scene_, F_, opt_.oriented);
   D.stats.seconds.features = since(t);
   const Rational half_h = opt_.h / 2;

@@ -1,0 +1,96 @@
+// The scale limits of the exact engine (README "Limits"): what it refuses, in one line, and that
+// the supported range still gives the right answer at both ends.
+//
+//  * CORE filters its exact numbers with doubles: a cube 10^-150 across got 11 classes instead of
+//    3 (underflow). Scenes less than 10^-30 across and coordinates beyond 10^30 are refused.
+//  * A box corner moved by 10^-30 made CGAL's conic sweep crash; moved by 10^-18 it took 8 s.
+//    Two distinct coordinates on an axis closer than 10^-15 of the diagonal, and r below that,
+//    are refused.
+//  * Memory follows the work: a triangle over millions of grid cells is kept apart from the cells
+//    of the spatial grids (a wedge 10^9 long took 7.6 GB).
+#include <catch2/catch.hpp>
+
+#include <string>
+
+#include "microtiles/decompose.hpp"
+#include "scenes.hpp"
+
+using namespace scenes;
+using microtiles::decompose;
+using microtiles::InputError;
+
+namespace {
+// A box's decomposition at r = a/8 (every side > 2r): 3 classes, 6 + 12 + 8 instances.
+void check_box(const Rational& a) {
+  Options o = options("1/4");
+  o.r2 = a * a / 64;
+  const Decomposition d = decompose(to_scene(box_mesh(a, a, a)), o);
+  CHECK(d.classes.size() == 3);
+  CHECK(summary(d, TileKind::Planar).instances == 6);
+  CHECK(summary(d, TileKind::Extrusion).instances == 12);
+  CHECK(summary(d, TileKind::Discrete).instances == 8);
+}
+
+Rational power10(int e) {
+  mpz_class p = 1;
+  for (int i = 0; i < (e < 0 ? -e : e); ++i) p *= 10;
+  return e < 0 ? Rational(1) / Rational(p) : Rational(p);
+}
+
+std::string message_of(const Scene& s, const Options& o) {
+  try {
+    decompose(s, o);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST_CASE("the ends of the supported scale still decompose a cube exactly", "[limits]") {
+  check_box(power10(-29));  // 10^-29 across: diagonal just above 10^-30
+  check_box(power10(29));
+}
+
+TEST_CASE("scenes beyond the supported scale are refused in one line", "[limits]") {
+  const Options o = options("1/4");
+  Options tiny = o;
+  tiny.r2 = power10(-300);
+  const std::string small = message_of(to_scene(box_mesh(power10(-150), power10(-150), power10(-150))), tiny);
+  CHECK(small.find("less than 10^-30 across") != std::string::npos);
+  Options huge = o;
+  huge.r2 = power10(100);
+  const std::string big = message_of(to_scene(box_mesh(power10(60), power10(60), power10(60))), huge);
+  CHECK(big.find("beyond 10^30") != std::string::npos);
+  // One box corner moved by 10^-30 along x: two x coordinates 10^-30 apart.
+  Mesh m = box_mesh(2, 3, 5);
+  for (Vec3& v : m.v)
+    if (v == Vec3(0, 0, 0)) v.x = power10(-30);
+  const std::string near = message_of(to_scene(m), o);
+  CHECK(near.find("x coordinates differ by 1e-30") != std::string::npos);
+  CHECK(near.find('\n') == std::string::npos);
+  Options fine = o;
+  fine.r2 = power10(-34);  // r = 10^-17 on a box of diagonal ~6.2
+  CHECK(message_of(to_scene(box_mesh(2, 3, 5)), fine).find("r is below the input's precision") != std::string::npos);
+}
+
+TEST_CASE("a wedge 10^9 long has the tiles of the 6 long one, in bounded memory", "[limits]") {
+  // data/wedge.off with its end cap x = 6 moved to x = 10^9: long thin faces over 10^7 grid cells
+  // (before: 7.6 GB and over a minute in the conforming check's grid). Only the extrusions grow,
+  // so the discrete tiles and all classes are those of the original wedge.
+  const Scene w = Scene::load(data_path("wedge.off"));
+  std::vector<Vec3> V = w.vertices();
+  for (Vec3& v : V)
+    if (v.x == 6) v.x = power10(9);
+  const Scene needle = Scene::from_triangles(V, w.triangles());
+  const Options o = options("1/4");
+  const Decomposition d = decompose(needle, o), ref = decompose(w, o);
+  CHECK(total_area(d) == Approx(surface_area(needle)).epsilon(1e-9));
+  CHECK(d.classes.size() == ref.classes.size());
+  const KindSummary a = summary(d, TileKind::Discrete), b = summary(ref, TileKind::Discrete);
+  CHECK(a.class_sizes == b.class_sizes);
+  CHECK(a.fo_sizes == b.fo_sizes);
+  // Areas are doubles (display) integrated at coordinates near 10^9: ~1e-16 * 10^9 of rounding.
+  CHECK(max_area_diff(a.areas, b.areas) < 1e-6);
+  CHECK(summary(d, TileKind::Extrusion).instances == summary(ref, TileKind::Extrusion).instances);
+}
