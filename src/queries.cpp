@@ -37,7 +37,11 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cstdint>
+#include <filesystem>
 #include <fstream>
+#include <limits>
+#include <string_view>
 #include <functional>
 #include <tuple>
 #include <map>
@@ -54,6 +58,7 @@ namespace microtiles {
 namespace {
 
 using json = nlohmann::json;
+namespace fs = std::filesystem;
 
 std::string one_line(std::string s) {
   std::replace(s.begin(), s.end(), '\n', ' ');
@@ -74,16 +79,35 @@ const json& field(const json& o, const char* key, const std::string& where) {
   return *it;
 }
 
+// Motions derived from coordinates of up to 1000 digits have longer numbers than any coordinate:
+// digit counts are bounded only far out, exponents as for any input (RationalLimits).
+constexpr RationalLimits kExactLimits{100000, 1000};
+
 Rational exact(const json& v, const std::string& where) {
   if (!v.is_string()) bad(where + " is not an exact \"p/q\" string");
-  auto q = parse_rational(v.get<std::string>());
-  if (!q) bad(where + " is not a rational: \"" + v.get<std::string>() + "\"");
+  const std::string& text = v.get_ref<const std::string&>();
+  RationalParse why = RationalParse::Ok;
+  auto q = parse_rational(text, kExactLimits, &why);
+  if (!q)
+    bad(where + " is not a rational: \"" + one_line(text.substr(0, 40)) + (text.size() > 40 ? "...\"" : "\"") +
+        (why == RationalParse::OutOfRange ? " (" + rational_problem(text, kExactLimits) + ")" : std::string()));
   return *q;
 }
 
 int integer(const json& v, const std::string& where) {
   if (!v.is_number_integer()) bad(where + " is not an integer");
+  // Range-checked: nlohmann's get<int>() would silently truncate 2^40.
+  if (v.is_number_unsigned() ? v.get<std::uint64_t>() > std::uint64_t(std::numeric_limits<int>::max())
+                             : (v.get<std::int64_t>() < std::numeric_limits<int>::min() ||
+                                v.get<std::int64_t>() > std::numeric_limits<int>::max()))
+    bad(where + " is out of range");
   return v.get<int>();
+}
+
+long long integer64(const json& v, const std::string& where) {
+  if (v.is_number_unsigned() && v.get<std::uint64_t>() > std::uint64_t(std::numeric_limits<long long>::max()))
+    bad(where + " is out of range");
+  return v.get<long long>();
 }
 
 Vec3 exact_vec(const json& v, const std::string& where) {
@@ -119,13 +143,13 @@ Decomposition parse(const json& j) {
   if (auto it = j.find("reflections"); it != j.end() && it->is_boolean()) d.options.reflections = it->get<bool>();
   if (auto it = j.find("complete"); it != j.end() && it->is_boolean()) d.complete = it->get<bool>();
   if (auto it = j.find("irrational_alignments"); it != j.end() && it->is_number_integer())
-    d.irrational_alignments = it->get<long long>();
+    d.irrational_alignments = integer64(*it, "\"irrational_alignments\"");
   if (auto it = j.find("irrational_unresolved"); it != j.end() && it->is_number_integer())
-    d.irrational_unresolved = it->get<long long>();
+    d.irrational_unresolved = integer64(*it, "\"irrational_unresolved\"");
   if (auto it = j.find("dropped_degenerate"); it != j.end() && it->is_number_integer())
-    d.dropped_degenerate = it->get<int>();
+    d.dropped_degenerate = integer(*it, "\"dropped_degenerate\"");
   if (auto it = j.find("dropped_duplicate"); it != j.end() && it->is_number_integer())
-    d.dropped_duplicate = it->get<int>();
+    d.dropped_duplicate = integer(*it, "\"dropped_duplicate\"");
   if (auto it = j.find("method"); it != j.end() && it->is_string()) d.method = it->get<std::string>();
   if (auto it = j.find("h"); it != j.end()) d.h_text = to_string(exact(*it, "\"h\""));
 
@@ -254,7 +278,9 @@ Decomposition parse(const json& j) {
   if (auto it = j.find("stats"); it != j.end() && it->is_object()) {
     auto get = [&](const char* k, auto& out) {
       auto f = it->find(k);
-      if (f != it->end() && f->is_number_integer()) out = f->get<std::decay_t<decltype(out)>>();
+      if (f == it->end() || !f->is_number_integer()) return;
+      if constexpr (sizeof(out) <= sizeof(int)) out = integer(*f, std::string("stats ") + k);
+      else out = integer64(*f, std::string("stats ") + k);
     };
     get("triangles", d.stats.triangles);
     get("vertices", d.stats.vertices);
@@ -297,23 +323,59 @@ const TileInstance& checked_discrete(const Decomposition& d, int id) {
 
 }  // namespace
 
-Decomposition read_decomposition(const std::string& dir) {
-  const std::string path = dir + "/decomposition.json";
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError("cannot read " + path + " (run 'microtiles decompose MESH -o " + dir + "' first)");
+// The parse of decomposition.json's text, with one-line messages naming `label` (no nlohmann
+// internals). Nesting is bounded first: the writer nests 6 levels, and json::dump recurses.
+Decomposition read_decomposition_text(std::string_view text, const std::string& label) {
+  constexpr int kMaxDepth = 64;
+  {
+    int depth = 0;
+    bool in_string = false;
+    for (size_t i = 0; i < text.size(); ++i) {
+      const char c = text[i];
+      if (in_string) {
+        if (c == '\\') ++i;
+        else if (c == '"') in_string = false;
+      } else if (c == '"') {
+        in_string = true;
+      } else if (c == '[' || c == '{') {
+        if (++depth > kMaxDepth)
+          throw InputError(label + ": malformed: nested deeper than " + std::to_string(kMaxDepth) + " levels");
+      } else if (c == ']' || c == '}') {
+        --depth;
+      }
+    }
+  }
   json j;
   try {
-    j = json::parse(in);
-  } catch (const json::exception& e) {
-    throw InputError(one_line(path + ": not valid JSON: " + e.what()));
+    j = json::parse(text.begin(), text.end());
+  } catch (const json::parse_error& e) {
+    throw InputError(label + ": not valid JSON (at byte " + std::to_string(e.byte) + ")");
+  } catch (const json::exception&) {
+    throw InputError(label + ": not valid JSON");
   }
   try {
     return parse(j);
   } catch (const Malformed& m) {
-    throw InputError(one_line(path + ": malformed: " + m.what));
+    throw InputError(one_line(label + ": malformed: " + m.what));
   } catch (const json::exception& e) {
-    throw InputError(one_line(path + ": malformed: " + e.what()));
+    // nlohmann's text without its "[json.exception.type_error.302] " prefix.
+    std::string what = e.what();
+    if (const size_t k = what.find("] "); what.rfind("[json.exception.", 0) == 0 && k != std::string::npos)
+      what = what.substr(k + 2);
+    throw InputError(one_line(label + ": malformed: " + what));
   }
+}
+
+Decomposition read_decomposition(const std::string& dir) {
+  const std::string hint = " (run 'microtiles decompose MESH -o " + dir + "' first)";
+  std::error_code ec;
+  const fs::file_status st = fs::status(dir, ec);
+  if (!fs::exists(st)) throw InputError("cannot read " + dir + ": no such directory" + hint);
+  if (!fs::is_directory(st))
+    throw InputError(dir + " is not a directory (expected the folder that 'microtiles decompose MESH -o DIR' writes)");
+  const std::string path = dir + "/decomposition.json";
+  if (!fs::exists(fs::status(path, ec))) throw InputError("cannot read " + path + ": no such file" + hint);
+  return read_decomposition_text(read_input_file(path), path);
 }
 
 QueryResult partial_symmetries(const Decomposition& d, const std::vector<int>& instances) {

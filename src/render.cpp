@@ -26,6 +26,7 @@
 #include <map>
 #include <set>
 #include <sstream>
+#include <string_view>
 
 #include "microtiles/export.hpp"
 #include "microtiles/scene.hpp"
@@ -162,13 +163,8 @@ void draw_text(Image& im, int x, int y, int k, const std::string& s, RGB8 c) {
 // ---------------------------------------------------------------------------------------------
 // Input.
 
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError("cannot open " + path);
-  std::ostringstream os;
-  os << in.rdbuf();
-  return os.str();
-}
+// A regular file of at most kMaxInputBytes (src/scene.cpp): a FIFO or a device is refused unread.
+std::string slurp(const std::string& path) { return read_input_file(path); }
 
 struct PlyProperty {
   std::string name;
@@ -178,34 +174,57 @@ struct PlyProperty {
 };
 struct PlyElement {
   std::string name;
-  long long count = 0;
+  uint64_t count = 0;
   std::vector<PlyProperty> props;
 };
 
-// True when the file's PLY header declares a face property named `class` (a tiles.ply).
+// Splits a header line at blanks.
+std::vector<std::string_view> ply_words(std::string_view line) {
+  std::vector<std::string_view> w;
+  size_t i = 0;
+  while (i < line.size()) {
+    while (i < line.size() && (line[i] == ' ' || line[i] == '\t' || line[i] == '\r')) ++i;
+    const size_t b = i;
+    while (i < line.size() && line[i] != ' ' && line[i] != '\t' && line[i] != '\r') ++i;
+    if (i > b) w.push_back(line.substr(b, i - b));
+  }
+  return w;
+}
+
+// The next '\n'-terminated line of `text` from `pos` (a trailing '\r' removed).
+bool ply_line(std::string_view text, size_t& pos, std::string_view& line) {
+  if (pos >= text.size()) return false;
+  size_t e = text.find('\n', pos);
+  if (e == std::string_view::npos) e = text.size();
+  line = text.substr(pos, e - pos);
+  if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+  pos = e + 1;
+  return true;
+}
+
+// True when the file's PLY header declares a face property named `class` (a tiles.ply). Reads
+// only the start of a regular file (a FIFO or /dev/zero is not a tiles.ply; Scene::load says why).
 bool is_tiles_ply(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::string line;
-  if (!std::getline(in, line) || line.rfind("ply", 0) != 0) return false;
+  const std::string head = read_input_prefix(path, 65536);
+  size_t pos = 0;
+  std::string_view line;
+  if (!ply_line(head, pos, line) || line.substr(0, 3) != "ply") return false;
   bool in_face = false;
-  for (int n = 0; n < 200 && std::getline(in, line); ++n) {
-    std::istringstream ls(line);
-    std::string w, a, b;
-    ls >> w;
-    if (w == "end_header") break;
-    if (w == "element") {
-      ls >> a;
-      in_face = a == "face";
-    } else if (w == "property" && in_face) {
-      ls >> a >> b;
-      if (a != "list" && b == "class") return true;
+  for (int n = 0; n < 200 && ply_line(head, pos, line); ++n) {
+    const auto w = ply_words(line);
+    if (w.empty()) continue;
+    if (w[0] == "end_header") break;
+    if (w[0] == "element") {
+      in_face = w.size() > 1 && w[1] == "face";
+    } else if (w[0] == "property" && in_face) {
+      if (w.size() > 2 && w[1] != "list" && w[2] == "class") return true;
     }
   }
   return false;
 }
 
 // Bytes of a PLY scalar type (0: unknown).
-int ply_type_size(const std::string& t) {
+int ply_type_size(std::string_view t) {
   if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
   if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
   if (t == "int" || t == "uint" || t == "int32" || t == "uint32" || t == "float" || t == "float32") return 4;
@@ -213,61 +232,69 @@ int ply_type_size(const std::string& t) {
   return 0;
 }
 
+// A number for messages ("1.5", "3", "1e+300").
+std::string ply_number(double v) {
+  std::ostringstream os;
+  os.precision(17);
+  os << v;
+  return os.str();
+}
+
+// A header count: at most 19 decimal digits.
+bool ply_count(std::string_view s, uint64_t& out) {
+  if (s.empty() || s.size() > 19 || s.find_first_not_of("0123456789") != std::string_view::npos) return false;
+  out = std::stoull(std::string(s));
+  return true;
+}
+
 // Reads a PLY (ASCII, binary_little_endian or binary_big_endian) with face properties
 // instance/class/red/green/blue (src/export.cpp write_ply writes ASCII; other tools may re-save it
 // in binary); properties are located by name, unknown elements and properties are skipped.
-void read_tiles_ply(const std::string& path, TriangleSoup& soup) {
-  const std::string text = slurp(path);
-  const std::string where = path + ": ";
+// Hostile input (issue 28): every count is checked against what the remaining bytes can hold
+// before anything is allocated; faces need 3 or more indices; values must be finite, indices and
+// ids integers.
+void parse_tiles_ply(std::string_view text, const std::string& label, TriangleSoup& soup) {
+  const std::string where = label + ": ";
   size_t pos = 0;
-  auto next_line = [&](std::string& line) {
-    if (pos >= text.size()) return false;
-    size_t e = text.find('\n', pos);
-    if (e == std::string::npos) e = text.size();
-    line = text.substr(pos, e - pos);
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    pos = e + 1;
-    return true;
-  };
-  std::string line;
-  if (!next_line(line) || line != "ply") throw InputError(where + "not a PLY file");
+  std::string_view line;
+  if (!ply_line(text, pos, line) || line != "ply") throw InputError(where + "not a PLY file");
   std::vector<PlyElement> elements;
   enum class Format { None, Ascii, BinaryLE, BinaryBE } format = Format::None;
   bool ended = false;
-  while (next_line(line)) {
-    std::istringstream ls(line);
-    std::string w;
-    ls >> w;
-    if (w == "format") {
-      std::string f;
-      ls >> f;
+  while (ply_line(text, pos, line)) {
+    const auto w = ply_words(line);
+    if (w.empty()) continue;
+    if (w[0] == "format") {
+      const std::string_view f = w.size() > 1 ? w[1] : std::string_view();
       format = f == "ascii"                  ? Format::Ascii
                : f == "binary_little_endian" ? Format::BinaryLE
                : f == "binary_big_endian"    ? Format::BinaryBE
                                              : Format::None;
-    } else if (w == "element") {
+    } else if (w[0] == "element") {
       PlyElement el;
-      if (!(ls >> el.name >> el.count) || el.count < 0) throw InputError(where + "bad element line");
+      if (w.size() != 3 || !ply_count(w[2], el.count)) throw InputError(where + "bad element line");
+      el.name = std::string(w[1]);
       elements.push_back(el);
-    } else if (w == "property") {
+    } else if (w[0] == "property") {
       if (elements.empty()) throw InputError(where + "property before element");
-      std::string a, b, c;
-      ls >> a;
       PlyProperty p;
-      if (a == "list") {
-        ls >> b >> c >> p.name;
+      if (w.size() == 5 && w[1] == "list") {
         p.list = true;
-        p.count_type = b;
-        p.type = c;
+        p.count_type = std::string(w[2]);
+        p.type = std::string(w[3]);
+        p.name = std::string(w[4]);
+      } else if (w.size() == 3 && w[1] != "list") {
+        p.type = std::string(w[1]);
+        p.name = std::string(w[2]);
       } else {
-        p.type = a;
-        ls >> p.name;
+        throw InputError(where + "bad property line");
       }
-      if (p.name.empty()) throw InputError(where + "bad property line");
       if (ply_type_size(p.type) == 0 || (p.list && ply_type_size(p.count_type) == 0))
-        throw InputError(where + "unknown property type in '" + line + "'");
+        throw InputError(where + "unknown property type in '" + std::string(line.substr(0, 60)) + "'");
+      if (p.list && (p.count_type.find("float") != std::string::npos || p.count_type == "double"))
+        throw InputError(where + "list count type must be an integer type");
       elements.back().props.push_back(p);
-    } else if (w == "end_header") {
+    } else if (w[0] == "end_header") {
       ended = true;
       break;
     }
@@ -275,46 +302,78 @@ void read_tiles_ply(const std::string& path, TriangleSoup& soup) {
   if (!ended) throw InputError(where + "no end_header");
   if (format == Format::None) throw InputError(where + "unknown PLY format");
 
-  const char* p = text.c_str() + std::min(pos, text.size());
-  const char* end = text.c_str() + text.size();
-  // One value of the given PLY type (ASCII: the next number, whatever the type).
-  auto value = [&](const std::string& type, double& v) {
-    if (format == Format::Ascii) {
-      while (p < end && (*p == ' ' || *p == '\t' || *p == '\n' || *p == '\r')) ++p;
+  const char* p = text.data() + std::min(pos, text.size());
+  const char* const end = text.data() + text.size();
+  const bool ascii = format == Format::Ascii;
+  auto is_blank = [](char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v'; };
+  std::string token;
+  // One value of the given PLY type (ASCII: the next number, whatever the type). Always finite.
+  auto value = [&](const std::string& type) -> double {
+    double v;
+    if (ascii) {
+      while (p < end && is_blank(*p)) ++p;
       if (p >= end) throw InputError(where + "truncated data");
+      const char* b = p;
+      while (p < end && !is_blank(*p)) ++p;
+      token.assign(b, p);
       char* q = nullptr;
-      v = std::strtod(p, &q);
-      if (q == p) throw InputError(where + "unparsable number");
-      p = q;
-      return;
+      v = std::strtod(token.c_str(), &q);
+      if (token.empty() || q != token.c_str() + token.size())
+        throw InputError(where + "unparsable number '" + token.substr(0, 40) + "'");
+    } else {
+      const int n = ply_type_size(type);
+      if (end - p < n) throw InputError(where + "truncated data");
+      unsigned char b[8];
+      std::memcpy(b, p, size_t(n));
+      p += n;
+      const bool little = format == Format::BinaryLE;
+      uint64_t u = 0;
+      for (int i = 0; i < n; ++i) u |= uint64_t(b[little ? i : n - 1 - i]) << (8 * i);
+      if (type == "float" || type == "float32") {
+        const uint32_t w32 = uint32_t(u);
+        float f;
+        std::memcpy(&f, &w32, 4);
+        v = f;
+      } else if (type == "double" || type == "float64") {
+        std::memcpy(&v, &u, 8);
+      } else if (type[0] == 'u') {
+        v = double(u);
+      } else {  // signed: sign-extend
+        const uint64_t sign = uint64_t(1) << (8 * n - 1);
+        v = double(int64_t((u ^ sign) - sign));
+      }
     }
-    const int n = ply_type_size(type);
-    if (end - p < n) throw InputError(where + "truncated data");
-    unsigned char b[8];
-    std::memcpy(b, p, size_t(n));
-    p += n;
-    const bool little = format == Format::BinaryLE;
-    uint64_t u = 0;
-    for (int i = 0; i < n; ++i) u |= uint64_t(b[little ? i : n - 1 - i]) << (8 * i);
-    const char c0 = type[0];
-    if (type == "float" || type == "float32") {
-      const uint32_t w = uint32_t(u);
-      float f;
-      std::memcpy(&f, &w, 4);
-      v = f;
-    } else if (type == "double" || type == "float64") {
-      double d;
-      std::memcpy(&d, &u, 8);
-      v = d;
-    } else if (c0 == 'u') {
-      v = double(u);
-    } else {  // signed: sign-extend
-      const uint64_t sign = uint64_t(1) << (8 * n - 1);
-      v = double(int64_t((u ^ sign) - sign));
-    }
+    if (!std::isfinite(v)) throw InputError(where + "non-finite number (NaN/inf)");
+    return v;
   };
+  auto remaining = [&]() { return uint64_t(end - p); };
+  // A list's length: an integer that the remaining bytes can hold (ASCII: a digit and a blank each).
+  auto list_length = [&](const PlyProperty& pr, const std::string& what) -> uint64_t {
+    const double c = value(pr.count_type);
+    const uint64_t item = ascii ? 2 : uint64_t(ply_type_size(pr.type));
+    if (c < 0 || c != std::floor(c) || c > double(remaining() / item + 1))
+      throw InputError(where + what + ": bad list length " + ply_number(c) + " (the file holds at most " +
+                       std::to_string(remaining() / item + 1) + " more values)");
+    return uint64_t(c);
+  };
+  auto integer = [&](double v, const std::string& what) -> int {
+    if (v != std::floor(v) || v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max())
+      throw InputError(where + what + " is not an integer: " + ply_number(v));
+    return int(v);
+  };
+
   bool have_vertices = false, have_faces = false;
   for (const PlyElement& el : elements) {
+    if (el.props.empty()) continue;  // no data at all, however many items
+    // The header's count against what the rest of the file can hold, before anything is
+    // allocated (binary: an item takes at least its scalars and its lists' counts; ASCII: a
+    // character and a blank per value).
+    uint64_t item_bytes = 0;
+    for (const PlyProperty& pr : el.props)
+      item_bytes += ascii ? 2 : uint64_t(ply_type_size(pr.list ? pr.count_type : pr.type));
+    if (el.count > (remaining() + 1) / item_bytes)
+      throw InputError(where + "truncated data: the header claims " + std::to_string(el.count) + " '" + el.name +
+                       "' elements, the file has room for at most " + std::to_string((remaining() + 1) / item_bytes));
     auto index_of = [&](const char* name) {
       for (size_t i = 0; i < el.props.size(); ++i)
         if (!el.props[i].list && el.props[i].name == name) return int(i);
@@ -324,22 +383,18 @@ void read_tiles_ply(const std::string& path, TriangleSoup& soup) {
       const int ix = index_of("x"), iy = index_of("y"), iz = index_of("z");
       if (ix < 0 || iy < 0 || iz < 0) throw InputError(where + "vertex without x, y, z");
       have_vertices = true;
-      soup.vertices.reserve(size_t(el.count));
+      soup.vertices.reserve(soup.vertices.size() + size_t(el.count));
       std::vector<double> vals(el.props.size());
-      for (long long n = 0; n < el.count; ++n) {
+      for (uint64_t n = 0; n < el.count; ++n) {
         for (size_t i = 0; i < el.props.size(); ++i) {
           if (el.props[i].list) {
-            double cnt;
-            value(el.props[i].count_type, cnt);
-            for (long long j = 0; j < (long long)cnt; ++j) value(el.props[i].type, vals[i]);
+            const uint64_t cnt = list_length(el.props[i], "vertex " + std::to_string(n));
+            for (uint64_t j = 0; j < cnt; ++j) value(el.props[i].type);
           } else {
-            value(el.props[i].type, vals[i]);
+            vals[i] = value(el.props[i].type);
           }
         }
-        const V3 v{vals[size_t(ix)], vals[size_t(iy)], vals[size_t(iz)]};
-        if (!std::isfinite(v[0]) || !std::isfinite(v[1]) || !std::isfinite(v[2]))
-          throw InputError(where + "non-finite vertex");
-        soup.vertices.push_back(v);
+        soup.vertices.push_back({vals[size_t(ix)], vals[size_t(iy)], vals[size_t(iz)]});
       }
     } else if (el.name == "face") {
       int il = -1;
@@ -352,30 +407,36 @@ void read_tiles_ply(const std::string& path, TriangleSoup& soup) {
       have_faces = true;
       std::vector<double> vals(el.props.size(), -1.0);
       std::vector<int> poly;
-      for (long long n = 0; n < el.count; ++n) {
+      for (uint64_t n = 0; n < el.count; ++n) {
+        const std::string face = "face " + std::to_string(n);
         for (size_t i = 0; i < el.props.size(); ++i) {
-          if (el.props[i].list) {
-            double cnt;
-            value(el.props[i].count_type, cnt);
-            if (cnt < 0 || cnt > 1e6) throw InputError(where + "bad face size");
-            std::vector<int> idx(static_cast<size_t>(cnt));
-            for (auto& x : idx) {
-              double v;
-              value(el.props[i].type, v);
-              if (!(v >= 0 && v < double(soup.vertices.size())) || !have_vertices)
-                throw InputError(where + "face index out of range");
-              x = int(v);
-            }
-            if (int(i) == il) poly = std::move(idx);
-          } else {
-            value(el.props[i].type, vals[i]);
+          if (!el.props[i].list) {
+            vals[i] = value(el.props[i].type);
+            continue;
+          }
+          const uint64_t cnt = list_length(el.props[i], face);
+          if (int(i) != il) {
+            for (uint64_t j = 0; j < cnt; ++j) value(el.props[i].type);
+            continue;
+          }
+          // SPEC §4: tiles.ply is a triangle mesh; a face of 0-2 indices is no polygon.
+          if (cnt < 3)
+            throw InputError(where + face + " has " + std::to_string(cnt) + " vertex indices (a face needs at least 3)");
+          poly.clear();
+          for (uint64_t j = 0; j < cnt; ++j) {
+            const double v = value(el.props[i].type);
+            if (v != std::floor(v)) throw InputError(where + face + ": vertex index " + ply_number(v) + " is not an integer");
+            if (!(v >= 0 && v < double(soup.vertices.size())))
+              throw InputError(where + face + ": vertex index " + ply_number(v) + " out of range (" +
+                               std::to_string(soup.vertices.size()) + " vertices)");
+            poly.push_back(int(v));
           }
         }
-        auto get = [&](int i, double dflt) { return i < 0 ? dflt : vals[size_t(i)]; };
-        const int inst = int(get(iinst, -1)), cls = int(get(icls, -1));
+        const int inst = iinst < 0 ? -1 : integer(vals[size_t(iinst)], face + " instance");
+        const int cls = icls < 0 ? -1 : integer(vals[size_t(icls)], face + " class");
         const RGB8 rgb = ir < 0 || ig < 0 || ib < 0
                              ? kMeshGrey
-                             : RGB8{clamp8(get(ir, 0)), clamp8(get(ig, 0)), clamp8(get(ib, 0))};
+                             : RGB8{clamp8(vals[size_t(ir)]), clamp8(vals[size_t(ig)]), clamp8(vals[size_t(ib)])};
         for (size_t k = 2; k < poly.size(); ++k) {  // fan
           soup.triangles.push_back({poly[0], poly[k - 1], poly[k]});
           soup.instance.push_back(inst);
@@ -384,20 +445,21 @@ void read_tiles_ply(const std::string& path, TriangleSoup& soup) {
         }
       }
     } else {
-      for (long long n = 0; n < el.count; ++n)
+      for (uint64_t n = 0; n < el.count; ++n)
         for (const PlyProperty& pr : el.props) {
-          double v;
-          value(pr.list ? pr.count_type : pr.type, v);
-          if (pr.list) {
-            if (v < 0 || v > 1e6) throw InputError(where + "bad list size");
-            const long long cnt = (long long)v;
-            for (long long j = 0; j < cnt; ++j) value(pr.type, v);
+          if (!pr.list) {
+            value(pr.type);
+            continue;
           }
+          const uint64_t cnt = list_length(pr, "'" + el.name + "' " + std::to_string(n));
+          for (uint64_t j = 0; j < cnt; ++j) value(pr.type);
         }
     }
   }
   if (!have_vertices || !have_faces) throw InputError(where + "needs vertex and face elements");
 }
+
+void read_tiles_ply(const std::string& path, TriangleSoup& soup) { parse_tiles_ply(read_input_file(path), path, soup); }
 
 // Legend from decomposition.json (classes: id, kind, instances), colours from the soup.
 void read_legend(const std::string& json_path, TriangleSoup& soup) {
@@ -613,6 +675,11 @@ std::string pad_left(const std::string& s, size_t w) { return s.size() >= w ? s 
 std::string pad_right(const std::string& s, size_t w) { return s.size() >= w ? s : s + std::string(w - s.size(), ' '); }
 
 }  // namespace
+
+// In-memory entry point of the tiles.ply reader, for the fuzz targets (tests/fuzz/entry_points.hpp).
+void read_tiles_ply_bytes(std::string_view bytes, const std::string& label, TriangleSoup& soup) {
+  parse_tiles_ply(bytes, label, soup);
+}
 
 // -----------------------------------------------------------------------------------------------
 

@@ -5,7 +5,12 @@
 
 #include "conforming.hpp"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -146,8 +151,16 @@ Rational exact_from_double(double d, const std::string& label, const std::string
   return Rational(d);  // mpq_set_d: exact
 }
 
+// "coordinate 'TOKEN' out of the supported range (...)" for numbers beyond RationalLimits.
+std::string out_of_range(const char* what, std::string_view tok) {
+  return std::string(what) + " " + quote(tok) + " " + rational_problem(tok);
+}
+
 Rational parse_coord(std::string_view tok, const std::string& label, int line) {
-  auto q = parse_rational(tok);
+  RationalParse why = RationalParse::Ok;
+  auto q = parse_rational(tok, {}, &why);
+  if (why == RationalParse::OutOfRange)
+    fail(label, "line " + std::to_string(line) + ": " + out_of_range("coordinate", tok));
   if (!q) {
     std::string lower(tok.substr(0, 8));
     for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
@@ -201,8 +214,10 @@ RawMesh read_off(const std::string& label, std::string_view data) {
   if (counts.size() < 2) fail(label, "truncated file: missing vertex/face counts after OFF header");
   const long long nv = counts[0], nf = counts[1];
   if (nv > std::numeric_limits<int>::max()) fail(label, "too many vertices (" + std::to_string(nv) + ")");
-
-  m.verts.reserve(static_cast<std::size_t>(std::min<long long>(nv, static_cast<long long>(data.size() / 6 + 1))));
+  // Nothing is allocated beyond what the rest of the file can hold: a vertex line takes at least
+  // 6 bytes ("0 0 0\n"). A lying count is then reported by the reading below, in linear time.
+  const std::size_t room = data.size() - std::min(data.size(), lr.pos()) + 1;
+  m.verts.reserve(static_cast<std::size_t>(std::min<unsigned long long>(static_cast<unsigned long long>(nv), room / 6)));
   while (static_cast<long long>(m.verts.size()) < nv) {
     if (!lr.next(line))
       fail(label, "truncated file: expected " + std::to_string(nv) + " vertices, got " +
@@ -224,6 +239,8 @@ RawMesh read_off(const std::string& label, std::string_view data) {
     const std::string where = "line " + std::to_string(lr.lineno()) + ": face " + std::to_string(faces);
     long long n;
     if (!parse_ll(toks[0], n) || n < 0) fail(label, where + ": invalid vertex count " + quote(toks[0]));
+    // SPEC §2.1 bad indices: a face of 0-2 vertices is no polygon (not silently dropped).
+    if (n < 3) fail(label, where + ": has " + std::to_string(n) + " vertex indices (a face needs at least 3)");
     if (static_cast<long long>(toks.size()) - 1 < n)
       fail(label, where + ": lists " + std::to_string(n) + " vertices but has only " +
                       std::to_string(toks.size() - 1) + " indices");
@@ -315,6 +332,9 @@ RawMesh read_obj(const std::string& label, std::string_view data) {
       }
       m.verts.push_back(std::move(p));
     } else if (toks[0] == "f") {
+      if (toks.size() < 4)
+        fail(label, "line " + std::to_string(lineno) + ": face has " + std::to_string(toks.size() - 1) +
+                        " vertex indices (a face needs at least 3)");
       for (std::size_t j = 1; j < toks.size(); ++j) {
         std::string_view t = toks[j];
         std::string_view head = t.substr(0, t.find('/'));
@@ -368,7 +388,9 @@ RawMesh read_stl_ascii(std::string_view data) {
   };
   auto number = [&](const char* what) -> Rational {
     if (!tr.next(tok)) throw err(std::string("truncated file: expected ") + what);
-    auto q = parse_rational(tok);
+    RationalParse why = RationalParse::Ok;
+    auto q = parse_rational(tok, {}, &why);
+    if (why == RationalParse::OutOfRange) throw err(out_of_range(what, tok));
     if (!q) throw err(std::string("invalid ") + what + " " + quote(tok));
     return *q;
   };
@@ -388,6 +410,7 @@ RawMesh read_stl_ascii(std::string_view data) {
     for (int k = 0; k < 3; ++k) number("normal component");
     expect("outer");
     expect("loop");
+    const std::size_t loop_begin = m.verts.size();
     for (;;) {
       if (!tr.next(tok)) throw err("truncated file: unterminated facet");
       if (tok == "endloop") break;
@@ -398,6 +421,8 @@ RawMesh read_stl_ascii(std::string_view data) {
       m.add_index(static_cast<long long>(m.verts.size()));
       m.verts.emplace_back(std::move(x), std::move(y), std::move(z));
     }
+    if (m.verts.size() - loop_begin < 3)
+      throw err("facet has " + std::to_string(m.verts.size() - loop_begin) + " vertices (a facet needs at least 3)");
     expect("endfacet");
     m.end_face();
   }
@@ -645,6 +670,11 @@ RawMesh read_ply(const std::string& label, std::string_view data) {
     fail(label, "truncated file: expected " + std::to_string(el.count) + " " + plural_of(el.name) + ", got " +
                     std::to_string(got));
   };
+  // SPEC §2.1 bad indices: a face of 0-2 vertices is no polygon (not silently dropped).
+  auto short_face = [&](uint64_t item, long long n) {
+    fail(label, "face " + std::to_string(item) + " has " + std::to_string(n) +
+                    " vertex indices (a face needs at least 3)");
+  };
 
   if (fmt == Fmt::Ascii) {
     TokenReader tr(data, body, lr.lineno() + 1);
@@ -663,6 +693,7 @@ RawMesh read_ply(const std::string& label, std::string_view data) {
             if (!parse_ll(tok, n) || n < 0)
               fail(label, "line " + std::to_string(tr.line()) + ": invalid list count " + quote(tok));
             const bool indices = is_f && static_cast<int>(k) == pf;
+            if (indices && n < 3) short_face(item, n);
             for (long long j = 0; j < n; ++j) {
               if (!tr.next(tok)) truncated(el, item);
               if (indices) {
@@ -692,17 +723,14 @@ RawMesh read_ply(const std::string& label, std::string_view data) {
     for (std::size_t e = 0; e < elems.size(); ++e) {
       const PlyElement& el = elems[e];
       const bool is_v = static_cast<int>(e) == vi, is_f = static_cast<int>(e) == fi;
-      // Fixed-size elements can be bounds-checked (and skipped) in one go.
-      bool fixed = true;
+      // The header's count against what the rest of the file can hold, before anything is
+      // allocated: an item takes at least its scalars and its lists' counts.
       uint64_t item_bytes = 0;
-      for (const auto& p : el.props) {
-        if (p.is_list) fixed = false;
-        else item_bytes += static_cast<uint64_t>(p.type.size);
-      }
-      if (fixed && item_bytes > 0 && el.count > rd.remaining() / item_bytes)
-        truncated(el, rd.remaining() / item_bytes);
+      for (const auto& p : el.props)
+        item_bytes += static_cast<uint64_t>(p.is_list ? p.count_type.size : p.type.size);
+      if (item_bytes > 0 && el.count > rd.remaining() / item_bytes) truncated(el, rd.remaining() / item_bytes);
       if (el.props.empty() && !is_v) continue;  // no data at all
-      if (is_v) m.verts.reserve(static_cast<std::size_t>(std::min<uint64_t>(el.count, rd.remaining())));
+      if (is_v) m.verts.reserve(static_cast<std::size_t>(el.count));
       uint64_t item = 0;
       try {
         for (; item < el.count; ++item) {
@@ -715,6 +743,7 @@ RawMesh read_ply(const std::string& label, std::string_view data) {
               const uint64_t n = static_cast<uint64_t>(c.i);
               if (!rd.fits(n * static_cast<uint64_t>(p.type.size))) throw PlyTruncated{};
               const bool indices = is_f && static_cast<int>(k) == pf;
+              if (indices && n < 3) short_face(item, static_cast<long long>(n));
               for (uint64_t j = 0; j < n; ++j) {
                 PlyNum v = rd.read(p.type);
                 if (indices) m.add_index(v.i);
@@ -1162,23 +1191,97 @@ std::string first_token(std::string_view data) {
   return {};
 }
 
+// What a path names when it is not a regular file, for messages.
+std::string not_regular(mode_t mode) {
+  if (S_ISDIR(mode)) return "is a directory";
+  if (S_ISFIFO(mode)) return "is a FIFO (named pipe), not a regular file";
+  if (S_ISCHR(mode) || S_ISBLK(mode)) return "is a device, not a regular file";
+  if (S_ISSOCK(mode)) return "is a socket, not a regular file";
+  return "is not a regular file";
+}
+
+std::string errno_text(int err) {
+  if (err == ENOENT || err == ENOTDIR) return "no such file";
+  if (err == EACCES || err == EPERM) return "permission denied";
+  return std::error_code(err, std::generic_category()).message();
+}
+
+// Opens a regular file for reading: stat first (a FIFO, socket or device is never opened), then
+// open without blocking and check again on the descriptor (the path may have changed in between).
+int open_regular(const std::string& path, struct stat& st) {
+  if (::stat(path.c_str(), &st) != 0) throw InputError(path + ": cannot open file (" + errno_text(errno) + ")");
+  if (!S_ISREG(st.st_mode)) throw InputError(path + ": cannot read: " + not_regular(st.st_mode));
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_NOCTTY | O_CLOEXEC);
+  if (fd < 0) throw InputError(path + ": cannot open file (" + errno_text(errno) + ")");
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    const mode_t mode = st.st_mode;
+    ::close(fd);
+    throw InputError(path + ": cannot read: " + not_regular(mode));
+  }
+  return fd;
+}
+
+// Reads at most `n` bytes (fewer if the file is shorter now).
+std::string read_fd(int fd, std::size_t n, const std::string& path) {
+  std::string buf(n, '\0');
+  std::size_t got = 0;
+  while (got < n) {
+    const ssize_t k = ::read(fd, &buf[got], n - got);
+    if (k < 0) {
+      if (errno == EINTR) continue;
+      const int err = errno;
+      ::close(fd);
+      throw InputError(path + ": read error (" + errno_text(err) + ")");
+    }
+    if (k == 0) break;
+    got += static_cast<std::size_t>(k);
+  }
+  buf.resize(got);
+  return buf;
+}
+
 }  // namespace
 
-Scene Scene::load(const std::string& path) {
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) throw InputError(path + ": cannot open file (no such file)");
-  if (std::filesystem::is_directory(path, ec)) throw InputError(path + ": cannot read: is a directory");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open file");
-  std::string buf;
-  {
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    if (in.bad()) throw InputError(path + ": read error");
-    buf = ss.str();
+std::string read_input_file(const std::string& path) {
+  struct stat st {};
+  const int fd = open_regular(path, st);
+  const uint64_t size = static_cast<uint64_t>(st.st_size);
+  if (size > kMaxInputBytes) {
+    ::close(fd);
+    throw InputError(path + ": too large (" + std::to_string(size) + " bytes; inputs are limited to " +
+                     std::to_string(kMaxInputBytes >> 20) + " MiB)");
   }
-  if (buf.empty()) throw InputError(path + ": empty file");
-  std::string_view data(buf);
+  std::string buf = read_fd(fd, static_cast<std::size_t>(size), path);
+  ::close(fd);
+  return buf;
+}
+
+std::string read_input_prefix(const std::string& path, std::size_t max_bytes) {
+  struct stat st {};
+  int fd;
+  try {
+    fd = open_regular(path, st);
+  } catch (const InputError&) {
+    return {};
+  }
+  std::string buf;
+  try {
+    buf = read_fd(fd, std::min<uint64_t>(max_bytes, static_cast<uint64_t>(st.st_size)), path);
+  } catch (const InputError&) {
+    return {};  // read_fd closed it
+  }
+  ::close(fd);
+  return buf;
+}
+
+Scene Scene::load(const std::string& path) {
+  const std::string buf = read_input_file(path);
+  return parse(buf, path);
+}
+
+Scene Scene::parse(std::string_view bytes, const std::string& path) {
+  if (bytes.empty()) throw InputError(path + ": empty file");
+  std::string_view data(bytes);
   if (data.size() >= 3 && static_cast<unsigned char>(data[0]) == 0xEF && static_cast<unsigned char>(data[1]) == 0xBB &&
       static_cast<unsigned char>(data[2]) == 0xBF)
     data.remove_prefix(3);

@@ -4,6 +4,7 @@
 #include <gmpxx.h>
 
 #include <array>
+#include <cstddef>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -41,8 +42,28 @@ inline bool operator<(const Vec3& a, const Vec3& b) {
 }
 inline bool parallel(const Vec3& a, const Vec3& b) { return cross(a, b).is_zero(); }
 
-// Parses "12", "-0.25", "1e-3", "3/4", "+.5E2" exactly. Rejects nan, inf, empty, garbage.
-std::optional<Rational> parse_rational(std::string_view text);
+// Limits of the exact parser (issue 28): the cost of a number must not grow with its exponent or
+// digit count. Every finite double written out exactly in decimal (at most 767 significant digits,
+// magnitude between 4.9e-324 and 1.8e308) is inside them.
+struct RationalLimits {
+  // Decimal "d.ddd e±x": significant digits (first to last non-zero mantissa digit); fraction
+  // "p/q": digits of p and of q (leading zeros aside).
+  std::size_t max_digits = 1000;
+  // Decimal: a non-zero value must satisfy 10^-max_exponent <= |x| < 10^(max_exponent + 1).
+  long max_exponent = 1000;
+};
+
+enum class RationalParse { Ok, Syntax, OutOfRange };
+
+// Parses "12", "-0.25", "1e-3", "3/4", "+.5E2" exactly. Rejects nan, inf, empty, garbage, and
+// numbers outside `limits` (status OutOfRange when `status` is given).
+std::optional<Rational> parse_rational(std::string_view text, const RationalLimits& limits = {},
+                                       RationalParse* status = nullptr);
+
+// What parse_rational refused, for messages: "" when `text` parses within `limits`, else "invalid
+// number" or "out of the supported range (at most 1000 significant digits, magnitude 1e-1000 to
+// 1e+1000)".
+std::string rational_problem(std::string_view text, const RationalLimits& limits = {});
 
 // "p/q" in lowest terms, or "p" when q = 1 (the SPEC §4 interchange form).
 std::string to_string(const Rational& q);

@@ -1,8 +1,11 @@
 // The input scene: exact rational vertices and non-degenerate triangles (SPEC §1, §2.1).
 #pragma once
 #include <array>
+#include <cstddef>
+#include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "microtiles/rational.hpp"
@@ -15,6 +18,19 @@ struct InputError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// Largest input file read (mesh, tiles.ply, decomposition.json): 1 GiB. Larger ones are refused
+// before anything is read (issue 28: memory follows the file's real size).
+constexpr std::uint64_t kMaxInputBytes = std::uint64_t(1) << 30;
+
+// The whole content of a regular file of at most kMaxInputBytes. A directory, FIFO, socket or
+// device is refused before it is opened for reading (a FIFO would block, /dev/zero never ends);
+// never reads more than the size the file had when opened. Throws InputError "PATH: ...".
+std::string read_input_file(const std::string& path);
+
+// At most `max_bytes` from the start of a regular file (format sniffing); "" for anything that is
+// not a readable regular file (the reader that follows reports why).
+std::string read_input_prefix(const std::string& path, std::size_t max_bytes);
+
 class Scene {
  public:
   // Reads OFF, OBJ, PLY (ASCII and binary little/big endian) or STL (ASCII and binary), chosen by
@@ -23,6 +39,10 @@ class Scene {
   // other than in a common vertex or edge, their planes are re-triangulated (the same point set;
   // src/conforming.hpp). Throws InputError.
   static Scene load(const std::string& path);
+
+  // The same from the bytes of a file (load() = read_input_file + parse): `name` labels messages
+  // and its extension picks the format when the content does not tell. path() is `name`.
+  static Scene parse(std::string_view bytes, const std::string& name);
 
   // Builds a scene from raw data with the same cleaning as load(). Throws InputError when nothing
   // is left or an index is out of range.
