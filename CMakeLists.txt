@@ -111,3 +111,29 @@ if(MICROTILES_PYTHON3 AND MICROTILES_BASH)
     WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
     USES_TERMINAL)
 endif()
+
+# --- Fuzzing (issue 28) -------------------------------------------------------------------------
+# test_io replays the fuzzers' regression inputs (tests/fuzz/regressions/TARGET/*) in every build.
+if(TARGET test_io)
+  target_sources(test_io PRIVATE tests/fuzz/entry_points.cpp)
+  target_compile_definitions(test_io PRIVATE MICROTILES_FUZZ_DIR="${CMAKE_SOURCE_DIR}/tests/fuzz")
+endif()
+# libFuzzer targets, one per reader (clang only; scripts/fuzz.sh builds and runs them):
+#   cmake -S . -B build-fuzz -DMICROTILES_FUZZ=ON -DCMAKE_CXX_COMPILER=clang++ -DMICROTILES_TCMALLOC=OFF
+option(MICROTILES_FUZZ "Build the libFuzzer targets (clang, -fsanitize=fuzzer,address,undefined)" OFF)
+if(MICROTILES_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "MICROTILES_FUZZ needs clang: -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  set(MICROTILES_SANITIZE -fsanitize=address,undefined -fno-sanitize-recover=undefined
+      -fno-omit-frame-pointer -gline-tables-only)
+  target_compile_options(microtiles PRIVATE ${MICROTILES_SANITIZE} -fsanitize=fuzzer-no-link)
+  foreach(t off obj ply stl decomposition tiles_ply rational)
+    add_executable(fuzz_${t} tests/fuzz/fuzz_target.cpp tests/fuzz/entry_points.cpp)
+    target_compile_definitions(fuzz_${t} PRIVATE MICROTILES_FUZZ_TARGET="${t}")
+    target_compile_options(fuzz_${t} PRIVATE ${MICROTILES_SANITIZE} -fsanitize=fuzzer)
+    target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer,address,undefined)
+    target_link_libraries(fuzz_${t} PRIVATE microtiles nlohmann_json::nlohmann_json)
+  endforeach()
+endif()
+# --- end fuzzing ---------------------------------------------------------------------------------

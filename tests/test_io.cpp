@@ -1,17 +1,27 @@
 // Input layer (SPEC §2.1): exact rationals and mesh readers.
 #include <catch2/catch.hpp>
+#include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
+#include <atomic>
+#include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <set>
 #include <string>
+#include <thread>
 #include <vector>
 
+#include "fuzz/entry_points.hpp"
+#include "microtiles/queries.hpp"
 #include "microtiles/rational.hpp"
+#include "microtiles/render.hpp"
 #include "microtiles/scene.hpp"
 
 using namespace microtiles;
@@ -405,4 +415,379 @@ TEST_CASE("tolerated format variants", "[io][formats]") {
                     "end_header\r\n0 0 0\r\n1 0 0\r\n0 1/3 0\r\n3 0 1 2\r\n");
   check("multi.stl", "solid a\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1/3 0\n"
                      "endloop\nendfacet\nendsolid a\n");
+}
+
+// --------------------------------------------------------------------------------------------
+// Hostile input (issue 28): bad input is an InputError of one line, never a crash, a hang, an
+// unbounded allocation or an internal error.
+
+namespace {
+
+// The InputError's message, or what happened instead.
+std::string input_error(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  } catch (const std::exception& e) {
+    return std::string("not an InputError: ") + e.what();
+  }
+  return "no error";
+}
+
+// Runs f(); should it block on the FIFO (opened or read), a writer opens and closes it after 5 s,
+// so that the reader sees end of file and the test fails instead of hanging.
+std::string input_error_with_fifo(const std::string& fifo, const std::function<void()>& f) {
+  std::atomic<bool> done{false};
+  std::thread watchdog([&] {
+    for (int i = 0; i < 50 && !done; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    if (done) return;
+    const int fd = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK);
+    if (fd >= 0) ::close(fd);
+  });
+  const std::string msg = input_error(f);
+  done = true;
+  watchdog.join();
+  return msg;
+}
+
+std::string make_fifo(const std::string& name) {
+  const fs::path p = temp_dir() / name;
+  fs::remove(p);
+  REQUIRE(::mkfifo(p.c_str(), 0600) == 0);
+  return p.string();
+}
+
+std::string make_symlink(const std::string& name, const std::string& target) {
+  const fs::path p = temp_dir() / name;
+  fs::remove(p);
+  fs::create_symlink(target, p);
+  return p.string();
+}
+
+std::string make_dir(const std::string& name) {
+  const fs::path p = temp_dir() / name;
+  fs::create_directories(p);
+  return p.string();
+}
+
+// A minimal tiles.ply (SPEC §4): one triangle of instance 0, class 0.
+std::string tiles_ply(const std::string& vertex_count = "3", const std::string& face = "3 0 1 2") {
+  return "ply\nformat ascii 1.0\nelement vertex " + vertex_count +
+         "\nproperty float x\nproperty float y\nproperty float z\n"
+         "element face 1\nproperty list uchar int vertex_indices\nproperty int instance\nproperty int class\n"
+         "property uchar red\nproperty uchar green\nproperty uchar blue\nend_header\n"
+         "0 0 0\n1 0 0\n0 1 0\n" + face + " 0 0 10 20 30\n";
+}
+
+std::string read_tiles(const std::string& bytes) {
+  return input_error([&] {
+    TriangleSoup soup;
+    read_tiles_ply_bytes(bytes, "t.ply", soup);
+  });
+}
+
+bool one_line(const std::string& s) { return s.find('\n') == std::string::npos && s.find('\r') == std::string::npos; }
+
+}  // namespace
+
+TEST_CASE("hostile: a directory, FIFO or device is refused before it is read", "[io][hostile]") {
+  // Every mesh format goes through the same check, before the format is even looked at.
+  for (const std::string ext : {".off", ".obj", ".ply", ".stl"}) {
+    INFO(ext);
+    const std::string dir = make_dir("a_directory" + ext);
+    CHECK_THAT(input_error([&] { Scene::load(dir); }), Catch::Contains("is a directory"));
+    const std::string fifo = make_fifo("fifo" + ext);
+    const auto t0 = std::chrono::steady_clock::now();
+    CHECK_THAT(input_error_with_fifo(fifo, [&] { Scene::load(fifo); }), Catch::Contains("is a FIFO"));
+    CHECK(std::chrono::steady_clock::now() - t0 < std::chrono::seconds(2));  // refused, not waited on
+    // /dev/zero was read for 2.1 GB before "unknown format".
+    const std::string zero = make_symlink("zero" + ext, "/dev/zero");
+    CHECK_THAT(input_error([&] { Scene::load(zero); }), Catch::Contains("is a device"));
+  }
+  CHECK_THAT(input_error([] { Scene::load("/dev/null"); }), Catch::Contains("is a device"));
+  CHECK_THAT(input_error([] { read_input_file("/dev/zero"); }), Catch::StartsWith("/dev/zero: cannot read: is a device"));
+  CHECK_THAT(input_error([] { Scene::load(data_file("does_not_exist.off")); }), Catch::Contains("no such file"));
+
+  // Larger than kMaxInputBytes (a sparse file: no disk used): refused before reading.
+  const fs::path big = temp_dir() / "big.off";
+  { std::ofstream(big) << "OFF\n"; }
+  fs::resize_file(big, kMaxInputBytes + 1);
+  CHECK_THAT(input_error([&] { Scene::load(big.string()); }), Catch::Contains("too large") && Catch::Contains("1024 MiB"));
+  fs::remove(big);
+
+  if (::geteuid() != 0) {  // root reads anything
+    const std::string locked = write_temp("locked.off", "OFF\n");
+    fs::permissions(locked, fs::perms::none);
+    CHECK_THAT(input_error([&] { Scene::load(locked); }), Catch::Contains("permission denied"));
+  }
+}
+
+TEST_CASE("hostile: tiles.ply that is a directory, FIFO or device", "[io][hostile][render]") {
+  const std::string d = make_dir("render_fifo");
+  const std::string fifo = make_fifo("render_fifo/tiles.ply");
+  CHECK_THAT(input_error_with_fifo(fifo, [&] { load_render_input(d); }), Catch::Contains("is a FIFO"));
+  // Given directly, a FIFO is not sniffed as a tiles.ply (that would block): the mesh reader refuses it.
+  CHECK_THAT(input_error_with_fifo(fifo, [&] { load_render_input(fifo); }), Catch::Contains("is a FIFO"));
+  const std::string d2 = make_dir("render_dir");
+  make_dir("render_dir/tiles.ply");
+  CHECK_THAT(input_error([&] { load_render_input(d2); }), Catch::Contains("is a directory"));
+  // render /dev/zero: exit 3 at 3.1 GB before.
+  CHECK_THAT(input_error([] { load_render_input("/dev/zero"); }), Catch::Contains("is a device"));
+  // A decomposition.json beside tiles.ply that is a FIFO (the legend) is refused as well.
+  const std::string d3 = make_dir("render_legend_fifo");
+  { std::ofstream(fs::path(d3) / "tiles.ply") << tiles_ply(); }
+  const std::string legend = make_fifo("render_legend_fifo/decomposition.json");
+  CHECK_THAT(input_error_with_fifo(legend, [&] { load_render_input(d3); }), Catch::Contains("is a FIFO"));
+  fs::remove(legend);
+  CHECK(load_render_input(d3).triangles.size() == 1);  // the same folder reads once it is gone
+}
+
+TEST_CASE("hostile: decomposition.json missing, not a file, or malformed", "[io][hostile][queries]") {
+  const std::string missing = (temp_dir() / "no_such_folder").string();
+  std::string m = input_error([&] { read_decomposition(missing); });
+  CHECK_THAT(m, Catch::Contains("no such directory") && Catch::Contains("microtiles decompose"));
+  const std::string file = write_temp("not_a_folder", "x");
+  CHECK_THAT(input_error([&] { read_decomposition(file); }), Catch::Contains("is not a directory"));
+  const std::string empty = make_dir("decomp_empty");
+  CHECK_THAT(input_error([&] { read_decomposition(empty); }),
+             Catch::Contains("decomposition.json: no such file") && Catch::Contains("microtiles decompose"));
+  const std::string as_dir = make_dir("decomp_dir");
+  make_dir("decomp_dir/decomposition.json");  // exit 3 ("internal") before
+  CHECK_THAT(input_error([&] { read_decomposition(as_dir); }), Catch::Contains("is a directory"));
+  const std::string as_fifo = make_dir("decomp_fifo");
+  const std::string fifo = make_fifo("decomp_fifo/decomposition.json");
+  CHECK_THAT(input_error_with_fifo(fifo, [&] { read_decomposition(as_fifo); }), Catch::Contains("is a FIFO"));
+  const std::string as_dev = make_dir("decomp_dev");
+  make_symlink("decomp_dev/decomposition.json", "/dev/zero");
+  CHECK_THAT(input_error([&] { read_decomposition(as_dev); }), Catch::Contains("is a device"));
+
+  // Malformed text: a message of our own, no "[json.exception.parse_error.101]".
+  auto text = [](const std::string& t) { return input_error([&] { read_decomposition_text(t, "d.json"); }); };
+  m = text("{not json");
+  CHECK(m == "d.json: not valid JSON (at byte 3)");
+  m = text("");
+  CHECK_THAT(m, Catch::StartsWith("d.json: not valid JSON"));
+  CHECK_THAT(text(std::string(100000, '[')), Catch::Contains("nested deeper than 64 levels"));
+  // Integers beyond int are refused, not truncated (2^32 would have read as 0).
+  const std::string id = R"({"id":0,"rotation":[["1","0","0"],["0","1","0"],["0","0","1"]],"translation":["0","0","0"]})";
+  m = text(R"({"transforms":[)" + id + R"(],"instances":[{"id":4294967296,"class":0,"kind":"planar"}],"classes":[]})");
+  CHECK_THAT(m, Catch::Contains("instance 0 id is out of range"));
+  // Exact numbers beyond the limits (RationalLimits) say so.
+  m = text(R"({"transforms":[{"id":0,"rotation":[["1","0","0"],["0","1","0"],["0","0","1"]],"translation":["1e5000","0","0"]}]})");
+  CHECK_THAT(m, Catch::Contains("out of the supported range"));
+  for (const std::string& msg : {m, text("{not json"), text("{\"transforms\": 3}"), text("[1,\n2")}) {
+    INFO(msg);
+    CHECK(one_line(msg));
+    CHECK_THAT(msg, !Catch::Contains("json.exception"));
+  }
+}
+
+TEST_CASE("hostile: header counts are checked against the file before allocating", "[io][hostile]") {
+  // tiles.ply: `element vertex 2147483648` was reserved as is (bad_alloc, exit 3).
+  CHECK(read_tiles(tiles_ply()) == "no error");
+  CHECK_THAT(read_tiles(tiles_ply("2147483648")),
+             Catch::Contains("the header claims 2147483648 'vertex' elements, the file has room for at most"));
+  CHECK_THAT(read_tiles(tiles_ply("99999999999999999999")), Catch::Contains("bad element line"));
+  // ... the same through the render input (sniffed as a tiles.ply by its `class` property).
+  const std::string lying = write_temp("lying_tiles.ply", tiles_ply("2147483648"));
+  CHECK_THAT(input_error([&] { load_render_input(lying); }), Catch::Contains("header claims 2147483648"));
+  // Binary: 3 floats per vertex, 4 bytes each.
+  std::string bin =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 2147483648\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 1\nproperty list uchar int vertex_indices\nproperty int class\nend_header\n";
+  bin += std::string(36, '\0');
+  CHECK_THAT(read_tiles(bin), Catch::Contains("room for at most 3"));
+  // A list length beyond what is left, and an element with no data at all (skipped, whatever its count).
+  CHECK_THAT(read_tiles(tiles_ply("3", "4000000000 0 1 2")), Catch::Contains("bad list length"));
+  std::string empty_elements = tiles_ply();
+  empty_elements.insert(empty_elements.find("end_header"), "element nothing 9999999999999999999\n");
+  CHECK(read_tiles(empty_elements) == "no error");
+
+  // Mesh readers: OFF reserves no more vertices than the bytes left can hold (6 per vertex).
+  const auto t0 = std::chrono::steady_clock::now();
+  CHECK_THAT(input_error([] { Scene::parse("OFF\n2000000000 2000000000 0\n0 0 0\n", "l.off"); }),
+             Catch::Contains("truncated file: expected 2000000000 vertices, got 1"));
+  CHECK_THAT(input_error([] { Scene::parse("OFF\n3 1000 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n", "l.off"); }),
+             Catch::Contains("expected 1000 faces, got 1"));
+  CHECK(std::chrono::steady_clock::now() - t0 < std::chrono::seconds(1));
+  // Binary PLY: a vertex element with a list property was only bounded by the bytes left (96
+  // bytes of Vec3 reserved per byte of file); now by the list's count (1 byte) + x, y, z (12).
+  std::string ply = "ply\nformat binary_little_endian 1.0\nelement vertex 2000000000\nproperty float x\n"
+                    "property float y\nproperty float z\nproperty list uchar float extra\n"
+                    "element face 1\nproperty list uchar int vertex_indices\nend_header\n";
+  ply += std::string(130, '\0');
+  CHECK_THAT(input_error([&] { Scene::parse(ply, "l.ply"); }),
+             Catch::Contains("expected 2000000000 vertices, got 10"));
+}
+
+TEST_CASE("hostile: numbers have bounded digits and exponents", "[io][rational][hostile]") {
+  auto range = [](const std::string& t) {
+    RationalParse why = RationalParse::Ok;
+    const bool parsed = parse_rational(t, {}, &why).has_value();
+    return !parsed && why == RationalParse::OutOfRange;
+  };
+  mpz_class p;
+  mpz_ui_pow_ui(p.get_mpz_t(), 10, 1000);
+  CHECK(parse_rational("1e1000") == Rational(p));
+  CHECK(parse_rational("-1e-1000") == Rational(mpz_class(-1), p));
+  CHECK(parse_rational("9.99e1000") == Rational(p * 999) / 100);
+  CHECK(range("1e1001"));
+  CHECK(range("10e1000"));
+  CHECK(range("0.1e-1000"));
+  CHECK(range("1e5000"));
+  CHECK(range("1e-5000"));
+  CHECK(range("1e99999999999999999999999"));  // no overflow, no 10^(10^23)
+  CHECK(range("1e-99999999999999999999999"));
+  // Values inside the range, whatever the spelling: the limits are on the value.
+  CHECK(parse_rational("1e-400") == Rational(1) / Rational(mpz_class("1" + std::string(400, '0'))));
+  CHECK(parse_rational("1e308") == Rational(mpz_class("1" + std::string(308, '0'))));
+  CHECK(parse_rational("9223372036854775808") == Rational(mpz_class("9223372036854775808")));  // 2^63
+  CHECK(parse_rational("0.0001e1004") == Rational(p));
+  CHECK(parse_rational("1." + std::string(5000, '0')) == Q(1));  // trailing zeros are not significant
+  CHECK(parse_rational(std::string(5000, '0') + "7") == Q(7));  // nor leading ones
+  CHECK(parse_rational("0e99999999999999") == Q(0));  // zero is zero
+  CHECK(parse_rational("-0.000e-99999") == Q(0));
+  // Significant digits: 1000 fine, 1001 (or 10,000) not.
+  const std::string d1000 = "1" + std::string(998, '0') + "1";
+  CHECK(parse_rational(d1000) == Rational(mpz_class(d1000)));
+  CHECK(parse_rational("0." + d1000) == Rational(mpz_class(d1000)) / Rational(p));
+  CHECK(range(d1000 + "1"));
+  CHECK(range(std::string(10000, '7')));
+  CHECK(range("0." + std::string(10000, '3')));
+  // p/q: each at most 1000 digits.
+  CHECK(parse_rational("1/" + d1000) == Rational(mpz_class(1), mpz_class(d1000)));
+  CHECK(range("1/" + d1000 + "3"));
+  CHECK(range(std::string(5000, '9') + "/7"));
+  // Wider limits on request (decomposition.json's motions), exponents still bounded.
+  CHECK(parse_rational(std::string(5000, '9') + "/7", RationalLimits{100000, 1000}).has_value());
+  CHECK(range("1e1001"));
+  // Syntax errors stay syntax errors.
+  CHECK(rational_problem("1e") == "invalid number");
+  CHECK(rational_problem("12") == "");
+  CHECK(rational_problem("1e5000") ==
+        "out of the supported range (at most 1000 significant digits, magnitude 1e-1000 to 1e+1000)");
+  // Quick even for 10^6 characters (the cost is linear in the text, never in the exponent).
+  const auto t0 = std::chrono::steady_clock::now();
+  CHECK(range(std::string(1000000, '5')));
+  CHECK(range("1e" + std::string(1000000, '9')));
+  CHECK(parse_rational("0." + std::string(1000000, '0')) == Q(0));
+  CHECK(std::chrono::steady_clock::now() - t0 < std::chrono::seconds(1));
+
+  // Mesh coordinates and ASCII STL say what is wrong, and where.
+  CHECK_THAT(input_error([] { Scene::parse("OFF\n3 1 0\n0 0 0\n1e5000 0 0\n0 1 0\n3 0 1 2\n", "c.off"); }),
+             Catch::Contains("c.off: line 4: coordinate '1e5000' out of the supported range"));
+  CHECK_THAT(input_error([&] { Scene::parse("v 0 0 0\nv " + std::string(2000, '1') + " 0 0\nv 0 1 0\nf 1 2 3\n", "c.obj"); }),
+             Catch::Contains("line 2: coordinate '1111") && Catch::Contains("...' out of the supported range"));
+  CHECK_THAT(input_error([] {
+               Scene::parse("solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1e-1001 0 0\nvertex 0 1 0\n"
+                            "endloop\nendfacet\nendsolid s\n", "c.stl");
+             }),
+             Catch::Contains("line 5: vertex coordinate '1e-1001' out of the supported range"));
+  // Inside the range they are exact: 1e-320 is 10^-320, not a double.
+  const Scene tiny = Scene::parse("OFF\n3 1 0\n0 0 0\n1 1e-320 0\n0 1 0\n3 0 1 2\n", "t.off");
+  CHECK(tiny.vertices()[1].y == Rational(1) / Rational(mpz_class("1" + std::string(320, '0'))));
+}
+
+TEST_CASE("hostile: binary floats: NaN/inf refused, subnormals exact", "[io][hostile]") {
+  // Every finite double is a rational; subnormals (1e-320 = k 2^-1074) are accepted exactly, as
+  // their exact decimal expansions (under 770 significant digits) are in parse_rational's range.
+  auto ply_with_x = [](double x) {
+    std::string ply = "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty double x\nproperty double y\n"
+                      "property double z\nelement face 1\nproperty list uint8 uint32 vertex_indices\nend_header\n";
+    const double v[3][3] = {{x, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+    for (const auto& row : v)
+      for (double c : row) put<double>(ply, c);
+    put<uint8_t>(ply, 3);
+    for (uint32_t i = 0; i < 3; ++i) put<uint32_t>(ply, i);
+    return ply;
+  };
+  const double sub = 1e-320;
+  REQUIRE(std::fpclassify(sub) == FP_SUBNORMAL);
+  const Scene s = Scene::parse(ply_with_x(sub), "sub.ply");
+  const Rational x = s.vertices()[0].x;
+  CHECK(sgn(x) > 0);
+  mpz_class two1074;
+  mpz_ui_pow_ui(two1074.get_mpz_t(), 2, 1074);
+  CHECK(x * Rational(two1074) == Rational(mpz_class(2024)));  // 1e-320 rounds to 2024 * 2^-1074
+  CHECK(x == Rational(sub));
+  CHECK(Scene::parse(ply_with_x(std::numeric_limits<double>::max()), "max.ply").vertices().size() == 3);
+  for (double bad : {std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
+                     std::numeric_limits<double>::quiet_NaN()}) {
+    INFO(bad);
+    CHECK_THAT(input_error([&] { Scene::parse(ply_with_x(bad), "bad.ply"); }), Catch::Contains("non-finite"));
+  }
+  // A subnormal float in binary STL: 1e-40f = 71362 * 2^-149.
+  std::string stl(80, '\0');
+  put<uint32_t>(stl, 1);
+  for (int k = 0; k < 3; ++k) put<float>(stl, 0.0f);
+  const float tri[3][3] = {{1e-40f, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  for (const auto& v : tri)
+    for (float c : v) put<float>(stl, c);
+  put<uint16_t>(stl, 0);
+  mpz_class two149;
+  mpz_ui_pow_ui(two149.get_mpz_t(), 2, 149);
+  CHECK(Scene::parse(stl, "sub.stl").vertices()[0].x * Rational(two149) == Rational(71362));
+}
+
+TEST_CASE("hostile: faces with fewer than 3 indices are refused", "[io][hostile]") {
+  const std::string v = "0 0 0\n1 0 0\n0 1 0\n";
+  CHECK_THAT(input_error([&] { Scene::parse("OFF\n3 2 0\n" + v + "3 0 1 2\n2 0 1\n", "f.off"); }),
+             Catch::Contains("line 7: face 1: has 2 vertex indices (a face needs at least 3)"));
+  CHECK_THAT(input_error([&] { Scene::parse("OFF\n3 2 0\n" + v + "0\n3 0 1 2\n", "f.off"); }),
+             Catch::Contains("face 0: has 0 vertex indices"));
+  CHECK_THAT(input_error([] { Scene::parse("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2\n", "f.obj"); }),
+             Catch::Contains("line 5: face has 2 vertex indices (a face needs at least 3)"));
+  CHECK_THAT(input_error([] { Scene::parse("v 0 0 0\nf 1\n", "f.obj"); }), Catch::Contains("face has 1 vertex indices"));
+  const std::string head = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                           "element face 2\nproperty list uchar int vertex_indices\nend_header\n";
+  CHECK_THAT(input_error([&] { Scene::parse(head + v + "3 0 1 2\n2 0 1\n", "f.ply"); }),
+             Catch::Contains("face 1 has 2 vertex indices (a face needs at least 3)"));
+  CHECK_THAT(input_error([&] { Scene::parse(head + v + "0\n3 0 1 2\n", "f.ply"); }),
+             Catch::Contains("face 0 has 0 vertex indices"));
+  // Binary PLY: the count byte says 1.
+  std::string bin = binary_ply_cube(false, false);
+  const std::size_t faces = bin.find("end_header\n") + 11 + 8 * 13;  // 8 vertices of 13 bytes
+  REQUIRE(static_cast<unsigned char>(bin[faces]) == 4);
+  bin[faces] = 1;
+  CHECK_THAT(input_error([&] { Scene::parse(bin, "f.ply"); }), Catch::Contains("face 0 has 1 vertex indices"));
+  CHECK_THAT(input_error([] {
+               Scene::parse("solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nendloop\nendfacet\n"
+                            "endsolid s\n", "f.stl");
+             }),
+             Catch::Contains("facet has 2 vertices (a facet needs at least 3)"));
+  // tiles.ply: the same (the render silently drew nothing for them).
+  CHECK_THAT(read_tiles(tiles_ply("3", "2 0 1")), Catch::Contains("face 0 has 2 vertex indices (a face needs at least 3)"));
+  CHECK_THAT(read_tiles(tiles_ply("3", "3 0 1 1.5")), Catch::Contains("face 0: vertex index 1.5"));
+  CHECK_THAT(read_tiles(tiles_ply("3", "3 0 1 3")), Catch::Contains("out of range (3 vertices)"));
+  // A degenerate triangle is still dropped and counted (SPEC §2.1), not refused.
+  CHECK(Scene::parse("OFF\n3 2 0\n" + v + "3 0 1 2\n3 0 1 1\n", "d.off").dropped_degenerate() == 1);
+}
+
+// Every input a fuzz target ever failed on (tests/fuzz/regressions/TARGET/) and every seed
+// (tests/fuzz/corpus/TARGET/) goes through the same entry point again: read, or refused with an
+// InputError; files named error_* must be refused, ok_* read.
+TEST_CASE("fuzz regressions and seeds: read or refused, never an internal error", "[io][hostile][fuzz]") {
+  std::size_t regressions = 0;
+  for (const char* kind : {"regressions", "corpus"}) {
+    for (const std::string& target : microtiles_fuzz::targets()) {
+      const fs::path dir = fs::path(MICROTILES_FUZZ_DIR) / kind / target;
+      if (!fs::is_directory(dir)) continue;
+      for (const auto& entry : fs::directory_iterator(dir)) {
+        if (!entry.is_regular_file()) continue;
+        const std::string name = entry.path().filename().string();
+        INFO(target << ": " << entry.path().string());
+        const std::string bytes = read_input_file(entry.path().string());
+        std::string message;
+        const auto outcome = microtiles_fuzz::run(target, bytes, &message);
+        INFO(message);
+        CHECK(outcome != microtiles_fuzz::Outcome::Internal);
+        if (name.rfind("error_", 0) == 0) CHECK(outcome == microtiles_fuzz::Outcome::Refused);
+        if (name.rfind("ok_", 0) == 0) CHECK(outcome == microtiles_fuzz::Outcome::Accepted);
+        if (outcome == microtiles_fuzz::Outcome::Refused) CHECK(one_line(message));
+        if (std::string(kind) == "regressions") ++regressions;
+      }
+    }
+  }
+  CHECK(regressions >= 7);  // at least one per target
 }
