@@ -49,6 +49,21 @@ Rational voxel_side_for_resolution(const Rational& diag2, int resolution) {
   return h;
 }
 
+void check_voxel_budget(const Rational& diag2, const Rational& r2, const Rational& h) {
+  // The work is (surface cubes) x (cubes within r of each): about (diag/h)^2 (r/h)^3. The paper
+  // used diag/h = 512 and r/h = 8; beyond diag/h = kMaxResolution or r/h = kMaxRadiusCubes a run
+  // takes minutes to hours and gigabytes (the box at --resolution 10^6: no end; at --r 100
+  // --resolution 8: 3 GB), so it is refused up front.
+  constexpr int kMaxResolution = 2048, kMaxRadiusCubes = 64;
+  const Rational h2 = h * h;
+  if (diag2 > h2 * kMaxResolution * kMaxResolution)
+    throw InputError("voxel: the cube side is below 1/" + std::to_string(kMaxResolution) +
+                     " of the bounding-box diagonal (--resolution at most " + std::to_string(kMaxResolution) + ")");
+  if (r2 > h2 * kMaxRadiusCubes * kMaxRadiusCubes)
+    throw InputError("voxel: r is more than " + std::to_string(kMaxRadiusCubes) +
+                     " cube sides (use a smaller r or larger cubes)");
+}
+
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -1251,6 +1266,7 @@ Decomposition VoxelEngine::run(VoxelPruning* pruning) {
   F_ = extract_features(scene_);
   if (opt_.oriented) check_orientable(scene_, F_);
   check_precision(scene_, F_, opt_.r2);
+  check_voxel_budget(F_.diag2, opt_.r2, opt_.h);
   events_ = feature_line_events(scene_, F_, opt_.oriented);
   D.stats.seconds.features = since(t);
   const Rational half_h = opt_.h / 2;

@@ -13,6 +13,7 @@
 #include <string>
 
 #include "microtiles/decompose.hpp"
+#include "microtiles/voxel.hpp"
 #include "scenes.hpp"
 
 using namespace scenes;
@@ -93,4 +94,16 @@ TEST_CASE("a wedge 10^9 long has the tiles of the 6 long one, in bounded memory"
   // Areas are doubles (display) integrated at coordinates near 10^9: ~1e-16 * 10^9 of rounding.
   CHECK(max_area_diff(a.areas, b.areas) < 1e-6);
   CHECK(summary(d, TileKind::Extrusion).instances == summary(ref, TileKind::Extrusion).instances);
+}
+
+TEST_CASE("the voxel method refuses grids whose work grows without bound", "[limits][voxel]") {
+  // Box 2x3x5: diag^2 = 38. diag / h = 2048 is the finest grid; r may span 64 cubes.
+  const Rational diag2 = 38;
+  const Rational h = microtiles::voxel_side_for_resolution(diag2, 2048);
+  CHECK_NOTHROW(microtiles::check_voxel_budget(diag2, 64 * 64 * h * h, h));
+  CHECK_THROWS_WITH(microtiles::check_voxel_budget(diag2, 65 * 65 * h * h, h), Catch::Contains("more than 64 cube"));
+  CHECK_THROWS_WITH(microtiles::check_voxel_budget(diag2, h * h, h / 2), Catch::Contains("--resolution at most 2048"));
+  // --r 100 --resolution 8 (3 GB before): refused before any work.
+  const Rational coarse = microtiles::voxel_side_for_resolution(diag2, 8);
+  CHECK_THROWS_AS(microtiles::check_voxel_budget(diag2, 10000, coarse), InputError);
 }

@@ -30,6 +30,9 @@ struct VoxelOptions {
 // diag/N <= h < diag/N * (1 + 2^-10). A short exact h keeps the grid arithmetic small.
 // Throws InputError for N <= 0.
 Rational voxel_side_for_resolution(const Rational& diag2, int resolution);
+// Throws InputError when the voxel grid would be finer than 1/2048 of the diagonal or r would
+// span more than 64 cubes: work that grows without bound in the numbers (README "Limits").
+void check_voxel_budget(const Rational& diag2, const Rational& r2, const Rational& h);
 
 // Decomposition::motions holds the generated motions minus the pruned ones; the counts are also in
 // Decomposition::stats.pruning.
