@@ -6,13 +6,18 @@
 //  * A box corner moved by 10^-30 made CGAL's conic sweep crash; moved by 10^-18 it took 8 s.
 //    Two distinct coordinates on an axis closer than 10^-15 of the diagonal, and r below that,
 //    are refused.
+//  * compare samples at most ~200,000 points (the box with itself took 1.6 GB).
 //  * Memory follows the work: a triangle over millions of grid cells is kept apart from the cells
 //    of the spatial grids (a wedge 10^9 long took 7.6 GB).
 #include <catch2/catch.hpp>
 
+#include <filesystem>
+#include <fstream>
 #include <string>
 
+#include "microtiles/compare.hpp"
 #include "microtiles/decompose.hpp"
+#include "microtiles/export.hpp"
 #include "microtiles/voxel.hpp"
 #include "scenes.hpp"
 
@@ -106,4 +111,23 @@ TEST_CASE("the voxel method refuses grids whose work grows without bound", "[lim
   // --r 100 --resolution 8 (3 GB before): refused before any work.
   const Rational coarse = microtiles::voxel_side_for_resolution(diag2, 8);
   CHECK_THROWS_AS(microtiles::check_voxel_budget(diag2, 10000, coarse), InputError);
+}
+
+TEST_CASE("compare samples at most ~200,000 points, however fine the default spacing", "[limits][compare]") {
+  // The box against itself: at the default spacing diag/1024 it took 1.7 million samples and
+  // 1.6 GB. Its agreement with itself must stay exact.
+  const std::string dir = (std::filesystem::temp_directory_path() / "microtiles-test-compare-cap").string();
+  std::filesystem::create_directories(dir);
+  const Decomposition d = decompose(to_scene(box_mesh(2, 3, 5)), options("1/4"));
+  {
+    std::ofstream js(dir + "/decomposition.json"), ply(dir + "/tiles.ply");
+    microtiles::write_json(d, js);
+    microtiles::write_ply(d, ply);
+  }
+  const microtiles::CompareResult r = microtiles::compare_decompositions(dir, dir);
+  std::filesystem::remove_all(dir);
+  CHECK(r.samples > 100000);
+  CHECK(r.samples <= 210000);
+  CHECK(r.class_agreement == Approx(1.0));
+  CHECK(r.instance_agreement == Approx(1.0));
 }
