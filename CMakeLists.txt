@@ -119,11 +119,12 @@ if(TARGET test_io)
   target_compile_definitions(test_io PRIVATE MICROTILES_FUZZ_DIR="${CMAKE_SOURCE_DIR}/tests/fuzz")
 endif()
 # libFuzzer targets, one per reader (clang only; scripts/fuzz.sh builds and runs them):
-#   cmake -S . -B build-fuzz -DMICROTILES_FUZZ=ON -DCMAKE_CXX_COMPILER=clang++ -DMICROTILES_TCMALLOC=OFF
+#   cmake -S . -B build-fuzz -DMICROTILES_FUZZ=ON -DCMAKE_CXX_COMPILER=clang++-16 -DMICROTILES_TCMALLOC=OFF
 option(MICROTILES_FUZZ "Build the libFuzzer targets (clang, -fsanitize=fuzzer,address,undefined)" OFF)
 if(MICROTILES_FUZZ)
-  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
-    message(FATAL_ERROR "MICROTILES_FUZZ needs clang: -DCMAKE_CXX_COMPILER=clang++")
+  # clang 16 or later: older ones cannot capture structured bindings in lambdas (src/features.cpp).
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang" OR CMAKE_CXX_COMPILER_VERSION VERSION_LESS 16)
+    message(FATAL_ERROR "MICROTILES_FUZZ needs clang 16 or later: -DCMAKE_CXX_COMPILER=clang++-16")
   endif()
   set(MICROTILES_SANITIZE -fsanitize=address,undefined -fno-sanitize-recover=undefined
       -fno-omit-frame-pointer -gline-tables-only)

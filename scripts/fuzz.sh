@@ -8,25 +8,39 @@
 #   build-fuzz/fuzz_TARGET -minimize_crash=1 -runs=10000 FILE
 # and keep it as tests/fuzz/regressions/TARGET/NAME (test_io replays it in every build).
 # Exit status: 0 when no target found anything, 1 otherwise. Needs clang and libFuzzer
-# (Debian: apt-get install -y clang libfuzzer-14-dev).
+# 16 or later (Debian: apt-get install -y clang-16 libfuzzer-16-dev; MICROTILES_FUZZ_CXX picks one).
 set -euo pipefail
 
 secs=${1:-60}
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=${MICROTILES_FUZZ_BUILD:-$root/build-fuzz}
 jobs=${MICROTILES_FUZZ_JOBS:-2}
-targets=(off obj ply stl decomposition tiles_ply rational)
+targets=(${MICROTILES_FUZZ_TARGETS:-off obj ply stl decomposition tiles_ply rational})
 
-if ! command -v clang++ >/dev/null; then
-  echo "error: clang++ not found (apt-get install -y clang libfuzzer-14-dev)" >&2
+# clang 16 or later: clang 14 cannot compile lambdas that capture structured bindings (src/).
+cxx=${MICROTILES_FUZZ_CXX:-}
+if [[ -z $cxx ]]; then
+  for c in clang++-19 clang++-18 clang++-17 clang++-16 clang++; do
+    if command -v "$c" >/dev/null; then cxx=$c; break; fi
+  done
+fi
+if [[ -z $cxx ]]; then
+  echo "error: clang++ not found (apt-get install -y clang-16 libfuzzer-16-dev)" >&2
   exit 2
 fi
-cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=clang++ \
-  -DMICROTILES_FUZZ=ON -DMICROTILES_TCMALLOC=OFF >/dev/null
-cmake --build "$build" -j"$jobs" --target "${targets[@]/#/fuzz_}"
+# MICROTILES_FUZZ_SKIP_BUILD=1 runs the binaries already in the build (a shared checkout whose
+# sources others are editing would rebuild the library for every target).
+if [[ ${MICROTILES_FUZZ_SKIP_BUILD:-0} != 1 ]]; then
+  cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER="$cxx" \
+    -DMICROTILES_FUZZ=ON -DMICROTILES_TCMALLOC=OFF >/dev/null
+  cmake --build "$build" -j"$jobs" --target "${targets[@]/#/fuzz_}"
+fi
 
+# CGAL's DCEL downcasts are not findings (tests/fuzz/ubsan.supp says why); stop at the first report.
+export UBSAN_OPTIONS=${UBSAN_OPTIONS:-suppressions=$root/tests/fuzz/ubsan.supp:print_stacktrace=1:halt_on_error=1}
 total=0
 found=0
+rm -rf "$build/findings"
 # CORE writes Core_Diagnostics into the working directory: keep it in the build.
 mkdir -p "$build/fuzz-run"
 cd "$build/fuzz-run"
