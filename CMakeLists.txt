@@ -39,6 +39,9 @@ add_library(microtiles STATIC
   src/compare.cpp
   src/similar.cpp
   src/verify.cpp
+  src/atomic_file.cpp
+  src/cancel.cpp
+  src/core_sandbox.cpp
 )
 target_include_directories(microtiles PUBLIC include PRIVATE src)
 target_link_libraries(microtiles PUBLIC ${GMPXX_LIB} ${GMP_LIB} PRIVATE CGAL::CGAL Threads::Threads nlohmann_json::nlohmann_json)

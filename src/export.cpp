@@ -22,6 +22,7 @@
 #include <utility>
 #include <vector>
 
+#include "atomic_file.hpp"
 #include "cdt_domains.hpp"
 #include "microtiles/queries.hpp"
 #include "splitmix64.hpp"
@@ -406,7 +407,7 @@ void write_json(const Decomposition& d, std::ostream& out) {
   }
   j["adjacency"] = std::move(adjacency);
 
-  out << j.dump(1) << '\n';
+  out << j.dump(1, ' ', false, ojson::error_handler_t::replace) << '\n';  // a path need not be UTF-8
 }
 
 void write_ply(const Decomposition& d, std::ostream& out) {
@@ -541,7 +542,17 @@ void write_summary_json(const Decomposition& d, std::ostream& out) {
   }
   if (d.stats.pruning) j["pruning"] = pruning_json(*d.stats.pruning);
   j["seconds"] = seconds_json(d.stats.seconds);
-  out << j.dump() << '\n';
+  out << j.dump(-1, ' ', false, ojson::error_handler_t::replace) << '\n';
+}
+
+void write_decomposition_files(const Decomposition& d, const std::string& dir,
+                               const std::vector<std::pair<std::string, std::string>>& extra) {
+  make_output_dir(dir, "the output folder");
+  OutputSet set;
+  write_ply(d, set.add(dir + "/tiles.ply"));
+  for (const auto& [name, text] : extra) set.add(dir + "/" + name) << text;
+  write_json(d, set.add(dir + "/decomposition.json"));  // last: readers look for it first
+  set.commit();
 }
 
 }  // namespace microtiles

@@ -2,7 +2,10 @@
 #pragma once
 #include <array>
 #include <ostream>
+#include <stdexcept>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "microtiles/decompose.hpp"
 
@@ -15,6 +18,20 @@ void write_ply(const Decomposition& d, std::ostream& out);
 // The colour of a tile in tiles.ply (and in renders): planar grey, extrusion yellow, discrete
 // classes from a fixed colour-blind-safe palette, extended deterministically by a hash.
 std::array<unsigned char, 3> tile_colour(TileKind kind, int cls);
+// Writing an output failed for a reason of the system (disk full, quota, I/O error, file too
+// large); the CLI exits with code 4. A target that cannot be written at all (no such folder,
+// permission, a folder in the way) is an InputError (exit 2).
+struct OutputError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// DIR/tiles.ply, the `extra` files (name, content) and DIR/decomposition.json, each written to a
+// temporary file in DIR and renamed into place only once all are complete and flushed (issue 28):
+// an interruption, a full disk or an exception leaves the previous files intact. Creates DIR.
+// Throws InputError, OutputError, or Interrupted (src/cancel.hpp) before the first rename.
+void write_decomposition_files(const Decomposition& d, const std::string& dir,
+                               const std::vector<std::pair<std::string, std::string>>& extra = {});
+
 // The human summary printed on stdout (and its JSON form for --json).
 void write_summary(const Decomposition& d, std::ostream& out);
 void write_summary_json(const Decomposition& d, std::ostream& out);
