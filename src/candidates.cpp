@@ -13,6 +13,7 @@
 
 #include "biquadratic.hpp"
 #include "box_grid.hpp"
+#include "cancel.hpp"
 #include "parallel.hpp"
 #include "splitmix64.hpp"
 
@@ -834,8 +835,10 @@ CandidateSet generate_candidates(const Scene& scene, const Features& f, const Ca
   // Units are claimed one at a time: their costs differ by orders of magnitude.
   std::atomic<size_t> next_unit{0};
   parallel_for(parts, parts, [&](int w) {
-    for (size_t u; (u = next_unit++) + 1 < unit_start.size();)
+    for (size_t u; (u = next_unit++) + 1 < unit_start.size();) {
+      check_stop();  // Ctrl-C (src/cancel.hpp): parallel_for rethrows on the caller's thread
       for (size_t j = unit_start[u]; j < unit_start[u + 1]; ++j) workers[w].align(jobs[j].first, *jobs[j].second);
+    }
   });
 
   // Merged by value: each worker's rotations renumbered in their sorted order, so that

@@ -3,6 +3,8 @@
 // a u + b v + c = 0 with c = c0 + c1 sqrt(q), which keeps CORE expressions shallow (fast).
 #include "conic_regions.hpp"
 
+#include "cancel.hpp"
+
 #include <CGAL/CORE_algebraic_number_traits.h>
 #include <CGAL/Arr_conic_traits_2.h>
 #include <CGAL/Cartesian.h>
@@ -212,6 +214,7 @@ struct Accumulator {
   bool done = false;
   void add(Pwh p) {
     if (done) return;
+    check_stop();  // Ctrl-C between two pieces of a long erosion (src/cancel.hpp)
     if (consume)
       consume(p);
     else

@@ -23,6 +23,7 @@
 #include <unordered_map>
 
 #include "box_grid.hpp"
+#include "cancel.hpp"
 #include "chart.hpp"
 #include "engine_common.hpp"
 #include "feature_events.hpp"
@@ -55,7 +56,9 @@ using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 // Progress of the long stages on stderr, only when stderr is a terminal (or MICROTILES_PROGRESS=1).
+// Every report is also a point where Ctrl-C stops the run (src/cancel.hpp).
 void progress(const std::string& what) {
+  check_stop();
   static const bool on = isatty(2) || (std::getenv("MICROTILES_PROGRESS") && std::string(std::getenv("MICROTILES_PROGRESS")) == "1");
   if (on) std::cerr << "[microtiles] " << what << std::endl;
 }
@@ -837,6 +840,7 @@ NearInput Engine::faces_input(const std::vector<int>& faces) const {
 }
 
 void Engine::slippage(Sheet& sh) {
+  check_stop();
   const Vec3& n = sh.chart.plane.n;
   Box3 q = inflate(sh.box, r_up_);
   std::vector<int> near_faces = grid_->query(q);
@@ -1506,6 +1510,7 @@ long long Engine::plan_windows(int sheet, SheetPlan& plan, TaskBatch& prepare) {
     // its invariant is not shown for improper motions, so they are all tested there.
     const bool prune = !opt_.reflections && !offered_.empty() && !offer_incomplete_[sheet];
     for (int m : sheet_motions_[sheet]) {
+      check_stop();  // on the sheet's own thread; Posted retires the batch before it unwinds
       const int target = image_sheet(sheet, m);
       if (prune && target >= 0 && offered_[sheet][target]) {
         ++pruned;
@@ -1541,6 +1546,7 @@ long long Engine::plan_windows(int sheet, SheetPlan& plan, TaskBatch& prepare) {
 std::map<MotionRegion, std::vector<int>> Engine::run_plan(Sheet& sh, SheetPlan& plan, TaskBatch& batch) {
   std::vector<int> outcome(plan.steps.size());
   for (size_t k = 0; k < plan.steps.size(); ++k) {
+    check_stop();
     const SheetPlan::Step& step = plan.steps[k];
     switch (step.kind) {
       case SheetPlan::Kind::Erode: {

@@ -25,6 +25,7 @@
 #include <set>
 #include <unordered_map>
 
+#include "cancel.hpp"
 #include "engine_common.hpp"
 #include "feature_events.hpp"
 #include "microtiles/candidates.hpp"
@@ -1310,7 +1311,10 @@ Decomposition VoxelEngine::run(VoxelPruning* pruning) {
   const int n = static_cast<int>(keys_.size());
   const int nm = static_cast<int>(C_.motions.size());
   std::vector<std::vector<int>> annotated(nm);
-  parallel_for(nm - 1, opt_.threads, [&](int i) { annotated[i + 1] = annotate(i + 1); });
+  parallel_for(nm - 1, opt_.threads, [&](int i) {
+    check_stop();  // Ctrl-C (src/cancel.hpp), rethrown by parallel_for
+    annotated[i + 1] = annotate(i + 1);
+  });
   fo_.assign(n, {0});
   for (int m = 1; m < nm; ++m)
     for (int ci : annotated[m]) fo_[ci].push_back(m);
