@@ -147,7 +147,9 @@ DBox dbox_around(const Vec3& p, const Rational& rad) {
 
 class Grid {
  public:
-  void build(const std::vector<DBox>& boxes) {
+  // cell: the preferred cell side (queries are balls of radius r: cells of about r); at most 64
+  // cells per axis.
+  void build(const std::vector<DBox>& boxes, double cell = 0) {
     double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
     for (const DBox& b : boxes)
       for (int k = 0; k < 3; ++k) {
@@ -156,7 +158,8 @@ class Grid {
       }
     if (boxes.empty()) lo[0] = lo[1] = lo[2] = hi[0] = hi[1] = hi[2] = 0;
     const double ext = std::max({hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2], 1e-300});
-    const double per_axis = std::clamp(std::cbrt(double(boxes.size())) * 2, 1.0, 64.0);
+    const double per_axis = cell > 0 ? std::clamp(ext / cell, 1.0, 64.0)
+                                     : std::clamp(std::cbrt(double(boxes.size())) * 2, 1.0, 64.0);
     cell_ = ext / per_axis;
     for (int k = 0; k < 3; ++k) {
       lo_[k] = lo[k];
@@ -282,6 +285,53 @@ class MotionTable {
   std::deque<RigidMotion> motions_;  // a deque: references stay valid while motions are added
   std::vector<int> inverse_;
   std::unordered_map<RigidMotion, int, RigidMotionHash> index_;
+};
+
+// Signed permutation motions (every motion of an axis-parallel scene) in a form whose products
+// cost three rational additions: R[i][col[i]] = sign[i]. The classes check multiplies |F_o|²
+// motions per instance (the castle's F_o have hundreds).
+struct PermMotion {
+  bool ok = false;
+  std::array<int, 3> col{}, sign{};
+  Vec3 t;
+};
+PermMotion perm_form(const RigidMotion& m) {
+  PermMotion p;
+  if (!m.is_signed_permutation()) return p;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      if (sgn(m.R[3 * i + j]) != 0) {
+        p.col[size_t(i)] = j;
+        p.sign[size_t(i)] = sgn(m.R[3 * i + j]);
+      }
+  p.t = m.t;
+  p.ok = true;
+  return p;
+}
+// (a * b)(x) = a(b(x)) for two signed permutation motions.
+PermMotion perm_product(const PermMotion& a, const PermMotion& b) {
+  PermMotion p;
+  p.ok = true;
+  for (size_t i = 0; i < 3; ++i) {
+    const size_t k = size_t(a.col[i]);
+    p.col[i] = b.col[k];
+    p.sign[i] = a.sign[i] * b.sign[k];
+    if (a.sign[i] > 0)
+      p.t[int(i)] = b.t[int(k)] + a.t[int(i)];
+    else
+      p.t[int(i)] = a.t[int(i)] - b.t[int(k)];
+  }
+  return p;
+}
+struct PermKeyHash {
+  size_t operator()(const PermMotion& p) const {
+    uint64_t h = uint64_t(p.col[0] + 3 * p.col[1] + 9 * p.col[2]) * 8 + uint64_t((p.sign[0] > 0) + 2 * (p.sign[1] > 0) + 4 * (p.sign[2] > 0));
+    for (int k = 0; k < 3; ++k) h = mix_rational(h, p.t[k]);
+    return size_t(h);
+  }
+};
+struct PermKeyEq {
+  bool operator()(const PermMotion& a, const PermMotion& b) const { return a.col == b.col && a.sign == b.sign && a.t == b.t; }
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -459,6 +509,10 @@ class Verifier {
     prepare_tiles();
     for (const RigidMotion& m : d.motions) claimed_id_.push_back(motions_.intern(m));
     std::vector<RigidMotion>().swap(d.motions);
+    for (int id = 0; id < motions_.size(); ++id) {
+      perm_.push_back(perm_form(motions_[id]));
+      if (perm_.back().ok) perm_index_.emplace(perm_.back(), id);
+    }
   }
 
   void run(long long n_samples, uint64_t seed);
@@ -490,13 +544,13 @@ class Verifier {
       face_box_.push_back(box_of({&V_[T_[f][0]], &V_[T_[f][1]], &V_[T_[f][2]]}));
       fb.push_back(dbox(face_box_.back()));
     }
-    face_grid_.build(fb);
+    face_grid_.build(fb, r_up_.get_d());
     std::vector<DBox> eb;
     for (const FeatureEdge& e : F_.edges) {
       edge_box_.push_back(box_of({&V_[e.a], &V_[e.b]}));
       eb.push_back(dbox(edge_box_.back()));
     }
-    edge_grid_.build(eb);
+    edge_grid_.build(eb, r_up_.get_d());
     for (const FeatureLine& l : F_.lines) line_keys_.insert(line_key(l.p, l.dir));
     // Where a feature line ends or its adjacent faces change (SPEC §1, extrusion): its two ends and
     // every vertex between consecutive edges with different (plane [, side], in-face direction) sets.
@@ -662,7 +716,7 @@ class Verifier {
       T.degenerate = sgn(twice_area(T.uv[0], T.uv[1], T.uv[2])) == 0;
       boxes.push_back(dbox(box_of({&T.v[0], &T.v[1], &T.v[2]})));
     }
-    tile_grid_.build(boxes);
+    tile_grid_.build(boxes, r_up_.get_d());
     report_.area_tiles = area;
     double ia = 0;
     for (const TileInstance& i : d_.instances) ia += i.area;
@@ -847,6 +901,7 @@ class Verifier {
   struct Border {
     std::vector<std::pair<P2, P2>> edges;
     std::vector<Box> boxes;
+    Grid grid;  // over the edges' 3D boxes
   };
   const Border& border(int pl, int side) {
     auto it = borders_.find({pl, side});
@@ -857,10 +912,13 @@ class Verifier {
       if (side_key(f) == side) tris.push_back({ch.to2d(V_[T_[f][0]]), ch.to2d(V_[T_[f][1]]), ch.to2d(V_[T_[f][2]])});
     Border b;
     b.edges = RatPolygonSet::from_triangles(tris).boundary_edges();
+    std::vector<DBox> db;
     for (const auto& [p, q] : b.edges) {
       const Vec3 a = ch.to3d(p), c = ch.to3d(q);
       b.boxes.push_back(box_of({&a, &c}));
+      db.push_back(dbox(b.boxes.back()));
     }
+    b.grid.build(db, r_up_.get_d());
     return borders_.emplace(std::make_pair(pl, side), std::move(b)).first->second;
   }
 
@@ -915,33 +973,28 @@ class Verifier {
     const int iu = (ch.drop + 1) % 3, iv = (ch.drop + 2) % 3;
     // Chart coordinates are two of the 3D coordinates: |p_k - y_k| < r on the disc.
     const P2 lo{y[iu] - r_up_, y[iv] - r_up_}, hi{y[iu] + r_up_, y[iv] + r_up_};
+    // Only the border within r of y decides (below), and each point of it lies on an edge whose
+    // box meets the ball's box; B's such points are images of points within r of Ty.
     Pieces pa, pb;
+    const Box ball{y - Vec3(r_up_, r_up_, r_up_), y + Vec3(r_up_, r_up_, r_up_)};
     const Border& ba = border(pl, side);
-    for (const auto& [a, b] : ba.edges) {
-      if (std::max(a.u, b.u) <= lo.u || std::min(a.u, b.u) >= hi.u || std::max(a.v, b.v) <= lo.v ||
-          std::min(a.v, b.v) >= hi.v)
-        continue;
-      add_piece(pa, a, b, lo, hi);
-    }
-    // Points of π in Q are within 2r_up of y per coordinate (the dropped one moves by at most
-    // |Δu| + |Δv|: it is the normal's dominant axis), so within 4r_up of y in 3D, and their
-    // images within 4r_up of Ty: B's border edges farther away cannot enter Q.
-    const RigidMotion& T = motions_[m];
-    const Vec3 ty = T.apply(y);
-    const Rational w = 4 * r_up_;
-    const Box around{ty - Vec3(w, w, w), ty + Vec3(w, w, w)};
+    ba.grid.query(dbox(ball), [&](int k) {
+      if (boxes_meet(ball, ba.boxes[size_t(k)])) add_piece(pa, ba.edges[size_t(k)].first, ba.edges[size_t(k)].second, lo, hi);
+    });
+    const Vec3 ty = motions_[m].apply(y);
+    const Box image_ball{ty - Vec3(r_up_, r_up_, r_up_), ty + Vec3(r_up_, r_up_, r_up_)};
     const RigidMotion& Tinv = motions_[motions_.inverse(m)];
     const PlaneChart& cj = charts_[size_t(j)];
     const Border& bb = border(j, j_side);
     // The affine map chart_j -> chart_π; where it reverses orientation, so do the borders.
     auto map = [&](const P2& p) { return ch.to2d(Tinv.apply(cj.to3d(p))); };
     const bool flip = sgn(twice_area(map({0, 0}), map({1, 0}), map({0, 1}))) < 0;
-    for (size_t k = 0; k < bb.edges.size(); ++k) {
-      if (!boxes_meet(around, bb.boxes[k])) continue;
-      const P2 a = map(bb.edges[k].first), b = map(bb.edges[k].second);
+    bb.grid.query(dbox(image_ball), [&](int k) {
+      if (!boxes_meet(image_ball, bb.boxes[size_t(k)])) return;
+      const P2 a = map(bb.edges[size_t(k)].first), b = map(bb.edges[size_t(k)].second);
       if (flip) add_piece(pb, b, a, lo, hi);
       else add_piece(pb, a, b, lo, hi);
-    }
+    });
     merge(pa);
     merge(pb);
     if (pa == pb) return true;
@@ -1219,6 +1272,8 @@ class Verifier {
   std::vector<Tile> tile_;
   MotionTable motions_;
   std::vector<int> claimed_id_;  // decomposition motion index -> table id
+  std::vector<PermMotion> perm_;  // per claimed table id
+  std::unordered_map<PermMotion, int, PermKeyHash, PermKeyEq> perm_index_;  // claimed signed permutations
   std::vector<std::vector<int>> image_plane_;  // per motion id, per plane (-2: not yet known)
   std::unordered_map<std::string, DiffSet> diff_cache_;
   std::map<std::pair<int, int>, Border> borders_;
@@ -1386,10 +1441,17 @@ void Verifier::check_sample(long long index, const Vec3& x, int pl, int inst) {
             std::sort(fj.begin(), fj.end());
             fj.erase(std::unique(fj.begin(), fj.end()), fj.end());
             const RigidMotion& Tinv = motions_[motions_.inverse(m)];
+            const PermMotion pinv = perm_form(Tinv);
             std::vector<int> prod;
             bool unknown = false;
             for (int u : claimed) {
-              const int p = motions_.find(motions_[u] * Tinv);
+              int p;
+              if (pinv.ok && perm_[size_t(u)].ok) {  // a product of signed permutations is one
+                auto f = perm_index_.find(perm_product(perm_[size_t(u)], pinv));
+                p = f == perm_index_.end() ? -1 : f->second;
+              } else {
+                p = motions_.find(motions_[u] * Tinv);
+              }
               if (p < 0) unknown = true;
               else prod.push_back(p);
             }
