@@ -129,14 +129,16 @@ if(MICROTILES_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang" OR CMAKE_CXX_COMPILER_VERSION VERSION_LESS 16)
     message(FATAL_ERROR "MICROTILES_FUZZ needs clang 16 or later: -DCMAKE_CXX_COMPILER=clang++-16")
   endif()
-  set(MICROTILES_SANITIZE -fsanitize=address,undefined -fno-sanitize-recover=undefined
+  # No vptr check: CGAL's arrangements cast their DCEL records from base to derived types by
+  # design, so it reports every iterator dereference, and its checks made them 30x slower.
+  set(MICROTILES_SANITIZE -fsanitize=address,undefined -fno-sanitize=vptr -fno-sanitize-recover=undefined
       -fno-omit-frame-pointer -gline-tables-only)
   target_compile_options(microtiles PRIVATE ${MICROTILES_SANITIZE} -fsanitize=fuzzer-no-link)
   foreach(t off obj ply stl decomposition tiles_ply rational)
     add_executable(fuzz_${t} tests/fuzz/fuzz_target.cpp tests/fuzz/entry_points.cpp)
     target_compile_definitions(fuzz_${t} PRIVATE MICROTILES_FUZZ_TARGET="${t}")
     target_compile_options(fuzz_${t} PRIVATE ${MICROTILES_SANITIZE} -fsanitize=fuzzer)
-    target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer,address,undefined)
+    target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize=vptr)
     target_link_libraries(fuzz_${t} PRIVATE microtiles nlohmann_json::nlohmann_json)
   endforeach()
 endif()

@@ -36,8 +36,7 @@ if [[ ${MICROTILES_FUZZ_SKIP_BUILD:-0} != 1 ]]; then
   cmake --build "$build" -j"$jobs" --target "${targets[@]/#/fuzz_}"
 fi
 
-# CGAL's DCEL downcasts are not findings (tests/fuzz/ubsan.supp says why); stop at the first report.
-export UBSAN_OPTIONS=${UBSAN_OPTIONS:-suppressions=$root/tests/fuzz/ubsan.supp:print_stacktrace=1:halt_on_error=1}
+export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 total=0
 found=0
 rm -rf "$build/findings"
