@@ -475,10 +475,9 @@ TEST_CASE("CLI: no CORE sandbox directory survives a kill", "[cli]") {
   CHECK(!fs::exists(out / "decomposition.json"));
 }
 
-// Ctrl-C during the overlay: exit 130, "error: interrupted" as the only error line, the previous
-// result untouched and no temporary directory left. The engine's check_stop() calls make this
-// take a moment; without them the CLI notices the request when the engine returns (castle: about
-// a minute), so this test asserts exit 130 eventually and reports the time taken.
+// Ctrl-C during the overlay: exit 130 within seconds (the engine polls check_stop(); 0.6 s here),
+// "error: interrupted" as the only error line, the previous result untouched and no temporary
+// directory left. The bound is generous for loaded machines.
 TEST_CASE("CLI: SIGINT during a long decompose exits 130 and replaces nothing", "[cli][interrupt]") {
   const fs::path tmp = temp_dir() / "sigint_tmp", out = temp_dir() / "sigint_out";
   fs::remove_all(tmp);
@@ -492,10 +491,11 @@ TEST_CASE("CLI: SIGINT during a long decompose exits 130 and replaces nothing", 
   const auto t0 = std::chrono::steady_clock::now();
   REQUIRE(c.wait(900));
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  WARN("exit " << c.code() << " " << seconds << " s after SIGINT");
+  INFO("exit " << c.code() << " " << seconds << " s after SIGINT");
   const std::string err = slurp(c.err);
   INFO("stderr: " << err);
   CHECK(c.code() == 130);
+  CHECK(seconds < 15);
   const auto l = lines(err);
   REQUIRE(!l.empty());
   CHECK(l.back() == "error: interrupted");
@@ -504,4 +504,18 @@ TEST_CASE("CLI: SIGINT during a long decompose exits 130 and replaces nothing", 
   CHECK(slurp(out / "tiles.ply") == ply);
   CHECK(entries(out) == std::set<std::string>{"decomposition.json", "tiles.ply"});
   CHECK(eventually(10, [&] { return fs::is_empty(tmp); }));
+}
+
+// SIGTERM (e.g. from `timeout`) is handled like Ctrl-C: exit 128 + 15, nothing written.
+TEST_CASE("CLI: SIGTERM during a decompose exits 143 and writes nothing", "[cli][interrupt]") {
+  const fs::path out = temp_dir() / "sigterm_out";
+  fs::remove_all(out);
+  Child c({"decompose", scenes::data_path("castle.off"), "-o", out.string()}, {"MICROTILES_PROGRESS=1"});
+  REQUIRE(eventually(300, [&] { return slurp(c.err).find("candidates...") != std::string::npos; }));
+  ::kill(c.pid, SIGTERM);
+  REQUIRE(c.wait(60));
+  INFO("stderr: " << slurp(c.err));
+  CHECK(c.code() == 143);
+  CHECK(lines(slurp(c.err)).back() == "error: interrupted");
+  CHECK(!fs::exists(out));
 }
