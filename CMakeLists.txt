@@ -134,7 +134,7 @@ if(MICROTILES_FUZZ)
   set(MICROTILES_SANITIZE -fsanitize=address,undefined -fno-sanitize=vptr -fno-sanitize-recover=undefined
       -fno-omit-frame-pointer -gline-tables-only)
   target_compile_options(microtiles PRIVATE ${MICROTILES_SANITIZE} -fsanitize=fuzzer-no-link)
-  foreach(t off obj ply stl decomposition tiles_ply rational)
+  foreach(t off obj ply stl features decomposition tiles_ply rational)
     add_executable(fuzz_${t} tests/fuzz/fuzz_target.cpp tests/fuzz/entry_points.cpp)
     target_compile_definitions(fuzz_${t} PRIVATE MICROTILES_FUZZ_TARGET="${t}")
     target_compile_options(fuzz_${t} PRIVATE ${MICROTILES_SANITIZE} -fsanitize=fuzzer)

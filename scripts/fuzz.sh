@@ -15,7 +15,7 @@ secs=${1:-60}
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=${MICROTILES_FUZZ_BUILD:-$root/build-fuzz}
 jobs=${MICROTILES_FUZZ_JOBS:-2}
-targets=(${MICROTILES_FUZZ_TARGETS:-off obj ply stl decomposition tiles_ply rational})
+targets=(${MICROTILES_FUZZ_TARGETS:-off obj ply stl features decomposition tiles_ply rational})
 
 # clang 16 or later: clang 14 cannot compile lambdas that capture structured bindings (src/).
 cxx=${MICROTILES_FUZZ_CXX:-}
@@ -54,7 +54,7 @@ for t in "${targets[@]}"; do
   dict=()
   max_len=4096
   case $t in
-    off | obj | ply | stl) seeds+=("$root/data" "$root/tests/data"); dict=(-dict="$root/tests/fuzz/mesh.dict") ;;
+    off | obj | ply | stl | features) seeds+=("$root/data" "$root/tests/data"); dict=(-dict="$root/tests/fuzz/mesh.dict") ;;
     tiles_ply) dict=(-dict="$root/tests/fuzz/mesh.dict"); max_len=8192 ;;
     decomposition) dict=(-dict="$root/tests/fuzz/json.dict"); max_len=32768 ;;
   esac

@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <stdexcept>
 
+#include "microtiles/features.hpp"
 #include "microtiles/rational.hpp"
 #include "microtiles/scene.hpp"
 
@@ -13,7 +14,8 @@ namespace microtiles_fuzz {
 using namespace microtiles;
 
 const std::vector<std::string>& targets() {
-  static const std::vector<std::string> t{"off", "obj", "ply", "stl", "decomposition", "tiles_ply", "rational"};
+  static const std::vector<std::string> t{"off",       "obj",      "ply",     "stl", "features",
+                                          "decomposition", "tiles_ply", "rational"};
   return t;
 }
 
@@ -53,6 +55,16 @@ Outcome run(const std::string& target, std::string_view bytes, std::string* mess
       for (const auto& t : s.triangles())
         for (int v : t)
           if (v < 0 || v >= static_cast<int>(s.vertices().size())) invariant_broken("triangle index out of range");
+    } else if (target == "features") {
+      // Scene cleaning + features (planes, feature edges and lines) on a mesh of any format.
+      const Scene s = Scene::parse(bytes, "fuzz");
+      const Features f = extract_features(s);
+      if (f.face_plane.size() != s.triangles().size()) invariant_broken("a triangle without a plane");
+      for (int p : f.face_plane)
+        if (p < 0 || p >= static_cast<int>(f.planes.size())) invariant_broken("plane index out of range");
+      for (const auto& e : f.edges)
+        for (int v : {e.a, e.b})
+          if (v < 0 || v >= static_cast<int>(s.vertices().size())) invariant_broken("edge vertex out of range");
     } else if (target == "decomposition") {
       read_decomposition_text(bytes, "fuzz/decomposition.json");
     } else if (target == "tiles_ply") {

@@ -18,8 +18,9 @@ Decomposition read_decomposition_text(std::string_view text, const std::string& 
 
 namespace microtiles_fuzz {
 
-// The targets: off, obj, ply, stl (Scene::parse, cleaning included), decomposition
-// (decomposition.json), tiles_ply (the render/compare reader) and rational (parse_rational).
+// The targets: off, obj, ply, stl (Scene::parse, cleaning included), features (Scene::parse and
+// extract_features), decomposition (decomposition.json), tiles_ply (the render/compare reader)
+// and rational (parse_rational).
 const std::vector<std::string>& targets();
 
 enum class Outcome { Accepted, Refused, Internal };
