@@ -181,9 +181,11 @@ void on_stop_signal(int sig) {
   request_stop();  // the engine polls check_stop() (src/cancel.hpp) and unwinds: nothing replaced
 }
 
+// For the commands whose engine polls check_stop() (decompose, voxel, validate, similar); the
+// others die at once as before, which is safe too since outputs are replaced only when complete.
 // A second signal kills at once (SA_RESETHAND). Signals ignored at startup (a background job of a
 // non-interactive shell) stay ignored.
-void install_signal_handlers() {
+void install_stop_handlers() {
   for (int sig : {SIGINT, SIGTERM}) {
     struct sigaction old {};
     if (sigaction(sig, nullptr, &old) == 0 && old.sa_handler == SIG_IGN) continue;
@@ -193,6 +195,9 @@ void install_signal_handlers() {
     sa.sa_flags = SA_RESTART | SA_RESETHAND;
     sigaction(sig, &sa, nullptr);
   }
+}
+
+void install_signal_handlers() {
   // Beyond a file-size limit (ulimit -f) a write then fails with EFBIG, reported, instead of
   // SIGXFSZ killing the process.
   std::signal(SIGXFSZ, SIG_IGN);
@@ -1130,6 +1135,7 @@ int run(int argc, char** argv) {
   va.resolution_given = vres->count() > 0;
   ra.highlight_given = hl->count() > 0;
   qa.cls_given = qc->count() > 0;
+  if (*dec || *vox || *val || *sim) install_stop_handlers();
   if (*info) return cmd_info(info_mesh);
   if (*dec) return cmd_decompose(da);
   if (*ren) return cmd_render(ra);
