@@ -554,27 +554,6 @@ void for_each_loop(const Gps& g, F f) {
   }
 }
 
-// How many chords approximate the arc within roughly `tol` (one for a segment).
-size_t arc_segments(const XCurve& c, double tol) {
-  if (c.orientation() == CGAL::COLLINEAR) return 1;
-  double dx = CGAL::to_double(c.right().x()) - CGAL::to_double(c.left().x());
-  double dy = CGAL::to_double(c.right().y()) - CGAL::to_double(c.left().y());
-  double len = std::sqrt(dx * dx + dy * dy);
-  return static_cast<size_t>(std::min(4096.0, std::max(4.0, std::ceil(len / std::sqrt(std::max(tol, 1e-12))))));
-}
-
-std::vector<std::array<double, 2>> approx_loop(const Polygon& pg, double tol) {
-  std::vector<std::array<double, 2>> pts;
-  for (auto it = pg.curves_begin(); it != pg.curves_end(); ++it) {
-    const XCurve& c = *it;
-    std::vector<std::pair<double, double>> ap;
-    c.polyline_approximation(arc_segments(c, tol), std::back_inserter(ap));
-    if (!c.is_directed_right()) std::reverse(ap.begin(), ap.end());
-    for (size_t i = 0; i + 1 < ap.size(); ++i) pts.push_back({ap[i].first, ap[i].second});
-  }
-  return pts;
-}
-
 }  // namespace
 
 namespace {
@@ -590,11 +569,9 @@ struct EllipseArc {
     return {r * (eu / l11 - l21 * ev / (l11 * l22)), r * ev / l22};
   }
 };
-bool ellipse_arc(const XCurve& c, EllipseArc* e) {
-  if (c.orientation() == CGAL::COLLINEAR) return false;
-  // r x^2 + s y^2 + t xy + u x + v y + w = 0, scaled so the largest coefficient is 1.
-  double k[6] = {CGAL::to_double(c.r()), CGAL::to_double(c.s()), CGAL::to_double(c.t()),
-                 CGAL::to_double(c.u()), CGAL::to_double(c.v()), CGAL::to_double(c.w())};
+// The ellipse r u^2 + s v^2 + t uv + p u + q v + w = 0 (k in that order) as c, kk and L; false
+// unless it is a real ellipse.
+bool ellipse_params(std::array<double, 6> k, EllipseArc* e) {
   double big = 0;
   for (double x : k) big = std::max(big, std::fabs(x));
   if (k[0] < 0) big = -big;  // the same conic with a positive definite Q (CGAL may store -Q)
@@ -610,6 +587,15 @@ bool ellipse_arc(const XCurve& c, EllipseArc* e) {
   e->l11 = std::sqrt(a);
   e->l21 = b / e->l11;
   e->l22 = std::sqrt(d - e->l21 * e->l21);
+  return true;
+}
+
+bool ellipse_arc(const XCurve& c, EllipseArc* e) {
+  if (c.orientation() == CGAL::COLLINEAR) return false;
+  if (!ellipse_params({CGAL::to_double(c.r()), CGAL::to_double(c.s()), CGAL::to_double(c.t()),
+                       CGAL::to_double(c.u()), CGAL::to_double(c.v()), CGAL::to_double(c.w())},
+                      e))
+    return false;
   auto angle = [&](double x, double y) {
     const double px = x - e->cx, py = y - e->cy;  // (cos th, sin th) ~ L^T (X - c)
     return std::atan2(e->l22 * py, e->l11 * px + e->l21 * py);
@@ -698,11 +684,146 @@ double ConicRegion::chart_area() const {
 }
 
 std::vector<std::vector<std::vector<std::array<double, 2>>>> ConicRegion::polylines(double tol) const {
-  std::vector<std::vector<std::vector<std::array<double, 2>>>> out;
-  for_each_loop(impl_->set, [&](int k, const Polygon& pg, bool) {
-    if (static_cast<int>(out.size()) <= k) out.resize(k + 1);
-    out[k].push_back(approx_loop(pg, tol));
-  });
+  return polylines_of({this}, tol)[0];
+}
+
+namespace {
+// The conic r u^2 + s v^2 + t uv + p u + q v + w = 0 of a curved arc, divided by its first
+// non-zero coefficient: equal for every arc on one ellipse, however CGAL scaled it.
+using ConicKey = std::array<Rational, 6>;
+ConicKey conic_key(const XCurve& c) {
+  auto z = [](const auto& x) { return Rational(mpz_class(x.get_mp())); };
+  ConicKey k{z(c.r()), z(c.s()), z(c.t()), z(c.u()), z(c.v()), z(c.w())};
+  const auto first = std::find_if(k.begin(), k.end(), [](const Rational& x) { return sgn(x) != 0; });
+  const Rational d = *first;
+  for (Rational& x : k) x /= d;
+  return k;
+}
+
+// The double nearest to x (ties to the lower one), decided exactly: CGAL::to_double truncates an
+// approximation whose last bit depends on how x was computed, so one point reached by two routes
+// would print two ways.
+double nearest_double(const Alg& x) {
+  const double d = CGAL::to_double(x);
+  if (!std::isfinite(d)) return d;
+  const double up = std::nextafter(d, HUGE_VAL), down = std::nextafter(d, -HUGE_VAL);
+  // The midpoints (d + up) / 2 and (down + d) / 2 are exact binary fractions.
+  if (x > (Alg(d) + Alg(up)) / 2) return up;
+  if (x <= (Alg(down) + Alg(d)) / 2) return down;
+  return d;
+}
+
+// Polylines of conic arcs that depend on the ellipse, not on how an arc was split or scaled: a
+// curved arc is sampled at a grid of its ellipse's parameter angle, th = j step (step
+// sqrt(2 tol / a), a the major semi-axis: a chord within about tol / 4), and at every vertex
+// registered on that ellipse inside the arc; its ends are its exact end points. Two tiles sharing
+// an arc, however each split it, then get one chain of points, and tiles.ply covers the surface
+// once, not twice in slivers. Display only (doubles).
+class ArcSampler {
+ public:
+  explicit ArcSampler(double tol) : tol_(std::max(tol, 1e-12)) {}
+
+  void add_vertices(const Polygon& pg) {
+    for (auto it = pg.curves_begin(); it != pg.curves_end(); ++it)
+      if (Ellipse* e = ellipse_of(*it))
+        for (const Point& p : {it->source(), it->target()}) {
+          const double u = nearest_double(p.x()), v = nearest_double(p.y());
+          e->vertices.push_back({e->angle(u, v), u, v});
+          e->sorted = false;
+        }
+  }
+
+  // The arc's source and the points strictly inside it, in its direction (not its target).
+  void sample(const XCurve& c, std::vector<std::array<double, 2>>& pts) {
+    const double su = nearest_double(c.source().x()), sv = nearest_double(c.source().y());
+    pts.push_back({su, sv});
+    if (c.orientation() == CGAL::COLLINEAR) return;
+    Ellipse* e = ellipse_of(c);
+    if (!e) {  // not an ellipse (never built by this module): CGAL's own polyline
+      std::vector<std::pair<double, double>> ap;
+      c.polyline_approximation(64, std::back_inserter(ap));
+      if (!c.is_directed_right()) std::reverse(ap.begin(), ap.end());
+      for (size_t i = 1; i + 1 < ap.size(); ++i) pts.push_back({ap[i].first, ap[i].second});
+      return;
+    }
+    if (!e->sorted) {
+      std::sort(e->vertices.begin(), e->vertices.end());
+      e->vertices.erase(std::unique(e->vertices.begin(), e->vertices.end()), e->vertices.end());
+      e->sorted = true;
+    }
+    const double tu = nearest_double(c.target().x()), tv = nearest_double(c.target().y());
+    const double th0 = e->angle(su, sv), dir = c.orientation() == CGAL::COUNTERCLOCKWISE ? 1 : -1;
+    double sweep = dir * (e->angle(tu, tv) - th0);  // in (0, 2 pi]
+    while (sweep <= 0) sweep += kTwoPi;
+    while (sweep > kTwoPi) sweep -= kTwoPi;
+    std::vector<std::pair<double, std::array<double, 2>>> inner;  // (distance from the source, point)
+    for (const auto& [th, u, v] : e->vertices) {
+      double d = std::fmod(dir * (th - th0), kTwoPi);
+      if (d < 0) d += kTwoPi;
+      if (d > kEps && d < sweep - kEps) inner.push_back({d, {u, v}});
+    }
+    for (double j = dir > 0 ? std::floor(th0 / e->step) + 1 : std::ceil(th0 / e->step) - 1;; j += dir) {
+      const double d = dir * (j * e->step - th0);
+      if (d >= sweep - kEps) break;
+      if (d > kEps) inner.push_back({d, e->at(j * e->step)});
+    }
+    std::sort(inner.begin(), inner.end());
+    for (const auto& [d, q] : inner) pts.push_back(q);
+  }
+
+ private:
+  static constexpr double kTwoPi = 6.283185307179586, kEps = 1e-12;
+  struct Ellipse {
+    EllipseArc e;  // th0, dth unused
+    double step = 0;
+    std::vector<std::array<double, 3>> vertices;  // (th, u, v)
+    bool sorted = true;
+    double angle(double u, double v) const {
+      const double pu = u - e.cx, pv = v - e.cy;
+      return std::atan2(e.l22 * pv, e.l11 * pu + e.l21 * pv);
+    }
+    std::array<double, 2> at(double th) const {
+      const double r = std::sqrt(e.kk), pv = r * std::sin(th) / e.l22;
+      return {e.cx + (r * std::cos(th) - e.l21 * pv) / e.l11, e.cy + pv};
+    }
+  };
+
+  Ellipse* ellipse_of(const XCurve& c) {
+    if (c.orientation() == CGAL::COLLINEAR) return nullptr;
+    ConicKey key = conic_key(c);
+    auto it = ellipses_.find(key);
+    if (it == ellipses_.end()) {
+      Ellipse s;
+      std::array<double, 6> k;
+      for (int i = 0; i < 6; ++i) k[i] = key[i].get_d();
+      if (!ellipse_params(k, &s.e)) return nullptr;
+      const double a = k[0], b = k[2] / 2, d = k[1];  // Q, its smallest eigenvalue gives the major axis
+      const double lmin = 0.5 * (a + d) - std::sqrt(0.25 * (a - d) * (a - d) + b * b);
+      const double major = std::sqrt(s.e.kk / std::max(lmin, 1e-300));
+      s.step = kTwoPi / std::clamp(std::ceil(kTwoPi / std::sqrt(2 * tol_ / major)), 16.0, 4096.0);
+      it = ellipses_.emplace(std::move(key), std::move(s)).first;
+    }
+    return &it->second;
+  }
+
+  double tol_;
+  std::map<ConicKey, Ellipse> ellipses_;
+};
+}  // namespace
+
+std::vector<std::vector<std::vector<std::vector<std::array<double, 2>>>>> ConicRegion::polylines_of(
+    const std::vector<const ConicRegion*>& regions, double tol) {
+  ArcSampler sampler(tol);
+  for (const ConicRegion* r : regions)
+    for_each_loop(r->impl_->set, [&](int, const Polygon& pg, bool) { sampler.add_vertices(pg); });
+  std::vector<std::vector<std::vector<std::vector<std::array<double, 2>>>>> out(regions.size());
+  for (size_t i = 0; i < regions.size(); ++i)
+    for_each_loop(regions[i]->impl_->set, [&](int k, const Polygon& pg, bool) {
+      if (static_cast<int>(out[i].size()) <= k) out[i].resize(k + 1);
+      std::vector<std::array<double, 2>> loop;
+      for (auto it = pg.curves_begin(); it != pg.curves_end(); ++it) sampler.sample(*it, loop);
+      out[i][k].push_back(std::move(loop));
+    });
   return out;
 }
 
@@ -1257,9 +1378,11 @@ std::vector<std::vector<std::array<double, 3>>> SharedBorder::polylines(double t
     return out;
   }
   const PlaneChart& ch = impl_->chart;
+  ArcSampler sampler(tol);
   for (const XCurve& c : impl_->arcs) {
-    std::vector<std::pair<double, double>> ap;
-    c.polyline_approximation(arc_segments(c, tol), std::back_inserter(ap));
+    std::vector<std::array<double, 2>> ap;
+    sampler.sample(c, ap);
+    ap.push_back({nearest_double(c.target().x()), nearest_double(c.target().y())});
     std::vector<std::array<double, 3>> line;
     for (const auto& [u, v] : ap) {
       std::array<double, 3> x;

@@ -72,6 +72,9 @@ class ConicRegion {
   double chart_area() const;
   // Border loops as polylines within roughly `tol` chart units: [polygon][loop][point].
   std::vector<std::vector<std::vector<std::array<double, 2>>>> polylines(double tol) const;
+  // The same for regions of one chart at once: arcs that two of them share get the same points.
+  static std::vector<std::vector<std::vector<std::vector<std::array<double, 2>>>>> polylines_of(
+      const std::vector<const ConicRegion*>& regions, double tol);
   // The border as exact conic arcs, as a JSON array (coefficients, orientation, endpoints).
   std::string exact_boundary_json() const;
 

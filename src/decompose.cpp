@@ -2260,6 +2260,18 @@ Decomposition Engine::run() {
   const LineBorders on_lines = line_borders(P);
   connect(P, on_lines, uf);
   progress("areas and polylines...");
+  // Polylines per sheet, so that two pieces sharing an arc get the same points (display only).
+  const double tol = opt_.tolerance > 0 ? opt_.tolerance : std::sqrt(opt_.r2.get_d()) / 100;
+  std::vector<std::vector<std::vector<std::vector<std::array<double, 2>>>>> piece_polylines(P.size());
+  {
+    const std::vector<std::vector<int>> on_sheet = pieces_by_sheet(P);
+    for_each_sheet([&](int s) {
+      std::vector<const ConicRegion*> regions;
+      for (int i : on_sheet[s]) regions.push_back(&P[i].region);
+      auto lines = ConicRegion::polylines_of(regions, tol);
+      for (size_t k = 0; k < lines.size(); ++k) piece_polylines[on_sheet[s][k]] = std::move(lines[k]);
+    });
+  }
   std::map<int, int> root_instance;
   for (int i = 0; i < static_cast<int>(P.size()); ++i) {
     int r = uf.find(i);
@@ -2277,8 +2289,7 @@ Decomposition Engine::run() {
     const Sheet& sh = sheets_[P[i].sheet];
     double scale = std::sqrt(sh.chart.area_scale2().get_d());
     inst.area += std::fabs(P[i].region.chart_area()) * scale;
-    double tol = opt_.tolerance > 0 ? opt_.tolerance : std::sqrt(opt_.r2.get_d()) / 100;
-    for (auto& poly : P[i].region.polylines(tol)) {
+    for (auto& poly : piece_polylines[i]) {
       TilePiece tp;
       tp.plane = sh.key.plane;
       for (auto& loop : poly) {
@@ -2343,7 +2354,6 @@ Decomposition Engine::run() {
         add(i, j, SharedBorder::of_intervals(*iv[a].second, *iv[b].second, L.p, d));
       }
     }
-    const double tol = opt_.tolerance > 0 ? opt_.tolerance : std::sqrt(opt_.r2.get_d()) / 100;
     for (auto& [key, parts] : shared) {
       TileAdjacency adj;
       adj.a = key.first;
