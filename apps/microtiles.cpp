@@ -518,17 +518,6 @@ int cmd_validate(const ValidateArgs& a) {
 
 // ---- query / groups (issue 5 parts 3-4) ----
 
-std::string motion_text(const RigidMotion& m) {
-  std::string s = "R = [";
-  for (int r = 0; r < 3; ++r) {
-    s += r ? ", [" : "[";
-    for (int c = 0; c < 3; ++c) s += (c ? ", " : "") + to_string(m.R[3 * r + c]);
-    s += "]";
-  }
-  s += "], t = [" + to_string(m.t.x) + ", " + to_string(m.t.y) + ", " + to_string(m.t.z) + "]";
-  return s;
-}
-
 nlohmann::ordered_json motion_json(const Decomposition& d, int id) {
   const RigidMotion& m = d.motions.at(id);
   nlohmann::ordered_json j;

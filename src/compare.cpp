@@ -16,6 +16,7 @@
 #include "microtiles/queries.hpp"
 #include "microtiles/render.hpp"
 #include "microtiles/scene.hpp"
+#include "point_triangle_distance.hpp"
 
 namespace microtiles {
 
@@ -75,35 +76,6 @@ D3 sub(const D3& a, const D3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]
 double dotd(const D3& a, const D3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 D3 crossd(const D3& a, const D3& b) {
   return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-
-// Squared distance from p to triangle abc (Ericson, Real-Time Collision Detection 5.1.5).
-double dist2_point_triangle(const D3& p, const D3& a, const D3& b, const D3& c) {
-  const D3 ab = sub(b, a), ac = sub(c, a), ap = sub(p, a);
-  auto at = [&](double v, double w) {
-    const D3 q{a[0] + v * ab[0] + w * ac[0], a[1] + v * ab[1] + w * ac[1], a[2] + v * ab[2] + w * ac[2]};
-    const D3 d = sub(p, q);
-    return dotd(d, d);
-  };
-  const double d1 = dotd(ab, ap), d2 = dotd(ac, ap);
-  if (d1 <= 0 && d2 <= 0) return at(0, 0);
-  const D3 bp = sub(p, b);
-  const double d3 = dotd(ab, bp), d4 = dotd(ac, bp);
-  if (d3 >= 0 && d4 <= d3) return at(1, 0);
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return at(d1 / (d1 - d3), 0);
-  const D3 cp = sub(p, c);
-  const double d5 = dotd(ab, cp), d6 = dotd(ac, cp);
-  if (d6 >= 0 && d5 <= d6) return at(0, 1);
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return at(0, d2 / (d2 - d6));
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
-    const double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-    return at(1 - w, w);
-  }
-  const double denom = 1 / (va + vb + vc);
-  return at(vb * denom, vc * denom);
 }
 
 // Uniform hash grid of points or triangle boxes.

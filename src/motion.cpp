@@ -112,4 +112,14 @@ bool operator<(const RigidMotion& a, const RigidMotion& b) {
   return a.t < b.t;
 }
 
+std::string motion_text(const RigidMotion& m) {
+  std::string s = "R = [";
+  for (int r = 0; r < 3; ++r) {
+    s += r ? ", [" : "[";
+    for (int c = 0; c < 3; ++c) s += (c ? ", " : "") + to_string(m.R[3 * r + c]);
+    s += "]";
+  }
+  return s + "], t = [" + to_string(m.t.x) + ", " + to_string(m.t.y) + ", " + to_string(m.t.z) + "]";
+}
+
 }  // namespace microtiles

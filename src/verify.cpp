@@ -47,6 +47,7 @@
 #include "microtiles/queries.hpp"
 #include "microtiles/render.hpp"
 #include "microtiles/scene.hpp"
+#include "point_triangle_distance.hpp"
 #include "polygon_sets.hpp"
 #include "splitmix64.hpp"
 
@@ -213,16 +214,6 @@ class Grid {
 bool in_triangle(const P2& p, const P2& a, const P2& b, const P2& c) {
   const int s0 = sgn(twice_area(a, b, p)), s1 = sgn(twice_area(b, c, p)), s2 = sgn(twice_area(c, a, p));
   return (s0 >= 0 && s1 >= 0 && s2 >= 0) || (s0 <= 0 && s1 <= 0 && s2 <= 0);
-}
-
-std::string motion_text(const RigidMotion& m) {
-  std::string s = "R = [";
-  for (int r = 0; r < 3; ++r) {
-    s += r ? ", [" : "[";
-    for (int c = 0; c < 3; ++c) s += (c ? ", " : "") + to_string(m.R[3 * r + c]);
-    s += "]";
-  }
-  return s + "], t = [" + to_string(m.t.x) + ", " + to_string(m.t.y) + ", " + to_string(m.t.z) + "]";
 }
 
 std::vector<std::string> point_text(const Vec3& p) { return {to_string(p.x), to_string(p.y), to_string(p.z)}; }
@@ -750,52 +741,15 @@ class Verifier {
 
   // Display: the distance to the nearest tiles.ply triangle of another instance (doubles).
   double other_instance_distance(const Vec3& y, int inst) const {
-    const double p[3] = {y.x.get_d(), y.y.get_d(), y.z.get_d()};
+    const std::array<double, 3> p{y.x.get_d(), y.y.get_d(), y.z.get_d()};
     double best = std::numeric_limits<double>::infinity();
     for (size_t t = 0; t < tile_.size(); ++t) {
       if (tile_[t].instance == inst) continue;
       const auto& tri = soup_.triangles[t];
-      best = std::min(best, dist_point_triangle_d(p, soup_.vertices[size_t(tri[0])], soup_.vertices[size_t(tri[1])],
-                                                   soup_.vertices[size_t(tri[2])]));
+      best = std::min(best, microtiles::dist2_point_triangle(p, soup_.vertices[size_t(tri[0])], soup_.vertices[size_t(tri[1])],
+                                                  soup_.vertices[size_t(tri[2])]));
     }
-    return best;
-  }
-  static double dist_point_triangle_d(const double p[3], const std::array<double, 3>& a, const std::array<double, 3>& b,
-                                      const std::array<double, 3>& c) {
-    // Display only: Ericson's closest point on a triangle.
-    auto sub = [](const std::array<double, 3>& x, const std::array<double, 3>& y) {
-      return std::array<double, 3>{x[0] - y[0], x[1] - y[1], x[2] - y[2]};
-    };
-    auto dt = [](const std::array<double, 3>& x, const std::array<double, 3>& y) {
-      return x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
-    };
-    const std::array<double, 3> P{p[0], p[1], p[2]};
-    const auto ab = sub(b, a), ac = sub(c, a), ap = sub(P, a);
-    auto at = [&](double v, double w) {
-      const std::array<double, 3> q{a[0] + v * ab[0] + w * ac[0], a[1] + v * ab[1] + w * ac[1], a[2] + v * ab[2] + w * ac[2]};
-      const auto e = sub(P, q);
-      return std::sqrt(dt(e, e));
-    };
-    const double d1 = dt(ab, ap), d2 = dt(ac, ap);
-    if (d1 <= 0 && d2 <= 0) return at(0, 0);
-    const auto bp = sub(P, b);
-    const double d3 = dt(ab, bp), d4 = dt(ac, bp);
-    if (d3 >= 0 && d4 <= d3) return at(1, 0);
-    const double vc = d1 * d4 - d3 * d2;
-    if (vc <= 0 && d1 >= 0 && d3 <= 0) return at(d1 / (d1 - d3), 0);
-    const auto cp = sub(P, c);
-    const double d5 = dt(ab, cp), d6 = dt(ac, cp);
-    if (d6 >= 0 && d5 <= d6) return at(0, 1);
-    const double vb = d5 * d2 - d1 * d6;
-    if (vb <= 0 && d2 >= 0 && d6 <= 0) return at(0, d2 / (d2 - d6));
-    const double va = d3 * d6 - d5 * d4;
-    if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
-      const double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-      return at(1 - w, w);
-    }
-    const double den = va + vb + vc;
-    if (!(den != 0)) return at(0, 0);
-    return at(vb / den, vc / den);
+    return std::sqrt(best);
   }
 
   // ---- check 1: kind (SPEC §1 slippage)

@@ -35,6 +35,8 @@ bool operator==(const RigidMotion& a, const RigidMotion& b);
 inline bool operator!=(const RigidMotion& a, const RigidMotion& b) { return !(a == b); }
 // A total order (lexicographic on R then t) for exact deduplication.
 bool operator<(const RigidMotion& a, const RigidMotion& b);
+// "R = [[..], [..], [..]], t = [..]" with exact rationals, for messages and reports.
+std::string motion_text(const RigidMotion& m);
 // A hash agreeing with == (canonical rationals hash alike), for unordered lookups of motions.
 struct RigidMotionHash {
   size_t operator()(const RigidMotion& m) const;
