@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "box_grid.hpp"
+#include "cancel.hpp"
 #include "chart.hpp"
 #include "microtiles/candidates.hpp"
 #include "microtiles/scene.hpp"
@@ -82,13 +83,15 @@ ConformingStats make_conforming(std::vector<Vec3>& verts, std::vector<std::array
     for (int f = 0; f < n; ++f)
       for (int k = 0; k < 3; ++k) sides[f] = std::max(sides[f], Rational(boxes[f].hi[k] - boxes[f].lo[k]));
     std::nth_element(sides.begin(), sides.begin() + n / 2, sides.end());
-    const BoxGrid grid(boxes, sgn(sides[n / 2]) > 0 ? sides[n / 2] : Rational(1));
+    const Rational cell = sgn(sides[n / 2]) > 0 ? sides[n / 2] : Rational(1);
+    const BoxGrid grid(boxes, cell);
 
     struct Redo {
       const Plane* plane;
       std::vector<std::pair<P2, P2>> traces;
       std::vector<Tri2> t2;  // the plane's triangles in its chart
       std::vector<int> o2;   // and their orientations there
+      std::vector<Box3> b3;  // and their 3D boxes
     };
     std::vector<Redo> redo;
     for (const auto& [pl, faces] : by_plane) {
@@ -97,30 +100,42 @@ ConformingStats make_conforming(std::vector<Vec3>& verts, std::vector<std::array
       for (int f : faces) pbox = merge(pbox, boxes[f]);
       // Where the other planes' triangles meet this plane, and (for the test) its own edges.
       std::vector<std::pair<P2, P2>> traces;
+      std::vector<Box3> tests3;  // the 3D box of each test segment
       for (int g : grid.query(pbox)) {
         if (plane_of[g] == &pl) continue;
         Vec3 a, b;
-        if (trace(T[g], pl, a, b)) traces.emplace_back(ch.to2d(a), ch.to2d(b));
+        if (trace(T[g], pl, a, b)) {
+          traces.emplace_back(ch.to2d(a), ch.to2d(b));
+          tests3.push_back(merge(box_of(a), box_of(b)));
+        }
       }
       std::vector<Tri2> t2;
       std::vector<int> o2;
-      std::vector<ChartBox> b2;
+      std::vector<Box3> b3;
       for (int f : faces) {
         const Tri2& t = t2.emplace_back(Tri2{ch.to2d(T[f][0]), ch.to2d(T[f][1]), ch.to2d(T[f][2])});
         o2.push_back(sgn(twice_area(t[0], t[1], t[2])));
-        b2.push_back(chart_box({t[0], t[1], t[2]}));
+        b3.push_back(boxes[f]);
       }
       std::vector<std::pair<P2, P2>> tests = traces;
-      for (const Tri2& t : t2)
-        for (int i = 0; i < 3; ++i) tests.emplace_back(t[i], t[(i + 1) % 3]);
+      for (size_t k = 0; k < t2.size(); ++k)
+        for (int i = 0; i < 3; ++i) {
+          tests.emplace_back(t2[k][i], t2[k][(i + 1) % 3]);
+          tests3.push_back(merge(box_of(T[faces[k]][i]), box_of(T[faces[k]][(i + 1) % 3])));
+        }
+      // A segment and a triangle whose 3D boxes are apart cannot meet: only nearby pairs are
+      // tested (a plane of many triangles would otherwise cost their square).
+      const BoxGrid near(b3, cell);
       bool ok = true;
-      for (const auto& [p, q] : tests) {
-        const ChartBox sb = chart_box({p, q});
-        for (size_t k = 0; k < t2.size() && ok; ++k)
-          if (sb.meets(b2[k]) && !conforms(p, q, t2[k])) ok = false;
-        if (!ok) break;
+      for (size_t s = 0; s < tests.size() && ok; ++s) {
+        check_stop();
+        for (int k : near.query(tests3[s]))
+          if (!conforms(tests[s].first, tests[s].second, t2[k])) {
+            ok = false;
+            break;
+          }
       }
-      if (!ok) redo.push_back({&pl, std::move(traces), std::move(t2), std::move(o2)});
+      if (!ok) redo.push_back({&pl, std::move(traces), std::move(t2), std::move(o2), std::move(b3)});
     }
     if (redo.empty()) return st;
     if (round == 4) throw InputError("the mesh could not be made conforming (T-junctions, overlaps or crossing triangles)");
@@ -140,6 +155,7 @@ ConformingStats make_conforming(std::vector<Vec3>& verts, std::vector<std::array
       for (int f : by_plane.at(*r.plane)) replaced[f] = 1;
       const std::vector<Tri2>& t2 = r.t2;
       const std::vector<int>& o2 = r.o2;
+      const BoxGrid near(r.b3, cell);
       std::vector<std::pair<P2, P2>> segments;
       std::vector<P2> points;
       for (const auto& [p, q] : r.traces) {
@@ -149,10 +165,11 @@ ConformingStats make_conforming(std::vector<Vec3>& verts, std::vector<std::array
           segments.emplace_back(p, q);
       }
       for (const Tri2& t : RatPolygonSet::from_triangles(t2).triangles_with(segments, points)) {
+        check_stop();
         const P2 m{(t[0].u + t[1].u + t[2].u) / 3, (t[0].v + t[1].v + t[2].v) / 3};
         int o = 0;
         bool both = false;
-        for (size_t k = 0; k < t2.size(); ++k)
+        for (int k : near.query(box_of(ch.to3d(m))))
           if (holds(t2[k], o2[k], m)) {
             if (o == 0) o = o2[k];
             if (o2[k] != o) both = true;

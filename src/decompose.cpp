@@ -38,6 +38,8 @@ namespace microtiles {
 
 Rational radius_squared(const std::string& r_text) {
   auto r = parse_rational(r_text);
+  if (!r && rational_problem(r_text) != "invalid number")
+    throw InputError("invalid radius '" + r_text + "': " + rational_problem(r_text));
   if (!r) throw InputError("invalid radius '" + r_text + "': expected a decimal or p/q");
   if (sgn(*r) <= 0) throw InputError("invalid radius '" + r_text + "': r must be > 0");
   return *r * *r;
@@ -45,6 +47,8 @@ Rational radius_squared(const std::string& r_text) {
 
 Rational radius_squared_relative(const std::string& factor_text, const Rational& diag2) {
   auto f = parse_rational(factor_text);
+  if (!f && rational_problem(factor_text) != "invalid number")
+    throw InputError("invalid --r-rel '" + factor_text + "': " + rational_problem(factor_text));
   if (!f) throw InputError("invalid --r-rel '" + factor_text + "': expected a decimal or p/q");
   if (sgn(*f) <= 0) throw InputError("invalid --r-rel '" + factor_text + "': must be > 0");
   return *f * *f * diag2;
