@@ -19,17 +19,6 @@ namespace {
 
 using Tri2 = std::array<P2, 3>;
 
-bool is_vertex(const P2& x, const Tri2& t) { return x == t[0] || x == t[1] || x == t[2]; }
-
-// The segment [p, q] (a point when p == q) meets the triangle in nothing, a vertex or a whole edge.
-bool conforms(const P2& p, const P2& q, const Tri2& t) {
-  if (is_vertex(p, t) && is_vertex(q, t)) return true;  // an edge or a vertex of t: the usual case
-  Rational lo = 0, hi = 1;
-  if (!range_in_triangle(p, q, t, lo, hi)) return true;
-  auto at = [&](const Rational& s) { return P2{p.u + s * (q.u - p.u), p.v + s * (q.v - p.v)}; };
-  return is_vertex(at(lo), t) && is_vertex(at(hi), t);
-}
-
 bool holds(const Tri2& t, int o, const P2& x) {
   for (int i = 0; i < 3; ++i)
     if (o * sgn(twice_area(t[i], t[(i + 1) % 3], x)) < 0) return false;
@@ -100,14 +89,10 @@ ConformingStats make_conforming(std::vector<Vec3>& verts, std::vector<std::array
       for (int f : faces) pbox = merge(pbox, boxes[f]);
       // Where the other planes' triangles meet this plane, and (for the test) its own edges.
       std::vector<std::pair<P2, P2>> traces;
-      std::vector<Box3> tests3;  // the 3D box of each test segment
       for (int g : grid.query(pbox)) {
         if (plane_of[g] == &pl) continue;
         Vec3 a, b;
-        if (trace(T[g], pl, a, b)) {
-          traces.emplace_back(ch.to2d(a), ch.to2d(b));
-          tests3.push_back(merge(box_of(a), box_of(b)));
-        }
+        if (trace(T[g], pl, a, b)) traces.emplace_back(ch.to2d(a), ch.to2d(b));
       }
       std::vector<Tri2> t2;
       std::vector<int> o2;
@@ -117,24 +102,7 @@ ConformingStats make_conforming(std::vector<Vec3>& verts, std::vector<std::array
         o2.push_back(sgn(twice_area(t[0], t[1], t[2])));
         b3.push_back(boxes[f]);
       }
-      std::vector<std::pair<P2, P2>> tests = traces;
-      for (size_t k = 0; k < t2.size(); ++k)
-        for (int i = 0; i < 3; ++i) {
-          tests.emplace_back(t2[k][i], t2[k][(i + 1) % 3]);
-          tests3.push_back(merge(box_of(T[faces[k]][i]), box_of(T[faces[k]][(i + 1) % 3])));
-        }
-      // A segment and a triangle whose 3D boxes are apart cannot meet: only nearby pairs are
-      // tested (a plane of many triangles would otherwise cost their square).
-      const BoxGrid near(b3, cell);
-      bool ok = true;
-      for (size_t s = 0; s < tests.size() && ok; ++s) {
-        check_stop();
-        for (int k : near.query(tests3[s]))
-          if (!conforms(tests[s].first, tests[s].second, t2[k])) {
-            ok = false;
-            break;
-          }
-      }
+      const bool ok = forms_triangulation(t2, traces);
       if (!ok) redo.push_back({&pl, std::move(traces), std::move(t2), std::move(o2), std::move(b3)});
     }
     if (redo.empty()) return st;

@@ -1,5 +1,7 @@
 #include "polygon_sets.hpp"
 
+#include "cancel.hpp"
+
 #include "cdt_domains.hpp"
 
 #include <CGAL/Constrained_Delaunay_triangulation_2.h>
@@ -222,6 +224,34 @@ std::vector<std::array<P2, 3>> RatPolygonSet::triangles_with(const std::vector<s
     if (impl_->set.oriented_side(m) == CGAL::ON_POSITIVE_SIDE) out.push_back({p2(a), p2(b), p2(c)});
   }
   return out;
+}
+
+bool forms_triangulation(const std::vector<std::array<P2, 3>>& tris, const std::vector<std::pair<P2, P2>>& segments) {
+  CDT cdt;
+  std::map<std::pair<Rational, Rational>, CDT::Vertex_handle> at;
+  auto vertex = [&](const P2& p) {
+    auto [it, fresh] = at.try_emplace({p.u, p.v});
+    if (fresh) it->second = cdt.insert(pt(p));
+    return it->second;
+  };
+  std::vector<std::array<CDT::Vertex_handle, 3>> faces;
+  faces.reserve(tris.size());
+  for (const auto& t : tris) faces.push_back({vertex(t[0]), vertex(t[1]), vertex(t[2])});
+  std::vector<std::pair<CDT::Vertex_handle, CDT::Vertex_handle>> edges;
+  for (const auto& [a, b] : segments) edges.emplace_back(vertex(a), vertex(b));
+  for (const auto& f : faces)
+    for (int i = 0; i < 3; ++i) {
+      check_stop();
+      cdt.insert_constraint(f[i], f[(i + 1) % 3]);
+    }
+  for (const auto& [a, b] : edges)
+    if (a != b) cdt.insert_constraint(a, b);
+  // A vertex in a triangle's closure other than its corners (an input point, or where two
+  // constraints cross) or a constraint through it splits it; crossings away from every triangle
+  // (two segments of other planes beside this plane's faces) do not matter.
+  for (const auto& f : faces)
+    if (!cdt.is_face(f[0], f[1], f[2])) return false;
+  return true;
 }
 
 std::vector<P2> clip_convex(const std::vector<P2>& poly, const Line2& h) {

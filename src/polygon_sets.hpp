@@ -54,6 +54,12 @@ class RatPolygonSet {
   std::unique_ptr<Impl> impl_;
 };
 
+// Whether non-degenerate triangles are the faces of one triangulation (edge to edge, interiors
+// apart, no vertex inside another's edge or face) that every segment (a point when its ends are
+// equal) meets in vertices and whole edges only. Exact: a constrained triangulation of all edges
+// and segments must keep every triangle as a face; O(n log n) expected.
+bool forms_triangulation(const std::vector<std::array<P2, 3>>& tris, const std::vector<std::pair<P2, P2>>& segments);
+
 // Clips a convex polygon by the half-plane a u + b v + c >= 0 (exact).
 std::vector<P2> clip_convex(const std::vector<P2>& poly, const Line2& h);
 

@@ -102,6 +102,25 @@ TEST_CASE("a wedge 10^9 long is read in bounded memory, its features those of th
   CHECK(a.planes.size() == b.planes.size());
 }
 
+TEST_CASE("a comb of 4002 corners in one face is read whole and found conforming", "[limits][conforming]") {
+  // One OFF face: from (0, 0) up to (0, 10), then 1000 teeth (3i, 10) (3i+1, 10) (3i+1, 1)
+  // (3i+3, 1), down to (3000, 0). Its exact triangulation has 4002 - 2 = 4000 triangles, many of
+  // them spanning the base strip; the conformity check once tested every pair (over 100 s),
+  // now one constrained triangulation (forms_triangulation).
+  std::string off = "OFF\n4002 1 0\n0 0 0\n";
+  for (int i = 0; i < 1000; ++i) {
+    const int x = 3 * i;
+    off += std::to_string(x) + " 10 0\n" + std::to_string(x + 1) + " 10 0\n" + std::to_string(x + 1) + " 1 0\n" +
+           std::to_string(i == 999 ? 3000 : x + 3) + " 1 0\n";
+  }
+  off += "3000 0 0\n4002";
+  for (int i = 0; i < 4002; ++i) off += " " + std::to_string(i);
+  off += "\n";
+  const Scene comb = Scene::parse(off, "comb.off");
+  CHECK(comb.triangles().size() == 4000);
+  CHECK(comb.retriangulated_planes() == 0);
+}
+
 TEST_CASE("the voxel method refuses grids whose work grows without bound", "[limits][voxel]") {
   // Box 2x3x5: diag^2 = 38. diag / h = 2048 is the finest grid; r may span 64 cubes.
   const Rational diag2 = 38;

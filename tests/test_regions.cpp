@@ -400,3 +400,79 @@ TEST_CASE("from_disjoint_convex agrees with the union of the pieces", "[regions]
     }
   }
 }
+
+// forms_triangulation (one constrained triangulation, O(n log n)) against the definition it
+// replaces in make_conforming: every edge and segment meets every triangle in nothing, a vertex or
+// a whole edge (all pairs, exact). Random triangles on a 4 x 4 grid of points, so that shared
+// vertices, shared edges, T-junctions, overlaps and crossings all occur often.
+#include "../src/chart.hpp"
+#include "../src/polygon_sets.hpp"
+#include "../src/splitmix64.hpp"
+
+namespace {
+bool conforms_pairwise(const microtiles::P2& p, const microtiles::P2& q, const std::array<microtiles::P2, 3>& t) {
+  using microtiles::P2;
+  auto is_vertex = [&](const P2& x) { return x == t[0] || x == t[1] || x == t[2]; };
+  if (is_vertex(p) && is_vertex(q)) return true;
+  microtiles::Rational lo = 0, hi = 1;
+  if (!microtiles::range_in_triangle(p, q, t, lo, hi)) return true;
+  auto at = [&](const microtiles::Rational& s) { return P2{p.u + s * (q.u - p.u), p.v + s * (q.v - p.v)}; };
+  return is_vertex(at(lo)) && is_vertex(at(hi));
+}
+}  // namespace
+
+TEST_CASE("forms_triangulation agrees with the pairwise conformity test", "[regions][conforming]") {
+  using namespace microtiles;
+  uint64_t state = 7;
+  auto next = [&](int n) { return static_cast<int>(splitmix64(state++) % uint64_t(n)); };
+  int yes = 0, no = 0;
+  for (int round = 0; round < 400; ++round) {
+    std::vector<std::array<P2, 3>> tris;
+    const int n = 1 + next(4);
+    // Half the rounds start from a conforming triangulation of grid cells (so "yes" is common).
+    if (round % 2 == 0)
+      for (int c = 0; c < 9; ++c)
+        if (next(2)) {
+          const Rational x = c % 3, y = c / 3;
+          tris.push_back({P2{x, y}, P2{x + 1, y}, P2{x + 1, y + 1}});
+          if (next(3)) tris.push_back({P2{x, y}, P2{x + 1, y + 1}, P2{x, y + 1}});
+        }
+    for (int k = 0; k < n && (round % 2 == 1 || next(3) == 0); ++k) {
+      std::array<P2, 3> t;
+      for (auto& p : t) p = P2{Rational(next(4)), Rational(next(4))};
+      if (sgn(twice_area(t[0], t[1], t[2])) != 0) tris.push_back(t);
+    }
+    if (tris.empty()) continue;
+    std::vector<std::pair<P2, P2>> segments;
+    for (int k = next(3); k > 0; --k) segments.push_back({P2{Rational(next(4)), Rational(next(4))}, P2{Rational(next(4)), Rational(next(4))}});
+    bool pairwise = true;
+    std::vector<std::pair<P2, P2>> tests = segments;
+    for (const auto& t : tris)
+      for (int i = 0; i < 3; ++i) tests.push_back({t[i], t[(i + 1) % 3]});
+    for (const auto& [p, q] : tests)
+      for (const auto& t : tris) pairwise = pairwise && conforms_pairwise(p, q, t);
+    INFO("round " << round);
+    CHECK(forms_triangulation(tris, segments) == pairwise);
+    (pairwise ? yes : no)++;
+  }
+  // Both answers must have been exercised, or the comparison says little.
+  CHECK(yes > 40);
+  CHECK(no > 40);
+}
+
+TEST_CASE("forms_triangulation: hand-made cases", "[regions][conforming]") {
+  using namespace microtiles;
+  const std::array<P2, 3> t{P2{0, 0}, P2{2, 0}, P2{0, 2}};
+  // Two segments crossing at (4, 4), away from the triangle: still conforming.
+  CHECK(forms_triangulation({t}, {{P2{3, 3}, P2{5, 5}}, {P2{3, 5}, P2{5, 3}}}));
+  // A segment along the hypotenuse, and one from corner to corner: conforming.
+  CHECK(forms_triangulation({t}, {{P2{2, 0}, P2{0, 2}}, {P2{0, 0}, P2{2, 0}}}));
+  // A point inside, a point on an edge, a segment through: not.
+  CHECK_FALSE(forms_triangulation({t}, {{P2{Rational(1, 2), Rational(1, 2)}, P2{Rational(1, 2), Rational(1, 2)}}}));
+  CHECK_FALSE(forms_triangulation({t}, {{P2{1, 0}, P2{1, 0}}}));
+  CHECK_FALSE(forms_triangulation({t}, {{P2{-1, 1}, P2{3, 1}}}));
+  // A T-junction: (1, 1) is a corner of the second triangle and inside the first's hypotenuse.
+  CHECK_FALSE(forms_triangulation({t, {P2{2, 0}, P2{2, 2}, P2{1, 1}}}, {}));
+  // Two triangles sharing the hypotenuse: conforming.
+  CHECK(forms_triangulation({t, {P2{2, 0}, P2{2, 2}, P2{0, 2}}}, {}));
+}
