@@ -181,8 +181,8 @@ void on_stop_signal(int sig) {
   request_stop();  // the engine polls check_stop() (src/cancel.hpp) and unwinds: nothing replaced
 }
 
-// For the commands whose engine polls check_stop() (decompose, voxel, validate, similar); the
-// others die at once as before, which is safe too since outputs are replaced only when complete.
+// For the commands whose engine polls check_stop() (decompose, voxel, validate, similar, compare,
+// verify); the others die at once, which is safe too since outputs are replaced only when complete.
 // A second signal kills at once (SA_RESETHAND). Signals ignored at startup (a background job of a
 // non-interactive shell) stay ignored.
 void install_stop_handlers() {
@@ -1124,7 +1124,7 @@ int run(int argc, char** argv) {
   va.resolution_given = vres->count() > 0;
   ra.highlight_given = hl->count() > 0;
   qa.cls_given = qc->count() > 0;
-  if (*dec || *vox || *val || *sim) install_stop_handlers();
+  if (*dec || *vox || *val || *sim || *cmp || *vfy) install_stop_handlers();
   if (*info) return cmd_info(info_mesh);
   if (*dec) return cmd_decompose(da);
   if (*ren) return cmd_render(ra);

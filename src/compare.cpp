@@ -16,6 +16,7 @@
 #include "microtiles/queries.hpp"
 #include "microtiles/render.hpp"
 #include "microtiles/scene.hpp"
+#include "cancel.hpp"
 #include "point_triangle_distance.hpp"
 
 namespace microtiles {
@@ -212,6 +213,7 @@ CompareResult compare_decompositions(const std::string& exact_dir, const std::st
   const double tol2 = std::pow(1e-6 * diag, 2);
   std::vector<int> other_tri(samples.size(), -1);
   for (size_t s = 0; s < samples.size(); ++s) {
+    if (s % 1024 == 0) check_stop();
     const D3& p = samples[s].p;
     const auto* list = og.at(og.idx(p[0]), og.idx(p[1]), og.idx(p[2]));
     if (!list) continue;
@@ -248,6 +250,7 @@ CompareResult compare_decompositions(const std::string& exact_dir, const std::st
   sg.cell = std::max(reach, R.spacing);
   for (size_t s = 0; s < samples.size(); ++s) sg.add_box(static_cast<int>(s), samples[s].p, samples[s].p);
   for (size_t s = 0; s < samples.size(); ++s) {
+    if (s % 1024 == 0) check_stop();
     const int t = other_tri[s];
     if (t < 0 || is_unassigned(O, so.instance[t])) continue;
     const int et = samples[s].exact_tri;

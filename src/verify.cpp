@@ -40,6 +40,7 @@
 #include <stdexcept>
 #include <unordered_map>
 
+#include "cancel.hpp"
 #include "chart.hpp"
 #include "microtiles/decompose.hpp"
 #include "microtiles/features.hpp"
@@ -1449,6 +1450,7 @@ void Verifier::run(long long n_samples, uint64_t seed) {
   const uint64_t den = uint64_t(1) << 16;
   const long long max_attempts = std::max<long long>(10000, 100 * n_samples);
   while (report_.samples < n_samples && report_.attempts < max_attempts) {
+    check_stop();
     ++report_.attempts;
     const double u = double(next() >> 11) * (1.0 / 9007199254740992.0) * total;
     size_t t = size_t(std::upper_bound(prefix.begin(), prefix.end(), u) - prefix.begin());
