@@ -24,6 +24,7 @@
 
 #include "box_grid.hpp"
 #include "cancel.hpp"
+#include "core_sandbox.hpp"
 #include "chart.hpp"
 #include "engine_common.hpp"
 #include "feature_events.hpp"
@@ -2766,6 +2767,7 @@ Decomposition Engine::run() {
 }  // namespace
 
 Decomposition decompose(const Scene& scene, const Options& options) {
+  CoreSandbox sandbox;  // CORE's diagnostics file, for library callers too (issue 28)
   Engine e(scene, options);
   return e.run();
 }

@@ -80,3 +80,30 @@ TEST_CASE("StableVector: appending keeps addresses, and stops at its capacity", 
   CHECK(same == 1024);  // nothing moved while 1023 more were appended
   REQUIRE_THROWS_AS(v.push_back({}), std::logic_error);
 }
+
+// CORE's diagnostics directory (src/core_sandbox.hpp) for library callers: decompose() runs in
+// it, so a CORE warning never lands in (or, when read-only, aborts on) the caller's directory.
+#include <filesystem>
+#include <fstream>
+
+#include "../src/core_sandbox.hpp"
+
+TEST_CASE("a CoreSandbox is a private working directory, nested, and gone afterwards", "[sandbox]") {
+  namespace fs = std::filesystem;
+  const fs::path home = fs::current_path();
+  fs::path inner;
+  {
+    microtiles::CoreSandbox outer;
+    inner = fs::current_path();
+    CHECK(inner != home);
+    { std::ofstream("Core_Diagnostics") << "CORE WARNING (test): written where CORE writes\n"; }
+    {
+      microtiles::CoreSandbox nested;
+      CHECK(fs::current_path() == inner);  // one directory shared
+    }
+    CHECK(fs::current_path() == inner);
+  }
+  CHECK(fs::current_path() == home);
+  CHECK_FALSE(fs::exists(inner));
+  CHECK_FALSE(fs::exists(home / "Core_Diagnostics"));
+}

@@ -131,6 +131,10 @@ struct Decomposition {
 };
 
 // Throws InputError for r <= 0 and for inconsistently oriented input under `oriented`.
+// CORE (CGAL's algebraic numbers) writes its diagnostics to "Core_Diagnostics" in the working
+// directory and exits the process if it cannot: while decompose runs, the working directory is a
+// private temporary one (src/core_sandbox.hpp), removed afterwards. Other threads of the caller
+// must not rely on relative paths during the call.
 Decomposition decompose(const Scene& scene, const Options& options);
 
 // r given as text: "0.25", "1/4" (absolute) or relative to the bounding-box diagonal.
