@@ -30,6 +30,7 @@ add_library(microtiles STATIC
   src/conic_regions.cpp
   src/polygon_sets.cpp
   src/decompose.cpp
+  src/pipeline/motion_table.cpp
   src/export.cpp
   src/render.cpp
   src/queries.cpp

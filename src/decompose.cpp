@@ -29,6 +29,7 @@
 #include "engine_common.hpp"
 #include "feature_events.hpp"
 #include "parallel.hpp"
+#include "pipeline/motion_table.hpp"
 #include "conic_regions.hpp"
 #include "microtiles/candidates.hpp"
 #include "microtiles/features.hpp"
@@ -567,7 +568,6 @@ class Engine {
   std::vector<std::vector<int>> face_edges_;  // per face: the feature edges (into feature_segments_) on it
   std::map<Vec3, std::vector<int>> edges_at_;  // per vertex: the feature edges ending there
   std::vector<std::vector<Vec3>> line_events_;  // event points per feature line
-  std::unordered_map<RigidMotion, int, RigidMotionHash> motion_index_;  // only without rotation tables
   std::map<Plane, int> plane_index_;
   std::vector<std::vector<int>> sheet_motions_;  // motions with a window meeting the sheet
 
@@ -637,98 +637,7 @@ class Engine {
     clean_shapes_.emplace(key, onto);
     return onto;
   }
-  std::vector<int> rotation_id_;  // per motion: index of its rotation among the distinct ones
-  // Products of candidate motions (carrying a cell composes |L|^2 pairs): the rotation from a
-  // table of rotation pairs, the translation composed exactly, the motion found by (rotation,
-  // translation); -1 when the product is not a candidate. Without tables (too many rotations)
-  // the motions are composed whole.
-  struct ByRotation {
-    int rotation;
-    const Vec3* t;
-    bool operator==(const ByRotation& o) const { return rotation == o.rotation && *t == *o.t; }
-  };
-  struct ByRotationHash {
-    size_t operator()(const ByRotation& k) const {
-      uint64_t h = splitmix64(static_cast<uint64_t>(k.rotation));
-      for (int c = 0; c < 3; ++c) h = mix_rational(h, (*k.t)[c]);
-      return static_cast<size_t>(h);
-    }
-  };
-  std::vector<RigidMotion> rotations_;  // the distinct rotations (t = 0), by rotation_id_
-  std::vector<int> rotation_product_, rotation_times_transpose_;  // [a * n + b]: R_a R_b, R_a R_b^T
-  std::unordered_map<ByRotation, int, ByRotationHash> motion_by_rotation_;
-  void intern_rotations();  // rotation_id_, rotations_ and the product tables
-  int motion_with(int rotation, const Vec3& t) const {
-    auto it = motion_by_rotation_.find({rotation, &t});
-    return it == motion_by_rotation_.end() ? -1 : it->second;
-  }
-  // The same on integers, when every translation lies on the lattice Z^3 / D with |D t| < 2^62
-  // and every rotation is N / q with q < 2^40 (decimal input gives both): D t' is then computed
-  // exactly in 128 bits, and a t' off the lattice is no candidate's.
-  struct LatticeKey {
-    int rotation;
-    std::array<int64_t, 3> t;  // D t
-    bool operator==(const LatticeKey& o) const { return rotation == o.rotation && t == o.t; }
-  };
-  struct LatticeKeyHash {
-    size_t operator()(const LatticeKey& k) const {
-      uint64_t h = splitmix64(static_cast<uint64_t>(k.rotation));
-      for (int64_t c : k.t) h = splitmix64(h ^ static_cast<uint64_t>(c));
-      return static_cast<size_t>(h);
-    }
-  };
-  std::vector<std::array<int64_t, 3>> lattice_t_;     // per motion: D t (empty: no lattice)
-  std::vector<std::array<int64_t, 9>> rotation_num_;  // per rotation: N = q R
-  std::vector<int64_t> rotation_den_;                 // per rotation: q
-  // (rotation, D t) -> motion by open addressing, keys in the slots: one cache line per lookup
-  // (products are asked millions of times; a node-based map missed the cache twice).
-  struct LatticeIndex {
-    struct Slot {
-      int rotation = -1, motion = -1;
-      std::array<int64_t, 3> t{};
-    };
-    std::vector<Slot> slots;
-    size_t mask = 0;
-    void insert(const LatticeKey& k, int motion) {  // the first motion of a key is kept
-      size_t i = LatticeKeyHash{}(k) & mask;
-      for (; slots[i].motion >= 0; i = (i + 1) & mask)
-        if (slots[i].rotation == k.rotation && slots[i].t == k.t) return;
-      slots[i] = {k.rotation, motion, k.t};
-    }
-    int find(const LatticeKey& k) const {
-      for (size_t i = LatticeKeyHash{}(k) & mask; slots[i].motion >= 0; i = (i + 1) & mask)
-        if (slots[i].rotation == k.rotation && slots[i].t == k.t) return slots[i].motion;
-      return -1;
-    }
-  } motion_by_lattice_;
-  void intern_lattice();
-  // The motion with rotation r and D t = (q x + sign N y) / q for the rotation (N, q) of `by`; -1
-  // when there is none (q does not divide, or out of range).
-  int lattice_motion(int r, int by, const std::array<int64_t, 3>& x, const std::array<__int128, 3>& Ny) const {
-    const __int128 q = rotation_den_[by];
-    LatticeKey key{r, {}};
-    for (int i = 0; i < 3; ++i) {
-      const __int128 num = q * x[i] + Ny[i];
-      if (num % q != 0) return -1;
-      const __int128 v = num / q;
-      if (v > INT64_MAX || v < INT64_MIN) return -1;
-      key.t[i] = static_cast<int64_t>(v);
-    }
-    return motion_by_lattice_.find(key);
-  }
-  std::array<__int128, 3> lattice_rotate(int rotation, const std::array<int64_t, 3>& y, int sign) const {
-    const auto& N = rotation_num_[rotation];
-    std::array<__int128, 3> out{};
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) out[i] += static_cast<__int128>(N[3 * i + j]) * y[j];
-    if (sign < 0)
-      for (auto& v : out) v = -v;
-    return out;
-  }
-  int product(int a, int b) const;        // motions[a] * motions[b]
-  int times_inverse(int a, int b) const;  // motions[a] * motions[b]^-1
-  // The same for every a in `as` (in order), with R t_b computed once per product rotation.
-  std::vector<int> each_times_inverse(const std::vector<int>& as, int b) const;
+  std::unique_ptr<MotionTable> table_;  // products and inverses of the candidates
   std::vector<double> overlay_seconds_;  // per sheet: time spent splitting cells
   std::vector<double> sheet_seconds_;    // per sheet: all of overlay(), regions included
   void overlay(int sheet);
@@ -1178,7 +1087,7 @@ int Engine::add_outcome(Sheet& sh, ConicRegion region, int omega_id) {
 // The sheet that motion m carries `sheet` onto, -1 when its image plane holds no sheet. The
 // image plane is c . x = c . R o + c . t: all but the last term depend on the rotation only.
 int Engine::image_sheet(int sheet, int m) {
-  Sheet::RotatedPlane& rp = sheets_[sheet].rotated[rotation_id_[m]];
+  Sheet::RotatedPlane& rp = sheets_[sheet].rotated[table_->rotation_id(m)];
   if (!rp.known) rp = rotated_plane(sheets_[sheet], C_.motions[m]);
   return image_sheet(sheet, m, rp);
 }
@@ -1200,143 +1109,6 @@ int Engine::image_sheet(int sheet, int m, const Sheet::RotatedPlane& rp) const {
   if (it == plane_index_.end()) return -1;
   auto image = sheet_index_.find({it->second, opt_.oriented ? (rp.sign * sh.key.side) : 0});
   return image == sheet_index_.end() ? -1 : image->second;
-}
-
-void Engine::intern_rotations() {
-  // The motions come sorted by rotation (the identity first): most share the previous one's.
-  std::map<std::array<Rational, 9>, int> index;
-  for (size_t m = 0; m < C_.motions.size(); ++m) {
-    if (m == 0 || C_.motions[m].R != C_.motions[m - 1].R) {
-      auto [it, fresh] = index.emplace(C_.motions[m].R, static_cast<int>(rotations_.size()));
-      if (fresh) {
-        rotations_.push_back(RigidMotion::identity());
-        rotations_.back().R = C_.motions[m].R;
-      }
-      rotation_id_.push_back(it->second);
-    } else {
-      rotation_id_.push_back(rotation_id_.back());
-    }
-  }
-  const int n = static_cast<int>(rotations_.size());
-  constexpr int kMaxTable = 256;
-  if (n > kMaxTable) return;
-  rotation_product_.assign(n * n, -1);
-  rotation_times_transpose_.assign(n * n, -1);
-  auto id_of = [&](const RigidMotion& P) {
-    auto it = index.find(P.R);
-    return it == index.end() ? -1 : it->second;
-  };
-  for (int a = 0; a < n; ++a)
-    for (int b = 0; b < n; ++b) {
-      rotation_product_[a * n + b] = id_of(rotations_[a] * rotations_[b]);
-      rotation_times_transpose_[a * n + b] = id_of(rotations_[a] * rotations_[b].inverse());
-    }
-  intern_lattice();
-  if (!lattice_t_.empty()) return;
-  motion_by_rotation_.reserve(C_.motions.size());
-  for (size_t m = 0; m < C_.motions.size(); ++m)
-    motion_by_rotation_.emplace(ByRotation{rotation_id_[m], &C_.motions[m].t}, static_cast<int>(m));
-}
-
-void Engine::intern_lattice() {
-  if (!opt_.integer_products) return;
-  auto fits = [](const mpz_class& z, size_t bits) { return mpz_sizeinbase(z.get_mpz_t(), 2) <= bits; };
-  mpz_class D = 1;
-  for (const RigidMotion& T : C_.motions)
-    for (int c = 0; c < 3; ++c) {
-      mpz_lcm(D.get_mpz_t(), D.get_mpz_t(), T.t[c].get_den_mpz_t());
-      if (!fits(D, 62)) return;
-    }
-  std::vector<std::array<int64_t, 9>> num;
-  std::vector<int64_t> den;
-  for (const RigidMotion& R : rotations_) {
-    mpz_class q = 1;
-    for (const Rational& e : R.R) mpz_lcm(q.get_mpz_t(), q.get_mpz_t(), e.get_den_mpz_t());
-    if (!fits(q, 40)) return;
-    std::array<int64_t, 9> n{};
-    for (int k = 0; k < 9; ++k) n[k] = mpz_class(R.R[k] * q).get_si();  // |R_k| <= 1
-    num.push_back(n);
-    den.push_back(q.get_si());
-  }
-  std::vector<std::array<int64_t, 3>> lt;
-  lt.reserve(C_.motions.size());
-  for (const RigidMotion& T : C_.motions) {
-    std::array<int64_t, 3> x{};
-    for (int c = 0; c < 3; ++c) {
-      const mpz_class v = mpz_class(T.t[c] * D);
-      if (!fits(v, 62)) return;
-      x[c] = v.get_si();
-    }
-    lt.push_back(x);
-  }
-  lattice_t_ = std::move(lt);
-  rotation_num_ = std::move(num);
-  rotation_den_ = std::move(den);
-  size_t slots = 2;  // at most half full
-  while (slots < 2 * C_.motions.size()) slots *= 2;
-  motion_by_lattice_.slots.assign(slots, {});
-  motion_by_lattice_.mask = slots - 1;
-  for (size_t m = 0; m < C_.motions.size(); ++m)
-    motion_by_lattice_.insert(LatticeKey{rotation_id_[m], lattice_t_[m]}, static_cast<int>(m));
-}
-
-int Engine::product(int a, int b) const {
-  if (rotation_product_.empty()) {
-    auto it = motion_index_.find(C_.motions[a] * C_.motions[b]);
-    return it == motion_index_.end() ? -1 : it->second;
-  }
-  // (R_a, t_a)(R_b, t_b) = (R_a R_b, R_a t_b + t_a)
-  const int r = rotation_product_[rotation_id_[a] * rotations_.size() + rotation_id_[b]];
-  if (r < 0) return -1;
-  if (!lattice_t_.empty())
-    return lattice_motion(r, rotation_id_[a], lattice_t_[a], lattice_rotate(rotation_id_[a], lattice_t_[b], 1));
-  return motion_with(r, C_.motions[a].rotate(C_.motions[b].t) + C_.motions[a].t);
-}
-
-int Engine::times_inverse(int a, int b) const {
-  if (rotation_times_transpose_.empty()) {
-    auto it = motion_index_.find(C_.motions[a] * C_.motions[b].inverse());
-    return it == motion_index_.end() ? -1 : it->second;
-  }
-  // (R_a, t_a)(R_b, t_b)^-1 = (R_a R_b^T, t_a - R_a R_b^T t_b)
-  const int r = rotation_times_transpose_[rotation_id_[a] * rotations_.size() + rotation_id_[b]];
-  if (r < 0) return -1;
-  if (!lattice_t_.empty()) return lattice_motion(r, r, lattice_t_[a], lattice_rotate(r, lattice_t_[b], -1));
-  return motion_with(r, C_.motions[a].t - rotations_[r].rotate(C_.motions[b].t));
-}
-
-std::vector<int> Engine::each_times_inverse(const std::vector<int>& as, int b) const {
-  std::vector<int> out;
-  out.reserve(as.size());
-  if (rotation_times_transpose_.empty()) {
-    for (int a : as) out.push_back(times_inverse(a, b));
-    return out;
-  }
-  const size_t n = rotations_.size();
-  if (!lattice_t_.empty()) {
-    std::vector<std::optional<std::array<__int128, 3>>> shifted(n);  // per product rotation R: -N D t_b
-    for (int a : as) {
-      const int r = rotation_times_transpose_[rotation_id_[a] * n + rotation_id_[b]];
-      if (r < 0) {
-        out.push_back(-1);
-        continue;
-      }
-      if (!shifted[r]) shifted[r] = lattice_rotate(r, lattice_t_[b], -1);
-      out.push_back(lattice_motion(r, r, lattice_t_[a], *shifted[r]));
-    }
-    return out;
-  }
-  std::vector<std::optional<Vec3>> shifted(n);  // per product rotation R: R t_b
-  for (int a : as) {
-    const int r = rotation_times_transpose_[rotation_id_[a] * n + rotation_id_[b]];
-    if (r < 0) {
-      out.push_back(-1);
-      continue;
-    }
-    if (!shifted[r]) shifted[r] = rotations_[r].rotate(C_.motions[b].t);
-    out.push_back(motion_with(r, C_.motions[a].t - *shifted[r]));
-  }
-  return out;
 }
 
 // P_T restricted to the discrete region of a sheet and to the windows of T; `target` is
@@ -1423,7 +1195,7 @@ void Engine::query_window(SheetPlan::Query& query) {
     const Vec3 a = T.apply(q.lo), b = T.apply(q.hi);
     const LocalBorder& src = local_border(q);
     const LocalBorder& dst = local_border(merge(Box3{a, a}, Box3{b, b}));
-    const int rotation = rotation_id_[query.m];
+    const int rotation = table_->rotation_id(query.m);
     if (carries_onto(T, {rotation, src.shape, dst.shape}, src, dst)) {
       query.clean = true;
       return;
@@ -1844,7 +1616,7 @@ void Engine::carry_cells(int sheet, const std::vector<char>& open, UnionFind* fa
   const Sheet& A = sheets_[sheet];
   // L U^-1, sorted; empty when some V U^-1 is not a candidate.
   auto labels_moved = [&](const std::vector<int>& L, int u) {
-    std::vector<int> image = each_times_inverse(L, u);
+    std::vector<int> image = table_->each_times_inverse(L, u);
     if (std::find(image.begin(), image.end(), -1) != image.end()) return std::vector<int>{};
     std::sort(image.begin(), image.end());
     return image;
@@ -1874,7 +1646,7 @@ void Engine::carry_cells(int sheet, const std::vector<char>& open, UnionFind* fa
       if (!stabiliser.empty()) {
         int first = u;
         for (int w : stabiliser) {
-          const int uw = product(u, w);  // in L: L W = L
+          const int uw = table_->product(u, w);  // in L: L W = L
           if (uw < 0) throw std::logic_error("internal error: a label times a stabiliser element is not a candidate");
           first = std::min(first, uw);
         }
@@ -2184,11 +1956,7 @@ Decomposition Engine::run() {
   progress("candidates...");
   C_ = generate_candidates(scene_, F_, {opt_.r2, opt_.oriented, opt_.reflections, opt_.threads});
   progress(std::to_string(C_.frames) + " frames, " + std::to_string(C_.motions.size()) + " motions");
-  intern_rotations();
-  if (rotation_product_.empty()) {  // products compose whole motions (Engine::product)
-    motion_index_.reserve(C_.motions.size());
-    for (int i = 0; i < static_cast<int>(C_.motions.size()); ++i) motion_index_.emplace(C_.motions[i], i);
-  }
+  table_ = std::make_unique<MotionTable>(C_.motions, opt_.integer_products);
   D.stats.seconds.candidates = since(t);
   record_irrational_alignments(D, C_);
 
@@ -2230,8 +1998,7 @@ Decomposition Engine::run() {
       for (const auto& [s, m] : part) sheet_motions_[s].push_back(m);
   }
   {
-    const int rotations = rotation_id_.empty() ? 0 : *std::max_element(rotation_id_.begin(), rotation_id_.end()) + 1;
-    for (Sheet& sh : sheets_) sh.rotated.resize(rotations);
+    for (Sheet& sh : sheets_) sh.rotated.resize(table_->rotation_count());
   }
   overlay_seconds_.assign(sheets_.size(), 0);
   sheet_seconds_.assign(sheets_.size(), 0);
@@ -2449,7 +2216,7 @@ Decomposition Engine::run() {
   for (int id : discrete_ids)
     for (int m : D.instances[id].motions) inverse_of[m] = -1;
   parallel_for(static_cast<int>(C_.motions.size()), opt_.threads, [&](int m) {
-    if (inverse_of[m] == -1) inverse_of[m] = times_inverse(0, m);  // motions[0] is the identity
+    if (inverse_of[m] == -1) inverse_of[m] = table_->times_inverse(0, m);  // motions[0] is the identity
   });
   // T(tau) is the image itself, so the image's box meets the box of T(box of tau): boxes of the
   // discrete instances from their pieces' outer boxes.
@@ -2470,7 +2237,7 @@ Decomposition Engine::run() {
   for (int id : discrete_ids) {  // the rotated planes, once per sheet and rotation, before the threads read them
     Sheet& first = sheets_[P[inst_pieces[id][0]].sheet];
     for (int m : D.instances[id].motions)
-      if (!first.rotated[rotation_id_[m]].known) first.rotated[rotation_id_[m]] = rotated_plane(first, C_.motions[m]);
+      if (!first.rotated[table_->rotation_id(m)].known) first.rotated[table_->rotation_id(m)] = rotated_plane(first, C_.motions[m]);
   }
   // The image of instance `inst` under its label slot mk, by narrowing (safe on threads): set
   // when one candidate is left, else the candidates are kept in `tied` (settled by settle()).
@@ -2489,7 +2256,7 @@ Decomposition Engine::run() {
       const auto hi = std::partition_point(lo, h.end(), [&](int j) { return label_count(j) == count; });
       if (hi - lo == 1) {
         same.push_back(*lo);
-      } else if (const int target = image_sheet(first_sheet, m, sheets_[first_sheet].rotated[rotation_id_[m]]);
+      } else if (const int target = image_sheet(first_sheet, m, sheets_[first_sheet].rotated[table_->rotation_id(m)]);
                  target >= 0 && inst_box[inst.id]) {
         const Box3 image = rigid_image_box(*inst_box[inst.id], C_.motions[m]);
         for (auto it = lo; it != hi; ++it)
@@ -2502,7 +2269,7 @@ Decomposition Engine::run() {
     // a time, until at most one is left (the image's F_o is exactly F_o(tau) T^-1).
     for (size_t k = 0; k < inst.motions.size() && same.size() > 1; ++k) {
       if (inst.motions[k] == 0) continue;  // U = id gives T^-1, which they all hold
-      const int ut = times_inverse(inst.motions[k], m);
+      const int ut = table_->times_inverse(inst.motions[k], m);
       if (ut < 0) {
         same.clear();
         break;
@@ -2559,7 +2326,7 @@ Decomposition Engine::run() {
     const TileInstance& first = D.instances[source[inst.id]];
     for (size_t mk = 0; mk < inst.motions.size(); ++mk) {
       if (inst.motions[mk] != 0) {
-        const int v = product(inst.motions[mk], first.motions[via[inst.id]]);
+        const int v = table_->product(inst.motions[mk], first.motions[via[inst.id]]);
         if (v >= 0) {
           auto at = std::lower_bound(first.motions.begin(), first.motions.end(), v);
           if (at != first.motions.end() && *at == v && first.images[at - first.motions.begin()] >= 0) {
@@ -2673,7 +2440,7 @@ Decomposition Engine::run() {
       if (j >= 0) {
         for (size_t k = 0; k < sigma.motions.size(); ++k) {
           int v = -1;
-          const int V = product(sigma.motions[k], rho.motions[j]);  // U S
+          const int V = table_->product(sigma.motions[k], rho.motions[j]);  // U S
           if (V >= 0) {
             auto it = std::lower_bound(rho.motions.begin(), rho.motions.end(), V);
             if (it != rho.motions.end() && *it == V) v = static_cast<int>(it - rho.motions.begin());

@@ -1,0 +1,74 @@
+// The candidate motions as a multiplication table (SPEC §2.3, §2.5): which candidate is the
+// product a b or a b^-1 of two candidates (-1 when none is). Carrying a cell composes |L|^2 pairs
+// and F_o's closure asks for millions of products, so they are looked up, not multiplied:
+// - rotations are interned (rotation_id), with tables of R_a R_b and R_a R_b^T when there are at
+//   most 256 distinct ones;
+// - translations then meet in an exact hash (rotation, t), or, when every t lies on a lattice
+//   Z^3 / D with |D t| < 2^62 and every rotation is N / q with q < 2^40 (decimal input gives
+//   both), in 128-bit integers: D t' computed exactly, a t' off the lattice is no candidate's;
+// - with more rotations, whole motions are multiplied and found in a hash of all candidates.
+// Immutable after construction: safe to share between threads.
+#pragma once
+#include <array>
+#include <cstdint>
+#include <unordered_map>
+#include <vector>
+
+#include "microtiles/motion.hpp"
+
+namespace microtiles {
+
+class MotionTable {
+ public:
+  // `motions` (sorted by rotation, the identity first, as generate_candidates returns them) must
+  // outlive the table. `integer_products` allows the lattice route (a test switch: off compares
+  // it with the exact hash).
+  MotionTable(const std::vector<RigidMotion>& motions, bool integer_products);
+
+  int rotation_id(int m) const { return rotation_id_[m]; }  // index among the distinct rotations
+  int rotation_count() const { return static_cast<int>(rotations_.size()); }
+  int product(int a, int b) const;        // motions[a] * motions[b]
+  int times_inverse(int a, int b) const;  // motions[a] * motions[b]^-1
+  // times_inverse(a, b) for every a in `as` (in order), with R t_b computed once per rotation.
+  std::vector<int> each_times_inverse(const std::vector<int>& as, int b) const;
+
+ private:
+  void intern_rotations();
+  void intern_lattice(bool integer_products);
+  int motion_with(int rotation, const Vec3& t) const;
+  // The motion with rotation r and D t = (q x + N y) / q for the rotation (N, q) of `by`.
+  int lattice_motion(int r, int by, const std::array<int64_t, 3>& x, const std::array<__int128, 3>& Ny) const;
+  std::array<__int128, 3> lattice_rotate(int rotation, const std::array<int64_t, 3>& y, int sign) const;
+
+  const std::vector<RigidMotion>& motions_;
+  std::vector<int> rotation_id_;        // per motion
+  std::vector<RigidMotion> rotations_;  // the distinct rotations (t = 0)
+  std::vector<int> rotation_product_, rotation_times_transpose_;  // [a * n + b]: R_a R_b, R_a R_b^T
+  struct ByRotation {
+    int rotation;
+    const Vec3* t;
+    bool operator==(const ByRotation& o) const { return rotation == o.rotation && *t == *o.t; }
+  };
+  struct ByRotationHash {
+    size_t operator()(const ByRotation& k) const;
+  };
+  std::unordered_map<ByRotation, int, ByRotationHash> motion_by_rotation_;
+  std::unordered_map<RigidMotion, int, RigidMotionHash> motion_index_;  // only without rotation tables
+  // The lattice route: per motion D t, per rotation N = q R and q; (rotation, D t) -> motion by
+  // open addressing with the keys in the slots, one cache line per lookup.
+  std::vector<std::array<int64_t, 3>> lattice_t_;  // empty: no lattice
+  std::vector<std::array<int64_t, 9>> rotation_num_;
+  std::vector<int64_t> rotation_den_;
+  struct LatticeIndex {
+    struct Slot {
+      int rotation = -1, motion = -1;
+      std::array<int64_t, 3> t{};
+    };
+    std::vector<Slot> slots;
+    size_t mask = 0;
+    void insert(int rotation, const std::array<int64_t, 3>& t, int motion);  // the first motion of a key is kept
+    int find(int rotation, const std::array<int64_t, 3>& t) const;
+  } motion_by_lattice_;
+};
+
+}  // namespace microtiles
