@@ -29,8 +29,13 @@ add_library(microtiles STATIC
   src/chart.cpp
   src/conic_regions.cpp
   src/polygon_sets.cpp
-  src/decompose.cpp
+  src/pipeline/decompose.cpp
+  src/pipeline/instances.cpp
   src/pipeline/motion_table.cpp
+  src/pipeline/overlay.cpp
+  src/pipeline/sheets.cpp
+  src/pipeline/window_geometry.cpp
+  src/pipeline/windows.cpp
   src/export.cpp
   src/render.cpp
   src/queries.cpp

@@ -1,0 +1,273 @@
+// Pieces (cells) joined into instances across feature lines (SPEC §2.8), and the exact local
+// configurations that classify extrusion and planar instances.
+#include "pipeline/engine.hpp"
+
+namespace microtiles::pipeline {
+
+std::vector<Piece> Engine::pieces() {
+  // Piece's move may throw (mpq_class members), so a growing vector would copy every region:
+  // collect the components first and reserve.
+  struct Source {
+    int sheet;
+    TileKind kind;
+    const std::vector<int>* labels;
+    const Vec3* dir;
+    std::vector<ConicRegion> parts;
+  };
+  // One job per sheet (its regions share exact numbers only with each other), in sheet order.
+  std::vector<std::vector<Source>> on_sheet(sheets_.size());
+  for_each_sheet([&](int s) {
+    Sheet& sh = sheets_[s];
+    auto& v = on_sheet[s];
+    for (auto& [reg, labels] : sh.cells) v.push_back({s, TileKind::Discrete, &labels, nullptr, reg.components()});
+    v.push_back({s, TileKind::Planar, nullptr, nullptr, sh.planar.components()});
+    for (auto& [d, reg] : sh.extrusion) v.push_back({s, TileKind::Extrusion, nullptr, &d, reg.components()});
+  });
+  std::vector<Source> sources;
+  size_t total = 0;
+  for (auto& v : on_sheet)
+    for (Source& src : v) {
+      total += src.parts.size();
+      sources.push_back(std::move(src));
+    }
+  std::vector<Piece> out;
+  out.reserve(total);
+  for (Source& src : sources)
+    for (ConicRegion& c : src.parts)
+      out.push_back({src.sheet, src.kind, src.labels ? *src.labels : std::vector<int>{}, src.dir ? *src.dir : Vec3(),
+                     std::move(c)});
+  return out;
+}
+
+// Pieces of different sheets that share a border segment of positive length on a feature line and
+// carry the same labels are one instance (connectivity across feature edges).
+LineBorders Engine::line_borders(const std::vector<Piece>& P) const {
+  // One job per sheet (a sheet's regions share exact numbers only with each other): the lines
+  // in its plane against its pieces, skipping pieces whose exact u-range misses the segment's.
+  const std::vector<std::vector<int>> on_sheet = pieces_by_sheet(P);
+  std::vector<std::vector<int>> lines_of(sheets_.size());
+  for (size_t s = 0; s < sheets_.size(); ++s) {
+    const Plane& pl = sheets_[s].chart.plane;
+    for (int l = 0; l < static_cast<int>(F_.lines.size()); ++l)
+      if (dot(pl.n, F_.lines[l].p) == pl.d && dot(pl.n, F_.lines[l].q) == pl.d) lines_of[s].push_back(l);
+  }
+  std::vector<std::vector<std::tuple<int, int, std::shared_ptr<ConicRegion::Interval>>>> found(sheets_.size());
+  for_each_sheet([&](int s) {
+    const PlaneChart& ch = sheets_[s].chart;
+    std::map<int, std::optional<ChartBox>> boxes;  // outer boxes of the pieces, once asked
+    for (int l : lines_of[s]) {
+      const FeatureLine& L = F_.lines[l];
+      const P2 a = ch.to2d(L.p), b = ch.to2d(L.q);
+      const auto reach = rational_interval(std::min(a.u, b.u), std::max(a.u, b.u));
+      const ChartBox segment = chart_box(std::vector<P2>{a, b});
+      for (int i : on_sheet[s]) {
+        const auto range = P[i].region.u_range();
+        if (!range || u_apart(*range, *reach)) continue;
+        auto [box, fresh] = boxes.try_emplace(i);
+        if (fresh) {
+          ChartBox c;
+          if (P[i].region.outer_box(&c.lo, &c.hi)) box->second = c;
+        }
+        if (!box->second || !box->second->meets(segment)) continue;
+        for (auto& x : P[i].region.border_on_line(ch, L.p, L.q - L.p)) found[s].emplace_back(l, i, std::move(x));
+      }
+    }
+  });
+  // Per line, pieces in index order (the order the shared borders are listed in).
+  LineBorders out(F_.lines.size());
+  for (auto& per_sheet : found)
+    for (auto& [l, i, x] : per_sheet) out[l].emplace_back(i, std::move(x));
+  for (auto& iv : out)
+    std::stable_sort(iv.begin(), iv.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+  return out;
+}
+
+void Engine::connect(const std::vector<Piece>& P, const LineBorders& on_lines, UnionFind& uf) {
+  for (const auto& iv : on_lines) {
+    for (size_t a = 0; a < iv.size(); ++a)
+      for (size_t b = a + 1; b < iv.size(); ++b) {
+        const Piece &A = P[iv[a].first], &B = P[iv[b].first];
+        if (A.sheet == B.sheet || A.kind != B.kind) continue;
+        if (A.kind == TileKind::Discrete && A.labels != B.labels) continue;
+        if (A.kind == TileKind::Extrusion && A.dir != B.dir) continue;
+        if (A.kind == TileKind::Planar) continue;
+        if (uf.find(iv[a].first) == uf.find(iv[b].first)) continue;
+        if (intervals_overlap(*iv[a].second, *iv[b].second)) uf.unite(iv[a].first, iv[b].first);
+      }
+  }
+}
+
+std::vector<Profile> Engine::extrusion_profiles(const std::vector<Piece>& P, const LineBorders& on_lines,
+                                               const std::vector<std::vector<int>>& pieces,
+                                               const std::vector<Vec3>& dirs) {
+  const auto unit = rational_interval(0, 1);  // the line's segment p + t (q - p)
+  // A segment of a feature line (the whole line, or one run of it) tested against a piece.
+  struct Query {
+    int n, segment, piece;
+  };
+  struct Segment {
+    Vec3 p, q;
+  };
+  std::vector<Segment> segments;
+  // Whether the pieces come within r of the segments, one job per sheet (a sheet's regions share
+  // exact numbers only with each other, as in overlay()).
+  auto strip_hits = [&](const std::vector<std::vector<Query>>& on_sheet) {
+    std::vector<std::vector<char>> hit(sheets_.size());
+    for_each_sheet([&](int s) {
+      const Sheet& sh = sheets_[s];
+      std::map<int, ConicRegion> strips;  // the r-neighbourhood of a segment on this sheet
+      for (const Query& q : on_sheet[s]) {
+        auto strip = strips.find(q.segment);
+        if (strip == strips.end()) {
+          NearInput in;
+          in.segments.push_back({segments[q.segment].p, segments[q.segment].q});
+          strip = strips.emplace(q.segment, ConicRegion::near(sh.chart, in, opt_.r2, sh.lo, sh.hi)).first;
+        }
+        hit[s].push_back(P[q.piece].region.do_intersect(strip->second));
+      }
+    });
+    return hit;
+  };
+  // Queues the pieces of instance n that may come within r of the segment.
+  auto ask = [&](std::vector<std::vector<Query>>& on_sheet, int n, int segment) {
+    const Segment& g = segments[segment];
+    const Box3 lb = triangle_box({g.p, g.q, g.p});
+    for (int pi : pieces[n]) {
+      const Sheet& sh = sheets_[P[pi].sheet];
+      const Plane& pl = sh.chart.plane;
+      Rational h = dot(pl.n, g.p) - pl.d;  // the line is parallel to the sheet: constant height
+      if (h * h >= opt_.r2 * norm2(pl.n)) continue;
+      if (!boxes_meet(inflate(lb, r_up_), sh.box)) continue;
+      const auto range = P[pi].region.u_range();
+      if (!range || u_apart(*range, *u_reach(sh.chart, lb, r_up_))) continue;
+      on_sheet[P[pi].sheet].push_back({n, segment, pi});
+    }
+  };
+
+  // near[n][l]: line l is within r of instance n. A piece bordering the segment along a positive
+  // length has points arbitrarily close to it; the other (instance, line) pairs are asked of the
+  // pieces geometrically.
+  std::vector<std::vector<char>> near(pieces.size(), std::vector<char>(F_.lines.size(), 0));
+  for (const FeatureLine& L : F_.lines) segments.push_back({L.p, L.q});
+  std::vector<std::vector<Query>> on_sheet(sheets_.size());
+  for (size_t n = 0; n < pieces.size(); ++n)
+    for (size_t l = 0; l < F_.lines.size(); ++l) {
+      const FeatureLine& L = F_.lines[l];
+      if (!parallel(L.dir, dirs[n])) continue;
+      for (const auto& [pi, iv] : on_lines[l])
+        if (std::find(pieces[n].begin(), pieces[n].end(), pi) != pieces[n].end() && intervals_overlap(*iv, *unit))
+          near[n][l] = 1;
+      if (!near[n][l]) ask(on_sheet, static_cast<int>(n), static_cast<int>(l));
+    }
+  std::vector<std::vector<char>> hit = strip_hits(on_sheet);
+  for (size_t s = 0; s < sheets_.size(); ++s)
+    for (size_t k = 0; k < on_sheet[s].size(); ++k)
+      if (hit[s][k]) near[on_sheet[s][k].n][on_sheet[s][k].segment] = 1;
+
+  // The faces along a line (in-face direction, and the outward normal under `oriented`) change
+  // only at its event points, which an extrusion instance stays r away from (SPEC §1): the
+  // profile takes the faces of the run between events that the instance is near.
+  std::vector<std::vector<std::vector<std::pair<Vec3, Vec3>>>> runs(F_.lines.size());  // faces per run
+  std::vector<std::vector<int>> run_segment(F_.lines.size());
+  for (size_t l = 0; l < F_.lines.size(); ++l) {
+    const FeatureLine& L = F_.lines[l];
+    for (int e_id : L.edges) {
+      const FeatureEdge& e = F_.edges[e_id];
+      std::vector<std::pair<Vec3, Vec3>> faces;
+      for (int f : e.faces) {
+        Vec3 nrm = opt_.oriented ? Rational(F_.face_side[f]) * F_.planes[F_.face_plane[f]].n : Vec3();
+        faces.push_back({in_face_direction(scene_, e, f), nrm});
+      }
+      std::sort(faces.begin(), faces.end());
+      const Vec3 &a = scene_.vertices()[e.a], &b = scene_.vertices()[e.b];
+      const bool fresh = runs[l].empty() || runs[l].back() != faces;
+      if (fresh) {
+        runs[l].push_back(std::move(faces));
+        run_segment[l].push_back(static_cast<int>(segments.size()));
+        segments.push_back({a, b});
+      }
+      Segment& g = segments[run_segment[l].back()];  // the run's ends, extreme along the line
+      for (const Vec3* v : {&a, &b}) {
+        if (dot(*v, L.dir) < dot(g.p, L.dir)) g.p = *v;
+        if (dot(*v, L.dir) > dot(g.q, L.dir)) g.q = *v;
+      }
+    }
+  }
+  std::vector<std::vector<int>> run_of(pieces.size(), std::vector<int>(F_.lines.size(), 0));
+  std::vector<std::vector<Query>> on_runs(sheets_.size());
+  for (size_t n = 0; n < pieces.size(); ++n)
+    for (size_t l = 0; l < F_.lines.size(); ++l)
+      if (near[n][l] && runs[l].size() > 1) {
+        run_of[n][l] = -1;
+        for (int seg : run_segment[l]) ask(on_runs, static_cast<int>(n), seg);
+      }
+  hit = strip_hits(on_runs);
+  for (size_t s = 0; s < sheets_.size(); ++s)
+    for (size_t k = 0; k < on_runs[s].size(); ++k) {
+      const Query& q = on_runs[s][k];
+      if (!hit[s][k]) continue;
+      for (size_t l = 0; l < F_.lines.size(); ++l) {
+        const auto& segs = run_segment[l];
+        auto it = std::find(segs.begin(), segs.end(), q.segment);
+        if (it == segs.end()) continue;
+        const int run = static_cast<int>(it - segs.begin());
+        if (run_of[q.n][l] < 0 || run < run_of[q.n][l]) run_of[q.n][l] = run;
+      }
+    }
+
+  std::vector<Profile> out(pieces.size());
+  for (size_t n = 0; n < pieces.size(); ++n) {
+    out[n].d = dirs[n];
+    for (size_t l = 0; l < F_.lines.size(); ++l) {
+      if (!near[n][l]) continue;
+      if (run_of[n][l] < 0) throw std::logic_error("internal error: an extrusion instance near a line is near none of its runs");
+      out[n].points.push_back(F_.lines[l].p);
+      out[n].faces.push_back(runs[l][run_of[n][l]]);
+    }
+  }
+  return out;
+}
+
+// Signed squared offsets of the parallel sheets within r of a planar instance, up to the flip
+// of the normal; under `oriented` each offset carries the sheet's side relative to ours.
+std::vector<Rational> Engine::sheet_configuration(const std::vector<Piece>& P, const std::vector<int>& pieces) {
+  std::vector<Rational> key;
+  if (pieces.empty()) return key;
+  const Sheet& sh = sheets_[P[pieces[0]].sheet];
+  const Plane& pl = sh.chart.plane;
+  std::vector<std::pair<Rational, int>> offs;
+  for (const Sheet& other : sheets_) {
+    if (&other == &sh) continue;
+    const Plane& q = other.chart.plane;
+    if (q.n != pl.n) continue;
+    Rational delta = q.d - pl.d;
+    Rational d2 = delta * delta / norm2(pl.n);
+    if (d2 >= opt_.r2 && delta != 0) continue;
+    if (!boxes_meet(inflate(other.box, r_up_), sh.box)) continue;
+    const auto reach = u_reach(sh.chart, other.box, r_up_);
+    std::vector<int> close;
+    for (int pi : pieces)
+      if (auto range = P[pi].region.u_range(); range && !u_apart(*range, *reach)) close.push_back(pi);
+    if (close.empty()) continue;
+    const ConicRegion around = ConicRegion::near(sh.chart, faces_input(other.faces), opt_.r2, sh.lo, sh.hi);
+    bool near = false;
+    for (int pi : close) near = near || P[pi].region.do_intersect(around);
+    if (!near) continue;
+    offs.push_back({sgn(delta) * d2, other.key.side * sh.key.side});
+  }
+  auto encode = [](std::vector<std::pair<Rational, int>> v) {
+    std::sort(v.begin(), v.end());
+    std::vector<Rational> out;
+    for (auto& [o, s] : v) {
+      out.push_back(o);
+      out.push_back(s);
+    }
+    return out;
+  };
+  std::vector<Rational> k1 = encode(offs);
+  for (auto& o : offs) o.first = -o.first;
+  std::vector<Rational> k2 = encode(offs);
+  return std::min(k1, k2);
+}
+
+}  // namespace microtiles::pipeline
