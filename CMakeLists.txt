@@ -29,6 +29,8 @@ add_library(microtiles STATIC
   src/chart.cpp
   src/conic_regions.cpp
   src/polygon_sets.cpp
+  src/pipeline/adjacency.cpp
+  src/pipeline/classes.cpp
   src/pipeline/decompose.cpp
   src/pipeline/instances.cpp
   src/pipeline/motion_table.cpp

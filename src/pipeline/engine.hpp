@@ -4,7 +4,9 @@
 //   windows.cpp     P_T per motion on a sheet: window regions, erosions, their plans
 //   overlay.cpp     the overlay of a sheet's P_T into cells, and carrying cells across sheets
 //   instances.cpp   pieces joined into instances across feature lines, extrusion profiles
-//   decompose.cpp   the driver (Engine::run) and decompose()
+//   adjacency.cpp   shared borders of instances and their docking images
+//   classes.cpp     discrete classes as orbits (motion images), slippable classes
+//   decompose.cpp   the driver (Engine::run), features and candidates, and decompose()
 // window_geometry.cpp holds the exact geometry those share (box sections, Δ tests).
 #pragma once
 #include <algorithm>
@@ -306,6 +308,16 @@ struct SheetPlan {
   }
 };
 
+// The pieces joined into instances (build_instances), handed to the adjacency and class stages.
+struct Tiling {
+  std::vector<Piece> pieces;                  // Piece::instance set
+  LineBorders on_lines;                       // per feature line, the pieces' border intervals on it
+  std::vector<std::vector<int>> of_instance;  // per instance, its pieces in increasing order
+};
+
+// The exact shared borders of each pair of adjacent instances (a < b), kept for docking images.
+using SharedBorders = std::map<std::pair<int, int>, std::vector<std::unique_ptr<SharedBorder>>>;
+
 // The border of S ∩ q (Engine::local_border) and its shape: the border relative to the box's lower
 // corner together with the box's size. Boxes with one shape hold translates of one piece of S.
 struct LocalBorder {
@@ -316,9 +328,25 @@ struct LocalBorder {
 class Engine {
  public:
   Engine(const Scene& s, const Options& o) : scene_(s), opt_(o) {}
-  Decomposition run();
+  Decomposition run();  // the driver (decompose.cpp)
 
  private:
+  // The stages, in the order run() calls them.
+  void find_features(Decomposition& D);
+  void find_candidates(Decomposition& D);
+  void find_slippage(Decomposition& D);                        // sheets.cpp
+  void regions_and_overlay(Decomposition& D);                  // overlay.cpp
+  Tiling build_instances(Decomposition& D);                    // instances.cpp
+  SharedBorders find_adjacency(const Tiling& tiling, Decomposition& D);  // adjacency.cpp
+  std::string exact_boundaries(const Tiling& tiling) const;    // instances.cpp
+  UnionFind discrete_classes(const Tiling& tiling, Decomposition& D);  // classes.cpp
+  void docking_images(const Tiling& tiling, const SharedBorders& borders, UnionFind& classes,
+                      Decomposition& D);                       // adjacency.cpp
+  void slippable_classes(const Tiling& tiling, UnionFind& classes, Decomposition& D);  // classes.cpp
+
+  void locate_faces(const Tiling& tiling, Decomposition& D);
+  double display_tolerance() const;  // --tolerance, default r / 100 (polylines only)
+
   const Scene& scene_;
   const Options& opt_;
   Features F_;

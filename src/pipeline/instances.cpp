@@ -270,4 +270,87 @@ std::vector<Rational> Engine::sheet_configuration(const std::vector<Piece>& P, c
   return std::min(k1, k2);
 }
 
+Tiling Engine::build_instances(Decomposition& D) {
+  progress("instances and classes...");
+  Tiling tiling;
+  std::vector<Piece>& P = tiling.pieces;
+  P = pieces();
+  UnionFind uf(static_cast<int>(P.size()));
+  progress(std::to_string(P.size()) + " pieces; connecting across feature edges...");
+  tiling.on_lines = line_borders(P);
+  connect(P, tiling.on_lines, uf);
+  progress("areas and polylines...");
+  // Polylines per sheet, so that two pieces sharing an arc get the same points (display only).
+  const double tol = display_tolerance();
+  std::vector<std::vector<std::vector<std::vector<std::array<double, 2>>>>> piece_polylines(P.size());
+  {
+    const std::vector<std::vector<int>> on_sheet = pieces_by_sheet(P);
+    for_each_sheet([&](int s) {
+      std::vector<const ConicRegion*> regions;
+      for (int i : on_sheet[s]) regions.push_back(&P[i].region);
+      auto lines = ConicRegion::polylines_of(regions, tol);
+      for (size_t k = 0; k < lines.size(); ++k) piece_polylines[on_sheet[s][k]] = std::move(lines[k]);
+    });
+  }
+  std::map<int, int> root_instance;
+  for (int i = 0; i < static_cast<int>(P.size()); ++i) {
+    int r = uf.find(i);
+    auto it = root_instance.emplace(r, static_cast<int>(D.instances.size()));
+    if (it.second) {
+      TileInstance inst;
+      inst.id = it.first->second;
+      inst.kind = P[i].kind;
+      if (P[i].kind == TileKind::Discrete) inst.motions = P[i].labels;
+      if (P[i].kind == TileKind::Extrusion) inst.direction = P[i].dir;
+      D.instances.push_back(inst);
+    }
+    P[i].instance = it.first->second;
+    TileInstance& inst = D.instances[P[i].instance];
+    const Sheet& sh = sheets_[P[i].sheet];
+    double scale = std::sqrt(sh.chart.area_scale2().get_d());
+    inst.area += std::fabs(P[i].region.chart_area()) * scale;
+    for (auto& poly : piece_polylines[i]) {
+      TilePiece tp;
+      tp.plane = sh.key.plane;
+      for (auto& loop : poly) {
+        std::vector<std::array<double, 3>> l3;
+        for (auto& q : loop) {
+          std::array<double, 3> x;
+          for (int k = 0; k < 3; ++k)
+            x[k] = sh.chart.o[k].get_d() + q[0] * sh.chart.ea[k].get_d() + q[1] * sh.chart.eb[k].get_d();
+          l3.push_back(x);
+        }
+        tp.loops.push_back(std::move(l3));
+      }
+      inst.pieces.push_back(std::move(tp));
+    }
+  }
+  tiling.of_instance.assign(D.instances.size(), {});
+  for (int i = 0; i < static_cast<int>(P.size()); ++i) tiling.of_instance[P[i].instance].push_back(i);
+  return tiling;
+}
+
+// Per instance and piece: the sheet's chart X(u,v) = o + u ea + v eb and the exact border arcs
+// r u^2 + s v^2 + t uv + p u + q v + w = 0 between algebraic endpoints (boundaries.json).
+std::string Engine::exact_boundaries(const Tiling& tiling) const {
+  const std::vector<Piece>& P = tiling.pieces;
+  std::ostringstream js;
+  auto vec = [](const Vec3& v) {
+    return "[\"" + to_string(v.x) + "\",\"" + to_string(v.y) + "\",\"" + to_string(v.z) + "\"]";
+  };
+  js << "{\"format\":\"microtiles-boundaries/1\",\"pieces\":[";
+  for (size_t i = 0; i < P.size(); ++i) {
+    const PlaneChart& ch = sheets_[P[i].sheet].chart;
+    js << (i ? "," : "") << "{\"instance\":" << P[i].instance << ",\"plane\":" << sheets_[P[i].sheet].key.plane
+       << ",\"chart\":{\"o\":" << vec(ch.o) << ",\"ea\":" << vec(ch.ea) << ",\"eb\":" << vec(ch.eb)
+       << "},\"loops\":" << P[i].region.exact_boundary_json() << "}";
+  }
+  js << "]}";
+  return js.str();
+}
+
+double Engine::display_tolerance() const {
+  return opt_.tolerance > 0 ? opt_.tolerance : std::sqrt(opt_.r2.get_d()) / 100;
+}
+
 }  // namespace microtiles::pipeline

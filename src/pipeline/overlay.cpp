@@ -312,4 +312,61 @@ void Engine::carry_cells(int sheet, const std::vector<char>& open, UnionFind* fa
       if (open[b]) offered_[b][sheet] = 1;
 }
 
+// Per-motion regions and the per-sheet overlay (cells split by each P_T).
+void Engine::regions_and_overlay(Decomposition& D) {
+  const auto t = Clock::now();
+  for (int i = 0; i < static_cast<int>(F_.planes.size()); ++i) plane_index_[F_.planes[i]] = i;
+  sheet_motions_.assign(sheets_.size(), {});
+  {
+    std::vector<Box3> sheet_boxes;
+    for (const Sheet& sh : sheets_) sheet_boxes.push_back(sh.box);
+    BoxGrid sheet_grid(sheet_boxes, 4 * r_up_ + 1);
+    // The sheets each distinct window meets, then per motion the union of its windows', on
+    // contiguous ranges of the thread pool, merged in order.
+    std::vector<std::vector<int>> window_sheets(C_.window_boxes.size());
+    parallel_for(static_cast<int>(window_sheets.size()), opt_.threads,
+                 [&](int w) { window_sheets[w] = sheet_grid.query(C_.window_boxes[w]); });
+    const int nm = static_cast<int>(C_.motions.size()), parts = std::max(1, std::min(nm - 1, 16 * opt_.threads));
+    std::vector<std::vector<std::pair<int, int>>> found(parts);  // (sheet, motion)
+    parallel_for(parts, opt_.threads, [&](int c) {
+      const int lo = 1 + static_cast<int>(static_cast<long long>(nm - 1) * c / parts);
+      const int hi = 1 + static_cast<int>(static_cast<long long>(nm - 1) * (c + 1) / parts);
+      for (int m = lo; m < hi; ++m) {
+        std::vector<int> hit;
+        for (int w : C_.windows[m]) hit.insert(hit.end(), window_sheets[w].begin(), window_sheets[w].end());
+        std::sort(hit.begin(), hit.end());
+        hit.erase(std::unique(hit.begin(), hit.end()), hit.end());
+        for (int s : hit) found[c].emplace_back(s, m);
+      }
+    });
+    for (const auto& part : found)
+      for (const auto& [s, m] : part) sheet_motions_[s].push_back(m);
+  }
+  {
+    for (Sheet& sh : sheets_) sh.rotated.resize(table_->rotation_count());
+  }
+  overlay_seconds_.assign(sheets_.size(), 0);
+  sheet_seconds_.assign(sheets_.size(), 0);
+  // Sheets are independent here; each is computed sequentially, so the result does not depend
+  // on the number of threads.
+  progress("regions and overlay on " + std::to_string(sheets_.size()) + " sheets...");
+  const auto t_sheets = Clock::now();
+  compute_sheets();
+  // Wall time of the parallel stage, split between regions and overlay in proportion to the
+  // per-sheet times (their sums exceed the wall time with several threads).
+  double split = 0, all = 0;
+  for (size_t i = 0; i < sheets_.size(); ++i) {
+    split += overlay_seconds_[i];
+    all += sheet_seconds_[i];
+  }
+  D.stats.seconds.overlay = all > 0 ? since(t_sheets) * split / all : 0;
+  for (const Sheet& sh : sheets_) {
+    D.stats.windows_eroded += sh.eroded_windows;
+    D.stats.windows_covered += sh.covered_windows;
+    D.stats.cells_carried += static_cast<long long>(sh.carried_labels.size());
+    D.stats.cells_computed += static_cast<long long>(sh.cells.size() - sh.carried_labels.size());
+  }
+  D.stats.seconds.regions = since(t) - D.stats.seconds.overlay;
+}
+
 }  // namespace microtiles::pipeline

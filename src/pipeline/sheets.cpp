@@ -140,4 +140,14 @@ void Engine::slippage(Sheet& sh) {
   for (auto& e : sh.extrusion) e.second.compact_lines();
 }
 
+void Engine::find_slippage(Decomposition& D) {
+  const auto t = Clock::now();
+  progress("slippage...");
+  build_sheets();
+  compute_events();
+  // Sheets are independent (each owns its exact numbers: CORE's are not shared across threads).
+  parallel_for(static_cast<int>(sheets_.size()), opt_.threads, [&](int i) { slippage(sheets_[i]); });
+  D.stats.seconds.slippage = since(t);
+}
+
 }  // namespace microtiles::pipeline

@@ -1,0 +1,256 @@
+// Classes of instances (SPEC §1, §2.9): discrete ones as orbits, tau ~ T(tau) for T in
+// F_o(tau), with each instance's motion images; slippable ones by their exact local configuration.
+#include "pipeline/engine.hpp"
+
+namespace microtiles::pipeline {
+
+// For each instance, a face of S under its first piece (decomposition.json's "face").
+void Engine::locate_faces(const Tiling& tiling, Decomposition& D) {
+  const std::vector<Piece>& P = tiling.pieces;
+  const std::vector<std::vector<int>>& inst_pieces = tiling.of_instance;
+  // One job per sheet (a sheet's pieces share exact numbers only with each other).
+  std::vector<std::vector<int>> first_on_sheet(sheets_.size());
+  for (const auto& inst : D.instances) first_on_sheet[P[inst_pieces[inst.id][0]].sheet].push_back(inst.id);
+  for_each_sheet([&](int s) {
+    const Sheet& sh = sheets_[s];
+    if (first_on_sheet[s].empty()) return;
+    // The sheet's faces in its chart, with their chart boxes (once, not per instance).
+    std::vector<std::array<P2, 3>> face2;
+    std::vector<ChartBox> face_box;
+    for (int f : sh.faces) {
+      const auto& t = tris_[f];
+      face2.push_back({sh.chart.to2d(t[0]), sh.chart.to2d(t[1]), sh.chart.to2d(t[2])});
+      face_box.push_back(chart_box(std::vector<std::array<P2, 3>>{face2.back()}));
+    }
+    std::vector<std::optional<ConicRegion>> face_region(sh.faces.size());  // built once asked
+    for (int id : first_on_sheet[s]) {
+      const Piece& piece = P[inst_pieces[id][0]];
+      const auto range = piece.region.u_range();
+      ChartBox box;
+      if (!range || !piece.region.outer_box(&box.lo, &box.hi)) continue;
+      for (size_t k = 0; k < sh.faces.size(); ++k) {
+        const int f = sh.faces[k];
+        if (!face_box[k].meets(box) || u_apart(*range, *u_reach(sh.chart, tri_boxes_[f], 0))) continue;
+        if (!face_region[k]) face_region[k] = ConicRegion::from_rational(RatPolygonSet::from_triangles({face2[k]}));
+        if (piece.region.do_intersect(*face_region[k])) {
+          D.instances[id].face = f;
+          break;
+        }
+      }
+    }
+  });
+}
+
+// F_o(T tau) = F_o(tau) T^-1 names the image: each discrete instance's images under its motions,
+// and the classes as the orbits they join.
+UnionFind Engine::discrete_classes(const Tiling& tiling, Decomposition& D) {
+  progress("discrete classes...");
+  locate_faces(tiling, D);
+  const std::vector<Piece>& P = tiling.pieces;
+  const std::vector<std::vector<int>>& inst_pieces = tiling.of_instance;
+  const int ni = static_cast<int>(D.instances.size());
+  UnionFind cuf(ni);
+  progress("motion images of discrete instances...");
+  // Instances holding a motion: T(tau) has T^-1 in its F_o, which narrows the search at once.
+  std::vector<std::vector<int>> holders(C_.motions.size());
+  for (const auto& inst : D.instances)
+    for (int m : inst.motions) holders[m].push_back(inst.id);
+  auto label_count = [&](int j) { return D.instances[j].motions.size(); };
+  for (auto& h : holders)  // by label count, so that those with as many labels are one range
+    std::stable_sort(h.begin(), h.end(), [&](int a, int b) { return label_count(a) < label_count(b); });
+  // Candidates narrowed by rational motions and lookups; the rare ties settled by exact point
+  // location.
+  std::vector<int> discrete_ids;
+  for (const auto& inst : D.instances)
+    if (inst.kind == TileKind::Discrete) discrete_ids.push_back(inst.id);
+  // The image holds T^-1 among as many labels, and a piece on the sheet T carries tau's first
+  // piece onto; most often that leaves one. The inverses of the labels are looked up once.
+  std::vector<int> inverse_of(C_.motions.size(), -2);
+  for (int id : discrete_ids)
+    for (int m : D.instances[id].motions) inverse_of[m] = -1;
+  parallel_for(static_cast<int>(C_.motions.size()), opt_.threads, [&](int m) {
+    if (inverse_of[m] == -1) inverse_of[m] = table_->times_inverse(0, m);  // motions[0] is the identity
+  });
+  // T(tau) is the image itself, so the image's box meets the box of T(box of tau): boxes of the
+  // discrete instances from their pieces' outer boxes.
+  std::vector<std::optional<Box3>> inst_box(ni);
+  for (const Piece& piece : P) {
+    ChartBox c;
+    if (piece.kind != TileKind::Discrete || !piece.region.outer_box(&c.lo, &c.hi)) continue;
+    const Box3 b = space_box(sheets_[piece.sheet].chart, c);
+    std::optional<Box3>& all = inst_box[piece.instance];
+    all = all ? merge(*all, b) : b;
+  }
+  std::vector<std::vector<int>> sheets_of(ni);  // per instance, sorted
+  for (size_t i = 0; i < P.size(); ++i) sheets_of[P[i].instance].push_back(P[i].sheet);
+  for (auto& v : sheets_of) {
+    std::sort(v.begin(), v.end());
+    v.erase(std::unique(v.begin(), v.end()), v.end());
+  }
+  for (int id : discrete_ids) {  // the rotated planes, once per sheet and rotation, before the threads read them
+    Sheet& first = sheets_[P[inst_pieces[id][0]].sheet];
+    for (int m : D.instances[id].motions)
+      if (!first.rotated[table_->rotation_id(m)].known) first.rotated[table_->rotation_id(m)] = rotated_plane(first, C_.motions[m]);
+  }
+  // The image of instance `inst` under its label slot mk, by narrowing (safe on threads): set
+  // when one candidate is left, else the candidates are kept in `tied` (settled by settle()).
+  auto direct_image = [&](TileInstance& inst, size_t mk, std::vector<std::pair<size_t, std::vector<int>>>& tied) {
+    const int m = inst.motions[mk];
+    if (m == 0) {
+      inst.images[mk] = inst.id;
+      return;
+    }
+    const int first_sheet = P[inst_pieces[inst.id][0]].sheet;
+    std::vector<int> same;
+    if (inverse_of[m] >= 0) {
+      const std::vector<int>& h = holders[inverse_of[m]];
+      const size_t count = inst.motions.size();
+      const auto lo = std::partition_point(h.begin(), h.end(), [&](int j) { return label_count(j) < count; });
+      const auto hi = std::partition_point(lo, h.end(), [&](int j) { return label_count(j) == count; });
+      if (hi - lo == 1) {
+        same.push_back(*lo);
+      } else if (const int target = image_sheet(first_sheet, m, sheets_[first_sheet].rotated[table_->rotation_id(m)]);
+                 target >= 0 && inst_box[inst.id]) {
+        const Box3 image = rigid_image_box(*inst_box[inst.id], C_.motions[m]);
+        for (auto it = lo; it != hi; ++it)
+          if (std::binary_search(sheets_of[*it].begin(), sheets_of[*it].end(), target) && inst_box[*it] &&
+              boxes_meet(*inst_box[*it], image))
+            same.push_back(*it);
+      }
+    }
+    // Narrow the candidates to those whose F_o holds U T^-1 for the labels U of tau, one label at
+    // a time, until at most one is left (the image's F_o is exactly F_o(tau) T^-1).
+    for (size_t k = 0; k < inst.motions.size() && same.size() > 1; ++k) {
+      if (inst.motions[k] == 0) continue;  // U = id gives T^-1, which they all hold
+      const int ut = table_->times_inverse(inst.motions[k], m);
+      if (ut < 0) {
+        same.clear();
+        break;
+      }
+      std::vector<int> keep;
+      for (int j : same)
+        if (std::binary_search(D.instances[j].motions.begin(), D.instances[j].motions.end(), ut))
+          keep.push_back(j);
+      same.swap(keep);
+    }
+    if (same.size() == 1)
+      inst.images[mk] = same[0];
+    else if (!same.empty())
+      tied.emplace_back(mk, std::move(same));
+  };
+  // Ties settled by exact point location (CORE: not on the threads).
+  auto settle = [&](TileInstance& inst, const std::vector<std::pair<size_t, std::vector<int>>>& tied) {
+    const Piece& src = P[inst_pieces[inst.id][0]];
+    for (const auto& [mk, candidates] : tied)
+      for (int j : candidates) {
+        for (int pi : inst_pieces[j])
+          if (src.region.maps_into(sheets_[src.sheet].chart, C_.motions[inst.motions[mk]], P[pi].region,
+                                   sheets_[P[pi].sheet].chart)) {
+            inst.images[mk] = j;
+            break;
+          }
+        if (inst.images[mk] >= 0) break;
+      }
+  };
+  // One instance per orbit, in instance order, gets its images directly; each of its images
+  // U(tau) then follows from them: T'(U tau) = (T' U)(tau), and T' U is a label of tau (F_o(U tau)
+  // = F_o(tau) U^-1). Labels where that fails are found directly too.
+  std::vector<int> source(ni, -1);  // the orbit's first instance
+  std::vector<size_t> via(ni, 0);   // its label slot U with U(first) = this instance
+  for (int id : discrete_ids) {
+    TileInstance& inst = D.instances[id];
+    inst.images.assign(inst.motions.size(), -1);
+    if (source[id] >= 0) continue;
+    std::vector<std::pair<size_t, std::vector<int>>> tied;
+    for (size_t mk = 0; mk < inst.motions.size(); ++mk) direct_image(inst, mk, tied);
+    settle(inst, tied);
+    for (size_t mk = 0; mk < inst.motions.size() && opt_.orbit_images; ++mk) {
+      const int j = inst.images[mk];
+      if (j > id && source[j] < 0) {
+        source[j] = id;
+        via[j] = mk;
+      }
+    }
+  }
+  std::vector<std::vector<std::pair<size_t, std::vector<int>>>> ties(ni);  // (label slot, candidates)
+  parallel_for(static_cast<int>(discrete_ids.size()), opt_.threads, [&](int n) {
+    TileInstance& inst = D.instances[discrete_ids[n]];
+    if (source[inst.id] < 0) return;
+    const TileInstance& first = D.instances[source[inst.id]];
+    for (size_t mk = 0; mk < inst.motions.size(); ++mk) {
+      if (inst.motions[mk] != 0) {
+        const int v = table_->product(inst.motions[mk], first.motions[via[inst.id]]);
+        if (v >= 0) {
+          auto at = std::lower_bound(first.motions.begin(), first.motions.end(), v);
+          if (at != first.motions.end() && *at == v && first.images[at - first.motions.begin()] >= 0) {
+            inst.images[mk] = first.images[at - first.motions.begin()];
+            continue;
+          }
+        }
+      }
+      direct_image(inst, mk, ties[inst.id]);
+    }
+  });
+  long long inconsistent = 0;
+  for (int id : discrete_ids) {
+    TileInstance& inst = D.instances[id];
+    settle(inst, ties[id]);
+    for (size_t mk = 0; mk < inst.motions.size(); ++mk) {
+      if (inst.motions[mk] == 0) continue;
+      if (inst.images[mk] < 0) {
+        ++inconsistent;
+        continue;
+      }
+      cuf.unite(id, inst.images[mk]);
+    }
+  }
+  if (inconsistent > 0) {
+    std::cerr << "warning: " << inconsistent
+              << " motion image(s) of instances not found; result marked incomplete\n";
+    D.complete = false;
+  }
+  return cuf;
+}
+
+// Slippable classes (SPEC §1): planar components by their sheet configuration, extrusion
+// components by exact congruence of their cross-section profile.
+void Engine::slippable_classes(const Tiling& tiling, UnionFind& cuf, Decomposition& D) {
+  progress("slippable classes...");
+  const std::vector<Piece>& P = tiling.pieces;
+  const std::vector<std::vector<int>>& inst_pieces = tiling.of_instance;
+  std::vector<int> planar_ids, extrusion_ids;
+  for (const auto& inst : D.instances) {
+    if (inst.kind == TileKind::Planar) planar_ids.push_back(inst.id);
+    if (inst.kind == TileKind::Extrusion) extrusion_ids.push_back(inst.id);
+  }
+  {
+    std::map<std::vector<Rational>, int> by_config;
+    for (int id : planar_ids) {
+      auto key = sheet_configuration(P, inst_pieces[id]);
+      auto it = by_config.emplace(key, id);
+      if (!it.second) cuf.unite(id, it.first->second);
+    }
+  }
+  {
+    std::vector<std::vector<int>> pieces_of;
+    std::vector<Vec3> dirs;
+    for (int id : extrusion_ids) {
+      pieces_of.push_back(inst_pieces[id]);
+      dirs.push_back(*D.instances[id].direction);
+    }
+    const std::vector<Profile> profiles = extrusion_profiles(P, tiling.on_lines, pieces_of, dirs);
+    std::vector<int> reps;  // one instance per class found so far
+    for (size_t i = 0; i < extrusion_ids.size(); ++i) {
+      bool placed = false;
+      for (int r : reps)
+        if (congruent(profiles[r], profiles[i])) {
+          cuf.unite(extrusion_ids[i], extrusion_ids[r]);
+          placed = true;
+          break;
+        }
+      if (!placed) reps.push_back(static_cast<int>(i));
+    }
+  }
+}
+
+}  // namespace microtiles::pipeline
