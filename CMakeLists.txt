@@ -79,6 +79,11 @@ if(TARGET CLI11::CLI11)
   target_link_libraries(microtiles_cli PRIVATE CLI11::CLI11)
 endif()
 
+# The library's internal headers (src/), for the tests that check one stage or compare two routes.
+add_library(microtiles_internal INTERFACE)
+target_include_directories(microtiles_internal INTERFACE src)
+target_link_libraries(microtiles_internal INTERFACE microtiles)
+
 find_package(Catch2 2 QUIET)
 if(Catch2_FOUND)
   include(Catch)
@@ -86,7 +91,7 @@ if(Catch2_FOUND)
   foreach(src ${TEST_SOURCES})
     get_filename_component(name ${src} NAME_WE)
     add_executable(${name} ${src})
-    target_link_libraries(${name} PRIVATE microtiles microtiles_malloc Catch2::Catch2WithMain nlohmann_json::nlohmann_json)
+    target_link_libraries(${name} PRIVATE microtiles_internal microtiles_malloc Catch2::Catch2WithMain nlohmann_json::nlohmann_json)
     target_compile_definitions(${name} PRIVATE
       MICROTILES_TEST_DATA="${CMAKE_SOURCE_DIR}/tests/data"
       MICROTILES_DATA="${CMAKE_SOURCE_DIR}/data"

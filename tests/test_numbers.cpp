@@ -2,7 +2,7 @@
 // alignments: signs against hand-derived ones, and the field laws on the basis.
 #include <catch2/catch.hpp>
 
-#include "../src/biquadratic.hpp"
+#include "biquadratic.hpp"
 
 using microtiles::BiquadraticField;
 using microtiles::Rational;

@@ -8,7 +8,7 @@
 #include <thread>
 #include <vector>
 
-#include "../src/parallel.hpp"
+#include "parallel.hpp"
 
 using microtiles::HelpBoard;
 using microtiles::TaskBatch;
@@ -86,7 +86,7 @@ TEST_CASE("StableVector: appending keeps addresses, and stops at its capacity", 
 #include <filesystem>
 #include <fstream>
 
-#include "../src/core_sandbox.hpp"
+#include "core_sandbox.hpp"
 
 TEST_CASE("a CoreSandbox is a private working directory, nested, and gone afterwards", "[sandbox]") {
   namespace fs = std::filesystem;

@@ -18,7 +18,7 @@
 //     lengths -- so the same-area rule is for discrete classes only.)
 //  5. threads = 1 and threads = 2 give the same decomposition.json except for the timings.
 //  6. Two routes to every window erosion: deciding empty windows from their generators
-//     (Options::generator_covering) gives the same decomposition.json as building every one with
+//     (Routes::generator_covering) gives the same decomposition.json as building every one with
 //     conics, on scenes where the shortcut decides some windows.
 #include <catch2/catch.hpp>
 
@@ -29,12 +29,14 @@
 #include <vector>
 
 #include "microtiles/decompose.hpp"
+#include "pipeline/routes.hpp"
 #include "microtiles/export.hpp"
 #include "microtiles/queries.hpp"
 #include "scenes.hpp"
 
 using namespace scenes;
 using microtiles::decompose;
+using microtiles::Routes;
 
 namespace {
 
@@ -224,10 +226,10 @@ TEST_CASE("cells carried to congruent places agree with cells computed everywher
 
 namespace {
 // A route decomposed as given and with one option switched off.
-std::pair<Decomposition, Decomposition> with_and_without(const Route& r, bool Options::*option) {
-  Options off = r.opt;
-  off.*option = false;
-  return {decompose(r.scene, r.opt), decompose(r.scene, off)};
+std::pair<Decomposition, Decomposition> with_and_without(const Route& r, bool Routes::*route) {
+  Routes off;
+  off.*route = false;
+  return {decompose(r.scene, r.opt), decompose(r.scene, r.opt, off)};
 }
 
 // The same instances with the same F_o sets and motion images; returns how many images (instance,
@@ -244,14 +246,14 @@ long long check_same_instances(const Decomposition& a, const Decomposition& b) {
 }
 }  // namespace
 
-// Motion images derived along orbits (Options::orbit_images: the first instance of each orbit by
+// Motion images derived along orbits (Routes::orbit_images: the first instance of each orbit by
 // narrowing, the others by T'(U tau) = (T'U)(tau)) against narrowing for every instance: the
 // same image for every (instance, label). Each scene has a discrete class of two or more
 // instances, so images were derived.
 TEST_CASE("motion images derived along orbits agree with images found for every instance", "[properties][images]") {
   for (const Route& r : repetitive_routes()) {
     DYNAMIC_SECTION(r.name) {
-      const auto [derived, direct] = with_and_without(r, &Options::orbit_images);
+      const auto [derived, direct] = with_and_without(r, &Routes::orbit_images);
       bool repeated = false;
       for (const auto& c : derived.classes) repeated |= c.kind == TileKind::Discrete && c.instances.size() >= 2;
       CHECK(repeated);
@@ -262,13 +264,13 @@ TEST_CASE("motion images derived along orbits agree with images found for every 
 }
 
 // Products of candidate motions (carried cells, motion images) composed on integers against
-// composed on rationals (Options::integer_products). Every coordinate of these scenes is a short
+// composed on rationals (Routes::integer_products). Every coordinate of these scenes is a short
 // decimal, and the rotated L prism's rotation has denominator 25, so the integer route is taken;
 // a wrong product there would change a carried label set or an image.
 TEST_CASE("motion products on the translation lattice agree with rational products", "[properties][products]") {
   for (const Route& r : repetitive_routes()) {
     DYNAMIC_SECTION(r.name) {
-      const auto [lattice, exact] = with_and_without(r, &Options::integer_products);
+      const auto [lattice, exact] = with_and_without(r, &Routes::integer_products);
       CHECK(lattice.stats.cells_carried > 0);
       CHECK(lattice.stats.cells_carried == exact.stats.cells_carried);
       CHECK(lattice.stats.cells_computed == exact.stats.cells_computed);
@@ -286,9 +288,9 @@ TEST_CASE("window erosions decided from generators agree with the conic erosion"
   };
   for (const Route& r : routes) {
     DYNAMIC_SECTION(r.name) {
-      Options conics = r.opt;
+      Routes conics;
       conics.generator_covering = false;
-      const Decomposition fast = decompose(r.scene, r.opt), slow = decompose(r.scene, conics);
+      const Decomposition fast = decompose(r.scene, r.opt), slow = decompose(r.scene, r.opt, conics);
       // The shortcut must have decided windows here, or the comparison says nothing. Without it
       // those windows are built with conics, except repeats of one exact Δ that the erosion
       // cache answers: more built, at most as many more as were decided.

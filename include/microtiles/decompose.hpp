@@ -18,18 +18,10 @@ struct Options {
   double tolerance = 0;        // polyline tolerance for exported curves; 0 means r/100
   bool exact_boundaries = false;
   int threads = 1;
-  // Decide a window as eroded away from the features generating its discrete region, without
-  // conics, where they lie in S Δ T^-1 S (sufficient test; off only to compare the two routes).
-  bool generator_covering = true;
   // Carry every computed cell to the places its motions map it to (F_o(T x) = F_o(x) T^-1), so
-  // congruent parts of later sheets are not computed again (off only to compare the two routes).
+  // congruent parts of later sheets are not computed again; off (--no-carry): every cell computed
+  // where it is (the same result, slower).
   bool carry_congruent_cells = true;
-  // Find the motion images of one instance per orbit by narrowing candidates and derive the rest
-  // from them (T'(U tau) = (T'U)(tau)); off: every instance by narrowing (to compare the routes).
-  bool orbit_images = true;
-  // Compose candidate motions on integers (exactly, in 128 bits) when their translations lie on a
-  // common lattice Z^3 / D; off: on rationals (to compare the routes).
-  bool integer_products = true;
 };
 
 // Unassigned: surface a voxel decomposition could not put into a class (tiles of at most the class
@@ -99,7 +91,7 @@ struct Stats {
   long long frames = 0, candidates = 0;
   int motions = 0;  // distinct motions tested (exact engine: the candidates, tiles or not)
   // Window erosions Disc ∩ W \ (Δ ⊕ B_r) that were built with conics, and those found empty
-  // from their generators (Options::generator_covering).
+  // from their generators (the generator-covering route, src/pipeline/routes.hpp).
   long long windows_eroded = 0, windows_covered = 0;
   // Cells of the sheets' discrete regions computed there, and carried there from a congruent
   // place (Options::carry_congruent_cells).

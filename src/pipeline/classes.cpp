@@ -164,7 +164,7 @@ UnionFind Engine::discrete_classes(const Tiling& tiling, Decomposition& D) {
     std::vector<std::pair<size_t, std::vector<int>>> tied;
     for (size_t mk = 0; mk < inst.motions.size(); ++mk) direct_image(inst, mk, tied);
     settle(inst, tied);
-    for (size_t mk = 0; mk < inst.motions.size() && opt_.orbit_images; ++mk) {
+    for (size_t mk = 0; mk < inst.motions.size() && routes_.orbit_images; ++mk) {
       const int j = inst.images[mk];
       if (j > id && source[j] < 0) {
         source[j] = id;

@@ -82,17 +82,19 @@ void Engine::find_candidates(Decomposition& D) {
   progress("candidates...");
   C_ = generate_candidates(scene_, F_, {opt_.r2, opt_.oriented, opt_.reflections, opt_.threads});
   progress(std::to_string(C_.frames) + " frames, " + std::to_string(C_.motions.size()) + " motions");
-  table_ = std::make_unique<MotionTable>(C_.motions, opt_.integer_products);
+  table_ = std::make_unique<MotionTable>(C_.motions, routes_.integer_products);
   D.stats.seconds.candidates = since(t);
   record_irrational_alignments(D, C_);
 }
 
 }  // namespace pipeline
 
-Decomposition decompose(const Scene& scene, const Options& options) {
+Decomposition decompose(const Scene& scene, const Options& options, const Routes& routes) {
   CoreSandbox sandbox;  // CORE's diagnostics file, for library callers too (issue 28)
-  pipeline::Engine e(scene, options);
+  pipeline::Engine e(scene, options, routes);
   return e.run();
 }
+
+Decomposition decompose(const Scene& scene, const Options& options) { return decompose(scene, options, Routes{}); }
 
 }  // namespace microtiles

@@ -43,6 +43,7 @@
 #include "splitmix64.hpp"
 
 #include "microtiles/decompose.hpp"
+#include "pipeline/routes.hpp"
 
 namespace microtiles::pipeline {
 
@@ -327,7 +328,7 @@ struct LocalBorder {
 
 class Engine {
  public:
-  Engine(const Scene& s, const Options& o) : scene_(s), opt_(o) {}
+  Engine(const Scene& s, const Options& o, const Routes& routes) : scene_(s), opt_(o), routes_(routes) {}
   Decomposition run();  // the driver (decompose.cpp)
 
  private:
@@ -349,6 +350,7 @@ class Engine {
 
   const Scene& scene_;
   const Options& opt_;
+  const Routes routes_;
   Features F_;
   CandidateSet C_;
   Rational r_up_;

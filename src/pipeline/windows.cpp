@@ -171,7 +171,7 @@ void Engine::prepare_erosion(const Sheet& sh, ErosionJob& job) const {
       return;
     }
   }
-  if (opt_.generator_covering && delta_covers(sh, job.part ? box_meet(q, inflate(*part_box, r_up_)) : q, near, by_sheet)) {
+  if (routes_.generator_covering && delta_covers(sh, job.part ? box_meet(q, inflate(*part_box, r_up_)) : q, near, by_sheet)) {
     job.nothing_left = job.covered = true;
     return;
   }
