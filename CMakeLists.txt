@@ -20,36 +20,36 @@ find_library(GMPXX_LIB gmpxx REQUIRED)
 find_library(GMP_LIB gmp REQUIRED)
 
 add_library(microtiles STATIC
-  src/rational.cpp
-  src/motion.cpp
-  src/scene.cpp
-  src/conforming.cpp
-  src/features.cpp
-  src/candidates.cpp
-  src/chart.cpp
-  src/conic_regions.cpp
-  src/polygon_sets.cpp
+  src/geometry/chart.cpp
+  src/geometry/conic_regions.cpp
+  src/geometry/motion.cpp
+  src/geometry/polygon_sets.cpp
+  src/geometry/rational.cpp
+  src/io/atomic_file.cpp
+  src/io/conforming.cpp
+  src/io/export.cpp
+  src/io/render.cpp
+  src/io/scene.cpp
   src/pipeline/adjacency.cpp
+  src/pipeline/candidates.cpp
   src/pipeline/classes.cpp
   src/pipeline/decompose.cpp
+  src/pipeline/engine_common.cpp
+  src/pipeline/features.cpp
   src/pipeline/instances.cpp
   src/pipeline/motion_table.cpp
   src/pipeline/overlay.cpp
   src/pipeline/sheets.cpp
   src/pipeline/window_geometry.cpp
   src/pipeline/windows.cpp
-  src/export.cpp
-  src/render.cpp
-  src/queries.cpp
-  src/parallel.cpp
-  src/engine_common.cpp
-  src/voxel.cpp
-  src/compare.cpp
-  src/similar.cpp
-  src/verify.cpp
-  src/atomic_file.cpp
-  src/cancel.cpp
-  src/core_sandbox.cpp
+  src/voxel/voxel.cpp
+  src/analysis/compare.cpp
+  src/analysis/queries.cpp
+  src/analysis/similar.cpp
+  src/analysis/verify.cpp
+  src/util/cancel.cpp
+  src/util/core_sandbox.cpp
+  src/util/parallel.cpp
 )
 target_include_directories(microtiles PUBLIC include PRIVATE src)
 target_link_libraries(microtiles PUBLIC ${GMPXX_LIB} ${GMP_LIB} PRIVATE CGAL::CGAL Threads::Threads nlohmann_json::nlohmann_json)
@@ -72,17 +72,20 @@ if(MICROTILES_TCMALLOC)
   endif()
 endif()
 
+# The library's internal headers (src/), for the CLI (cancellation, atomic files, the CORE sandbox)
+# and the tests that check one stage or compare two routes.
+add_library(microtiles_internal INTERFACE)
+target_include_directories(microtiles_internal INTERFACE src)
+target_link_libraries(microtiles_internal INTERFACE microtiles)
+
 add_executable(microtiles_cli apps/microtiles.cpp)
 set_target_properties(microtiles_cli PROPERTIES OUTPUT_NAME microtiles)
-target_link_libraries(microtiles_cli PRIVATE microtiles microtiles_malloc nlohmann_json::nlohmann_json)
+target_link_libraries(microtiles_cli PRIVATE microtiles_internal microtiles_malloc nlohmann_json::nlohmann_json)
 if(TARGET CLI11::CLI11)
   target_link_libraries(microtiles_cli PRIVATE CLI11::CLI11)
 endif()
 
-# The library's internal headers (src/), for the tests that check one stage or compare two routes.
-add_library(microtiles_internal INTERFACE)
-target_include_directories(microtiles_internal INTERFACE src)
-target_link_libraries(microtiles_internal INTERFACE microtiles)
+add_subdirectory(examples)
 
 find_package(Catch2 2 QUIET)
 if(Catch2_FOUND)
@@ -138,7 +141,7 @@ endif()
 #   cmake -S . -B build-fuzz -DMICROTILES_FUZZ=ON -DCMAKE_CXX_COMPILER=clang++-16 -DMICROTILES_TCMALLOC=OFF
 option(MICROTILES_FUZZ "Build the libFuzzer targets (clang, -fsanitize=fuzzer,address,undefined)" OFF)
 if(MICROTILES_FUZZ)
-  # clang 16 or later: older ones cannot capture structured bindings in lambdas (src/features.cpp).
+  # clang 16 or later: older ones cannot capture structured bindings in lambdas (src/pipeline/features.cpp).
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang" OR CMAKE_CXX_COMPILER_VERSION VERSION_LESS 16)
     message(FATAL_ERROR "MICROTILES_FUZZ needs clang 16 or later: -DCMAKE_CXX_COMPILER=clang++-16")
   endif()

@@ -4,7 +4,7 @@
 // or output target); 3 an internal error (a bug); 4 the system failed us (a write failed: disk full,
 // I/O error, file too large; out of memory; worker threads could not be started); 130 / 143
 // interrupted by SIGINT / SIGTERM. An error is one stderr line "error: ...", never preceded by
-// warnings. Outputs are replaced only when complete (src/atomic_file.hpp).
+// warnings. Outputs are replaced only when complete (src/io/atomic_file.hpp).
 #include <CLI/CLI.hpp>
 #include <fcntl.h>
 #include <sched.h>
@@ -44,9 +44,9 @@
 #include "microtiles/verify.hpp"
 #include <nlohmann/json.hpp>
 
-#include "../src/atomic_file.hpp"
-#include "../src/cancel.hpp"
-#include "../src/core_sandbox.hpp"
+#include "io/atomic_file.hpp"
+#include "util/cancel.hpp"
+#include "util/core_sandbox.hpp"
 
 using namespace microtiles;
 
@@ -178,7 +178,7 @@ volatile std::sig_atomic_t g_signal = 0;
 
 void on_stop_signal(int sig) {
   g_signal = sig;
-  request_stop();  // the engine polls check_stop() (src/cancel.hpp) and unwinds: nothing replaced
+  request_stop();  // the engine polls check_stop() (src/util/cancel.hpp) and unwinds: nothing replaced
 }
 
 // For the commands whose engine polls check_stop() (decompose, voxel, validate, similar, compare,
@@ -253,7 +253,7 @@ std::string dump(const nlohmann::ordered_json& j, int indent = -1) {
   return j.dump(indent, ' ', false, nlohmann::ordered_json::error_handler_t::replace);
 }
 
-// f() inside a CoreSandbox (src/core_sandbox.hpp): paths must have been resolved (files read) before.
+// f() inside a CoreSandbox (src/util/core_sandbox.hpp): paths must have been resolved (files read) before.
 template <class F>
 auto in_sandbox(F&& f) {
   CoreSandbox sandbox;
@@ -866,7 +866,7 @@ int cmd_render(const RenderArgs& a) {
   return 0;
 }
 
-// ---- verify: an independent pointwise check of DIR against MESH (src/verify.cpp) ----
+// ---- verify: an independent pointwise check of DIR against MESH (src/analysis/verify.cpp) ----
 
 struct VerifyArgs {
   std::string mesh, dir, margin, seed = "1";

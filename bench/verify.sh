@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Benchmark of `microtiles verify` (src/verify.cpp): decompose the larger bundled scenes in the four
+# Benchmark of `microtiles verify` (src/analysis/verify.cpp): decompose the larger bundled scenes in the four
 # conventions, verify each decomposition, and print one table row per (scene, convention).
 #
 #   bench/verify.sh                      # keep tower courthouse castle_wing spaceship sculptures castle

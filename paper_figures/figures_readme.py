@@ -67,7 +67,7 @@ def summary(directory):
 
 
 def read_tiles_ply(path):
-    """(vertices, [(v0, v1, v2, instance, class)]) of an ASCII tiles.ply (src/export.cpp)."""
+    """(vertices, [(v0, v1, v2, instance, class)]) of an ASCII tiles.ply (src/io/export.cpp)."""
     with open(path) as f:
         lines = f.read().split("\n")
     nv = nf = 0

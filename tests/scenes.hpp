@@ -397,7 +397,7 @@ inline std::vector<double> concat(std::initializer_list<std::vector<double>> par
 //
 // Polygonal (rational) areas are compared within kExactTol: the engine's double shoelace of exact
 // rational vertices is accurate to ~1e-15. Areas bounded by conic arcs are transcendental; the
-// engine (src/conic_regions.cpp, chart_area -> green_area) integrates each arc in closed form
+// engine (src/geometry/conic_regions.cpp, chart_area -> green_area) integrates each arc in closed form
 // (centre, Cholesky factor, angles in doubles), accurate to ~1e-14 here. They are compared within
 // kArcTol = 1e-9: a chord approximation (the former route, ~1e-7 per quarter circle of radius 1/4
 // at its vertical tangent) would fail it, and it is far below the smallest pi term that tells two

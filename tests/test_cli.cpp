@@ -461,7 +461,7 @@ TEST_CASE("CLI: a failed or killed write leaves the previous result intact", "[c
   }
 }
 
-// CORE's diagnostics directory (src/core_sandbox.hpp) is removed even when the process is killed:
+// CORE's diagnostics directory (src/util/core_sandbox.hpp) is removed even when the process is killed:
 // its watcher removes it once the pipe from the killed process closes.
 TEST_CASE("CLI: no CORE sandbox directory survives a kill", "[cli]") {
   const fs::path tmp = temp_dir() / "sandbox_kill_tmp", out = temp_dir() / "sandbox_kill_out";

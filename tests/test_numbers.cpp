@@ -1,8 +1,8 @@
-// Exact arithmetic in Q(sqrt a, sqrt b) (src/biquadratic.hpp), used to test irrational candidate
+// Exact arithmetic in Q(sqrt a, sqrt b) (src/geometry/biquadratic.hpp), used to test irrational candidate
 // alignments: signs against hand-derived ones, and the field laws on the basis.
 #include <catch2/catch.hpp>
 
-#include "biquadratic.hpp"
+#include "geometry/biquadratic.hpp"
 
 using microtiles::BiquadraticField;
 using microtiles::Rational;

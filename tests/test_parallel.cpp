@@ -1,4 +1,4 @@
-// TaskBatch and HelpBoard (src/parallel.hpp): tasks published while they run, each exactly once
+// TaskBatch and HelpBoard (src/util/parallel.hpp): tasks published while they run, each exactly once
 // and never before it is published, with a helper thread working through the board.
 #include <catch2/catch.hpp>
 
@@ -8,7 +8,7 @@
 #include <thread>
 #include <vector>
 
-#include "parallel.hpp"
+#include "util/parallel.hpp"
 
 using microtiles::HelpBoard;
 using microtiles::TaskBatch;
@@ -81,12 +81,12 @@ TEST_CASE("StableVector: appending keeps addresses, and stops at its capacity", 
   REQUIRE_THROWS_AS(v.push_back({}), std::logic_error);
 }
 
-// CORE's diagnostics directory (src/core_sandbox.hpp) for library callers: decompose() runs in
+// CORE's diagnostics directory (src/util/core_sandbox.hpp) for library callers: decompose() runs in
 // it, so a CORE warning never lands in (or, when read-only, aborts on) the caller's directory.
 #include <filesystem>
 #include <fstream>
 
-#include "core_sandbox.hpp"
+#include "util/core_sandbox.hpp"
 
 TEST_CASE("a CoreSandbox is a private working directory, nested, and gone afterwards", "[sandbox]") {
   namespace fs = std::filesystem;

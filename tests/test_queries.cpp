@@ -21,7 +21,7 @@
 // Groups of B: the corner class has n = 8. G_τ = the motions of F_o(τ) mapping τ onto itself =
 // the alignments of τ's octant onto itself = the identity and the two 120° turns about the
 // corner's diagonal (they permute the three r x r squares cyclically): |G_τ| = 3; check
-// |F_o(τ)| = n |G_τ| = 24 (orbit-stabiliser). The swap group is G_τ ≀ S_8 (src/queries.cpp):
+// |F_o(τ)| = n |G_τ| = 24 (orbit-stabiliser). The swap group is G_τ ≀ S_8 (src/analysis/queries.cpp):
 // order 3^8 * 8! = 6561 * 40320 = 264539520.
 //
 // Cube C = [0,1]^3 at r = 1/4 (side 1 > 2r, so each r-ball sees at most one corner, and the same

@@ -6,7 +6,7 @@
 #include <cmath>
 #include <iomanip>
 
-#include "conic_regions.hpp"
+#include "geometry/conic_regions.hpp"
 
 using namespace microtiles;
 
@@ -405,9 +405,9 @@ TEST_CASE("from_disjoint_convex agrees with the union of the pieces", "[regions]
 // replaces in make_conforming: every edge and segment meets every triangle in nothing, a vertex or
 // a whole edge (all pairs, exact). Random triangles on a 4 x 4 grid of points, so that shared
 // vertices, shared edges, T-junctions, overlaps and crossings all occur often.
-#include "chart.hpp"
-#include "polygon_sets.hpp"
-#include "splitmix64.hpp"
+#include "geometry/chart.hpp"
+#include "geometry/polygon_sets.hpp"
+#include "util/splitmix64.hpp"
 
 namespace {
 bool conforms_pairwise(const microtiles::P2& p, const microtiles::P2& q, const std::array<microtiles::P2, 3>& t) {

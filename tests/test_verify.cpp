@@ -1,4 +1,4 @@
-// `microtiles verify` (src/verify.cpp): the independent pointwise checker. It must pass on correct
+// `microtiles verify` (src/analysis/verify.cpp): the independent pointwise checker. It must pass on correct
 // decompositions, fail (exit 1, naming the check) on corrupted copies of them, honour the
 // convention the decomposition records, and reject bad input with exit 2 and one line.
 //

@@ -4,7 +4,7 @@
     verify_scenes.py CLI
 
 Each scene is decomposed at r = 1/4 and checked by `CLI verify` with a fixed seed (issue 23's
-property net: an independent pointwise route, src/verify.cpp). A case passes when verify exits 0,
+property net: an independent pointwise route, src/analysis/verify.cpp). A case passes when verify exits 0,
 reports "pass", and its discrete samples were really checked (soundness, completeness and
 classes each checked at least once; completeness may instead be "not decidable here", as on the
 wedge, whose discrete points have irrational alignments), so a sampling that misses the discrete

@@ -103,7 +103,7 @@ struct Stats {
 
 struct Decomposition {
   std::string input;
-  std::string method = "exact";  // "exact", or "voxel" (paper Sec. 8, src/voxel.cpp)
+  std::string method = "exact";  // "exact", or "voxel" (paper Sec. 8, src/voxel/voxel.cpp)
   std::string h_text;            // voxel: the exact cube side h as "p/q"; empty for exact
   Options options;
   bool complete = true;
@@ -125,7 +125,7 @@ struct Decomposition {
 // Throws InputError for r <= 0 and for inconsistently oriented input under `oriented`.
 // CORE (CGAL's algebraic numbers) writes its diagnostics to "Core_Diagnostics" in the working
 // directory and exits the process if it cannot: while decompose runs, the working directory is a
-// private temporary one (src/core_sandbox.hpp), removed afterwards. Other threads of the caller
+// private temporary one (src/util/core_sandbox.hpp), removed afterwards. Other threads of the caller
 // must not rely on relative paths during the call.
 Decomposition decompose(const Scene& scene, const Options& options);
 

@@ -34,7 +34,7 @@ QueryResult partial_symmetries(const Decomposition& d, const std::vector<int>& i
 std::vector<int> class_motions(const Decomposition& d, int cls);
 
 // The permutation group of one discrete class (paper Sec. 3 "Permutation groups"); see
-// src/queries.cpp for why it is the wreath product G_τ ≀ S_n.
+// src/analysis/queries.cpp for why it is the wreath product G_τ ≀ S_n.
 struct ClassGroup {
   int cls = -1;
   int n = 0;                       // number of instances of the class
@@ -51,7 +51,7 @@ struct ClassGroup {
   std::vector<std::vector<int>> generator_motions;
   std::vector<std::string> generator_kinds;
   int unknown_images = 0;          // entries of F_o(τ) whose image is not recorded (-1)
-  // The recorded images must form a groupoid (src/queries.cpp): F_o(τ) hits every instance of the
+  // The recorded images must form a groupoid (src/analysis/queries.cpp): F_o(τ) hits every instance of the
   // class exactly |G_τ| times, T(τ) = τ' iff T⁻¹ ∈ F_o(τ') with T⁻¹(τ') = τ, and every instance
   // has |G_τ| self-motions. When they do not, the numbers above are not trustworthy: `consistent`
   // is false and `inconsistency` says what failed first.
@@ -64,7 +64,7 @@ std::vector<ClassGroup> permutation_groups(const Decomposition& d);
 
 // Assembly rules (paper Sec. 6, "docking sites"), from Decomposition::adjacency. Every pair of
 // adjacent instances of different classes is one occurrence; occurrences are reduced to rules up
-// to motions (see src/queries.cpp for the exact equivalence used per kind of pair).
+// to motions (see src/analysis/queries.cpp for the exact equivalence used per kind of pair).
 struct AssemblyRule {
   int class_a = -1, class_b = -1;  // class_a < class_b
   TileKind kind_a = TileKind::Discrete, kind_b = TileKind::Discrete;

@@ -37,7 +37,7 @@ class Scene {
   // the file's content/extension. Polygons are triangulated; exactly equal vertices are merged;
   // zero-area triangles and repeats of a triangle are dropped and counted; where triangles meet
   // other than in a common vertex or edge, their planes are re-triangulated (the same point set;
-  // src/conforming.hpp). Throws InputError.
+  // src/io/conforming.hpp). Throws InputError.
   static Scene load(const std::string& path);
 
   // The same from the bytes of a file (load() = read_input_file + parse): `name` labels messages

@@ -2,7 +2,7 @@
 // baseline's, another tool's): it samples points of tiles.ply and re-derives SPEC §1 at each of
 // them pointwise and exactly (kind, P_T membership, completeness of F_o, classes), plus a global
 // partition check. It shares no code with the engine's regions, erosion, overlay, carrying or
-// candidate generation (src/verify.cpp says how each check is decided). No CGAL in this header.
+// candidate generation (src/analysis/verify.cpp says how each check is decided). No CGAL in this header.
 #pragma once
 #include <cstdint>
 #include <ostream>

@@ -4,7 +4,7 @@
 
 #include "pipeline/engine.hpp"
 
-#include "core_sandbox.hpp"
+#include "util/core_sandbox.hpp"
 
 namespace microtiles {
 

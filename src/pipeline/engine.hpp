@@ -29,18 +29,18 @@
 #include <tuple>
 #include <unordered_map>
 
-#include "box_grid.hpp"
-#include "cancel.hpp"
-#include "chart.hpp"
-#include "engine_common.hpp"
-#include "feature_events.hpp"
-#include "parallel.hpp"
+#include "geometry/box_grid.hpp"
+#include "util/cancel.hpp"
+#include "geometry/chart.hpp"
+#include "pipeline/engine_common.hpp"
+#include "pipeline/feature_events.hpp"
+#include "util/parallel.hpp"
 #include "pipeline/motion_table.hpp"
-#include "conic_regions.hpp"
+#include "geometry/conic_regions.hpp"
 #include "microtiles/candidates.hpp"
 #include "microtiles/features.hpp"
-#include "polygon_sets.hpp"
-#include "splitmix64.hpp"
+#include "geometry/polygon_sets.hpp"
+#include "util/splitmix64.hpp"
 
 #include "microtiles/decompose.hpp"
 #include "pipeline/routes.hpp"
@@ -51,7 +51,7 @@ using Clock = std::chrono::steady_clock;
 inline double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 // Progress of the long stages on stderr, only when stderr is a terminal (or MICROTILES_PROGRESS=1).
-// Every report is also a point where Ctrl-C stops the run (src/cancel.hpp).
+// Every report is also a point where Ctrl-C stops the run (src/util/cancel.hpp).
 void progress(const std::string& what);
 
 struct SheetKey {

@@ -4,7 +4,7 @@
 #include <map>
 #include <optional>
 
-#include "splitmix64.hpp"
+#include "util/splitmix64.hpp"
 
 namespace microtiles {
 

@@ -11,7 +11,7 @@
 #include "microtiles/render.hpp"
 
 namespace microtiles {
-// In-memory readers defined in src/render.cpp and src/queries.cpp (not in their public headers).
+// In-memory readers defined in src/io/render.cpp and src/analysis/queries.cpp (not in their public headers).
 void read_tiles_ply_bytes(std::string_view bytes, const std::string& label, TriangleSoup& soup);
 Decomposition read_decomposition_text(std::string_view text, const std::string& label);
 }  // namespace microtiles

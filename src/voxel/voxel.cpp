@@ -25,12 +25,12 @@
 #include <set>
 #include <unordered_map>
 
-#include "cancel.hpp"
-#include "engine_common.hpp"
-#include "feature_events.hpp"
+#include "util/cancel.hpp"
+#include "pipeline/engine_common.hpp"
+#include "pipeline/feature_events.hpp"
 #include "microtiles/candidates.hpp"
 #include "microtiles/features.hpp"
-#include "parallel.hpp"
+#include "util/parallel.hpp"
 
 namespace microtiles {
 
@@ -1312,7 +1312,7 @@ Decomposition VoxelEngine::run(VoxelPruning* pruning) {
   const int nm = static_cast<int>(C_.motions.size());
   std::vector<std::vector<int>> annotated(nm);
   parallel_for(nm - 1, opt_.threads, [&](int i) {
-    check_stop();  // Ctrl-C (src/cancel.hpp), rethrown by parallel_for
+    check_stop();  // Ctrl-C (src/util/cancel.hpp), rethrown by parallel_for
     annotated[i + 1] = annotate(i + 1);
   });
   fo_.assign(n, {0});

@@ -1,5 +1,5 @@
 // See core_sandbox.hpp.
-#include "core_sandbox.hpp"
+#include "util/core_sandbox.hpp"
 
 #include <fcntl.h>
 #include <signal.h>

@@ -1,7 +1,7 @@
 #include "microtiles/features.hpp"
 
-#include "engine_common.hpp"
-#include "feature_events.hpp"
+#include "pipeline/engine_common.hpp"
+#include "pipeline/feature_events.hpp"
 
 #include <algorithm>
 #include <map>

@@ -3,7 +3,7 @@
 // (mpq_set_d), polygons are triangulated exactly, equal vertices merged, zero-area triangles dropped.
 #include "microtiles/scene.hpp"
 
-#include "conforming.hpp"
+#include "io/conforming.hpp"
 
 #include <fcntl.h>
 #include <sys/stat.h>

@@ -1,5 +1,5 @@
 // The parked thread pool (see parallel.hpp).
-#include "parallel.hpp"
+#include "util/parallel.hpp"
 
 #include <algorithm>
 #include <atomic>

@@ -11,11 +11,11 @@
 #include <tuple>
 #include <unordered_map>
 
-#include "biquadratic.hpp"
-#include "box_grid.hpp"
-#include "cancel.hpp"
-#include "parallel.hpp"
-#include "splitmix64.hpp"
+#include "geometry/biquadratic.hpp"
+#include "geometry/box_grid.hpp"
+#include "util/cancel.hpp"
+#include "util/parallel.hpp"
+#include "util/splitmix64.hpp"
 
 namespace microtiles {
 
@@ -836,7 +836,7 @@ CandidateSet generate_candidates(const Scene& scene, const Features& f, const Ca
   std::atomic<size_t> next_unit{0};
   parallel_for(parts, parts, [&](int w) {
     for (size_t u; (u = next_unit++) + 1 < unit_start.size();) {
-      check_stop();  // Ctrl-C (src/cancel.hpp): parallel_for rethrows on the caller's thread
+      check_stop();  // Ctrl-C (src/util/cancel.hpp): parallel_for rethrows on the caller's thread
       for (size_t j = unit_start[u]; j < unit_start[u + 1]; ++j) workers[w].align(jobs[j].first, *jobs[j].second);
     }
   });

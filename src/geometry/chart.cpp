@@ -1,4 +1,4 @@
-#include "chart.hpp"
+#include "geometry/chart.hpp"
 #include <algorithm>
 #include <map>
 

@@ -1,6 +1,6 @@
 #pragma once
 // SplitMix64 (Steele, Lea, Flood 2014): the deterministic hash behind the colour palettes of
-// tiles.ply (src/export.cpp) and of renders (src/render.cpp), shared so both stay identical, and
+// tiles.ply (src/io/export.cpp) and of renders (src/io/render.cpp), shared so both stay identical, and
 // behind the hashes of exact numbers.
 #include <gmpxx.h>
 

@@ -30,7 +30,7 @@
 
 #include "microtiles/export.hpp"
 #include "microtiles/scene.hpp"
-#include "splitmix64.hpp"
+#include "util/splitmix64.hpp"
 
 namespace microtiles {
 
@@ -40,7 +40,7 @@ namespace fs = std::filesystem;
 using V3 = std::array<double, 3>;
 
 // ---------------------------------------------------------------------------------------------
-// Colours (planar grey and extrusion yellow as in src/export.cpp).
+// Colours (planar grey and extrusion yellow as in src/io/export.cpp).
 
 const RGB8 kPlanarGrey{160, 160, 160};
 const RGB8 kExtrusionYellow{230, 200, 40};
@@ -163,7 +163,7 @@ void draw_text(Image& im, int x, int y, int k, const std::string& s, RGB8 c) {
 // ---------------------------------------------------------------------------------------------
 // Input.
 
-// A regular file of at most kMaxInputBytes (src/scene.cpp): a FIFO or a device is refused unread.
+// A regular file of at most kMaxInputBytes (src/io/scene.cpp): a FIFO or a device is refused unread.
 std::string slurp(const std::string& path) { return read_input_file(path); }
 
 struct PlyProperty {
@@ -248,7 +248,7 @@ bool ply_count(std::string_view s, uint64_t& out) {
 }
 
 // Reads a PLY (ASCII, binary_little_endian or binary_big_endian) with face properties
-// instance/class/red/green/blue (src/export.cpp write_ply writes ASCII; other tools may re-save it
+// instance/class/red/green/blue (src/io/export.cpp write_ply writes ASCII; other tools may re-save it
 // in binary); properties are located by name, unknown elements and properties are skipped.
 // Hostile input (issue 28): every count is checked against what the remaining bytes can hold
 // before anything is allocated; faces need 3 or more indices; values must be finite, indices and

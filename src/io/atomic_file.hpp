@@ -51,7 +51,7 @@ class AtomicFile {
 };
 
 // Files replaced together: every one is written and flushed before the first is renamed, and
-// none is renamed once a stop was requested (src/cancel.hpp). Renamed in the order added.
+// none is renamed once a stop was requested (src/util/cancel.hpp). Renamed in the order added.
 class OutputSet {
  public:
   std::ostream& add(const std::string& path);

@@ -22,10 +22,10 @@
 #include <utility>
 #include <vector>
 
-#include "atomic_file.hpp"
-#include "cdt_domains.hpp"
+#include "io/atomic_file.hpp"
+#include "geometry/cdt_domains.hpp"
 #include "microtiles/queries.hpp"
-#include "splitmix64.hpp"
+#include "util/splitmix64.hpp"
 
 namespace microtiles {
 

@@ -1,9 +1,9 @@
 // Exact conic-arc regions: CGAL's conic traits over CORE (rational coefficients, algebraic
 // points) with General_polygon_set_2. Every line is built from explicit coefficients
 // a u + b v + c = 0 with c = c0 + c1 sqrt(q), which keeps CORE expressions shallow (fast).
-#include "conic_regions.hpp"
+#include "geometry/conic_regions.hpp"
 
-#include "cancel.hpp"
+#include "util/cancel.hpp"
 
 #include <CGAL/CORE_algebraic_number_traits.h>
 #include <CGAL/Arr_conic_traits_2.h>
@@ -214,7 +214,7 @@ struct Accumulator {
   bool done = false;
   void add(Pwh p) {
     if (done) return;
-    check_stop();  // Ctrl-C between two pieces of a long erosion (src/cancel.hpp)
+    check_stop();  // Ctrl-C between two pieces of a long erosion (src/util/cancel.hpp)
     if (consume)
       consume(p);
     else

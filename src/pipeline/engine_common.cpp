@@ -1,5 +1,5 @@
 // See engine_common.hpp.
-#include "engine_common.hpp"
+#include "pipeline/engine_common.hpp"
 
 #include <algorithm>
 #include <functional>

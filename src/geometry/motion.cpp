@@ -1,6 +1,6 @@
 #include "microtiles/motion.hpp"
 
-#include "splitmix64.hpp"
+#include "util/splitmix64.hpp"
 
 namespace microtiles {
 

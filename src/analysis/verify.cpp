@@ -40,17 +40,17 @@
 #include <stdexcept>
 #include <unordered_map>
 
-#include "cancel.hpp"
-#include "chart.hpp"
+#include "util/cancel.hpp"
+#include "geometry/chart.hpp"
 #include "microtiles/decompose.hpp"
 #include "microtiles/features.hpp"
 #include "microtiles/motion.hpp"
 #include "microtiles/queries.hpp"
 #include "microtiles/render.hpp"
 #include "microtiles/scene.hpp"
-#include "point_triangle_distance.hpp"
-#include "polygon_sets.hpp"
-#include "splitmix64.hpp"
+#include "geometry/point_triangle_distance.hpp"
+#include "geometry/polygon_sets.hpp"
+#include "util/splitmix64.hpp"
 
 namespace microtiles {
 

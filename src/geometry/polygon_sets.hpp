@@ -6,7 +6,7 @@
 #include <utility>
 #include <vector>
 
-#include "chart.hpp"
+#include "geometry/chart.hpp"
 
 namespace microtiles {
 

@@ -1,5 +1,5 @@
 // See cancel.hpp.
-#include "cancel.hpp"
+#include "util/cancel.hpp"
 
 #include <atomic>
 

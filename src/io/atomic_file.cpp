@@ -1,5 +1,5 @@
 // See atomic_file.hpp.
-#include "atomic_file.hpp"
+#include "io/atomic_file.hpp"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -12,7 +12,7 @@
 #include <streambuf>
 #include <system_error>
 
-#include "cancel.hpp"
+#include "util/cancel.hpp"
 #include "microtiles/scene.hpp"
 
 namespace microtiles {

@@ -1,8 +1,8 @@
-#include "polygon_sets.hpp"
+#include "geometry/polygon_sets.hpp"
 
-#include "cancel.hpp"
+#include "util/cancel.hpp"
 
-#include "cdt_domains.hpp"
+#include "geometry/cdt_domains.hpp"
 
 #include <CGAL/Constrained_Delaunay_triangulation_2.h>
 #include <CGAL/Polygon_set_2.h>

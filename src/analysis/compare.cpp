@@ -16,8 +16,8 @@
 #include "microtiles/queries.hpp"
 #include "microtiles/render.hpp"
 #include "microtiles/scene.hpp"
-#include "cancel.hpp"
-#include "point_triangle_distance.hpp"
+#include "util/cancel.hpp"
+#include "geometry/point_triangle_distance.hpp"
 
 namespace microtiles {
 

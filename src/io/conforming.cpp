@@ -1,17 +1,17 @@
 // See conforming.hpp. Exact rational throughout; the triangulation is polygon_sets.cpp's CDT.
-#include "conforming.hpp"
+#include "io/conforming.hpp"
 
 #include <algorithm>
 #include <map>
 #include <string>
 #include <utility>
 
-#include "box_grid.hpp"
-#include "cancel.hpp"
-#include "chart.hpp"
+#include "geometry/box_grid.hpp"
+#include "util/cancel.hpp"
+#include "geometry/chart.hpp"
 #include "microtiles/candidates.hpp"
 #include "microtiles/scene.hpp"
-#include "polygon_sets.hpp"
+#include "geometry/polygon_sets.hpp"
 
 namespace microtiles {
 

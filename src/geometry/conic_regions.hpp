@@ -7,10 +7,10 @@
 #include <utility>
 #include <vector>
 
-#include "chart.hpp"
+#include "geometry/chart.hpp"
 #include "microtiles/candidates.hpp"
 #include "microtiles/motion.hpp"
-#include "polygon_sets.hpp"
+#include "geometry/polygon_sets.hpp"
 
 namespace microtiles {
 
