@@ -332,6 +332,7 @@ class Engine {
   Decomposition run();  // the driver (decompose.cpp)
 
  private:
+  friend struct EngineProbe;  // tests/test_stages.cpp: one stage at a time
   // The stages, in the order run() calls them.
   void find_features(Decomposition& D);
   void find_candidates(Decomposition& D);
