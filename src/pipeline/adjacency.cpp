@@ -73,6 +73,54 @@ SharedBorders Engine::find_adjacency(const Tiling& tiling, Decomposition& D) {
   return shared;
 }
 
+// The neighbour of T(τ) = img (T = motions[k] of τ) whose closure holds T(site), -1 if not one.
+int Engine::docking_image(const Tiling& tiling, const SharedBorders& shared,
+                          const std::vector<std::vector<int>>& neighbours, const TileAdjacency& adj,
+                          const TileInstance& tau, size_t k) const {
+  const std::vector<Piece>& P = tiling.pieces;
+  const std::vector<std::vector<int>>& inst_pieces = tiling.of_instance;
+  const int m = tau.motions[k], img = tau.images[k];
+  if (m == 0) return tau.id == adj.a ? adj.b : adj.a;
+  if (img < 0) return -1;
+  const SharedBorder& site = *shared.at({adj.a, adj.b}).front();
+  const RigidMotion& T = C_.motions[m];
+  // T(p) lies on the border of T(τ), so it is in the closure of a neighbour c exactly when it
+  // lies on a border T(τ) shares with c; those are compared curve by curve. Only when that
+  // does not tell, or finds nothing, the closures are searched with point locations.
+  int found = -1, count = 0;
+  bool unsure = false;
+  for (int c : neighbours[img]) {
+    bool on = false;
+    for (const auto& b : shared.at({std::min(img, c), std::max(img, c)})) {
+      const SharedBorder::SiteVerdict v = site.site_on(T, *b);
+      on = v == SharedBorder::SiteVerdict::Yes;
+      unsure |= v == SharedBorder::SiteVerdict::Unknown;
+      if (on) break;
+    }
+    if (on) {
+      found = c;
+      ++count;
+    }
+  }
+  auto by_closures = [&] {
+    int hit = -1, hits = 0;
+    for (int c : neighbours[img])
+      for (int pi : inst_pieces[c])
+        if (site.maps_into(T, P[pi].region, sheets_[P[pi].sheet].chart)) {
+          hit = c;
+          ++hits;
+          break;
+        }
+    return hits == 1 ? hit : -1;
+  };
+  if (unsure || count == 0) return by_closures();
+#ifndef NDEBUG
+  if ((count == 1 ? found : -1) != by_closures())
+    throw std::logic_error("internal error: docking image by shared borders differs from the point test");
+#endif
+  return count == 1 ? found : -1;
+}
+
 // Docking images of the adjacencies with exactly one discrete end τ: where each T in F_o(τ) sends
 // the docking site, found among the neighbours of T(τ) by an exact point test.
 void Engine::docking_images(const Tiling& tiling, const SharedBorders& shared, UnionFind& cuf, Decomposition& D) {
@@ -92,48 +140,8 @@ void Engine::docking_images(const Tiling& tiling, const SharedBorders& shared, U
   }
   t_adj = Clock::now();
   auto site_of = [&](const TileAdjacency& adj) -> const SharedBorder& { return *shared.at({adj.a, adj.b}).front(); };
-  // The neighbour of T(τ) = img (T = motions[k] of τ) whose closure holds T(site), -1 if not one.
   auto dock = [&](const TileAdjacency& adj, const TileInstance& tau, size_t k) {
-    const int m = tau.motions[k], img = tau.images[k];
-    if (m == 0) return tau.id == adj.a ? adj.b : adj.a;
-    if (img < 0) return -1;
-    const SharedBorder& site = site_of(adj);
-    const RigidMotion& T = C_.motions[m];
-    // T(p) lies on the border of T(τ), so it is in the closure of a neighbour c exactly when it
-    // lies on a border T(τ) shares with c; those are compared curve by curve. Only when that
-    // does not tell, or finds nothing, the closures are searched with point locations.
-    int found = -1, count = 0;
-    bool unsure = false;
-    for (int c : neighbours[img]) {
-      bool on = false;
-      for (const auto& b : shared.at({std::min(img, c), std::max(img, c)})) {
-        const SharedBorder::SiteVerdict v = site.site_on(T, *b);
-        on = v == SharedBorder::SiteVerdict::Yes;
-        unsure |= v == SharedBorder::SiteVerdict::Unknown;
-        if (on) break;
-      }
-      if (on) {
-        found = c;
-        ++count;
-      }
-    }
-    auto by_closures = [&] {
-      int hit = -1, hits = 0;
-      for (int c : neighbours[img])
-        for (int pi : inst_pieces[c])
-          if (site.maps_into(T, P[pi].region, sheets_[P[pi].sheet].chart)) {
-            hit = c;
-            ++hits;
-            break;
-          }
-      return hits == 1 ? hit : -1;
-    };
-    if (unsure || count == 0) return by_closures();
-#ifndef NDEBUG
-    if ((count == 1 ? found : -1) != by_closures())
-      throw std::logic_error("internal error: docking image by shared borders differs from the point test");
-#endif
-    return count == 1 ? found : -1;
+    return docking_image(tiling, shared, neighbours, adj, tau, k);
   };
   // Within a class the answers carry over. Let ρ be the first instance of the class and
   // σ = S(ρ) with S in F_o(ρ); an adjacency of σ with site p asks, for each U in F_o(σ), for the

@@ -41,18 +41,16 @@ void Engine::locate_faces(const Tiling& tiling, Decomposition& D) {
   });
 }
 
-// F_o(T tau) = F_o(tau) T^-1 names the image: each discrete instance's images under its motions,
-// and the classes as the orbits they join.
-UnionFind Engine::discrete_classes(const Tiling& tiling, Decomposition& D) {
-  progress("discrete classes...");
-  locate_faces(tiling, D);
+// What narrowing an instance's images reads: who holds each motion, the labels' inverses, boxes
+// and sheets of the instances; and the rotated planes the threads will read, filled first.
+Engine::ImageIndex Engine::image_index(const Tiling& tiling, const Decomposition& D) {
   const std::vector<Piece>& P = tiling.pieces;
   const std::vector<std::vector<int>>& inst_pieces = tiling.of_instance;
   const int ni = static_cast<int>(D.instances.size());
-  UnionFind cuf(ni);
-  progress("motion images of discrete instances...");
   // Instances holding a motion: T(tau) has T^-1 in its F_o, which narrows the search at once.
-  std::vector<std::vector<int>> holders(C_.motions.size());
+  ImageIndex x;
+  std::vector<std::vector<int>>& holders = x.holders;
+  holders.assign(C_.motions.size(), {});
   for (const auto& inst : D.instances)
     for (int m : inst.motions) holders[m].push_back(inst.id);
   auto label_count = [&](int j) { return D.instances[j].motions.size(); };
@@ -60,12 +58,13 @@ UnionFind Engine::discrete_classes(const Tiling& tiling, Decomposition& D) {
     std::stable_sort(h.begin(), h.end(), [&](int a, int b) { return label_count(a) < label_count(b); });
   // Candidates narrowed by rational motions and lookups; the rare ties settled by exact point
   // location.
-  std::vector<int> discrete_ids;
+  std::vector<int>& discrete_ids = x.discrete_ids;
   for (const auto& inst : D.instances)
     if (inst.kind == TileKind::Discrete) discrete_ids.push_back(inst.id);
   // The image holds T^-1 among as many labels, and a piece on the sheet T carries tau's first
   // piece onto; most often that leaves one. The inverses of the labels are looked up once.
-  std::vector<int> inverse_of(C_.motions.size(), -2);
+  std::vector<int>& inverse_of = x.inverse_of;
+  inverse_of.assign(C_.motions.size(), -2);
   for (int id : discrete_ids)
     for (int m : D.instances[id].motions) inverse_of[m] = -1;
   parallel_for(static_cast<int>(C_.motions.size()), opt_.threads, [&](int m) {
@@ -73,7 +72,8 @@ UnionFind Engine::discrete_classes(const Tiling& tiling, Decomposition& D) {
   });
   // T(tau) is the image itself, so the image's box meets the box of T(box of tau): boxes of the
   // discrete instances from their pieces' outer boxes.
-  std::vector<std::optional<Box3>> inst_box(ni);
+  std::vector<std::optional<Box3>>& inst_box = x.boxes;
+  inst_box.assign(ni, std::nullopt);
   for (const Piece& piece : P) {
     ChartBox c;
     if (piece.kind != TileKind::Discrete || !piece.region.outer_box(&c.lo, &c.hi)) continue;
@@ -81,7 +81,8 @@ UnionFind Engine::discrete_classes(const Tiling& tiling, Decomposition& D) {
     std::optional<Box3>& all = inst_box[piece.instance];
     all = all ? merge(*all, b) : b;
   }
-  std::vector<std::vector<int>> sheets_of(ni);  // per instance, sorted
+  std::vector<std::vector<int>>& sheets_of = x.sheets_of;
+  sheets_of.assign(ni, {});
   for (size_t i = 0; i < P.size(); ++i) sheets_of[P[i].instance].push_back(P[i].sheet);
   for (auto& v : sheets_of) {
     std::sort(v.begin(), v.end());
@@ -92,66 +93,91 @@ UnionFind Engine::discrete_classes(const Tiling& tiling, Decomposition& D) {
     for (int m : D.instances[id].motions)
       if (!first.rotated[table_->rotation_id(m)].known) first.rotated[table_->rotation_id(m)] = rotated_plane(first, C_.motions[m]);
   }
-  // The image of instance `inst` under its label slot mk, by narrowing (safe on threads): set
-  // when one candidate is left, else the candidates are kept in `tied` (settled by settle()).
-  auto direct_image = [&](TileInstance& inst, size_t mk, std::vector<std::pair<size_t, std::vector<int>>>& tied) {
-    const int m = inst.motions[mk];
-    if (m == 0) {
-      inst.images[mk] = inst.id;
-      return;
+  return x;
+}
+
+// The image of instance `inst` under its label slot mk, by narrowing (safe on threads): set when
+// one candidate is left, else the candidates are kept in `tied` (settled by settle()).
+void Engine::direct_image(const Tiling& tiling, const ImageIndex& x, const Decomposition& D, TileInstance& inst,
+                          size_t mk, Ties& tied) const {
+  const std::vector<Piece>& P = tiling.pieces;
+  const std::vector<std::vector<int>>& inst_pieces = tiling.of_instance;
+  const auto& holders = x.holders;
+  const auto& inverse_of = x.inverse_of;
+  const auto& inst_box = x.boxes;
+  const auto& sheets_of = x.sheets_of;
+  auto label_count = [&](int j) { return D.instances[j].motions.size(); };
+  const int m = inst.motions[mk];
+  if (m == 0) {
+    inst.images[mk] = inst.id;
+    return;
+  }
+  const int first_sheet = P[inst_pieces[inst.id][0]].sheet;
+  std::vector<int> same;
+  if (inverse_of[m] >= 0) {
+    const std::vector<int>& h = holders[inverse_of[m]];
+    const size_t count = inst.motions.size();
+    const auto lo = std::partition_point(h.begin(), h.end(), [&](int j) { return label_count(j) < count; });
+    const auto hi = std::partition_point(lo, h.end(), [&](int j) { return label_count(j) == count; });
+    if (hi - lo == 1) {
+      same.push_back(*lo);
+    } else if (const int target = image_sheet(first_sheet, m, sheets_[first_sheet].rotated[table_->rotation_id(m)]);
+               target >= 0 && inst_box[inst.id]) {
+      const Box3 image = rigid_image_box(*inst_box[inst.id], C_.motions[m]);
+      for (auto it = lo; it != hi; ++it)
+        if (std::binary_search(sheets_of[*it].begin(), sheets_of[*it].end(), target) && inst_box[*it] &&
+            boxes_meet(*inst_box[*it], image))
+          same.push_back(*it);
     }
-    const int first_sheet = P[inst_pieces[inst.id][0]].sheet;
-    std::vector<int> same;
-    if (inverse_of[m] >= 0) {
-      const std::vector<int>& h = holders[inverse_of[m]];
-      const size_t count = inst.motions.size();
-      const auto lo = std::partition_point(h.begin(), h.end(), [&](int j) { return label_count(j) < count; });
-      const auto hi = std::partition_point(lo, h.end(), [&](int j) { return label_count(j) == count; });
-      if (hi - lo == 1) {
-        same.push_back(*lo);
-      } else if (const int target = image_sheet(first_sheet, m, sheets_[first_sheet].rotated[table_->rotation_id(m)]);
-                 target >= 0 && inst_box[inst.id]) {
-        const Box3 image = rigid_image_box(*inst_box[inst.id], C_.motions[m]);
-        for (auto it = lo; it != hi; ++it)
-          if (std::binary_search(sheets_of[*it].begin(), sheets_of[*it].end(), target) && inst_box[*it] &&
-              boxes_meet(*inst_box[*it], image))
-            same.push_back(*it);
-      }
+  }
+  // Narrow the candidates to those whose F_o holds U T^-1 for the labels U of tau, one label at
+  // a time, until at most one is left (the image's F_o is exactly F_o(tau) T^-1).
+  for (size_t k = 0; k < inst.motions.size() && same.size() > 1; ++k) {
+    if (inst.motions[k] == 0) continue;  // U = id gives T^-1, which they all hold
+    const int ut = table_->times_inverse(inst.motions[k], m);
+    if (ut < 0) {
+      same.clear();
+      break;
     }
-    // Narrow the candidates to those whose F_o holds U T^-1 for the labels U of tau, one label at
-    // a time, until at most one is left (the image's F_o is exactly F_o(tau) T^-1).
-    for (size_t k = 0; k < inst.motions.size() && same.size() > 1; ++k) {
-      if (inst.motions[k] == 0) continue;  // U = id gives T^-1, which they all hold
-      const int ut = table_->times_inverse(inst.motions[k], m);
-      if (ut < 0) {
-        same.clear();
-        break;
-      }
-      std::vector<int> keep;
-      for (int j : same)
-        if (std::binary_search(D.instances[j].motions.begin(), D.instances[j].motions.end(), ut))
-          keep.push_back(j);
-      same.swap(keep);
+    std::vector<int> keep;
+    for (int j : same)
+      if (std::binary_search(D.instances[j].motions.begin(), D.instances[j].motions.end(), ut))
+        keep.push_back(j);
+    same.swap(keep);
+  }
+  if (same.size() == 1)
+    inst.images[mk] = same[0];
+  else if (!same.empty())
+    tied.emplace_back(mk, std::move(same));
+}
+
+// Ties settled by exact point location (CORE: not on the threads).
+void Engine::settle(const Tiling& tiling, TileInstance& inst, const Ties& tied) const {
+  const std::vector<Piece>& P = tiling.pieces;
+  const std::vector<std::vector<int>>& inst_pieces = tiling.of_instance;
+  const Piece& src = P[inst_pieces[inst.id][0]];
+  for (const auto& [mk, candidates] : tied)
+    for (int j : candidates) {
+      for (int pi : inst_pieces[j])
+        if (src.region.maps_into(sheets_[src.sheet].chart, C_.motions[inst.motions[mk]], P[pi].region,
+                                 sheets_[P[pi].sheet].chart)) {
+          inst.images[mk] = j;
+          break;
+        }
+      if (inst.images[mk] >= 0) break;
     }
-    if (same.size() == 1)
-      inst.images[mk] = same[0];
-    else if (!same.empty())
-      tied.emplace_back(mk, std::move(same));
-  };
-  // Ties settled by exact point location (CORE: not on the threads).
-  auto settle = [&](TileInstance& inst, const std::vector<std::pair<size_t, std::vector<int>>>& tied) {
-    const Piece& src = P[inst_pieces[inst.id][0]];
-    for (const auto& [mk, candidates] : tied)
-      for (int j : candidates) {
-        for (int pi : inst_pieces[j])
-          if (src.region.maps_into(sheets_[src.sheet].chart, C_.motions[inst.motions[mk]], P[pi].region,
-                                   sheets_[P[pi].sheet].chart)) {
-            inst.images[mk] = j;
-            break;
-          }
-        if (inst.images[mk] >= 0) break;
-      }
-  };
+}
+
+// F_o(T tau) = F_o(tau) T^-1 names the image: each discrete instance's images under its motions,
+// and the classes as the orbits they join.
+UnionFind Engine::discrete_classes(const Tiling& tiling, Decomposition& D) {
+  progress("discrete classes...");
+  locate_faces(tiling, D);
+  const int ni = static_cast<int>(D.instances.size());
+  UnionFind cuf(ni);
+  progress("motion images of discrete instances...");
+  const ImageIndex x = image_index(tiling, D);
+  const std::vector<int>& discrete_ids = x.discrete_ids;
   // One instance per orbit, in instance order, gets its images directly; each of its images
   // U(tau) then follows from them: T'(U tau) = (T' U)(tau), and T' U is a label of tau (F_o(U tau)
   // = F_o(tau) U^-1). Labels where that fails are found directly too.
@@ -161,9 +187,9 @@ UnionFind Engine::discrete_classes(const Tiling& tiling, Decomposition& D) {
     TileInstance& inst = D.instances[id];
     inst.images.assign(inst.motions.size(), -1);
     if (source[id] >= 0) continue;
-    std::vector<std::pair<size_t, std::vector<int>>> tied;
-    for (size_t mk = 0; mk < inst.motions.size(); ++mk) direct_image(inst, mk, tied);
-    settle(inst, tied);
+    Ties tied;
+    for (size_t mk = 0; mk < inst.motions.size(); ++mk) direct_image(tiling, x, D, inst, mk, tied);
+    settle(tiling, inst, tied);
     for (size_t mk = 0; mk < inst.motions.size() && routes_.orbit_images; ++mk) {
       const int j = inst.images[mk];
       if (j > id && source[j] < 0) {
@@ -172,7 +198,7 @@ UnionFind Engine::discrete_classes(const Tiling& tiling, Decomposition& D) {
       }
     }
   }
-  std::vector<std::vector<std::pair<size_t, std::vector<int>>>> ties(ni);  // (label slot, candidates)
+  std::vector<Ties> ties(ni);  // (label slot, candidates)
   parallel_for(static_cast<int>(discrete_ids.size()), opt_.threads, [&](int n) {
     TileInstance& inst = D.instances[discrete_ids[n]];
     if (source[inst.id] < 0) return;
@@ -188,13 +214,13 @@ UnionFind Engine::discrete_classes(const Tiling& tiling, Decomposition& D) {
           }
         }
       }
-      direct_image(inst, mk, ties[inst.id]);
+      direct_image(tiling, x, D, inst, mk, ties[inst.id]);
     }
   });
   long long inconsistent = 0;
   for (int id : discrete_ids) {
     TileInstance& inst = D.instances[id];
-    settle(inst, ties[id]);
+    settle(tiling, inst, ties[id]);
     for (size_t mk = 0; mk < inst.motions.size(); ++mk) {
       if (inst.motions[mk] == 0) continue;
       if (inst.images[mk] < 0) {

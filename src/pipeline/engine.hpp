@@ -345,8 +345,23 @@ class Engine {
   void docking_images(const Tiling& tiling, const SharedBorders& borders, UnionFind& classes,
                       Decomposition& D);                       // adjacency.cpp
   void slippable_classes(const Tiling& tiling, UnionFind& classes, Decomposition& D);  // classes.cpp
+  int docking_image(const Tiling& tiling, const SharedBorders& shared, const std::vector<std::vector<int>>& neighbours,
+                    const TileAdjacency& adj, const TileInstance& tau, size_t k) const;  // adjacency.cpp
 
   void locate_faces(const Tiling& tiling, Decomposition& D);
+  // Motion images of discrete instances (classes.cpp).
+  struct ImageIndex {
+    std::vector<std::vector<int>> holders;   // per motion: the instances holding it, by label count
+    std::vector<int> inverse_of;             // per label motion: its inverse's id (-1: none; -2: no label)
+    std::vector<std::optional<Box3>> boxes;  // per discrete instance: a box holding it
+    std::vector<std::vector<int>> sheets_of;  // per instance: its sheets, sorted
+    std::vector<int> discrete_ids;
+  };
+  using Ties = std::vector<std::pair<size_t, std::vector<int>>>;  // (label slot, candidate images)
+  ImageIndex image_index(const Tiling& tiling, const Decomposition& D);
+  void direct_image(const Tiling& tiling, const ImageIndex& x, const Decomposition& D, TileInstance& inst, size_t mk,
+                    Ties& tied) const;
+  void settle(const Tiling& tiling, TileInstance& inst, const Ties& tied) const;
   double display_tolerance() const;  // --tolerance, default r / 100 (polylines only)
 
   const Scene& scene_;
