@@ -112,7 +112,7 @@ struct Sheet {
     std::vector<int> eroded_omega;  // per eroded region: the window (omega id) it lies in
     // The planned outcomes (SheetPlan steps) of a window: for other motions by the window and the
     // faces of T^-1 S near it, for signed permutations by the window and the pull-back id
-    // (Engine::pullback_id).
+    // (LocalShapes::pullback_id).
     std::map<std::string, int> window_outcomes;
     std::map<std::array<int, 2>, int> pullback_outcomes;
     // (window size, sheet offset, shape of S around the window, pull-back id), all relative to the
@@ -326,6 +326,34 @@ struct LocalBorder {
   int shape = -1;
 };
 
+// The border of S ∩ q per box q, interned by shape, and two questions about shapes under signed
+// permutations (windows.cpp). S ∩ q is a 3D notion: every sheet asks for the same boxes, so one
+// cache serves all sheets; each part is guarded by its own mutex (sheets run on threads).
+class LocalShapes {
+ public:
+  // The border of S ∩ q when it is known, else nullptr.
+  const LocalBorder* find(const Box3& q);
+  // Records the border `edges` of S ∩ q (canonical, see Engine::local_border) with its shape.
+  const LocalBorder& insert(const Box3& q, std::vector<std::array<Vec3, 4>> edges);
+  // Signed permutations: T^-1 (S ∩ T(q)) relative to q's corner depends only on (rotation, shape
+  // of S ∩ T(q)). Interned, it names T^-1 S ∩ q with q, so (window, pull-back id) -> outcome
+  // merges rotations.
+  int pullback_id(int rotation, const LocalBorder& dst, const RigidMotion& T, const Vec3& corner);
+  // Signed permutations: whether T maps S ∩ q (src) onto S ∩ T(q) (dst); depends only on `key` =
+  // (rotation, shape of src, shape of dst).
+  bool carries_onto(const RigidMotion& T, const std::array<int, 3>& key, const LocalBorder& src, const LocalBorder& dst);
+
+ private:
+  std::mutex border_mutex_;
+  std::map<Box3, LocalBorder> borders_;
+  std::map<std::vector<std::array<Vec3, 4>>, int> shapes_;
+  std::mutex clean_mutex_;
+  std::map<std::array<int, 3>, bool> clean_shapes_;
+  std::mutex pullback_mutex_;
+  std::map<std::array<int, 2>, int> pullback_of_;
+  std::map<std::vector<std::array<Vec3, 4>>, int> pullback_ids_;
+};
+
 class Engine {
  public:
   Engine(const Scene& s, const Options& o, const Routes& routes) : scene_(s), opt_(o), routes_(routes) {}
@@ -411,45 +439,7 @@ class Engine {
   int translated_outcome(Sheet& sh, int src, const Vec3& src_o, const Vec3& o, int omega_id);
   int add_outcome(Sheet& sh, ConicRegion region, int omega_id);
   const LocalBorder& local_border(const Box3& q);
-  // Shared by the sheets (guarded): S ∩ q is a 3D notion, every sheet asks for the same boxes.
-  std::mutex border_mutex_;
-  std::map<Box3, LocalBorder> borders_;
-  std::map<std::vector<std::array<Vec3, 4>>, int> shapes_;
-  // Signed permutations: (rotation, shape of S ∩ q, shape of S ∩ T(q)) -> T maps one onto the
-  // other (see LocalBorder). A 3D question: shared by the sheets (guarded).
-  std::mutex clean_mutex_;
-  std::map<std::array<int, 3>, bool> clean_shapes_;
-  // Signed permutations: T^-1 (S ∩ T(q)) relative to q's corner depends only on (rotation, shape
-  // of S ∩ T(q)). Interned, it names T^-1 S ∩ q with q, so (window, pull-back id) -> outcome
-  // merges rotations. Shared by the sheets (guarded).
-  std::mutex pullback_mutex_;
-  std::map<std::array<int, 2>, int> pullback_of_;
-  std::map<std::vector<std::array<Vec3, 4>>, int> pullback_ids_;
-  int pullback_id(int rotation, const LocalBorder& dst, const RigidMotion& T, const Vec3& corner) {
-    const std::array<int, 2> key{rotation, dst.shape};
-    {
-      std::lock_guard<std::mutex> lock(pullback_mutex_);
-      auto known = pullback_of_.find(key);
-      if (known != pullback_of_.end()) return known->second;
-    }
-    std::vector<std::array<Vec3, 4>> rel;
-    append_relative(moved_border(T.inverse(), dst.edges), corner, rel);
-    std::lock_guard<std::mutex> lock(pullback_mutex_);
-    const int id = pullback_ids_.emplace(std::move(rel), static_cast<int>(pullback_ids_.size())).first->second;
-    pullback_of_.emplace(key, id);
-    return id;
-  }
-  bool carries_onto(const RigidMotion& T, const std::array<int, 3>& key, const LocalBorder& src, const LocalBorder& dst) {
-    {
-      std::lock_guard<std::mutex> lock(clean_mutex_);
-      auto known = clean_shapes_.find(key);
-      if (known != clean_shapes_.end()) return known->second;
-    }
-    const bool onto = src.edges.size() == dst.edges.size() && moved_border(T, src.edges) == dst.edges;
-    std::lock_guard<std::mutex> lock(clean_mutex_);
-    clean_shapes_.emplace(key, onto);
-    return onto;
-  }
+  LocalShapes shapes_;  // S ∩ q per box and its shape, shared by the sheets (windows.cpp)
   std::unique_ptr<MotionTable> table_;  // products and inverses of the candidates
   std::vector<double> overlay_seconds_;  // per sheet: time spent splitting cells
   std::vector<double> sheet_seconds_;    // per sheet: all of overlay(), regions included

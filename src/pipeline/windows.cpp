@@ -9,11 +9,7 @@ namespace microtiles::pipeline {
 // congruent pieces of S under T exactly when T maps one list onto the other; it does not depend on
 // the triangulation.
 const LocalBorder& Engine::local_border(const Box3& q) {
-  {
-    std::lock_guard<std::mutex> lock(border_mutex_);
-    auto hit = borders_.find(q);
-    if (hit != borders_.end()) return hit->second;
-  }
+  if (const LocalBorder* known = shapes_.find(q)) return *known;
   std::map<SheetKey, std::vector<std::array<P2, 3>>> by_sheet;
   for (int f : grid_->query(q)) {
     const int side = opt_.oriented ? F_.face_side[f] : 0;
@@ -44,13 +40,52 @@ const LocalBorder& Engine::local_border(const Box3& q) {
     }
   }
   std::sort(out.begin(), out.end());  // lexicographic on (normal, (d, side, 0), a, b)
+  return shapes_.insert(q, std::move(out));
+}
+
+const LocalBorder* LocalShapes::find(const Box3& q) {
+  std::lock_guard<std::mutex> lock(border_mutex_);
+  auto hit = borders_.find(q);
+  return hit == borders_.end() ? nullptr : &hit->second;
+}
+
+const LocalBorder& LocalShapes::insert(const Box3& q, std::vector<std::array<Vec3, 4>> edges) {
+  // The shape: the border relative to the box's lower corner, with the box's size.
   std::vector<std::array<Vec3, 4>> rel;
-  rel.reserve(out.size() + 1);
+  rel.reserve(edges.size() + 1);
   rel.push_back({q.hi - q.lo, Vec3(), Vec3(), Vec3()});
-  append_relative(out, q.lo, rel);
+  append_relative(edges, q.lo, rel);
   std::lock_guard<std::mutex> lock(border_mutex_);
   const int shape = shapes_.emplace(std::move(rel), static_cast<int>(shapes_.size())).first->second;
-  return borders_.emplace(q, LocalBorder{std::move(out), shape}).first->second;
+  return borders_.emplace(q, LocalBorder{std::move(edges), shape}).first->second;
+}
+
+int LocalShapes::pullback_id(int rotation, const LocalBorder& dst, const RigidMotion& T, const Vec3& corner) {
+  const std::array<int, 2> key{rotation, dst.shape};
+  {
+    std::lock_guard<std::mutex> lock(pullback_mutex_);
+    auto known = pullback_of_.find(key);
+    if (known != pullback_of_.end()) return known->second;
+  }
+  std::vector<std::array<Vec3, 4>> rel;
+  append_relative(moved_border(T.inverse(), dst.edges), corner, rel);
+  std::lock_guard<std::mutex> lock(pullback_mutex_);
+  const int id = pullback_ids_.emplace(std::move(rel), static_cast<int>(pullback_ids_.size())).first->second;
+  pullback_of_.emplace(key, id);
+  return id;
+}
+
+bool LocalShapes::carries_onto(const RigidMotion& T, const std::array<int, 3>& key, const LocalBorder& src,
+                               const LocalBorder& dst) {
+  {
+    std::lock_guard<std::mutex> lock(clean_mutex_);
+    auto known = clean_shapes_.find(key);
+    if (known != clean_shapes_.end()) return known->second;
+  }
+  const bool onto = src.edges.size() == dst.edges.size() && moved_border(T, src.edges) == dst.edges;
+  std::lock_guard<std::mutex> lock(clean_mutex_);
+  clean_shapes_.emplace(key, onto);
+  return onto;
 }
 
 // Whether Δ ⊕ B_r covers Disc ∩ w, q = w grown by r_up, decided on generators, without conics.
@@ -388,11 +423,11 @@ void Engine::query_window(SheetPlan::Query& query) {
     const LocalBorder& src = local_border(q);
     const LocalBorder& dst = local_border(merge(Box3{a, a}, Box3{b, b}));
     const int rotation = table_->rotation_id(query.m);
-    if (carries_onto(T, {rotation, src.shape, dst.shape}, src, dst)) {
+    if (shapes_.carries_onto(T, {rotation, src.shape, dst.shape}, src, dst)) {
       query.clean = true;
       return;
     }
-    query.pullback = pullback_id(rotation, dst, T, q.lo);
+    query.pullback = shapes_.pullback_id(rotation, dst, T, q.lo);
     query.around = local_border(inflate(query.w, 2 * r_up_)).shape;
     return;
   }
