@@ -450,16 +450,22 @@ class Engine {
   void carry_cells(int sheet, const std::vector<char>& open, UnionFind* families,
                    const std::vector<char>* pending = nullptr,
                    std::set<std::pair<int, std::vector<int>>>* covered = nullptr);
-  std::vector<std::vector<int>> families_;
-  // offered_[b][a]: every cell of sheet a was carried to b where it could be (see overlay());
-  // offer_incomplete_[b]: a carry into b was dropped (some V U^-1 is not a candidate).
-  std::vector<std::vector<char>> offered_;
-  std::vector<char> offer_incomplete_;
-  std::vector<int> family_root_;  // per sheet, its family when the current wave started
+  // The one flow against the order of the stages: cells computed on a sheet are carried to
+  // sheets not started yet (carry_cells writes Sheet::known there, overlay reads it), and what
+  // was offered lets plan_windows skip motions (overlay.cpp, windows.cpp).
+  struct CarryState {
+    // The families of sheets whose regions share exact numbers (each stays on one thread).
+    std::vector<std::vector<int>> families;
+    // offered[b][a]: every cell of sheet a was carried to b where it could be (see overlay());
+    // offer_incomplete[b]: a carry into b was dropped (some V U^-1 is not a candidate).
+    std::vector<std::vector<char>> offered;
+    std::vector<char> offer_incomplete;
+    std::vector<int> family_root;  // per sheet, its family when the current wave started
+  } carry_;
   template <class F>
   void for_each_sheet(const F& f) const {
-    parallel_for(static_cast<int>(families_.size()), opt_.threads, [&](int k) {
-      for (int s : families_[k]) f(s);
+    parallel_for(static_cast<int>(carry_.families.size()), opt_.threads, [&](int k) {
+      for (int s : carry_.families[k]) f(s);
     });
   }
   std::vector<Piece> pieces();

@@ -185,8 +185,8 @@ void Engine::compute_sheets() {
     for (int s = 0; s < n; ++s)
       area_key[s] = std::llround(std::fabs(sheets_[s].discrete.chart_area()) *
                                  std::sqrt(sheets_[s].chart.area_scale2().get_d()) * 1e6);
-    offered_.assign(n, std::vector<char>(n, 0));
-    offer_incomplete_.assign(n, 0);
+    carry_.offered.assign(n, std::vector<char>(n, 0));
+    carry_.offer_incomplete.assign(n, 0);
     std::vector<char> started(n, 0);
     std::vector<int> pending = order;
     while (!pending.empty()) {
@@ -203,8 +203,8 @@ void Engine::compute_sheets() {
           ++k;
         }
       for (int s : wave) started[s] = 1;
-      family_root_.resize(n);
-      for (int s = 0; s < n; ++s) family_root_[s] = families.find(s);
+      carry_.family_root.resize(n);
+      for (int s = 0; s < n; ++s) carry_.family_root[s] = families.find(s);
       // Sheets holding cells carried from one family run on one thread, one after the other,
       // each carrying its cells to the next ones of its job at once.
       std::map<int, std::vector<int>> jobs;
@@ -244,9 +244,9 @@ void Engine::compute_sheets() {
   }
   std::map<int, std::vector<int>> by_root;
   for (int s = 0; s < n; ++s) by_root[families.find(s)].push_back(s);
-  families_.clear();
-  for (auto& [root, sheets] : by_root) families_.push_back(std::move(sheets));
-  std::sort(families_.begin(), families_.end());
+  carry_.families.clear();
+  for (auto& [root, sheets] : by_root) carry_.families.push_back(std::move(sheets));
+  std::sort(carry_.families.begin(), carry_.families.end());
 }
 
 // The cells computed on `sheet` (not those carried in) moved onto the sheets b with open[b];
@@ -296,7 +296,7 @@ void Engine::carry_cells(int sheet, const std::vector<char>& open, UnionFind* fa
       }
       std::vector<int> image = labels_moved(L, u);
       if (image.empty()) {
-        offer_incomplete_[b] = 1;
+        carry_.offer_incomplete[b] = 1;
         continue;
       }
       Sheet& B = sheets_[b];
@@ -309,7 +309,7 @@ void Engine::carry_cells(int sheet, const std::vector<char>& open, UnionFind* fa
   // The cells carried into `sheet` were offered to the same targets by their sources.
   if (!A.carry_clash)
     for (int b = 0; b < static_cast<int>(open.size()); ++b)
-      if (open[b]) offered_[b][sheet] = 1;
+      if (open[b]) carry_.offered[b][sheet] = 1;
 }
 
 // Per-motion regions and the per-sheet overlay (cells split by each P_T).

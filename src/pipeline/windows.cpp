@@ -512,18 +512,18 @@ long long Engine::plan_windows(int sheet, SheetPlan& plan, TaskBatch& prepare) {
     // Under --reflections the prune drops motions of F_o on the courthouse (its L-corners lose a
     // quarter disc to a piece with 8 of their 32 motions; the carried cells alone are right):
     // its invariant is not shown for improper motions, so they are all tested there.
-    const bool prune = !opt_.reflections && !offered_.empty() && !offer_incomplete_[sheet];
+    const bool prune = !opt_.reflections && !carry_.offered.empty() && !carry_.offer_incomplete[sheet];
     for (int m : sheet_motions_[sheet]) {
       check_stop();  // on the sheet's own thread; Posted retires the batch before it unwinds
       const int target = image_sheet(sheet, m);
-      if (prune && target >= 0 && offered_[sheet][target]) {
+      if (prune && target >= 0 && carry_.offered[sheet][target]) {
         ++pruned;
         continue;
       }
       const Box3* landing = nullptr;
       // (The family first: sheets of other families may be written on other threads.)
       if (prune && target >= 0 &&
-          (target == sheet || (family_root_[target] == family_root_[sheet] && !sheets_[target].computed))) {
+          (target == sheet || (carry_.family_root[target] == carry_.family_root[sheet] && !sheets_[target].computed))) {
         Sheet& tb = sheets_[target];
         update_remaining(tb);
         if (!tb.remaining_box) {
