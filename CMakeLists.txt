@@ -28,6 +28,7 @@ add_library(microtiles STATIC
   src/io/atomic_file.cpp
   src/io/conforming.cpp
   src/io/export.cpp
+  src/io/mesh_formats.cpp
   src/io/render.cpp
   src/io/scene.cpp
   src/pipeline/adjacency.cpp
