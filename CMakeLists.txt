@@ -29,6 +29,7 @@ add_library(microtiles STATIC
   src/io/conforming.cpp
   src/io/export.cpp
   src/io/mesh_formats.cpp
+  src/io/ply.cpp
   src/io/render.cpp
   src/io/scene.cpp
   src/pipeline/adjacency.cpp

@@ -588,7 +588,7 @@ TEST_CASE("hostile: header counts are checked against the file before allocating
   CHECK(read_tiles(tiles_ply()) == "no error");
   CHECK_THAT(read_tiles(tiles_ply("2147483648")),
              Catch::Contains("the header claims 2147483648 'vertex' elements, the file has room for at most"));
-  CHECK_THAT(read_tiles(tiles_ply("99999999999999999999")), Catch::Contains("bad element line"));
+  CHECK_THAT(read_tiles(tiles_ply("99999999999999999999")), Catch::Contains("malformed element line"));
   // ... the same through the render input (sniffed as a tiles.ply by its `class` property).
   const std::string lying = write_temp("lying_tiles.ply", tiles_ply("2147483648"));
   CHECK_THAT(input_error([&] { load_render_input(lying); }), Catch::Contains("header claims 2147483648"));

@@ -4,6 +4,8 @@
 // against what the bytes can hold before anything is allocated.
 #include "io/mesh_formats.hpp"
 
+#include "io/ply.hpp"
+
 #include "microtiles/scene.hpp"  // InputError
 
 
@@ -476,43 +478,10 @@ RawMesh read_stl_binary(const std::string& label, std::string_view data) {
 // ---------------------------------------------------------------------------------------------
 // PLY
 
-enum class PlyKind { Int, UInt, Float };
-struct PlyType {
-  PlyKind kind;
-  int size;
-};
-
-bool ply_type(std::string_view s, PlyType& t) {
-  static const struct {
-    const char* name;
-    PlyKind kind;
-    int size;
-  } table[] = {{"char", PlyKind::Int, 1},     {"int8", PlyKind::Int, 1},      {"uchar", PlyKind::UInt, 1},
-               {"uint8", PlyKind::UInt, 1},   {"short", PlyKind::Int, 2},     {"int16", PlyKind::Int, 2},
-               {"ushort", PlyKind::UInt, 2},  {"uint16", PlyKind::UInt, 2},   {"int", PlyKind::Int, 4},
-               {"int32", PlyKind::Int, 4},    {"uint", PlyKind::UInt, 4},     {"uint32", PlyKind::UInt, 4},
-               {"float", PlyKind::Float, 4},  {"float32", PlyKind::Float, 4}, {"double", PlyKind::Float, 8},
-               {"float64", PlyKind::Float, 8}};
-  for (const auto& e : table)
-    if (s == e.name) {
-      t = {e.kind, e.size};
-      return true;
-    }
-  return false;
-}
-
-struct PlyProperty {
-  std::string name;
-  bool is_list = false;
-  PlyType count_type{PlyKind::UInt, 1};
-  PlyType type{PlyKind::Float, 4};
-};
-
-struct PlyElement {
-  std::string name;
-  uint64_t count = 0;
-  std::vector<PlyProperty> props;
-};
+using PlyKind = ply::Kind;
+using PlyType = ply::Type;
+using PlyProperty = ply::Property;
+using PlyElement = ply::Element;
 
 struct PlyNum {
   bool is_float = false;
@@ -527,31 +496,12 @@ class PlyBinaryReader {
   PlyBinaryReader(std::string_view d, std::size_t pos, bool big) : d_(d), pos_(pos), big_(big) {}
   PlyNum read(const PlyType& t) {
     if (pos_ + static_cast<std::size_t>(t.size) > d_.size()) throw PlyTruncated{};
-    unsigned char b[8];
-    std::memcpy(b, d_.data() + pos_, static_cast<std::size_t>(t.size));
+    const ply::Number x = ply::decode(reinterpret_cast<const unsigned char*>(d_.data()) + pos_, t, big_);
     pos_ += static_cast<std::size_t>(t.size);
-    if (big_) std::reverse(b, b + t.size);  // to little endian
-    uint64_t u = 0;
-    for (int k = t.size - 1; k >= 0; --k) u = (u << 8) | b[k];
     PlyNum n;
-    if (t.kind == PlyKind::Float) {
-      n.is_float = true;
-      if (t.size == 4) {
-        uint32_t u32 = static_cast<uint32_t>(u);
-        float f;
-        std::memcpy(&f, &u32, 4);
-        n.d = f;
-      } else {
-        std::memcpy(&n.d, &u, 8);
-      }
-    } else if (t.kind == PlyKind::UInt) {
-      n.i = static_cast<long long>(u);
-    } else {
-      // sign-extend
-      int bits = 8 * t.size;
-      if (bits < 64 && (u >> (bits - 1)) & 1u) u |= ~((uint64_t(1) << bits) - 1);
-      n.i = static_cast<long long>(u);
-    }
+    n.is_float = x.is_float;
+    n.i = x.i;
+    n.d = x.d;
     return n;
   }
   void skip(uint64_t bytes) {
@@ -574,54 +524,8 @@ std::string plural_of(const std::string& element) {
 }
 
 RawMesh read_ply(const std::string& label, std::string_view data) {
-  LineReader lr(data);
-  std::string_view line;
-  std::vector<std::string_view> toks;
-  if (!lr.next(line) || line != "ply") fail(label, "missing 'ply' magic line");
-  enum class Fmt { None, Ascii, LE, BE } fmt = Fmt::None;
-  std::vector<PlyElement> elems;
-  bool ended = false;
-  while (lr.next(line)) {
-    split_tokens(line, toks);
-    const std::string where = "header line " + std::to_string(lr.lineno());
-    if (toks.empty()) continue;
-    if (toks[0] == "comment" || toks[0] == "obj_info") continue;
-    if (toks[0] == "end_header") {
-      ended = true;
-      break;
-    }
-    if (toks[0] == "format") {
-      if (toks.size() < 2) fail(label, where + ": incomplete format line");
-      if (toks[1] == "ascii") fmt = Fmt::Ascii;
-      else if (toks[1] == "binary_little_endian") fmt = Fmt::LE;
-      else if (toks[1] == "binary_big_endian") fmt = Fmt::BE;
-      else fail(label, where + ": unknown PLY format " + quote(toks[1]));
-    } else if (toks[0] == "element") {
-      long long c;
-      if (toks.size() < 3 || !parse_ll(toks[2], c) || c < 0) fail(label, where + ": malformed element line");
-      elems.push_back({std::string(toks[1]), static_cast<uint64_t>(c), {}});
-    } else if (toks[0] == "property") {
-      if (elems.empty()) fail(label, where + ": property before any element");
-      PlyProperty p;
-      if (toks.size() >= 2 && toks[1] == "list") {
-        if (toks.size() < 5) fail(label, where + ": malformed list property");
-        p.is_list = true;
-        if (!ply_type(toks[2], p.count_type) || !ply_type(toks[3], p.type))
-          fail(label, where + ": unknown PLY type in " + quote(line));
-        if (p.count_type.kind == PlyKind::Float) fail(label, where + ": list count type must be an integer type");
-        p.name = std::string(toks[4]);
-      } else {
-        if (toks.size() < 3) fail(label, where + ": malformed property line");
-        if (!ply_type(toks[1], p.type)) fail(label, where + ": unknown PLY type " + quote(toks[1]));
-        p.name = std::string(toks[2]);
-      }
-      elems.back().props.push_back(p);
-    } else {
-      fail(label, where + ": unexpected header line " + quote(line));
-    }
-  }
-  if (!ended) fail(label, "truncated file: PLY header has no 'end_header'");
-  if (fmt == Fmt::None) fail(label, "PLY header has no 'format' line");
+  const ply::Header header = ply::read_header(data, label);
+  const std::vector<PlyElement>& elems = header.elements;
 
   // Locate the vertex coordinates and face indices.
   int vi = -1, fi = -1;
@@ -656,7 +560,7 @@ RawMesh read_ply(const std::string& label, std::string_view data) {
     fail(label, "too many vertices");
 
   RawMesh m;
-  const std::size_t body = lr.pos();
+  const std::size_t body = header.body;
 
   auto truncated = [&](const PlyElement& el, uint64_t got) {
     fail(label, "truncated file: expected " + std::to_string(el.count) + " " + plural_of(el.name) + ", got " +
@@ -668,8 +572,8 @@ RawMesh read_ply(const std::string& label, std::string_view data) {
                     " vertex indices (a face needs at least 3)");
   };
 
-  if (fmt == Fmt::Ascii) {
-    TokenReader tr(data, body, lr.lineno() + 1);
+  if (header.format == ply::Format::Ascii) {
+    TokenReader tr(data, body, header.body_line);
     std::string_view tok;
     for (std::size_t e = 0; e < elems.size(); ++e) {
       const PlyElement& el = elems[e];
@@ -711,7 +615,7 @@ RawMesh read_ply(const std::string& label, std::string_view data) {
       }
     }
   } else {
-    PlyBinaryReader rd(data, body, fmt == Fmt::BE);
+    PlyBinaryReader rd(data, body, header.format == ply::Format::BinaryBigEndian);
     for (std::size_t e = 0; e < elems.size(); ++e) {
       const PlyElement& el = elems[e];
       const bool is_v = static_cast<int>(e) == vi, is_f = static_cast<int>(e) == fi;

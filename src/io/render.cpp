@@ -30,6 +30,7 @@
 
 #include "microtiles/export.hpp"
 #include "microtiles/scene.hpp"
+#include "io/ply.hpp"
 #include "util/splitmix64.hpp"
 
 namespace microtiles {
@@ -166,18 +167,6 @@ void draw_text(Image& im, int x, int y, int k, const std::string& s, RGB8 c) {
 // A regular file of at most kMaxInputBytes (src/io/scene.cpp): a FIFO or a device is refused unread.
 std::string slurp(const std::string& path) { return read_input_file(path); }
 
-struct PlyProperty {
-  std::string name;
-  bool list = false;
-  std::string type;        // scalar type, or the list's item type
-  std::string count_type;  // the list's count type
-};
-struct PlyElement {
-  std::string name;
-  uint64_t count = 0;
-  std::vector<PlyProperty> props;
-};
-
 // Splits a header line at blanks.
 std::vector<std::string_view> ply_words(std::string_view line) {
   std::vector<std::string_view> w;
@@ -223,28 +212,12 @@ bool is_tiles_ply(const std::string& path) {
   return false;
 }
 
-// Bytes of a PLY scalar type (0: unknown).
-int ply_type_size(std::string_view t) {
-  if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
-  if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
-  if (t == "int" || t == "uint" || t == "int32" || t == "uint32" || t == "float" || t == "float32") return 4;
-  if (t == "double" || t == "float64") return 8;
-  return 0;
-}
-
 // A number for messages ("1.5", "3", "1e+300").
 std::string ply_number(double v) {
   std::ostringstream os;
   os.precision(17);
   os << v;
   return os.str();
-}
-
-// A header count: at most 19 decimal digits.
-bool ply_count(std::string_view s, uint64_t& out) {
-  if (s.empty() || s.size() > 19 || s.find_first_not_of("0123456789") != std::string_view::npos) return false;
-  out = std::stoull(std::string(s));
-  return true;
 }
 
 // Reads a PLY (ASCII, binary_little_endian or binary_big_endian) with face properties
@@ -255,60 +228,15 @@ bool ply_count(std::string_view s, uint64_t& out) {
 // ids integers.
 void parse_tiles_ply(std::string_view text, const std::string& label, TriangleSoup& soup) {
   const std::string where = label + ": ";
-  size_t pos = 0;
-  std::string_view line;
-  if (!ply_line(text, pos, line) || line != "ply") throw InputError(where + "not a PLY file");
-  std::vector<PlyElement> elements;
-  enum class Format { None, Ascii, BinaryLE, BinaryBE } format = Format::None;
-  bool ended = false;
-  while (ply_line(text, pos, line)) {
-    const auto w = ply_words(line);
-    if (w.empty()) continue;
-    if (w[0] == "format") {
-      const std::string_view f = w.size() > 1 ? w[1] : std::string_view();
-      format = f == "ascii"                  ? Format::Ascii
-               : f == "binary_little_endian" ? Format::BinaryLE
-               : f == "binary_big_endian"    ? Format::BinaryBE
-                                             : Format::None;
-    } else if (w[0] == "element") {
-      PlyElement el;
-      if (w.size() != 3 || !ply_count(w[2], el.count)) throw InputError(where + "bad element line");
-      el.name = std::string(w[1]);
-      elements.push_back(el);
-    } else if (w[0] == "property") {
-      if (elements.empty()) throw InputError(where + "property before element");
-      PlyProperty p;
-      if (w.size() == 5 && w[1] == "list") {
-        p.list = true;
-        p.count_type = std::string(w[2]);
-        p.type = std::string(w[3]);
-        p.name = std::string(w[4]);
-      } else if (w.size() == 3 && w[1] != "list") {
-        p.type = std::string(w[1]);
-        p.name = std::string(w[2]);
-      } else {
-        throw InputError(where + "bad property line");
-      }
-      if (ply_type_size(p.type) == 0 || (p.list && ply_type_size(p.count_type) == 0))
-        throw InputError(where + "unknown property type in '" + std::string(line.substr(0, 60)) + "'");
-      if (p.list && (p.count_type.find("float") != std::string::npos || p.count_type == "double"))
-        throw InputError(where + "list count type must be an integer type");
-      elements.back().props.push_back(p);
-    } else if (w[0] == "end_header") {
-      ended = true;
-      break;
-    }
-  }
-  if (!ended) throw InputError(where + "no end_header");
-  if (format == Format::None) throw InputError(where + "unknown PLY format");
-
-  const char* p = text.data() + std::min(pos, text.size());
+  const ply::Header header = ply::read_header(text, label);
+  const std::vector<ply::Element>& elements = header.elements;
+  const char* p = text.data() + std::min(header.body, text.size());
   const char* const end = text.data() + text.size();
-  const bool ascii = format == Format::Ascii;
+  const bool ascii = header.format == ply::Format::Ascii;
   auto is_blank = [](char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v'; };
   std::string token;
   // One value of the given PLY type (ASCII: the next number, whatever the type). Always finite.
-  auto value = [&](const std::string& type) -> double {
+  auto value = [&](const ply::Type& type) -> double {
     double v;
     if (ascii) {
       while (p < end && is_blank(*p)) ++p;
@@ -321,36 +249,19 @@ void parse_tiles_ply(std::string_view text, const std::string& label, TriangleSo
       if (token.empty() || q != token.c_str() + token.size())
         throw InputError(where + "unparsable number '" + token.substr(0, 40) + "'");
     } else {
-      const int n = ply_type_size(type);
-      if (end - p < n) throw InputError(where + "truncated data");
-      unsigned char b[8];
-      std::memcpy(b, p, size_t(n));
-      p += n;
-      const bool little = format == Format::BinaryLE;
-      uint64_t u = 0;
-      for (int i = 0; i < n; ++i) u |= uint64_t(b[little ? i : n - 1 - i]) << (8 * i);
-      if (type == "float" || type == "float32") {
-        const uint32_t w32 = uint32_t(u);
-        float f;
-        std::memcpy(&f, &w32, 4);
-        v = f;
-      } else if (type == "double" || type == "float64") {
-        std::memcpy(&v, &u, 8);
-      } else if (type[0] == 'u') {
-        v = double(u);
-      } else {  // signed: sign-extend
-        const uint64_t sign = uint64_t(1) << (8 * n - 1);
-        v = double(int64_t((u ^ sign) - sign));
-      }
+      if (end - p < type.size) throw InputError(where + "truncated data");
+      v = ply::decode(reinterpret_cast<const unsigned char*>(p), type,
+                      header.format == ply::Format::BinaryBigEndian).value();
+      p += type.size;
     }
     if (!std::isfinite(v)) throw InputError(where + "non-finite number (NaN/inf)");
     return v;
   };
   auto remaining = [&]() { return uint64_t(end - p); };
   // A list's length: an integer that the remaining bytes can hold (ASCII: a digit and a blank each).
-  auto list_length = [&](const PlyProperty& pr, const std::string& what) -> uint64_t {
+  auto list_length = [&](const ply::Property& pr, const std::string& what) -> uint64_t {
     const double c = value(pr.count_type);
-    const uint64_t item = ascii ? 2 : uint64_t(ply_type_size(pr.type));
+    const uint64_t item = ascii ? 2 : uint64_t(pr.type.size);
     if (c < 0 || c != std::floor(c) || c > double(remaining() / item + 1))
       throw InputError(where + what + ": bad list length " + ply_number(c) + " (the file holds at most " +
                        std::to_string(remaining() / item + 1) + " more values)");
@@ -363,20 +274,20 @@ void parse_tiles_ply(std::string_view text, const std::string& label, TriangleSo
   };
 
   bool have_vertices = false, have_faces = false;
-  for (const PlyElement& el : elements) {
+  for (const ply::Element& el : elements) {
     if (el.props.empty()) continue;  // no data at all, however many items
     // The header's count against what the rest of the file can hold, before anything is
     // allocated (binary: an item takes at least its scalars and its lists' counts; ASCII: a
     // character and a blank per value).
     uint64_t item_bytes = 0;
-    for (const PlyProperty& pr : el.props)
-      item_bytes += ascii ? 2 : uint64_t(ply_type_size(pr.list ? pr.count_type : pr.type));
+    for (const ply::Property& pr : el.props)
+      item_bytes += ascii ? 2 : uint64_t(pr.is_list ? pr.count_type.size : pr.type.size);
     if (el.count > (remaining() + 1) / item_bytes)
       throw InputError(where + "truncated data: the header claims " + std::to_string(el.count) + " '" + el.name +
                        "' elements, the file has room for at most " + std::to_string((remaining() + 1) / item_bytes));
     auto index_of = [&](const char* name) {
       for (size_t i = 0; i < el.props.size(); ++i)
-        if (!el.props[i].list && el.props[i].name == name) return int(i);
+        if (!el.props[i].is_list && el.props[i].name == name) return int(i);
       return -1;
     };
     if (el.name == "vertex") {
@@ -387,7 +298,7 @@ void parse_tiles_ply(std::string_view text, const std::string& label, TriangleSo
       std::vector<double> vals(el.props.size());
       for (uint64_t n = 0; n < el.count; ++n) {
         for (size_t i = 0; i < el.props.size(); ++i) {
-          if (el.props[i].list) {
+          if (el.props[i].is_list) {
             const uint64_t cnt = list_length(el.props[i], "vertex " + std::to_string(n));
             for (uint64_t j = 0; j < cnt; ++j) value(el.props[i].type);
           } else {
@@ -399,7 +310,7 @@ void parse_tiles_ply(std::string_view text, const std::string& label, TriangleSo
     } else if (el.name == "face") {
       int il = -1;
       for (size_t i = 0; i < el.props.size(); ++i)
-        if (el.props[i].list && (el.props[i].name == "vertex_indices" || el.props[i].name == "vertex_index"))
+        if (el.props[i].is_list && (el.props[i].name == "vertex_indices" || el.props[i].name == "vertex_index"))
           il = int(i);
       if (il < 0) throw InputError(where + "face without vertex_indices");
       const int iinst = index_of("instance"), icls = index_of("class"), ir = index_of("red"),
@@ -410,7 +321,7 @@ void parse_tiles_ply(std::string_view text, const std::string& label, TriangleSo
       for (uint64_t n = 0; n < el.count; ++n) {
         const std::string face = "face " + std::to_string(n);
         for (size_t i = 0; i < el.props.size(); ++i) {
-          if (!el.props[i].list) {
+          if (!el.props[i].is_list) {
             vals[i] = value(el.props[i].type);
             continue;
           }
@@ -446,8 +357,8 @@ void parse_tiles_ply(std::string_view text, const std::string& label, TriangleSo
       }
     } else {
       for (uint64_t n = 0; n < el.count; ++n)
-        for (const PlyProperty& pr : el.props) {
-          if (!pr.list) {
+        for (const ply::Property& pr : el.props) {
+          if (!pr.is_list) {
             value(pr.type);
             continue;
           }
