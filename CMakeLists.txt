@@ -27,6 +27,7 @@ add_library(microtiles STATIC
   src/geometry/rational.cpp
   src/io/atomic_file.cpp
   src/io/conforming.cpp
+  src/io/decomposition_reader.cpp
   src/io/export.cpp
   src/io/mesh_formats.cpp
   src/io/ply.cpp
