@@ -32,6 +32,7 @@ add_library(microtiles STATIC
   src/io/mesh_formats.cpp
   src/io/ply.cpp
   src/io/render.cpp
+  src/io/render_input.cpp
   src/io/scene.cpp
   src/pipeline/adjacency.cpp
   src/pipeline/candidates.cpp

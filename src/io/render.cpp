@@ -31,6 +31,7 @@
 #include "microtiles/export.hpp"
 #include "microtiles/scene.hpp"
 #include "io/ply.hpp"
+#include "io/colours.hpp"
 #include "util/splitmix64.hpp"
 
 namespace microtiles {
@@ -40,31 +41,7 @@ namespace {
 namespace fs = std::filesystem;
 using V3 = std::array<double, 3>;
 
-// ---------------------------------------------------------------------------------------------
-// Colours (planar grey and extrusion yellow as in src/io/export.cpp).
-
-const RGB8 kPlanarGrey{160, 160, 160};
-const RGB8 kExtrusionYellow{230, 200, 40};
-const RGB8 kDiscreteBlue{0, 114, 178};
-const RGB8 kUnassignedGrey{85, 85, 85};
-const RGB8 kMeshGrey{185, 185, 185};
-const RGB8 kBorder{35, 35, 35};
-const RGB8 kText{30, 30, 30};
-// Okabe-Ito, without its grey and black, then a few of Paul Tol's colours (for --color instance).
-const RGB8 kInstancePalette[] = {{230, 159, 0},  {86, 180, 233}, {0, 158, 115},  {240, 228, 66},
-                                 {0, 114, 178},  {213, 94, 0},   {204, 121, 167}, {170, 68, 153},
-                                 {68, 170, 153}, {136, 34, 85}};
-// The colour tiles.ply uses (only needed when a class has no face in tiles.ply).
-RGB8 discrete_colour(int cls) { return tile_colour(TileKind::Discrete, cls); }
-
-RGB8 kind_colour(const std::string& kind, int cls) {
-  if (kind == "planar") return kPlanarGrey;
-  if (kind == "extrusion") return kExtrusionYellow;
-  if (kind == "unassigned") return kUnassignedGrey;
-  return discrete_colour(cls);
-}
-
-uint8_t clamp8(double v) { return uint8_t(std::lround(std::min(255.0, std::max(0.0, v)))); }
+using namespace colours;
 
 RGB8 dimmed(RGB8 c) {  // --highlight: other classes fade towards a light grey
   RGB8 o;
@@ -158,256 +135,6 @@ void draw_text(Image& im, int x, int y, int k, const std::string& s, RGB8 c) {
       for (int b = 0; b < 5; ++b)
         if (g.rows[r] & (1 << (4 - b))) fill_rect(im, x + b * k, y + r * k, k, k, c);
     x += 6 * k;
-  }
-}
-
-// ---------------------------------------------------------------------------------------------
-// Input.
-
-// A regular file of at most kMaxInputBytes (src/io/scene.cpp): a FIFO or a device is refused unread.
-std::string slurp(const std::string& path) { return read_input_file(path); }
-
-// Splits a header line at blanks.
-std::vector<std::string_view> ply_words(std::string_view line) {
-  std::vector<std::string_view> w;
-  size_t i = 0;
-  while (i < line.size()) {
-    while (i < line.size() && (line[i] == ' ' || line[i] == '\t' || line[i] == '\r')) ++i;
-    const size_t b = i;
-    while (i < line.size() && line[i] != ' ' && line[i] != '\t' && line[i] != '\r') ++i;
-    if (i > b) w.push_back(line.substr(b, i - b));
-  }
-  return w;
-}
-
-// The next '\n'-terminated line of `text` from `pos` (a trailing '\r' removed).
-bool ply_line(std::string_view text, size_t& pos, std::string_view& line) {
-  if (pos >= text.size()) return false;
-  size_t e = text.find('\n', pos);
-  if (e == std::string_view::npos) e = text.size();
-  line = text.substr(pos, e - pos);
-  if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-  pos = e + 1;
-  return true;
-}
-
-// True when the file's PLY header declares a face property named `class` (a tiles.ply). Reads
-// only the start of a regular file (a FIFO or /dev/zero is not a tiles.ply; Scene::load says why).
-bool is_tiles_ply(const std::string& path) {
-  const std::string head = read_input_prefix(path, 65536);
-  size_t pos = 0;
-  std::string_view line;
-  if (!ply_line(head, pos, line) || line.substr(0, 3) != "ply") return false;
-  bool in_face = false;
-  for (int n = 0; n < 200 && ply_line(head, pos, line); ++n) {
-    const auto w = ply_words(line);
-    if (w.empty()) continue;
-    if (w[0] == "end_header") break;
-    if (w[0] == "element") {
-      in_face = w.size() > 1 && w[1] == "face";
-    } else if (w[0] == "property" && in_face) {
-      if (w.size() > 2 && w[1] != "list" && w[2] == "class") return true;
-    }
-  }
-  return false;
-}
-
-// A number for messages ("1.5", "3", "1e+300").
-std::string ply_number(double v) {
-  std::ostringstream os;
-  os.precision(17);
-  os << v;
-  return os.str();
-}
-
-// Reads a PLY (ASCII, binary_little_endian or binary_big_endian) with face properties
-// instance/class/red/green/blue (src/io/export.cpp write_ply writes ASCII; other tools may re-save it
-// in binary); properties are located by name, unknown elements and properties are skipped.
-// Hostile input (issue 28): every count is checked against what the remaining bytes can hold
-// before anything is allocated; faces need 3 or more indices; values must be finite, indices and
-// ids integers.
-void parse_tiles_ply(std::string_view text, const std::string& label, TriangleSoup& soup) {
-  const std::string where = label + ": ";
-  const ply::Header header = ply::read_header(text, label);
-  const std::vector<ply::Element>& elements = header.elements;
-  const char* p = text.data() + std::min(header.body, text.size());
-  const char* const end = text.data() + text.size();
-  const bool ascii = header.format == ply::Format::Ascii;
-  auto is_blank = [](char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v'; };
-  std::string token;
-  // One value of the given PLY type (ASCII: the next number, whatever the type). Always finite.
-  auto value = [&](const ply::Type& type) -> double {
-    double v;
-    if (ascii) {
-      while (p < end && is_blank(*p)) ++p;
-      if (p >= end) throw InputError(where + "truncated data");
-      const char* b = p;
-      while (p < end && !is_blank(*p)) ++p;
-      token.assign(b, p);
-      char* q = nullptr;
-      v = std::strtod(token.c_str(), &q);
-      if (token.empty() || q != token.c_str() + token.size())
-        throw InputError(where + "unparsable number '" + token.substr(0, 40) + "'");
-    } else {
-      if (end - p < type.size) throw InputError(where + "truncated data");
-      v = ply::decode(reinterpret_cast<const unsigned char*>(p), type,
-                      header.format == ply::Format::BinaryBigEndian).value();
-      p += type.size;
-    }
-    if (!std::isfinite(v)) throw InputError(where + "non-finite number (NaN/inf)");
-    return v;
-  };
-  auto remaining = [&]() { return uint64_t(end - p); };
-  // A list's length: an integer that the remaining bytes can hold (ASCII: a digit and a blank each).
-  auto list_length = [&](const ply::Property& pr, const std::string& what) -> uint64_t {
-    const double c = value(pr.count_type);
-    const uint64_t item = ascii ? 2 : uint64_t(pr.type.size);
-    if (c < 0 || c != std::floor(c) || c > double(remaining() / item + 1))
-      throw InputError(where + what + ": bad list length " + ply_number(c) + " (the file holds at most " +
-                       std::to_string(remaining() / item + 1) + " more values)");
-    return uint64_t(c);
-  };
-  auto integer = [&](double v, const std::string& what) -> int {
-    if (v != std::floor(v) || v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max())
-      throw InputError(where + what + " is not an integer: " + ply_number(v));
-    return int(v);
-  };
-
-  bool have_vertices = false, have_faces = false;
-  for (const ply::Element& el : elements) {
-    if (el.props.empty()) continue;  // no data at all, however many items
-    // The header's count against what the rest of the file can hold, before anything is
-    // allocated (binary: an item takes at least its scalars and its lists' counts; ASCII: a
-    // character and a blank per value).
-    uint64_t item_bytes = 0;
-    for (const ply::Property& pr : el.props)
-      item_bytes += ascii ? 2 : uint64_t(pr.is_list ? pr.count_type.size : pr.type.size);
-    if (el.count > (remaining() + 1) / item_bytes)
-      throw InputError(where + "truncated data: the header claims " + std::to_string(el.count) + " '" + el.name +
-                       "' elements, the file has room for at most " + std::to_string((remaining() + 1) / item_bytes));
-    auto index_of = [&](const char* name) {
-      for (size_t i = 0; i < el.props.size(); ++i)
-        if (!el.props[i].is_list && el.props[i].name == name) return int(i);
-      return -1;
-    };
-    if (el.name == "vertex") {
-      const int ix = index_of("x"), iy = index_of("y"), iz = index_of("z");
-      if (ix < 0 || iy < 0 || iz < 0) throw InputError(where + "vertex without x, y, z");
-      have_vertices = true;
-      soup.vertices.reserve(soup.vertices.size() + size_t(el.count));
-      std::vector<double> vals(el.props.size());
-      for (uint64_t n = 0; n < el.count; ++n) {
-        for (size_t i = 0; i < el.props.size(); ++i) {
-          if (el.props[i].is_list) {
-            const uint64_t cnt = list_length(el.props[i], "vertex " + std::to_string(n));
-            for (uint64_t j = 0; j < cnt; ++j) value(el.props[i].type);
-          } else {
-            vals[i] = value(el.props[i].type);
-          }
-        }
-        soup.vertices.push_back({vals[size_t(ix)], vals[size_t(iy)], vals[size_t(iz)]});
-      }
-    } else if (el.name == "face") {
-      int il = -1;
-      for (size_t i = 0; i < el.props.size(); ++i)
-        if (el.props[i].is_list && (el.props[i].name == "vertex_indices" || el.props[i].name == "vertex_index"))
-          il = int(i);
-      if (il < 0) throw InputError(where + "face without vertex_indices");
-      const int iinst = index_of("instance"), icls = index_of("class"), ir = index_of("red"),
-                ig = index_of("green"), ib = index_of("blue");
-      have_faces = true;
-      std::vector<double> vals(el.props.size(), -1.0);
-      std::vector<int> poly;
-      for (uint64_t n = 0; n < el.count; ++n) {
-        const std::string face = "face " + std::to_string(n);
-        for (size_t i = 0; i < el.props.size(); ++i) {
-          if (!el.props[i].is_list) {
-            vals[i] = value(el.props[i].type);
-            continue;
-          }
-          const uint64_t cnt = list_length(el.props[i], face);
-          if (int(i) != il) {
-            for (uint64_t j = 0; j < cnt; ++j) value(el.props[i].type);
-            continue;
-          }
-          // SPEC §4: tiles.ply is a triangle mesh; a face of 0-2 indices is no polygon.
-          if (cnt < 3)
-            throw InputError(where + face + " has " + std::to_string(cnt) + " vertex indices (a face needs at least 3)");
-          poly.clear();
-          for (uint64_t j = 0; j < cnt; ++j) {
-            const double v = value(el.props[i].type);
-            if (v != std::floor(v)) throw InputError(where + face + ": vertex index " + ply_number(v) + " is not an integer");
-            if (!(v >= 0 && v < double(soup.vertices.size())))
-              throw InputError(where + face + ": vertex index " + ply_number(v) + " out of range (" +
-                               std::to_string(soup.vertices.size()) + " vertices)");
-            poly.push_back(int(v));
-          }
-        }
-        const int inst = iinst < 0 ? -1 : integer(vals[size_t(iinst)], face + " instance");
-        const int cls = icls < 0 ? -1 : integer(vals[size_t(icls)], face + " class");
-        const RGB8 rgb = ir < 0 || ig < 0 || ib < 0
-                             ? kMeshGrey
-                             : RGB8{clamp8(vals[size_t(ir)]), clamp8(vals[size_t(ig)]), clamp8(vals[size_t(ib)])};
-        for (size_t k = 2; k < poly.size(); ++k) {  // fan
-          soup.triangles.push_back({poly[0], poly[k - 1], poly[k]});
-          soup.instance.push_back(inst);
-          soup.cls.push_back(cls);
-          soup.rgb.push_back(rgb);
-        }
-      }
-    } else {
-      for (uint64_t n = 0; n < el.count; ++n)
-        for (const ply::Property& pr : el.props) {
-          if (!pr.is_list) {
-            value(pr.type);
-            continue;
-          }
-          const uint64_t cnt = list_length(pr, "'" + el.name + "' " + std::to_string(n));
-          for (uint64_t j = 0; j < cnt; ++j) value(pr.type);
-        }
-    }
-  }
-  if (!have_vertices || !have_faces) throw InputError(where + "needs vertex and face elements");
-}
-
-void read_tiles_ply(const std::string& path, TriangleSoup& soup) { parse_tiles_ply(read_input_file(path), path, soup); }
-
-// Legend from decomposition.json (classes: id, kind, instances), colours from the soup.
-void read_legend(const std::string& json_path, TriangleSoup& soup) {
-  std::map<int, RGB8> colour;
-  std::map<int, std::set<int>> instances;
-  for (size_t t = 0; t < soup.triangles.size(); ++t) {
-    colour.emplace(soup.cls[t], soup.rgb[t]);
-    instances[soup.cls[t]].insert(soup.instance[t]);
-  }
-  if (!fs::exists(json_path)) {  // no JSON: classes as found in the PLY, kind unknown
-    for (const auto& [cls, rgb] : colour)
-      if (cls >= 0) soup.legend.push_back({cls, "", int(instances[cls].size()), rgb});
-    return;
-  }
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(slurp(json_path));
-  } catch (const nlohmann::json::exception&) {
-    throw InputError(json_path + ": unparsable JSON");
-  }
-  if (!j.is_object() || !j.contains("classes") || !j["classes"].is_array())
-    throw InputError(json_path + ": no classes array");
-  try {
-    for (const auto& c : j["classes"]) {
-      LegendEntry e;
-      e.cls = c.at("id").get<int>();
-      e.kind = c.value("kind", std::string());
-      const auto& in = c.contains("instances") ? c["instances"] : nlohmann::json();
-      e.instances = in.is_array() ? int(in.size()) : in.is_number_integer() ? in.get<int>() : 0;
-      auto it = colour.find(e.cls);
-      e.rgb = e.kind == "unassigned" ? kUnassignedGrey
-              : it != colour.end()   ? it->second
-                                     : kind_colour(e.kind, e.cls);
-      soup.legend.push_back(e);
-    }
-  } catch (const nlohmann::json::exception&) {
-    throw InputError(json_path + ": bad classes entry");
   }
 }
 
@@ -587,11 +314,6 @@ std::string pad_right(const std::string& s, size_t w) { return s.size() >= w ? s
 
 }  // namespace
 
-// In-memory entry point of the tiles.ply reader, for the fuzz targets (tests/fuzz/entry_points.hpp).
-void read_tiles_ply_bytes(std::string_view bytes, const std::string& label, TriangleSoup& soup) {
-  parse_tiles_ply(bytes, label, soup);
-}
-
 // -----------------------------------------------------------------------------------------------
 
 std::array<int, 2> parse_size(const std::string& text) {
@@ -606,31 +328,6 @@ std::array<int, 2> parse_size(const std::string& text) {
   if (w < 16 || h < 16 || w > 16384 || h > 16384)
     throw InputError("bad --size '" + text + "' (each side between 16 and 16384)");
   return {w, h};
-}
-
-TriangleSoup load_render_input(const std::string& input) {
-  TriangleSoup soup;
-  std::error_code ec;
-  if (fs::is_directory(input, ec)) {
-    const std::string ply = (fs::path(input) / "tiles.ply").string();
-    if (!fs::exists(ply)) throw InputError("no tiles.ply in " + input);
-    read_tiles_ply(ply, soup);
-    read_legend((fs::path(input) / "decomposition.json").string(), soup);
-  } else if (!fs::exists(input, ec)) {
-    throw InputError("cannot open " + input);
-  } else if (is_tiles_ply(input)) {
-    read_tiles_ply(input, soup);
-    read_legend((fs::path(input).parent_path() / "decomposition.json").string(), soup);
-  } else {
-    const Scene s = Scene::load(input);
-    for (const Vec3& v : s.vertices()) soup.vertices.push_back({v.x.get_d(), v.y.get_d(), v.z.get_d()});
-    soup.triangles = s.triangles();
-    soup.instance.assign(soup.triangles.size(), -1);
-    soup.cls.assign(soup.triangles.size(), -1);
-    soup.rgb.assign(soup.triangles.size(), kMeshGrey);
-  }
-  if (soup.triangles.empty()) throw InputError(input + ": nothing to render (no faces)");
-  return soup;
 }
 
 Image render(const TriangleSoup& soup, const RenderOptions& o) {
