@@ -46,6 +46,11 @@ add_library(microtiles STATIC
   src/pipeline/sheets.cpp
   src/pipeline/window_geometry.cpp
   src/pipeline/windows.cpp
+  src/voxel/annotate.cpp
+  src/voxel/cubes.cpp
+  src/voxel/pruning.cpp
+  src/voxel/slippage.cpp
+  src/voxel/tiles.cpp
   src/voxel/voxel.cpp
   src/analysis/compare.cpp
   src/analysis/queries.cpp
