@@ -87,7 +87,8 @@ add_library(microtiles_internal INTERFACE)
 target_include_directories(microtiles_internal INTERFACE src)
 target_link_libraries(microtiles_internal INTERFACE microtiles)
 
-add_executable(microtiles_cli apps/microtiles.cpp)
+add_executable(microtiles_cli apps/microtiles.cpp apps/cli_support.cpp apps/commands_decompose.cpp
+                              apps/commands_queries.cpp apps/commands_render.cpp)
 set_target_properties(microtiles_cli PROPERTIES OUTPUT_NAME microtiles)
 target_link_libraries(microtiles_cli PRIVATE microtiles_internal microtiles_malloc nlohmann_json::nlohmann_json)
 if(TARGET CLI11::CLI11)
