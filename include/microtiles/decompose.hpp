@@ -103,7 +103,7 @@ struct Stats {
 
 struct Decomposition {
   std::string input;
-  std::string method = "exact";  // "exact", or "voxel" (paper Sec. 8, src/voxel/voxel.cpp)
+  std::string method = "exact";  // "exact", or "voxel" (paper Sec. 8, src/voxel/)
   std::string h_text;            // voxel: the exact cube side h as "p/q"; empty for exact
   Options options;
   bool complete = true;

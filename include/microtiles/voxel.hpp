@@ -19,7 +19,7 @@ struct VoxelOptions {
   int threads = 1;
   bool oriented = false;     // SPEC §1 --oriented: a match needs the outward normals carried along
   bool reflections = false;  // admit improper motions (--reflections)
-  bool prune = true;         // App. B candidate pruning at corners and along lines (see voxel.cpp)
+  bool prune = true;         // App. B candidate pruning at corners and along lines (see src/voxel/pruning.cpp)
   // Find mismatch cubes by scanning every cube of each window box, also for signed-permutation
   // motions (which otherwise visit only occupied cubes); the same result, for differential tests.
   bool dense_scan = false;
