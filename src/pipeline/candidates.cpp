@@ -686,12 +686,70 @@ std::vector<std::vector<Vec3>> line_halfplanes(const Scene& scene, const Feature
 
 }  // namespace
 
-CandidateSet generate_candidates(const Scene& scene, const Features& f, const CandidateOptions& opt) {
-  CandidateSet out;
-  out.patches = plane_patches(scene, f, opt.oriented);
-  const Rational r_up = sqrt_upper(opt.r2);
-  const Rational four_r2 = 4 * opt.r2;
+namespace {
 
+// A motion found by the alignments: its rotation (an index into rotation_of), translation and
+// source frames.
+struct FoundMotion {
+  int rotation;
+  const Vec3* t;
+  std::vector<int>* sources;  // the first worker's; the others' appended
+};
+
+// out.motions (the identity first) and out.windows from the found motions in their order, and
+// out.window_boxes: the distinct windows of the frames.
+void fill_motions(const std::vector<FoundMotion>& order, const std::vector<const std::array<Rational, 9>*>& rotation_of,
+                  const std::vector<Frame>& frames, int threads, CandidateSet& out) {
+  // The distinct windows in their order, and each frame's.
+  std::vector<int> by_window(frames.size()), window_id(frames.size());
+  std::iota(by_window.begin(), by_window.end(), 0);
+  std::sort(by_window.begin(), by_window.end(), [&](int a, int b) { return frames[a].window < frames[b].window; });
+  for (int a : by_window) {
+    if (out.window_boxes.empty() || out.window_boxes.back() < frames[a].window) out.window_boxes.push_back(frames[a].window);
+    window_id[a] = static_cast<int>(out.window_boxes.size()) - 1;
+  }
+  // Sized first and filled in place (a growing vector would copy every rational: mpq_class's
+  // move may throw), on the threads: each motion is independent.
+  const RigidMotion id = RigidMotion::identity();
+  const int n = static_cast<int>(order.size());
+  out.motions.resize(n + 1);
+  out.windows.resize(n + 1);
+  out.motions[0] = id;
+  std::vector<char> is_identity(n + 1, 0);
+  const int chunks = std::max(1, std::min(n, 16 * threads));
+  parallel_for(chunks, threads, [&](int c) {
+    for (int k = static_cast<int>(static_cast<long long>(n) * c / chunks);
+         k < static_cast<int>(static_cast<long long>(n) * (c + 1) / chunks); ++k) {
+      const FoundMotion& found = order[k];
+      RigidMotion& m = out.motions[k + 1];
+      m.R = *rotation_of[found.rotation];
+      m.t = *found.t;
+      if (m == id) {
+        is_identity[k + 1] = 1;
+        continue;
+      }
+      std::vector<int>& w = out.windows[k + 1];
+      w.reserve(found.sources->size());
+      for (int a : *found.sources) w.push_back(window_id[a]);
+      std::sort(w.begin(), w.end());
+      w.erase(std::unique(w.begin(), w.end()), w.end());
+    }
+  });
+  // The identity, when some frames align with themselves, stays only at the front.
+  for (int k = 1; k <= n; ++k)
+    if (is_identity[k]) {
+      out.motions.erase(out.motions.begin() + k);
+      out.windows.erase(out.windows.begin() + k);
+      break;
+    }
+}
+
+// The frames of S (SPEC §2.3): line-line, line-plane and plane-triple, for feature elements
+// within 2r of each other; each with its direction id (frames with one id share their aligning
+// rotations).
+std::vector<Frame> build_frames(const Features& f, const std::vector<PlanePatch>& patches, const CandidateOptions& opt,
+                                const Rational& r_up) {
+  const Rational four_r2 = 4 * opt.r2;
   std::vector<Frame> frames;
   const auto& L = f.lines;
   // Boxes of lines and patches, and the same grown by r and 2r (computed once: GMP allocates).
@@ -701,7 +759,7 @@ CandidateSet generate_candidates(const Scene& scene, const Features& f, const Ca
     line_r[i] = inflate(line_box[i], r_up);
     line_2r[i] = inflate(line_box[i], 2 * r_up);
   }
-  const auto& P = out.patches;
+  const auto& P = patches;
   std::vector<Box3> patch_r(P.size()), patch_2r(P.size());
   for (size_t k = 0; k < P.size(); ++k) {
     patch_r[k] = inflate(P[k].box, r_up);
@@ -796,7 +854,6 @@ CandidateSet generate_candidates(const Scene& scene, const Features& f, const Ca
         frames.push_back(fr);
       }
 
-  out.frames = static_cast<long long>(frames.size());
   {
     std::map<std::tuple<int, Vec3, Vec3, Vec3, int>, int> ids;
     for (Frame& fr : frames) {
@@ -804,6 +861,17 @@ CandidateSet generate_candidates(const Scene& scene, const Features& f, const Ca
       fr.direction = ids.emplace(std::make_tuple(fr.kind, fr.u[0], fr.u[1], fr.u[2], flags), static_cast<int>(ids.size())).first->second;
     }
   }
+  return frames;
+}
+
+}  // namespace
+
+CandidateSet generate_candidates(const Scene& scene, const Features& f, const CandidateOptions& opt) {
+  CandidateSet out;
+  out.patches = plane_patches(scene, f, opt.oriented);
+  const Rational r_up = sqrt_upper(opt.r2);
+  std::vector<Frame> frames = build_frames(f, out.patches, opt, r_up);
+  out.frames = static_cast<long long>(frames.size());
   std::map<std::vector<Rational>, std::vector<int>> buckets;
   for (int i = 0; i < static_cast<int>(frames.size()); ++i) buckets[frames[i].key].push_back(i);
   Builder builder{opt, scene, f, out.patches, line_halfplanes(scene, f), r_up};
@@ -872,12 +940,7 @@ CandidateSet generate_candidates(const Scene& scene, const Features& f, const Ca
     for (Found& e : b.found) s.entries.push_back(&e);
     std::sort(s.entries.begin(), s.entries.end(), [&](const Found* x, const Found* y) { return found_less(s, x, s, y); });
   });
-  struct Motion {
-    int rotation;               // global id
-    const Vec3* t;
-    std::vector<int>* sources;  // the first worker's; the others' appended
-  };
-  std::vector<Motion> order;
+  std::vector<FoundMotion> order;
   {
     std::vector<size_t> at(sorted.size(), 0);
     for (;;) {
@@ -900,48 +963,7 @@ CandidateSet generate_candidates(const Scene& scene, const Features& f, const Ca
     out.irrational_alignments += b.irrational;
     out.irrational_unresolved += b.unresolved;
   }
-  // The distinct windows in their order, and each frame's.
-  std::vector<int> by_window(frames.size()), window_id(frames.size());
-  std::iota(by_window.begin(), by_window.end(), 0);
-  std::sort(by_window.begin(), by_window.end(), [&](int a, int b) { return frames[a].window < frames[b].window; });
-  for (int a : by_window) {
-    if (out.window_boxes.empty() || out.window_boxes.back() < frames[a].window) out.window_boxes.push_back(frames[a].window);
-    window_id[a] = static_cast<int>(out.window_boxes.size()) - 1;
-  }
-  // Sized first and filled in place (a growing vector would copy every rational: mpq_class's
-  // move may throw), on the threads: each motion is independent.
-  const RigidMotion id = RigidMotion::identity();
-  const int n = static_cast<int>(order.size());
-  out.motions.resize(n + 1);
-  out.windows.resize(n + 1);
-  out.motions[0] = id;
-  std::vector<char> is_identity(n + 1, 0);
-  const int chunks = std::max(1, std::min(n, 16 * opt.threads));
-  parallel_for(chunks, opt.threads, [&](int c) {
-    for (int k = static_cast<int>(static_cast<long long>(n) * c / chunks);
-         k < static_cast<int>(static_cast<long long>(n) * (c + 1) / chunks); ++k) {
-      const Motion& found = order[k];
-      RigidMotion& m = out.motions[k + 1];
-      m.R = *rotation_of[found.rotation];
-      m.t = *found.t;
-      if (m == id) {
-        is_identity[k + 1] = 1;
-        continue;
-      }
-      std::vector<int>& w = out.windows[k + 1];
-      w.reserve(found.sources->size());
-      for (int a : *found.sources) w.push_back(window_id[a]);
-      std::sort(w.begin(), w.end());
-      w.erase(std::unique(w.begin(), w.end()), w.end());
-    }
-  });
-  // The identity, when some frames align with themselves, stays only at the front.
-  for (int k = 1; k <= n; ++k)
-    if (is_identity[k]) {
-      out.motions.erase(out.motions.begin() + k);
-      out.windows.erase(out.windows.begin() + k);
-      break;
-    }
+  fill_motions(order, rotation_of, frames, opt.threads, out);
   return out;
 }
 
