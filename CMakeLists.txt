@@ -56,6 +56,7 @@ add_library(microtiles STATIC
   src/analysis/queries.cpp
   src/analysis/similar.cpp
   src/analysis/verify.cpp
+  src/analysis/verify_checks.cpp
   src/util/cancel.cpp
   src/util/core_sandbox.cpp
   src/util/parallel.cpp
