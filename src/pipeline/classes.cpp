@@ -18,7 +18,7 @@ void Engine::locate_faces(const Tiling& tiling, Decomposition& D) {
     std::vector<std::array<P2, 3>> face2;
     std::vector<ChartBox> face_box;
     for (int f : sh.faces) {
-      const auto& t = tris_[f];
+      const auto& t = index_.tris[f];
       face2.push_back({sh.chart.to2d(t[0]), sh.chart.to2d(t[1]), sh.chart.to2d(t[2])});
       face_box.push_back(chart_box(std::vector<std::array<P2, 3>>{face2.back()}));
     }
@@ -30,7 +30,7 @@ void Engine::locate_faces(const Tiling& tiling, Decomposition& D) {
       if (!range || !piece.region.outer_box(&box.lo, &box.hi)) continue;
       for (size_t k = 0; k < sh.faces.size(); ++k) {
         const int f = sh.faces[k];
-        if (!face_box[k].meets(box) || u_apart(*range, *u_reach(sh.chart, tri_boxes_[f], 0))) continue;
+        if (!face_box[k].meets(box) || u_apart(*range, *u_reach(sh.chart, index_.tri_boxes[f], 0))) continue;
         if (!face_region[k]) face_region[k] = ConicRegion::from_rational(RatPolygonSet::from_triangles({face2[k]}));
         if (piece.region.do_intersect(*face_region[k])) {
           D.instances[id].face = f;

@@ -398,18 +398,22 @@ class Engine {
   Features F_;
   CandidateSet C_;
   Rational r_up_;
-  std::vector<std::array<Vec3, 3>> tris_;
-  std::vector<Box3> tri_boxes_;
-  std::unique_ptr<BoxGrid> grid_;
+  // S indexed for the stages: built by build_sheets and compute_events (sheets.cpp) and by
+  // regions_and_overlay (plane_index), read only afterwards.
+  struct SceneIndex {
+    std::vector<std::array<Vec3, 3>> tris;  // the faces as point triples
+    std::vector<Box3> tri_boxes;
+    std::unique_ptr<BoxGrid> grid;  // over tri_boxes
+    std::vector<std::pair<Vec3, Vec3>> feature_segments;
+    std::vector<Vec3> feature_dirs;
+    std::vector<std::vector<int>> face_edges;  // per face: the feature edges (into feature_segments) on it
+    std::map<Vec3, std::vector<int>> edges_at;  // per vertex: the feature edges ending there
+    std::vector<std::vector<Vec3>> line_events;  // event points per feature line
+    std::map<Plane, int> plane_index;
+  } index_;
   std::vector<Sheet> sheets_;
   bool faces_disjoint_ = false;  // no two faces of a sheet overlap in area (Sheet::faces_disjoint)
   std::map<SheetKey, int> sheet_index_;
-  std::vector<std::pair<Vec3, Vec3>> feature_segments_;
-  std::vector<Vec3> feature_dirs_;
-  std::vector<std::vector<int>> face_edges_;  // per face: the feature edges (into feature_segments_) on it
-  std::map<Vec3, std::vector<int>> edges_at_;  // per vertex: the feature edges ending there
-  std::vector<std::vector<Vec3>> line_events_;  // event points per feature line
-  std::map<Plane, int> plane_index_;
   std::vector<std::vector<int>> sheet_motions_;  // motions with a window meeting the sheet
 
   int sheet_of_face(int f) const {

@@ -315,7 +315,7 @@ void Engine::carry_cells(int sheet, const std::vector<char>& open, UnionFind* fa
 // Per-motion regions and the per-sheet overlay (cells split by each P_T).
 void Engine::regions_and_overlay(Decomposition& D) {
   const auto t = Clock::now();
-  for (int i = 0; i < static_cast<int>(F_.planes.size()); ++i) plane_index_[F_.planes[i]] = i;
+  for (int i = 0; i < static_cast<int>(F_.planes.size()); ++i) index_.plane_index[F_.planes[i]] = i;
   sheet_motions_.assign(sheets_.size(), {});
   {
     std::vector<Box3> sheet_boxes;

@@ -6,32 +6,32 @@ namespace microtiles::pipeline {
 
 void Engine::build_sheets() {
   const auto& V = scene_.vertices();
-  for (const auto& t : scene_.triangles()) tris_.push_back({V[t[0]], V[t[1]], V[t[2]]});
-  for (const auto& t : tris_) tri_boxes_.push_back(triangle_box(t));
+  for (const auto& t : scene_.triangles()) index_.tris.push_back({V[t[0]], V[t[1]], V[t[2]]});
+  for (const auto& t : index_.tris) index_.tri_boxes.push_back(triangle_box(t));
   Rational cell = 4 * r_up_;
   Rational ext = F_.bbox_max.x - F_.bbox_min.x;
   for (int k = 1; k < 3; ++k)
     if (F_.bbox_max[k] - F_.bbox_min[k] > ext) ext = F_.bbox_max[k] - F_.bbox_min[k];
   if (cell * 64 < ext) cell = ext / 64;  // bounded cell count
-  grid_.reset(new BoxGrid(tri_boxes_, cell));
+  index_.grid.reset(new BoxGrid(index_.tri_boxes, cell));
 
-  for (int f = 0; f < static_cast<int>(tris_.size()); ++f) {
+  for (int f = 0; f < static_cast<int>(index_.tris.size()); ++f) {
     SheetKey key{F_.face_plane[f], opt_.oriented ? F_.face_side[f] : 0};
     auto it = sheet_index_.emplace(key, static_cast<int>(sheets_.size()));
     if (it.second) {
       Sheet sh;
       sh.key = key;
       sh.chart = PlaneChart(F_.planes[key.plane]);
-      sh.box = tri_boxes_[f];
+      sh.box = index_.tri_boxes[f];
       sheets_.push_back(std::move(sh));
     }
     Sheet& sh = sheets_[it.first->second];
     sh.faces.push_back(f);
-    sh.box = merge(sh.box, tri_boxes_[f]);
+    sh.box = merge(sh.box, index_.tri_boxes[f]);
   }
   for (Sheet& sh : sheets_) {
     std::vector<std::array<P2, 3>> t2;
-    for (int f : sh.faces) t2.push_back({sh.chart.to2d(tris_[f][0]), sh.chart.to2d(tris_[f][1]), sh.chart.to2d(tris_[f][2])});
+    for (int f : sh.faces) t2.push_back({sh.chart.to2d(index_.tris[f][0]), sh.chart.to2d(index_.tris[f][1]), sh.chart.to2d(index_.tris[f][2])});
     sh.region = RatPolygonSet::from_triangles(t2);
     sh.region.bbox(&sh.lo, &sh.hi);
     Rational faces_area = 0, region_area = 0;
@@ -48,18 +48,18 @@ void Engine::build_sheets() {
   }
   faces_disjoint_ = std::all_of(sheets_.begin(), sheets_.end(), [](const Sheet& sh) { return sh.faces_disjoint; });
   const auto& Vv = scene_.vertices();
-  face_edges_.resize(tris_.size());
+  index_.face_edges.resize(index_.tris.size());
   for (const FeatureEdge& e : F_.edges) {
-    const int id = static_cast<int>(feature_segments_.size());
-    for (int f : e.faces) face_edges_[f].push_back(id);
-    edges_at_[Vv[e.a]].push_back(id);
-    edges_at_[Vv[e.b]].push_back(id);
-    feature_segments_.emplace_back(Vv[e.a], Vv[e.b]);
-    feature_dirs_.push_back(canonical_direction(Vv[e.b] - Vv[e.a]));
+    const int id = static_cast<int>(index_.feature_segments.size());
+    for (int f : e.faces) index_.face_edges[f].push_back(id);
+    index_.edges_at[Vv[e.a]].push_back(id);
+    index_.edges_at[Vv[e.b]].push_back(id);
+    index_.feature_segments.emplace_back(Vv[e.a], Vv[e.b]);
+    index_.feature_dirs.push_back(canonical_direction(Vv[e.b] - Vv[e.a]));
   }
 }
 
-void Engine::compute_events() { line_events_ = feature_line_events(scene_, F_, opt_.oriented); }
+void Engine::compute_events() { index_.line_events = feature_line_events(scene_, F_, opt_.oriented); }
 
 // Near-input for a set of faces seen from `target`: prisms of the faces plus the edges of the
 // faces that are not shared by two faces of the set in one plane.
@@ -67,9 +67,9 @@ NearInput Engine::faces_input(const std::vector<int>& faces) const {
   NearInput in;
   std::map<std::pair<Vec3, Vec3>, std::vector<int>> edges;
   for (int f : faces) {
-    in.prisms.push_back({F_.planes[F_.face_plane[f]], tris_[f]});
+    in.prisms.push_back({F_.planes[F_.face_plane[f]], index_.tris[f]});
     for (int k = 0; k < 3; ++k) {
-      Vec3 a = tris_[f][k], b = tris_[f][(k + 1) % 3];
+      Vec3 a = index_.tris[f][k], b = index_.tris[f][(k + 1) % 3];
       if (b < a) std::swap(a, b);
       edges[{a, b}].push_back(F_.face_plane[f]);
     }
@@ -85,7 +85,7 @@ void Engine::slippage(Sheet& sh) {
   check_stop();
   const Vec3& n = sh.chart.plane.n;
   Box3 q = inflate(sh.box, r_up_);
-  std::vector<int> near_faces = grid_->query(q);
+  std::vector<int> near_faces = index_.grid->query(q);
   std::vector<int> nonpar;
   std::set<Vec3> dirs;
   for (int f : near_faces) {
@@ -96,16 +96,16 @@ void Engine::slippage(Sheet& sh) {
     }
   }
   std::vector<int> edges;
-  for (int e = 0; e < static_cast<int>(feature_segments_.size()); ++e) {
-    Box3 b = triangle_box({feature_segments_[e].first, feature_segments_[e].second, feature_segments_[e].first});
+  for (int e = 0; e < static_cast<int>(index_.feature_segments.size()); ++e) {
+    Box3 b = triangle_box({index_.feature_segments[e].first, index_.feature_segments[e].second, index_.feature_segments[e].first});
     if (!boxes_meet(b, q)) continue;
     edges.push_back(e);
-    if (sgn(dot(feature_dirs_[e], n)) == 0) dirs.insert(feature_dirs_[e]);
+    if (sgn(dot(index_.feature_dirs[e], n)) == 0) dirs.insert(index_.feature_dirs[e]);
   }
   ConicRegion reg = ConicRegion::from_rational(sh.region);
 
   NearInput np = faces_input(nonpar);
-  for (int e : edges) np.segments.push_back(feature_segments_[e]);
+  for (int e : edges) np.segments.push_back(index_.feature_segments[e]);
   sh.planar = reg;
   sh.planar.subtract_near(sh.chart, np, opt_.r2, sh.lo, sh.hi);
   ConicRegion notplanar = reg;
@@ -117,16 +117,16 @@ void Engine::slippage(Sheet& sh) {
       if (sgn(dot(F_.planes[F_.face_plane[f]].n, d)) != 0) viol_faces.push_back(f);
     NearInput in = faces_input(viol_faces);
     for (int e : edges)
-      if (!parallel(feature_dirs_[e], d)) in.segments.push_back(feature_segments_[e]);
+      if (!parallel(index_.feature_dirs[e], d)) in.segments.push_back(index_.feature_segments[e]);
     Sheet::SlipDirection sd{d, {}};
     for (size_t l = 0; l < F_.lines.size(); ++l)
       if (parallel(F_.lines[l].dir, d))
-        for (const Vec3& p : line_events_[l]) {
+        for (const Vec3& p : index_.line_events[l]) {
           Box3 b{p, p};
           if (!boxes_meet(b, q)) continue;
           in.points.push_back(p);
-          auto ending = edges_at_.find(p);
-          sd.points.emplace_back(p, ending == edges_at_.end() ? std::vector<int>{} : ending->second);
+          auto ending = index_.edges_at.find(p);
+          sd.points.emplace_back(p, ending == index_.edges_at.end() ? std::vector<int>{} : ending->second);
         }
     sh.directions.push_back(std::move(sd));
     ConicRegion ext = notplanar;

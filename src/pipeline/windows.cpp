@@ -11,10 +11,10 @@ namespace microtiles::pipeline {
 const LocalBorder& Engine::local_border(const Box3& q) {
   if (const LocalBorder* known = shapes_.find(q)) return *known;
   std::map<SheetKey, std::vector<std::array<P2, 3>>> by_sheet;
-  for (int f : grid_->query(q)) {
+  for (int f : index_.grid->query(q)) {
     const int side = opt_.oriented ? F_.face_side[f] : 0;
     const PlaneChart& ch = sheets_[sheet_of_face(f)].chart;
-    by_sheet[{F_.face_plane[f], side}].push_back({ch.to2d(tris_[f][0]), ch.to2d(tris_[f][1]), ch.to2d(tris_[f][2])});
+    by_sheet[{F_.face_plane[f], side}].push_back({ch.to2d(index_.tris[f][0]), ch.to2d(index_.tris[f][1]), ch.to2d(index_.tris[f][2])});
   }
   std::vector<std::array<Vec3, 4>> out;
   for (auto& [key, tris] : by_sheet) {
@@ -100,7 +100,7 @@ bool Engine::delta_covers(const Sheet& sh, const Box3& q, const std::vector<int>
   std::vector<int> nonpar, segments;
   for (int f : near) {
     if (!parallel(F_.planes[F_.face_plane[f]].n, n)) nonpar.push_back(f);
-    segments.insert(segments.end(), face_edges_[f].begin(), face_edges_[f].end());
+    segments.insert(segments.end(), index_.face_edges[f].begin(), index_.face_edges[f].end());
   }
   std::sort(segments.begin(), segments.end());
   segments.erase(std::unique(segments.begin(), segments.end()), segments.end());
@@ -114,7 +114,7 @@ bool Engine::delta_covers(const Sheet& sh, const Box3& q, const std::vector<int>
     auto moved = by_sheet.find({F_.planes[F_.face_plane[f]], opt_.oriented ? F_.face_side[f] : 0});
     if (moved == by_sheet.end() || moved->second.second.empty()) return true;
     const PlaneFaces& pf = planes.at(planes.index_of(moved));
-    const auto t = in_chart(pf.chart, {tris_[f]});
+    const auto t = in_chart(pf.chart, {index_.tris[f]});
     const ChartBox b = chart_box(t);
     const auto sec = box_section(pf.chart, q, b.lo, b.hi);
     if (sec.empty()) return true;
@@ -122,7 +122,7 @@ bool Engine::delta_covers(const Sheet& sh, const Box3& q, const std::vector<int>
   };
   auto segment_in = [&](int e) {
     auto [known, fresh] = segment_known.emplace(e, true);
-    if (fresh) known->second = segment_in_delta(feature_segments_[e].first, feature_segments_[e].second, q, planes);
+    if (fresh) known->second = segment_in_delta(index_.feature_segments[e].first, index_.feature_segments[e].second, q, planes);
     return known->second;
   };
   auto faces_in = [&](const Vec3* d) {
@@ -132,7 +132,7 @@ bool Engine::delta_covers(const Sheet& sh, const Box3& q, const std::vector<int>
   };
   auto segments_in = [&](const Vec3* d) {
     for (int e : segments)
-      if ((!d || !parallel(feature_dirs_[e], *d)) && !segment_in(e)) return false;
+      if ((!d || !parallel(index_.feature_dirs[e], *d)) && !segment_in(e)) return false;
     return true;
   };
   if (faces_in(nullptr) && segments_in(nullptr)) return true;
@@ -153,8 +153,8 @@ std::vector<std::array<Vec3, 3>> Engine::moved_faces(const RigidMotion& Ti, cons
   // The winding normal of a moved triangle is det(R) R n, but T carries the outward normal n to
   // R n: an improper T^-1 reverses the winding, so two vertices swap back (SPEC §1, --oriented).
   const bool improper = sgn(Ti.det()) < 0;
-  for (int f : grid_->query(image_box(q, [&](const Vec3& p) { return T.apply(p); }))) {
-    std::array<Vec3, 3> t{Ti.apply(tris_[f][0]), Ti.apply(tris_[f][1]), Ti.apply(tris_[f][2])};
+  for (int f : index_.grid->query(image_box(q, [&](const Vec3& p) { return T.apply(p); }))) {
+    std::array<Vec3, 3> t{Ti.apply(index_.tris[f][0]), Ti.apply(index_.tris[f][1]), Ti.apply(index_.tris[f][2])};
     if (!boxes_meet(triangle_box(t), q)) continue;
     if (improper) std::swap(t[1], t[2]);
     std::rotate(t.begin(), std::min_element(t.begin(), t.end()), t.end());  // keeps orientation
@@ -177,10 +177,10 @@ void Engine::prepare_erosion(const Sheet& sh, ErosionJob& job) const {
   }
   // Faces of S and of T^-1 S near q, grouped by sheet.
   FacesBySheet by_sheet;
-  const std::vector<int> near = grid_->query(q);
+  const std::vector<int> near = index_.grid->query(q);
   for (int f : near) {
     int side = opt_.oriented ? F_.face_side[f] : 0;
-    by_sheet[{F_.planes[F_.face_plane[f]], side}].first.push_back(tris_[f]);
+    by_sheet[{F_.planes[F_.face_plane[f]], side}].first.push_back(index_.tris[f]);
   }
   for (auto& t : job.moved) {
     Vec3 nrm = cross(t[1] - t[0], t[2] - t[0]);
@@ -332,8 +332,8 @@ Sheet::RotatedPlane Engine::rotated_plane(const Sheet& sh, const RigidMotion& T)
 int Engine::image_sheet(int sheet, int m, const Sheet::RotatedPlane& rp) const {
   const Sheet& sh = sheets_[sheet];
   const RigidMotion& T = C_.motions[m];
-  auto it = plane_index_.find(Plane{rp.c, rp.offset + dot(rp.c, T.t)});
-  if (it == plane_index_.end()) return -1;
+  auto it = index_.plane_index.find(Plane{rp.c, rp.offset + dot(rp.c, T.t)});
+  if (it == index_.plane_index.end()) return -1;
   auto image = sheet_index_.find({it->second, opt_.oriented ? (rp.sign * sh.key.side) : 0});
   return image == sheet_index_.end() ? -1 : image->second;
 }
