@@ -5,6 +5,7 @@
 #include "io/mesh_formats.hpp"
 
 #include "io/ply.hpp"
+#include "io/text_reading.hpp"
 
 #include "microtiles/scene.hpp"  // InputError
 
@@ -41,13 +42,6 @@ namespace {
 
 bool is_space(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v'; }
 
-std::string quote(std::string_view s) {
-  std::string t(s.substr(0, 40));
-  for (char& c : t)
-    if (static_cast<unsigned char>(c) < 32 || static_cast<unsigned char>(c) > 126) c = '?';
-  if (s.size() > 40) t += "...";
-  return "'" + t + "'";
-}
 
 // Integer token: optional sign and decimal digits, must fit in long long.
 bool parse_ll(std::string_view s, long long& out) {
@@ -87,30 +81,6 @@ std::string_view strip_comment(std::string_view line) {
   return h == std::string_view::npos ? line : line.substr(0, h);
 }
 
-// Splits a buffer into lines (\n, \r\n or \r), counting line numbers from 1.
-class LineReader {
- public:
-  explicit LineReader(std::string_view d, std::size_t start = 0) : d_(d), pos_(start) {}
-  bool next(std::string_view& line) {
-    if (pos_ >= d_.size()) return false;
-    std::size_t b = pos_;
-    while (pos_ < d_.size() && d_[pos_] != '\n' && d_[pos_] != '\r') ++pos_;
-    line = d_.substr(b, pos_ - b);
-    if (pos_ < d_.size()) {
-      if (d_[pos_] == '\r' && pos_ + 1 < d_.size() && d_[pos_ + 1] == '\n') ++pos_;
-      ++pos_;
-    }
-    ++lineno_;
-    return true;
-  }
-  int lineno() const { return lineno_; }
-  std::size_t pos() const { return pos_; }
-
- private:
-  std::string_view d_;
-  std::size_t pos_;
-  int lineno_ = 0;
-};
 
 // Whitespace token stream over a buffer, tracking line numbers.
 class TokenReader {

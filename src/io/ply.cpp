@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cstring>
 
+#include "io/text_reading.hpp"
 #include "microtiles/scene.hpp"  // InputError
 
 namespace microtiles::ply {
@@ -12,13 +13,6 @@ namespace {
 
 [[noreturn]] void fail(const std::string& label, const std::string& msg) { throw InputError(label + ": " + msg); }
 
-std::string quote(std::string_view s) {
-  std::string t(s.substr(0, 40));
-  for (char& c : t)
-    if (static_cast<unsigned char>(c) < 32 || static_cast<unsigned char>(c) > 126) c = '?';
-  if (s.size() > 40) t += "...";
-  return "'" + t + "'";
-}
 
 bool parse_type(std::string_view s, Type& t) {
   static const struct {
@@ -63,27 +57,14 @@ std::vector<std::string_view> words(std::string_view line) {
 
 Header read_header(std::string_view data, const std::string& label) {
   Header h;
-  std::size_t pos = 0;
-  int line_no = 0;
-  // The next line (\n, \r\n or \r).
-  auto next_line = [&](std::string_view& line) {
-    if (pos >= data.size()) return false;
-    const std::size_t b = pos;
-    while (pos < data.size() && data[pos] != '\n' && data[pos] != '\r') ++pos;
-    line = data.substr(b, pos - b);
-    if (pos < data.size()) {
-      if (data[pos] == '\r' && pos + 1 < data.size() && data[pos + 1] == '\n') ++pos;
-      ++pos;
-    }
-    ++line_no;
-    return true;
-  };
+  LineReader lines(data);
+  auto next_line = [&](std::string_view& line) { return lines.next(line); };
   std::string_view line;
   if (!next_line(line) || line != "ply") fail(label, "missing 'ply' magic line");
   bool format_seen = false, ended = false;
   while (next_line(line)) {
     const auto toks = words(line);
-    const std::string where = "header line " + std::to_string(line_no);
+    const std::string where = "header line " + std::to_string(lines.lineno());
     if (toks.empty() || toks[0] == "comment" || toks[0] == "obj_info") continue;
     if (toks[0] == "end_header") {
       ended = true;
@@ -123,8 +104,8 @@ Header read_header(std::string_view data, const std::string& label) {
   }
   if (!ended) fail(label, "truncated file: PLY header has no 'end_header'");
   if (!format_seen) fail(label, "PLY header has no 'format' line");
-  h.body = pos;
-  h.body_line = line_no + 1;
+  h.body = lines.pos();
+  h.body_line = lines.lineno() + 1;
   return h;
 }
 
