@@ -167,6 +167,18 @@ if(MICROTILES_FUZZ)
     target_compile_options(fuzz_${t} PRIVATE ${MICROTILES_SANITIZE} -fsanitize=fuzzer)
     target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize=vptr)
     target_link_libraries(fuzz_${t} PRIVATE microtiles nlohmann_json::nlohmann_json)
+    # ctest in this build runs each target for 10 s from its seeds (scripts/fuzz.sh for longer);
+    # new units go to a scratch folder, never into the sources.
+    set(scratch ${CMAKE_BINARY_DIR}/fuzz-scratch/${t})
+    file(MAKE_DIRECTORY ${scratch})
+    set(seeds)
+    foreach(dir corpus regressions)
+      if(IS_DIRECTORY ${CMAKE_SOURCE_DIR}/tests/fuzz/${dir}/${t})
+        list(APPEND seeds ${CMAKE_SOURCE_DIR}/tests/fuzz/${dir}/${t})
+      endif()
+    endforeach()
+    add_test(NAME fuzz_${t}_10s COMMAND fuzz_${t} -max_total_time=10 -timeout=30 -rss_limit_mb=4096 ${scratch} ${seeds})
+    set_tests_properties(fuzz_${t}_10s PROPERTIES TIMEOUT 120)
   endforeach()
 endif()
 # --- end fuzzing ---------------------------------------------------------------------------------
