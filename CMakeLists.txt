@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.16)
-project(microtiles CXX)
+project(microtiles VERSION 0.1.0 LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -14,6 +14,9 @@ find_package(Threads REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(CLI11 CONFIG QUIET)
 enable_testing()  # find_package(CGAL) switches BUILD_TESTING off
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
 
 find_path(GMPXX_INCLUDE gmpxx.h REQUIRED)
 find_library(GMPXX_LIB gmpxx REQUIRED)
@@ -61,7 +64,9 @@ add_library(microtiles STATIC
   src/util/core_sandbox.cpp
   src/util/parallel.cpp
 )
-target_include_directories(microtiles PUBLIC include PRIVATE src)
+target_include_directories(microtiles PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                                  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+                                           PRIVATE src)
 target_link_libraries(microtiles PUBLIC ${GMPXX_LIB} ${GMP_LIB} PRIVATE CGAL::CGAL Threads::Threads nlohmann_json::nlohmann_json)
 if(MICROTILES_CHECKED)
   target_compile_definitions(microtiles PRIVATE CGAL_DEBUG)
@@ -97,6 +102,26 @@ if(TARGET CLI11::CLI11)
 endif()
 
 add_subdirectory(examples)
+
+# cmake --install BUILD --prefix P: the library, the public headers, the CLI and a CMake package
+# (find_package(microtiles CONFIG) gives microtiles::microtiles).
+install(TARGETS microtiles EXPORT microtilesTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS microtiles_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/microtiles DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT microtilesTargets NAMESPACE microtiles:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/microtiles)
+configure_package_config_file(cmake/microtilesConfig.cmake.in ${CMAKE_BINARY_DIR}/microtilesConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/microtiles PATH_VARS CMAKE_INSTALL_BINDIR)
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/microtilesConfigVersion.cmake COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/microtilesConfig.cmake ${CMAKE_BINARY_DIR}/microtilesConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/microtiles)
+# The package as a user of another project sees it, and the public headers one by one.
+add_test(NAME install_package
+  COMMAND ${CMAKE_COMMAND} -DBUILD=${CMAKE_BINARY_DIR} -DSOURCE=${CMAKE_SOURCE_DIR}
+          -DSCRATCH=${CMAKE_BINARY_DIR}/package-test -P ${CMAKE_SOURCE_DIR}/tests/package/check.cmake)
+set_tests_properties(install_package PROPERTIES TIMEOUT 600)
+add_test(NAME public_headers
+  COMMAND ${CMAKE_COMMAND} -DCXX=${CMAKE_CXX_COMPILER} -DINCLUDE=${CMAKE_SOURCE_DIR}/include
+          -DSCRATCH=${CMAKE_BINARY_DIR}/headers-test -P ${CMAKE_SOURCE_DIR}/tests/package/headers.cmake)
 
 find_package(Catch2 2 QUIET)
 if(Catch2_FOUND)

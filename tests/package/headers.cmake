@@ -1,0 +1,21 @@
+# ctest public_headers: each public header compiles alone (an empty translation unit including
+# only it) and pulls in no CGAL header.   cmake -DCXX=... -DINCLUDE=... -DSCRATCH=... -P headers.cmake
+file(GLOB headers RELATIVE ${INCLUDE} ${INCLUDE}/microtiles/*.hpp)
+if(NOT headers)
+  message(FATAL_ERROR "no headers in ${INCLUDE}/microtiles")
+endif()
+file(MAKE_DIRECTORY ${SCRATCH})
+foreach(h ${headers})
+  string(MAKE_C_IDENTIFIER ${h} name)
+  file(WRITE ${SCRATCH}/${name}.cpp "#include <${h}>\n")
+  execute_process(COMMAND ${CXX} -std=c++17 -fsyntax-only -H -I${INCLUDE} ${SCRATCH}/${name}.cpp
+                  RESULT_VARIABLE rc ERROR_VARIABLE deps OUTPUT_QUIET)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "${h} does not compile alone:\n${deps}")
+  endif()
+  if(deps MATCHES "CGAL/")
+    message(FATAL_ERROR "${h} includes a CGAL header")
+  endif()
+endforeach()
+list(LENGTH headers n)
+message(STATUS "${n} public headers compile alone, none includes CGAL")
