@@ -8,7 +8,7 @@
 
 namespace microtiles::cli {
 
-// ---- one-line messages (issue 28) ----
+// ---- one-line messages ----
 
 std::vector<std::string> g_args;  // the command line: its paths are escaped wherever they appear
 

@@ -81,7 +81,7 @@ int cmd_decompose(const DecomposeArgs& a) {
   return 0;
 }
 
-// ---- voxel / compare / validate (issue 3) ----
+// ---- voxel / compare / validate ----
 
 
 // --threads, --resolution and --min-class-cubes were checked by the caller.

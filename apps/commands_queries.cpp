@@ -3,7 +3,7 @@
 
 namespace microtiles::cli {
 
-// ---- query / groups (issue 5 parts 3-4) ----
+// ---- query / groups ----
 
 nlohmann::ordered_json motion_json(const Decomposition& d, int id) {
   const RigidMotion& m = d.motions.at(id);
@@ -129,7 +129,7 @@ int cmd_groups(const std::string& dir, bool as_json) {
   return 0;
 }
 
-// ---- rules (issue 5 part 2) ----
+// ---- rules ----
 
 int cmd_rules(const std::string& dir, std::string out, bool as_json) {
   require_file_in(dir, "decomposition.json");
@@ -196,7 +196,7 @@ int cmd_rules(const std::string& dir, std::string out, bool as_json) {
   return 0;
 }
 
-// ---- similar (issue 5 part 1) ----
+// ---- similar ----
 
 
 nlohmann::ordered_json missing_json(const Similarity& s, const std::vector<MissingClass>& v) {

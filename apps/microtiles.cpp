@@ -1,6 +1,6 @@
 // The microtiles command line: a thin layer over the library (SPEC §4, §5).
 //
-// Exit codes (issue 28): 0 success; 1 `verify` found a violation; 2 a user error (bad input, option
+// Exit codes: 0 success; 1 `verify` found a violation; 2 a user error (bad input, option
 // or output target); 3 an internal error (a bug); 4 the system failed us (a write failed: disk full,
 // I/O error, file too large; out of memory; worker threads could not be started); 130 / 143
 // interrupted by SIGINT / SIGTERM. An error is one stderr line "error: ...", never preceded by

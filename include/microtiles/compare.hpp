@@ -1,5 +1,5 @@
 // Measuring a decomposition (voxel, or any program writing the SPEC §4 files) against the exact
-// one of the same mesh (issue 3): area-weighted label agreement under a maximum-weight matching
+// one of the same mesh: area-weighted label agreement under a maximum-weight matching
 // of classes (and of instances), unassigned area, misassigned area near / far from exact borders.
 // Measurement only: areas come from deterministic sample points on the triangles of the exact
 // tiles.ply, each looked up in the other tiles.ply (doubles are fine here: nothing is decided).

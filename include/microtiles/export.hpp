@@ -26,7 +26,7 @@ struct OutputError : std::runtime_error {
 };
 
 // DIR/tiles.ply, the `extra` files (name, content) and DIR/decomposition.json, each written to a
-// temporary file in DIR and renamed into place only once all are complete and flushed (issue 28):
+// temporary file in DIR and renamed into place only once all are complete and flushed:
 // an interruption, a full disk or an exception leaves the previous files intact. Creates DIR.
 // Throws InputError, OutputError, or Interrupted (src/util/cancel.hpp) before the first rename.
 void write_decomposition_files(const Decomposition& d, const std::string& dir,

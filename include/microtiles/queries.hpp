@@ -1,4 +1,4 @@
-// Using the tiles (issue 5, parts 3-4; paper Sec. 3): partial-symmetry queries by set operations
+// Using the tiles (paper Sec. 3): partial-symmetry queries by set operations
 // on F_o, and the permutation groups of the tile classes. No CGAL here: these work on a
 // Decomposition, either freshly computed or read back from DIR/decomposition.json.
 #pragma once

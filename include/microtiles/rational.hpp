@@ -42,7 +42,7 @@ inline bool operator<(const Vec3& a, const Vec3& b) {
 }
 inline bool parallel(const Vec3& a, const Vec3& b) { return cross(a, b).is_zero(); }
 
-// Limits of the exact parser (issue 28): the cost of a number must not grow with its exponent or
+// Limits of the exact parser: the cost of a number must not grow with its exponent or
 // digit count. Every finite double written out exactly in decimal (at most 767 significant digits,
 // magnitude between 4.9e-324 and 1.8e308) is inside them.
 struct RationalLimits {

@@ -1,4 +1,4 @@
-// Headless pictures of decompositions and meshes (issue 4, part 1): a small deterministic software
+// Headless pictures of decompositions and meshes: a small deterministic software
 // rasterizer (orthographic camera, z-buffer, Lambert shading with a fixed camera-space light, dark
 // tile borders and outline, supersampling anti-aliasing) and a PNG writer (stb_image_write).
 // Nothing here needs CGAL, a GPU or a display; the same input gives a byte-identical PNG.

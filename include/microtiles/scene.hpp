@@ -19,7 +19,7 @@ struct InputError : std::runtime_error {
 };
 
 // Largest input file read (mesh, tiles.ply, decomposition.json): 1 GiB. Larger ones are refused
-// before anything is read (issue 28: memory follows the file's real size).
+// before anything is read (memory follows the file's real size).
 constexpr std::uint64_t kMaxInputBytes = std::uint64_t(1) << 30;
 
 // The whole content of a regular file of at most kMaxInputBytes. A directory, FIFO, socket or

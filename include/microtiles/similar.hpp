@@ -1,4 +1,4 @@
-// r-similarity of two shapes (issue 5 part 1; paper Sec. 4-5 and 8). No CGAL here.
+// r-similarity of two shapes (paper Sec. 4-5 and 8). No CGAL here.
 //
 // B is r-similar to A (B ≼ A) iff every point of B is r-symmetric to some point of A. Both are
 // decomposed jointly, B moved by an exact translation so that the parts are farther than 2r apart

@@ -1,4 +1,4 @@
-// The paper's voxel prototype (Sec. 8, App. B) as a baseline for the exact engine (issue 3).
+// The paper's voxel prototype (Sec. 8, App. B) as a baseline for the exact engine.
 // Cubes of side h that the surface passes through are annotated, per candidate motion T of the
 // exact engine's generator, with T when their r-neighbourhood matches under T at cube level; tiles
 // grow over cubes with equal annotations, classes come from transforming tiles and voting. Every

@@ -168,7 +168,7 @@ CompareResult compare_decompositions(const std::string& exact_dir, const std::st
   R.spacing = opt.spacing > 0 ? opt.spacing : (other_h > 0 ? other_h / 2 : diag / 1024);
   if (!(R.spacing > 0) || !(R.h > 0) || !(opt.border_k >= 0)) throw InputError("compare: spacing, h and k must be positive");
   // At most ~kMaxSamples samples (n^2 per triangle, n = its longest side over the spacing): at
-  // diag/1024 the box alone took 1.7 million samples, 1.6 GB and 16 s. Doubles: sampling only.
+  // diag/1024 even a box needs millions. Doubles: sampling only.
   constexpr double kMaxSamples = 200000;
   double longest2 = 0;  // the sum of the triangles' squared longest sides
   for (const auto& t : se.triangles) {

@@ -1,4 +1,4 @@
-// r-similarity by a joint decomposition (issue 5 part 1); see similar.hpp.
+// r-similarity by a joint decomposition; see similar.hpp.
 #include "microtiles/similar.hpp"
 
 #include <algorithm>

@@ -1,4 +1,4 @@
-// Output files that are replaced only when complete (SPEC §4; issue 28): a result is written to a
+// Output files that are replaced only when complete (SPEC §4): a result is written to a
 // temporary file in its target's folder, flushed to disk, and renamed over the target, so an
 // interruption, a full disk or an exception leaves the previous file intact and never a truncated
 // one. Linux: the temporary is unnamed (O_TMPFILE) where the filesystem allows it, so even a kill

@@ -1,5 +1,5 @@
 // decomposition.json read back (SPEC §4): every field checked, one-line messages naming the
-// file, no nlohmann internals, nesting bounded (issue 28). The writer is io/export.cpp.
+// file, no nlohmann internals, nesting bounded. The writer is io/export.cpp.
 
 #include "microtiles/queries.hpp"
 

@@ -1,6 +1,6 @@
 // Mesh file formats (SPEC §2.1): OFF, OBJ, PLY (ASCII / binary LE / binary BE), STL (ASCII /
 // binary), read into a RawMesh. Decimal text goes straight into rationals (parse_rational),
-// binary floats are converted exactly (mpq_set_d). Hostile input (issue 28): counts are checked
+// binary floats are converted exactly (mpq_set_d). Hostile input: counts are checked
 // against what the bytes can hold before anything is allocated.
 #include "io/mesh_formats.hpp"
 

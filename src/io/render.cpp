@@ -1,4 +1,4 @@
-// Software rasterizer for decompositions and meshes (issue 4, part 1). See render.hpp.
+// Software rasterizer for decompositions and meshes. See render.hpp.
 //
 // Pipeline per view: orthographic camera framed on the soup's vertices; every triangle is scanned
 // at `supersample`x the output resolution into a z-buffer that keeps the nearest triangle index per

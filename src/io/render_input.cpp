@@ -1,6 +1,6 @@
 // What `render`, `compare` and `verify` read: tiles.ply (any PLY with instance/class face
 // properties; the header and binary numbers by io/ply.cpp), the legend from decomposition.json,
-// or a plain mesh. Hostile input (issue 28): counts checked before allocation, values finite.
+// or a plain mesh. Hostile input: counts checked before allocation, values finite.
 #include "microtiles/render.hpp"
 
 #include <nlohmann/json.hpp>
@@ -92,7 +92,7 @@ std::string ply_number(double v) {
 // Reads a PLY (ASCII, binary_little_endian or binary_big_endian) with face properties
 // instance/class/red/green/blue (src/io/export.cpp write_ply writes ASCII; other tools may re-save it
 // in binary); properties are located by name, unknown elements and properties are skipped.
-// Hostile input (issue 28): every count is checked against what the remaining bytes can hold
+// Hostile input: every count is checked against what the remaining bytes can hold
 // before anything is allocated; faces need 3 or more indices; values must be finite, indices and
 // ids integers.
 void parse_tiles_ply(std::string_view text, const std::string& label, TriangleSoup& soup) {

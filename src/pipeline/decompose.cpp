@@ -90,7 +90,7 @@ void Engine::find_candidates(Decomposition& D) {
 }  // namespace pipeline
 
 Decomposition decompose(const Scene& scene, const Options& options, const Routes& routes) {
-  CoreSandbox sandbox;  // CORE's diagnostics file, for library callers too (issue 28)
+  CoreSandbox sandbox;  // CORE's diagnostics file, for library callers too
   pipeline::Engine e(scene, options, routes);
   return e.run();
 }

@@ -88,8 +88,7 @@ struct Sheet {
   long long covered_windows = 0, eroded_windows = 0;  // erosions decided by delta_covers / built
   int translated = 0;  // erosions found as translates (empty ones included)
   // The window regions of the motions and their keys. Once the cells are built nothing reads them
-  // again, and they are freed (the castle kept every sheet's to the end and used ~10 GB; freed,
-  // its peak is 3.9 GB).
+  // again, and they are freed: they are most of a sheet's memory.
   struct WindowCaches {
     // Disc ∩ W for the window boxes W seen on this sheet (shared by all motions with that window),
     // only the part of it left to compute when cells were carried in

@@ -1,4 +1,4 @@
-// Cooperative cancellation (issue 28): a process-wide flag that a signal handler may set and long
+// Cooperative cancellation: a process-wide flag that a signal handler may set and long
 // loops poll. Nothing is rolled back here; callers discard partial results (SPEC §4: outputs are
 // replaced only when complete).
 #pragma once

@@ -2,7 +2,7 @@
 // (CGAL/CORE/CoreAux_impl.h): it appends them to the file "Core_Diagnostics" in the *working
 // directory* (CORE_DIAGFILE is a constant, not a setting) and calls exit(1) when it cannot open it
 // (a read-only working directory). There is no way to point it elsewhere, so a CoreSandbox makes
-// the working directory a private temporary directory while the engine runs (issue 28).
+// the working directory a private temporary directory while the engine runs.
 //
 // - Nested and concurrent sandboxes share one directory (reference counted); the caller's working
 //   directory comes back when the last one ends. Resolve relative paths before entering.

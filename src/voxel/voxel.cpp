@@ -1,4 +1,4 @@
-// The voxel method of paper Sec. 8 / App. B (issue 3), exact at cube level:
+// The voxel method of paper Sec. 8 / App. B, exact at cube level:
 //  1. occupancy: cubes [o + h i, o + h (i+1)] (closed) met by a triangle, by an exact separating-
 //     axis test in integer grid units (thresholds are floors/ceilings of exact rationals);
 //  2. slippage per cube centre by the SPEC §1 rules, with exact rational distances;
