@@ -36,6 +36,7 @@ add_library(microtiles STATIC
   src/io/ply.cpp
   src/io/render.cpp
   src/io/render_input.cpp
+  src/io/report_json.cpp
   src/io/scene.cpp
   src/pipeline/adjacency.cpp
   src/pipeline/candidates.cpp

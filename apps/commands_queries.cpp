@@ -137,42 +137,10 @@ int cmd_rules(const std::string& dir, std::string out, bool as_json) {
   check_output_file(out, "-o");
   Decomposition d = read_decomposition(dir);
   AssemblyRules ar = assembly_rules(d);
-  nlohmann::ordered_json j;
-  j["format"] = "microtiles-rules/1";
-  j["decomposition"] = dir;
-  j["rules"] = nlohmann::ordered_json::array();
-  for (size_t k = 0; k < ar.rules.size(); ++k) {
-    const AssemblyRule& r = ar.rules[k];
-    const TileAdjacency& rep = d.adjacency[r.representative];
-    nlohmann::ordered_json o;
-    o["id"] = k;
-    o["classes"] = {r.class_a, r.class_b};
-    o["kinds"] = {to_string(r.kind_a), to_string(r.kind_b)};
-    o["count"] = r.occurrences.size();
-    o["up_to_motions"] = r.up_to_motions;
-    nlohmann::ordered_json occ = nlohmann::ordered_json::array();
-    for (int e : r.occurrences) occ.push_back({d.adjacency[e].a, d.adjacency[e].b});
-    o["occurrences"] = occ;
-    nlohmann::ordered_json b;
-    b["instances"] = {rep.a, rep.b};
-    b["length"] = rep.length;
-    b["polylines"] = rep.polylines;
-    if (!rep.exact.empty()) b["exact"] = nlohmann::ordered_json::parse(rep.exact);
-    o["border"] = b;
-    j["rules"].push_back(o);
-  }
-  j["slippable"] = nlohmann::ordered_json::array();
-  for (const SlippableBorders& sb : ar.slippable)
-    j["slippable"].push_back({{"class", sb.cls}, {"kind", to_string(sb.kind)}, {"bordering_classes", sb.bordering_classes},
-                              {"borders_itself", sb.borders_itself}, {"self_occurrences", sb.self_occurrences}});
-  j["same_class_discrete_pairs"] = ar.same_class_discrete;
-  j["unmatched_images"] = ar.unmatched;
-  j["note"] = "rules with a discrete class are reduced up to motions of its F_o; rules between two slippable "
-              "classes are class pairs (their F_o are continuous families, not enumerated)";
   check_stop();
-  write_file_atomically(out, dump(j, 1) + "\n");
+  write_file_atomically(out, rules_json(d, ar, dir, 1) + "\n");
   if (as_json) {
-    std::cout << dump(j) << "\n";
+    std::cout << rules_json(d, ar, dir, -1) << "\n";
     return 0;
   }
   std::cout << "adjacent instance pairs: " << d.adjacency.size() << "\nassembly rules: " << ar.rules.size() << "\n";
@@ -199,22 +167,6 @@ int cmd_rules(const std::string& dir, std::string out, bool as_json) {
 // ---- similar ----
 
 
-nlohmann::ordered_json missing_json(const Similarity& s, const std::vector<MissingClass>& v) {
-  nlohmann::ordered_json arr = nlohmann::ordered_json::array();
-  for (const MissingClass& m : v) {
-    nlohmann::ordered_json o;
-    o["class"] = m.cls;
-    o["kind"] = to_string(m.kind);
-    o["instances"] = m.instances;
-    nlohmann::ordered_json areas = nlohmann::ordered_json::array();
-    for (int i : m.instances) areas.push_back(s.joint.instances[i].area);
-    o["instance_areas"] = areas;
-    o["area"] = m.area;
-    arr.push_back(o);
-  }
-  return arr;
-}
-
 int cmd_similar(const SimilarArgs& a) {
   Options o;
   o.threads = thread_count(a.threads);
@@ -232,42 +184,15 @@ int cmd_similar(const SimilarArgs& a) {
   std::vector<int> highlight;
   for (const auto* v : {&s.missing_in_a, &s.missing_in_b})
     for (const MissingClass& m : *v) highlight.push_back(m.cls);
-  const std::string note =
-      "the theorem (paper Sec. 5) is stated for (r+eps)-neighbourhoods; this test is exact for r itself";
-  const std::string moved = "B was moved by the exact translation [" + to_string(s.offset.x) + ", " +
-                            to_string(s.offset.y) + ", " + to_string(s.offset.z) + "]: its bounding box starts " +
-                            to_string(s.gap) + " > 2r beyond A's along x, so no r-ball meets both parts";
-  nlohmann::ordered_json j;
-  j["format"] = "microtiles-similarity/1";
-  j["a"] = a.a;
-  j["b"] = a.b;
-  j["r"] = o.r_text;
-  j["r2"] = to_string(o.r2);
-  j["oriented"] = o.oriented;
-  j["reflections"] = o.reflections;
-  j["complete"] = d.complete;
-  j["offset"] = {to_string(s.offset.x), to_string(s.offset.y), to_string(s.offset.z)};
-  j["gap"] = to_string(s.gap);
-  j["joint"] = moved;
-  j["B_similar_to_A"] = s.b_in_a;  // B ≼ A
-  j["A_similar_to_B"] = s.a_in_b;  // A ≼ B
-  j["missing_in_A"] = missing_json(s, s.missing_in_a);  // classes of B that A lacks
-  j["missing_in_B"] = missing_json(s, s.missing_in_b);  // classes of A that B lacks
-  {
-    std::vector<int> ia, ib;
-    for (size_t i = 0; i < s.side.size(); ++i) (s.side[i] == 0 ? ia : ib).push_back(static_cast<int>(i));
-    j["instances_of_A"] = ia;
-    j["instances_of_B"] = ib;
-  }
-  j["note"] = note;
-  write_decomposition_files(d, a.out, {{"similarity.json", dump(j, 1) + "\n"}});
+  const std::string note = kSimilarityNote, moved = similarity_joint_text(s);
+  write_decomposition_files(d, a.out, {{"similarity.json", similarity_json(s, a.a, a.b, 1) + "\n"}});
   if (a.png) {
     RenderOptions ro = iso_view();
     ro.highlight_classes = highlight;  // the classes one side lacks; everything else is dimmed
     write_folder_png(a.out, ro, a.out + "/similar.png");
   }
   if (a.json) {
-    std::cout << dump(j) << "\n";
+    std::cout << similarity_json(s, a.a, a.b, -1) << "\n";
     return 0;
   }
   auto yn = [](bool b) { return b ? "yes" : "no"; };

@@ -93,6 +93,9 @@ struct AssemblyRules {
 
 // Throws InputError when the decomposition carries no adjacency (a file written before it).
 AssemblyRules assembly_rules(const Decomposition& d);
+// rules.json ("microtiles-rules/1") for the rules of `d`, read from the folder `dir`; indent as
+// JSON's dump (-1: one line).
+std::string rules_json(const Decomposition& d, const AssemblyRules& rules, const std::string& dir, int indent = 1);
 
 // Comma-separated non-negative integers ("3,5,9") for the CLI; throws InputError otherwise.
 std::vector<int> parse_id_list(const std::string& text);

@@ -45,4 +45,10 @@ Scene joint_scene(const Scene& a, const Scene& b, const Vec3& offset);
 // Throws InputError as decompose() does.
 Similarity r_similarity(const Scene& a, const Scene& b, const Options& options);
 
+// similarity.json ("microtiles-similarity/1") for the meshes named `a` and `b`; indent as JSON's
+// dump (-1: one line). The joint scene in words, and the note the file carries, for reports.
+std::string similarity_json(const Similarity& s, const std::string& a, const std::string& b, int indent = 1);
+std::string similarity_joint_text(const Similarity& s);
+extern const char* const kSimilarityNote;
+
 }  // namespace microtiles
