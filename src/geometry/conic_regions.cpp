@@ -46,6 +46,7 @@ const Traits& traits() {
 }
 
 BigRat br(const Rational& q) { return BigRat(q.get_mpq_t()); }
+Rational to_rational(const CORE::BigInt& z) { return Rational(mpz_class(z.get_mp())); }  // conic coefficients
 Alg al(const Rational& q) { return Alg(br(q)); }
 
 // The exact description of a straight border a u + b v + c + k sqrt(q) = 0 (a, b, c, q rational,
@@ -474,8 +475,8 @@ ChartBox arc_box(const XCurve& e) {
   ChartBox b{{Rational(std::min(su.first, tu.first)), Rational(std::min(sv.first, tv.first))},
              {Rational(std::max(su.second, tu.second)), Rational(std::max(sv.second, tv.second))}};
   if (e.orientation() == CGAL::COLLINEAR) return b;
-  auto z = [](const auto& c) { return Rational(mpz_class(c.get_mp())); };  // integer coefficients
-  const Rational r = z(e.r()), s = z(e.s()), t = z(e.t()), p = z(e.u()), q = z(e.v()), w = z(e.w());
+  const Rational r = to_rational(e.r()), s = to_rational(e.s()), t = to_rational(e.t()), p = to_rational(e.u()),
+                 q = to_rational(e.v()), w = to_rational(e.w());
   const Rational A = t * t - 4 * r * s, B = 2 * t * p - 4 * r * q, C = p * p - 4 * r * w;
   if (sgn(A) >= 0) throw std::logic_error("internal error: a curved border that is no ellipse");
   const Rational centre = -B / (2 * A), half = sqrt_upper(B * B - 4 * A * C) / (2 * abs(A));
@@ -568,6 +569,15 @@ struct EllipseArc {
     const double r = std::sqrt(kk), eu = -std::sin(th), ev = std::cos(th);
     return {r * (eu / l11 - l21 * ev / (l11 * l22)), r * ev / l22};
   }
+  // The parameter of the point X (cos th, sin th) ~ L^T (X - c), and the point of parameter th.
+  double angle(double x, double y) const {
+    const double px = x - cx, py = y - cy;
+    return std::atan2(l22 * py, l11 * px + l21 * py);
+  }
+  std::array<double, 2> at(double th) const {
+    const double r = std::sqrt(kk), py = r * std::sin(th) / l22;
+    return {cx + (r * std::cos(th) - l21 * py) / l11, cy + py};
+  }
 };
 // The ellipse r u^2 + s v^2 + t uv + p u + q v + w = 0 (k in that order) as c, kk and L; false
 // unless it is a real ellipse.
@@ -596,12 +606,8 @@ bool ellipse_arc(const XCurve& c, EllipseArc* e) {
                        CGAL::to_double(c.u()), CGAL::to_double(c.v()), CGAL::to_double(c.w())},
                       e))
     return false;
-  auto angle = [&](double x, double y) {
-    const double px = x - e->cx, py = y - e->cy;  // (cos th, sin th) ~ L^T (X - c)
-    return std::atan2(e->l22 * py, e->l11 * px + e->l21 * py);
-  };
-  e->th0 = angle(CGAL::to_double(c.source().x()), CGAL::to_double(c.source().y()));
-  e->dth = angle(CGAL::to_double(c.target().x()), CGAL::to_double(c.target().y())) - e->th0;
+  e->th0 = e->angle(CGAL::to_double(c.source().x()), CGAL::to_double(c.source().y()));
+  e->dth = e->angle(CGAL::to_double(c.target().x()), CGAL::to_double(c.target().y())) - e->th0;
   const double two_pi = 2 * std::acos(-1.0);
   if (c.orientation() == CGAL::COUNTERCLOCKWISE) {
     while (e->dth <= 0) e->dth += two_pi;
@@ -683,17 +689,13 @@ double ConicRegion::chart_area() const {
   return area;
 }
 
-std::vector<std::vector<std::vector<std::array<double, 2>>>> ConicRegion::polylines(double tol) const {
-  return polylines_of({this}, tol)[0];
-}
-
 namespace {
 // The conic r u^2 + s v^2 + t uv + p u + q v + w = 0 of a curved arc, divided by its first
 // non-zero coefficient: equal for every arc on one ellipse, however CGAL scaled it.
 using ConicKey = std::array<Rational, 6>;
 ConicKey conic_key(const XCurve& c) {
-  auto z = [](const auto& x) { return Rational(mpz_class(x.get_mp())); };
-  ConicKey k{z(c.r()), z(c.s()), z(c.t()), z(c.u()), z(c.v()), z(c.w())};
+  ConicKey k{to_rational(c.r()), to_rational(c.s()), to_rational(c.t()),
+             to_rational(c.u()), to_rational(c.v()), to_rational(c.w())};
   const auto first = std::find_if(k.begin(), k.end(), [](const Rational& x) { return sgn(x) != 0; });
   const Rational d = *first;
   for (Rational& x : k) x /= d;
@@ -778,14 +780,8 @@ class ArcSampler {
     double step = 0;
     std::vector<std::array<double, 3>> vertices;  // (th, u, v)
     bool sorted = true;
-    double angle(double u, double v) const {
-      const double pu = u - e.cx, pv = v - e.cy;
-      return std::atan2(e.l22 * pv, e.l11 * pu + e.l21 * pv);
-    }
-    std::array<double, 2> at(double th) const {
-      const double r = std::sqrt(e.kk), pv = r * std::sin(th) / e.l22;
-      return {e.cx + (r * std::cos(th) - e.l21 * pv) / e.l11, e.cy + pv};
-    }
+    double angle(double u, double v) const { return e.angle(u, v); }
+    std::array<double, 2> at(double th) const { return e.at(th); }
   };
 
   Ellipse* ellipse_of(const XCurve& c) {
@@ -1482,8 +1478,6 @@ bool SharedBorder::site_maps_to(const RigidMotion& T, const SharedBorder& other)
 // Docking sites on supporting curves (SharedBorder::site_on).
 
 namespace {
-
-Rational to_rational(const CORE::BigInt& z) { return Rational(mpz_class(z.get_mp())); }
 
 // c + k sqrt(q) folded into c when q is the square of a rational, so that equal lines have
 // equal keys.

@@ -70,9 +70,8 @@ class ConicRegion {
   std::vector<ConicRegion> components() const;
   // Area in chart units (double, display only).
   double chart_area() const;
-  // Border loops as polylines within roughly `tol` chart units: [polygon][loop][point].
-  std::vector<std::vector<std::vector<std::array<double, 2>>>> polylines(double tol) const;
-  // The same for regions of one chart at once: arcs that two of them share get the same points.
+  // Border loops of regions of one chart as polylines within roughly `tol` chart units,
+  // [region][polygon][loop][point]; arcs that two of them share get the same points.
   static std::vector<std::vector<std::vector<std::vector<std::array<double, 2>>>>> polylines_of(
       const std::vector<const ConicRegion*>& regions, double tol);
   // The border as exact conic arcs, as a JSON array (coefficients, orientation, endpoints).
