@@ -40,7 +40,6 @@
 
 #include "io/atomic_file.hpp"
 #include "util/cancel.hpp"
-#include "util/core_sandbox.hpp"
 
 using namespace microtiles;
 
@@ -123,12 +122,6 @@ void require_file_in(const std::string& dir, const std::string& name);
 std::string png_bytes(const Image& im);
 void write_folder_png(const std::string& dir, const RenderOptions& ro, const std::string& png);
 std::string dump(const nlohmann::ordered_json& j, int indent = -1);
-// f() inside a CoreSandbox (src/util/core_sandbox.hpp): paths must have been resolved (files read) before.
-template <class F>
-auto in_sandbox(F&& f) {
-  CoreSandbox sandbox;
-  return f();
-}
 int all_cores();
 int thread_count(int requested);
 

@@ -71,7 +71,7 @@ int cmd_decompose(const DecomposeArgs& a) {
   o.tolerance = a.tolerance;
   o.exact_boundaries = a.exact_boundaries;
   o.carry_congruent_cells = a.carry;
-  Decomposition d = in_sandbox([&] { return decompose(s, o); });
+  Decomposition d = decompose(s, o);
   check_stop();
   std::vector<std::pair<std::string, std::string>> extra;
   if (a.exact_boundaries) extra.emplace_back("boundaries.json", d.boundaries_json + "\n");
@@ -113,7 +113,7 @@ int cmd_voxel(VoxelArgs a) {
   Scene s = Scene::load(a.mesh);
   check_stop();
   const VoxelOptions o = voxel_options(s, a);
-  Decomposition d = in_sandbox([&] { return voxel_decompose(s, o); });
+  Decomposition d = voxel_decompose(s, o);
   check_stop();
   write_decomposition_files(d, a.out);
   print_summary(d, a.json);
@@ -174,7 +174,7 @@ int cmd_validate(const ValidateArgs& a) {
   o.oriented = a.oriented;
   o.reflections = a.reflections;
   auto t = Clock::now();
-  Decomposition exact = in_sandbox([&] { return decompose(s, o); });
+  Decomposition exact = decompose(s, o);
   const double exact_s = seconds(t);
   check_stop();
   const std::string exact_dir = a.out + "/exact";
@@ -192,7 +192,7 @@ int cmd_validate(const ValidateArgs& a) {
     va.reflections = a.reflections;
     va.no_prune = a.no_prune;
     t = Clock::now();
-    Decomposition v = in_sandbox([&] { return voxel_decompose(s, voxel_options(s, va)); });
+    Decomposition v = voxel_decompose(s, voxel_options(s, va));
     voxel_s.push_back(seconds(t));
     check_stop();
     const std::string dir = a.out + "/voxel-" + std::to_string(n);

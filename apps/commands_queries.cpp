@@ -178,7 +178,7 @@ int cmd_similar(const SimilarArgs& a) {
   radius_options(A, a.r, a.r_rel, &o.r2, &o.r_text, " of A's diagonal");
   o.oriented = a.oriented;
   o.reflections = a.reflections;
-  Similarity s = in_sandbox([&] { return r_similarity(A, B, o); });
+  Similarity s = r_similarity(A, B, o);
   check_stop();
   const Decomposition& d = s.joint;
   std::vector<int> highlight;
