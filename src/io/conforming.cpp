@@ -87,7 +87,7 @@ ConformingStats make_conforming(std::vector<Vec3>& verts, std::vector<std::array
       const PlaneChart ch(pl);
       Box3 pbox = boxes[faces[0]];
       for (int f : faces) pbox = merge(pbox, boxes[f]);
-      // Where the other planes' triangles meet this plane, and (for the test) its own edges.
+      // Where the other planes' triangles meet this plane.
       std::vector<std::pair<P2, P2>> traces;
       for (int g : grid.query(pbox)) {
         if (plane_of[g] == &pl) continue;
@@ -95,15 +95,15 @@ ConformingStats make_conforming(std::vector<Vec3>& verts, std::vector<std::array
         if (trace(T[g], pl, a, b)) traces.emplace_back(ch.to2d(a), ch.to2d(b));
       }
       std::vector<Tri2> t2;
+      for (int f : faces) t2.push_back({ch.to2d(T[f][0]), ch.to2d(T[f][1]), ch.to2d(T[f][2])});
+      if (forms_triangulation(t2, traces)) continue;
       std::vector<int> o2;
       std::vector<Box3> b3;
-      for (int f : faces) {
-        const Tri2& t = t2.emplace_back(Tri2{ch.to2d(T[f][0]), ch.to2d(T[f][1]), ch.to2d(T[f][2])});
-        o2.push_back(sgn(twice_area(t[0], t[1], t[2])));
-        b3.push_back(boxes[f]);
+      for (size_t k = 0; k < t2.size(); ++k) {
+        o2.push_back(sgn(twice_area(t2[k][0], t2[k][1], t2[k][2])));
+        b3.push_back(boxes[faces[k]]);
       }
-      const bool ok = forms_triangulation(t2, traces);
-      if (!ok) redo.push_back({&pl, std::move(traces), std::move(t2), std::move(o2), std::move(b3)});
+      redo.push_back({&pl, std::move(traces), std::move(t2), std::move(o2), std::move(b3)});
     }
     if (redo.empty()) return st;
     if (round == 4) throw InputError("the mesh could not be made conforming (T-junctions, overlaps or crossing triangles)");
