@@ -7,6 +7,9 @@
 // warnings. Outputs are replaced only when complete (src/io/atomic_file.hpp).
 #include "cli.hpp"
 
+#include <functional>
+#include <memory>
+
 using namespace microtiles;
 using namespace microtiles::cli;
 
@@ -120,117 +123,181 @@ int main(int argc, char** argv) {
 
 namespace {
 
+// A subcommand and what runs it once the command line is parsed. `stoppable`: long work that
+// SIGINT / SIGTERM interrupt cleanly (src/util/cancel.hpp).
+struct Command {
+  CLI::App* app = nullptr;
+  std::function<int()> run;
+  bool stoppable = false;
+};
+
+Command add_info(CLI::App& app) {
+  auto path = std::make_shared<std::string>();
+  auto* cmd = app.add_subcommand("info", "print mesh statistics");
+  cmd->add_option("MESH", *path, "mesh file (OFF, OBJ, PLY, STL)")->required();
+  return {cmd, [path] { return cmd_info(*path); }};
+}
+
+Command add_decompose(CLI::App& app) {
+  auto a = std::make_shared<DecomposeArgs>();
+  auto* cmd = app.add_subcommand("decompose", "compute the exact microtile decomposition");
+  cmd->add_option("MESH", a->mesh, "mesh file (OFF, OBJ, PLY, STL)")->required();
+  add_radius_options(cmd, a->r, a->r_rel);
+  cmd->add_flag("--oriented", a->oriented, "neighbourhoods carry the outward side");
+  cmd->add_flag("--reflections", a->reflections, "admit improper motions");
+  cmd->add_option("-o,--output", a->out, "output directory (default out)");
+  auto* tol = cmd->add_option("--tolerance", a->tolerance, "polyline tolerance of exported curves (default r/100)");
+  cmd->add_flag("--exact-boundaries", a->exact_boundaries, "write boundaries.json with exact arcs");
+  cmd->add_flag("!--no-carry", a->carry,
+                "compute every sheet's cells instead of carrying them to congruent places (slower; the same "
+                "decomposition up to instance numbering)");
+  cmd->add_flag("--json", a->json, "print the summary as JSON");
+  cmd->add_option("--threads", a->threads, "worker threads (default: all cores; at most that many are used)");
+  cmd->add_flag("--png", a->png, "also write tiles.png (iso view, 1200x900)");
+  return {cmd, [a, tol] {
+            a->tolerance_given = tol->count() > 0;
+            return cmd_decompose(*a);
+          },
+          true};
+}
+
+Command add_voxel(CLI::App& app) {
+  auto a = std::make_shared<VoxelArgs>();
+  auto* cmd = app.add_subcommand("voxel", "the paper's voxel prototype (Sec. 8, App. B), same outputs");
+  cmd->add_option("MESH", a->mesh, "mesh file (OFF, OBJ, PLY, STL)")->required();
+  add_radius_options(cmd, a->r, a->r_rel);
+  auto* vres = cmd->add_option("--resolution", a->resolution, "h = diag/N (default 512, the paper's)");
+  cmd->add_option("--h", a->h, "cube side h (exact decimal or p/q)")->excludes(vres);
+  cmd->add_option("-o,--output", a->out, "output directory (default out-voxel)");
+  cmd->add_option("--threads", a->threads, "worker threads (default: all cores; at most that many are used)");
+  cmd->add_option("--min-class-cubes", a->min_cubes, "classes only for tiles of more cubes (default 32)");
+  cmd->add_flag("--no-merge", a->no_merge, "skip the App. B small-tile merge filter");
+  cmd->add_flag("--no-prune", a->no_prune, "keep every candidate motion (no App. B pruning)");
+  cmd->add_flag("--oriented", a->oriented, "neighbourhoods carry the outward side");
+  cmd->add_flag("--reflections", a->reflections, "admit improper motions");
+  cmd->add_flag("--json", a->json, "print the summary as JSON");
+  return {cmd, [a, vres] {
+            a->resolution_given = vres->count() > 0;
+            return cmd_voxel(*a);
+          },
+          true};
+}
+
+Command add_compare(CLI::App& app) {
+  auto a = std::make_shared<CompareArgs>();
+  auto* cmd = app.add_subcommand("compare", "compare a decomposition with the exact one of the same mesh");
+  cmd->add_option("EXACT_DIR", a->exact, "output directory of 'decompose'")->required();
+  cmd->add_option("OTHER_DIR", a->other, "output directory of 'voxel' or another program (SPEC section 4)")->required();
+  cmd->add_option("--csv", a->csv, "also write the result as CSV");
+  cmd->add_option("--k", a->k, "misassigned within k*h of an exact border counts as discretisation (default 2)");
+  return {cmd, [a] { return cmd_compare(*a); }, true};
+}
+
+Command add_validate(CLI::App& app) {
+  auto a = std::make_shared<ValidateArgs>();
+  auto* cmd = app.add_subcommand("validate", "exact once, voxel at several resolutions: convergence table");
+  cmd->add_option("MESH", a->mesh, "mesh file (OFF, OBJ, PLY, STL)")->required();
+  add_radius_options(cmd, a->r, a->r_rel);
+  cmd->add_option("--resolutions", a->resolutions, "comma-separated N (default 64,128,256,512)");
+  cmd->add_option("-o,--output", a->out, "directory for the exact and voxel outputs (default out-validate)");
+  cmd->add_option("--threads", a->threads, "worker threads (default: all cores; at most that many are used)");
+  cmd->add_option("--csv", a->csv, "also write the table as CSV");
+  cmd->add_flag("--oriented", a->oriented, "both methods: neighbourhoods carry the outward side");
+  cmd->add_flag("--reflections", a->reflections, "both methods: admit improper motions");
+  cmd->add_flag("--no-prune", a->no_prune, "voxel: keep every candidate motion (no App. B pruning)");
+  return {cmd, [a] { return cmd_validate(*a); }, true};
+}
+
+Command add_render(CLI::App& app) {
+  auto a = std::make_shared<RenderArgs>();
+  auto* cmd = app.add_subcommand("render", "draw a decomposition (DIR or tiles.ply) or a mesh as a PNG");
+  cmd->add_option("INPUT", a->input, "decomposition directory, tiles.ply, or mesh file")->required();
+  cmd->add_option("-o,--output", a->out, "output PNG (default render.png)");
+  auto* view = cmd->add_option("--view", a->view, "iso, front, back, top, bottom, side/right, left (default iso)");
+  cmd->add_option("--views", a->views, "several views side by side, e.g. iso,top,front")->excludes(view);
+  cmd->add_option("--size", a->size, "WIDTHxHEIGHT of the whole sheet (default 1600x1200)");
+  cmd->add_option("--color", a->color, "class, instance or kind (default class)");
+  auto* hl = cmd->add_option("--highlight", a->highlight, "class id to keep; other classes are dimmed");
+  return {cmd, [a, hl] {
+            a->highlight_given = hl->count() > 0;
+            return cmd_render(*a);
+          }};
+}
+
+Command add_query(CLI::App& app) {
+  auto a = std::make_shared<QueryArgs>();
+  auto* cmd = app.add_subcommand("query", "partial symmetries of a set of instances (intersection of F_o)");
+  cmd->add_option("DIR", a->dir, "output directory of 'decompose'")->required();
+  auto* qi = cmd->add_option("--instances", a->instances, "comma-separated discrete instance ids, e.g. 3,5,9");
+  auto* qc = cmd->add_option("--class", a->cls, "list the instances of class K and the union of their F_o")->excludes(qi);
+  cmd->add_flag("--json", a->json, "print JSON");
+  return {cmd, [a, qc] {
+            a->cls_given = qc->count() > 0;
+            return cmd_query(*a);
+          }};
+}
+
+Command add_groups(CLI::App& app) {
+  struct Args {
+    std::string dir;
+    bool json = false;
+  };
+  auto a = std::make_shared<Args>();
+  auto* cmd = app.add_subcommand("groups", "permutation groups of the discrete tile classes");
+  cmd->add_option("DIR", a->dir, "output directory of 'decompose'")->required();
+  cmd->add_flag("--json", a->json, "print JSON");
+  return {cmd, [a] { return cmd_groups(a->dir, a->json); }};
+}
+
+Command add_rules(CLI::App& app) {
+  struct Args {
+    std::string dir, out;
+    bool json = false;
+  };
+  auto a = std::make_shared<Args>();
+  auto* cmd = app.add_subcommand("rules", "assembly rules (Sec. 6): adjacent tile classes up to motions");
+  cmd->add_option("DIR", a->dir, "output directory of 'decompose'")->required();
+  cmd->add_option("-o,--output", a->out, "rules JSON file (default DIR/rules.json)");
+  cmd->add_flag("--json", a->json, "print the rules JSON on stdout instead of the summary");
+  return {cmd, [a] { return cmd_rules(a->dir, a->out, a->json); }};
+}
+
+Command add_similar(CLI::App& app) {
+  auto a = std::make_shared<SimilarArgs>();
+  auto* cmd = app.add_subcommand("similar", "decide r-similarity of two meshes both ways (joint decomposition)");
+  cmd->add_option("A", a->a, "first mesh")->required();
+  cmd->add_option("B", a->b, "second mesh")->required();
+  auto* sr = cmd->add_option("--r", a->r, "radius r (exact decimal or p/q)");
+  cmd->add_option("--r-rel", a->r_rel, "radius relative to A's bounding-box diagonal (default 0.016)")->excludes(sr);
+  cmd->add_flag("--oriented", a->oriented, "neighbourhoods carry the outward side");
+  cmd->add_flag("--reflections", a->reflections, "admit improper motions");
+  cmd->add_option("-o,--output", a->out, "output directory (default similar)");
+  cmd->add_option("--threads", a->threads, "worker threads (default: all cores; at most that many are used)");
+  cmd->add_flag("!--no-png", a->png, "do not write similar.png");
+  cmd->add_flag("--json", a->json, "print similarity.json on stdout instead of the summary");
+  return {cmd, [a] { return cmd_similar(*a); }, true};
+}
+
+Command add_verify(CLI::App& app) {
+  auto a = std::make_shared<VerifyArgs>();
+  auto* cmd = app.add_subcommand("verify", "check a decomposition pointwise and exactly against SPEC section 1");
+  cmd->add_option("MESH", a->mesh, "the mesh that was decomposed")->required();
+  cmd->add_option("DIR", a->dir, "a directory with decomposition.json and tiles.ply")->required();
+  cmd->add_option("--samples", a->samples, "sample points (default 200, at most 1000000)");
+  cmd->add_option("--seed", a->seed, "random seed (default 1)");
+  cmd->add_option("--margin", a->margin, "minimum distance to other instances' triangles (default r/20)");
+  cmd->add_flag("--json", a->json, "print the report as JSON");
+  cmd->add_flag("--cross-check", a->cross_check, "also decide P_T by polygon-set differences (self-test, slower)");
+  return {cmd, [a] { return cmd_verify(*a); }, true};
+}
+
 int run(int argc, char** argv) {
   CLI::App app{"microtiles: exact microtile decompositions of triangle meshes"};
   app.require_subcommand(1);
-  std::string info_mesh;
-  auto* info = app.add_subcommand("info", "print mesh statistics");
-  info->add_option("MESH", info_mesh, "mesh file (OFF, OBJ, PLY, STL)")->required();
-
-  DecomposeArgs da;
-  auto* dec = app.add_subcommand("decompose", "compute the exact microtile decomposition");
-  dec->add_option("MESH", da.mesh, "mesh file (OFF, OBJ, PLY, STL)")->required();
-  add_radius_options(dec, da.r, da.r_rel);
-  dec->add_flag("--oriented", da.oriented, "neighbourhoods carry the outward side");
-  dec->add_flag("--reflections", da.reflections, "admit improper motions");
-  dec->add_option("-o,--output", da.out, "output directory (default out)");
-  auto* tol = dec->add_option("--tolerance", da.tolerance, "polyline tolerance of exported curves (default r/100)");
-  dec->add_flag("--exact-boundaries", da.exact_boundaries, "write boundaries.json with exact arcs");
-  dec->add_flag("!--no-carry", da.carry,
-                "compute every sheet's cells instead of carrying them to congruent places (slower; the same "
-                "decomposition up to instance numbering)");
-  dec->add_flag("--json", da.json, "print the summary as JSON");
-  dec->add_option("--threads", da.threads, "worker threads (default: all cores; at most that many are used)");
-  dec->add_flag("--png", da.png, "also write tiles.png (iso view, 1200x900)");
-
-  VoxelArgs va;
-  auto* vox = app.add_subcommand("voxel", "the paper's voxel prototype (Sec. 8, App. B), same outputs");
-  vox->add_option("MESH", va.mesh, "mesh file (OFF, OBJ, PLY, STL)")->required();
-  add_radius_options(vox, va.r, va.r_rel);
-  auto* vres = vox->add_option("--resolution", va.resolution, "h = diag/N (default 512, the paper's)");
-  vox->add_option("--h", va.h, "cube side h (exact decimal or p/q)")->excludes(vres);
-  vox->add_option("-o,--output", va.out, "output directory (default out-voxel)");
-  vox->add_option("--threads", va.threads, "worker threads (default: all cores; at most that many are used)");
-  vox->add_option("--min-class-cubes", va.min_cubes, "classes only for tiles of more cubes (default 32)");
-  vox->add_flag("--no-merge", va.no_merge, "skip the App. B small-tile merge filter");
-  vox->add_flag("--no-prune", va.no_prune, "keep every candidate motion (no App. B pruning)");
-  vox->add_flag("--oriented", va.oriented, "neighbourhoods carry the outward side");
-  vox->add_flag("--reflections", va.reflections, "admit improper motions");
-  vox->add_flag("--json", va.json, "print the summary as JSON");
-
-  CompareArgs ca;
-  auto* cmp = app.add_subcommand("compare", "compare a decomposition with the exact one of the same mesh");
-  cmp->add_option("EXACT_DIR", ca.exact, "output directory of 'decompose'")->required();
-  cmp->add_option("OTHER_DIR", ca.other, "output directory of 'voxel' or another program (SPEC section 4)")->required();
-  cmp->add_option("--csv", ca.csv, "also write the result as CSV");
-  cmp->add_option("--k", ca.k, "misassigned within k*h of an exact border counts as discretisation (default 2)");
-
-  ValidateArgs vla;
-  auto* val = app.add_subcommand("validate", "exact once, voxel at several resolutions: convergence table");
-  val->add_option("MESH", vla.mesh, "mesh file (OFF, OBJ, PLY, STL)")->required();
-  add_radius_options(val, vla.r, vla.r_rel);
-  val->add_option("--resolutions", vla.resolutions, "comma-separated N (default 64,128,256,512)");
-  val->add_option("-o,--output", vla.out, "directory for the exact and voxel outputs (default out-validate)");
-  val->add_option("--threads", vla.threads, "worker threads (default: all cores; at most that many are used)");
-  val->add_option("--csv", vla.csv, "also write the table as CSV");
-  val->add_flag("--oriented", vla.oriented, "both methods: neighbourhoods carry the outward side");
-  val->add_flag("--reflections", vla.reflections, "both methods: admit improper motions");
-  val->add_flag("--no-prune", vla.no_prune, "voxel: keep every candidate motion (no App. B pruning)");
-
-  RenderArgs ra;
-  auto* ren = app.add_subcommand("render", "draw a decomposition (DIR or tiles.ply) or a mesh as a PNG");
-  ren->add_option("INPUT", ra.input, "decomposition directory, tiles.ply, or mesh file")->required();
-  ren->add_option("-o,--output", ra.out, "output PNG (default render.png)");
-  auto* view_opt = ren->add_option("--view", ra.view, "iso, front, back, top, bottom, side/right, left (default iso)");
-  ren->add_option("--views", ra.views, "several views side by side, e.g. iso,top,front")->excludes(view_opt);
-  ren->add_option("--size", ra.size, "WIDTHxHEIGHT of the whole sheet (default 1600x1200)");
-  ren->add_option("--color", ra.color, "class, instance or kind (default class)");
-  auto* hl = ren->add_option("--highlight", ra.highlight, "class id to keep; other classes are dimmed");
-
-  QueryArgs qa;
-  auto* qry = app.add_subcommand("query", "partial symmetries of a set of instances (intersection of F_o)");
-  qry->add_option("DIR", qa.dir, "output directory of 'decompose'")->required();
-  auto* qi = qry->add_option("--instances", qa.instances, "comma-separated discrete instance ids, e.g. 3,5,9");
-  auto* qc = qry->add_option("--class", qa.cls, "list the instances of class K and the union of their F_o")->excludes(qi);
-  qry->add_flag("--json", qa.json, "print JSON");
-
-  std::string groups_dir;
-  bool groups_json = false;
-  auto* grp = app.add_subcommand("groups", "permutation groups of the discrete tile classes");
-  grp->add_option("DIR", groups_dir, "output directory of 'decompose'")->required();
-  grp->add_flag("--json", groups_json, "print JSON");
-
-  std::string rules_dir, rules_out;
-  bool rules_json = false;
-  auto* rul = app.add_subcommand("rules", "assembly rules (Sec. 6): adjacent tile classes up to motions");
-  rul->add_option("DIR", rules_dir, "output directory of 'decompose'")->required();
-  rul->add_option("-o,--output", rules_out, "rules JSON file (default DIR/rules.json)");
-  rul->add_flag("--json", rules_json, "print the rules JSON on stdout instead of the summary");
-
-  SimilarArgs sa;
-  auto* sim = app.add_subcommand("similar", "decide r-similarity of two meshes both ways (joint decomposition)");
-  sim->add_option("A", sa.a, "first mesh")->required();
-  sim->add_option("B", sa.b, "second mesh")->required();
-  auto* sr = sim->add_option("--r", sa.r, "radius r (exact decimal or p/q)");
-  sim->add_option("--r-rel", sa.r_rel, "radius relative to A's bounding-box diagonal (default 0.016)")->excludes(sr);
-  sim->add_flag("--oriented", sa.oriented, "neighbourhoods carry the outward side");
-  sim->add_flag("--reflections", sa.reflections, "admit improper motions");
-  sim->add_option("-o,--output", sa.out, "output directory (default similar)");
-  sim->add_option("--threads", sa.threads, "worker threads (default: all cores; at most that many are used)");
-  sim->add_flag("!--no-png", sa.png, "do not write similar.png");
-  sim->add_flag("--json", sa.json, "print similarity.json on stdout instead of the summary");
-
-  VerifyArgs vfa;
-  auto* vfy = app.add_subcommand("verify", "check a decomposition pointwise and exactly against SPEC section 1");
-  vfy->add_option("MESH", vfa.mesh, "the mesh that was decomposed")->required();
-  vfy->add_option("DIR", vfa.dir, "a directory with decomposition.json and tiles.ply")->required();
-  vfy->add_option("--samples", vfa.samples, "sample points (default 200, at most 1000000)");
-  vfy->add_option("--seed", vfa.seed, "random seed (default 1)");
-  vfy->add_option("--margin", vfa.margin, "minimum distance to other instances' triangles (default r/20)");
-  vfy->add_flag("--json", vfa.json, "print the report as JSON");
-  vfy->add_flag("--cross-check", vfa.cross_check, "also decide P_T by polygon-set differences (self-test, slower)");
-
-
+  // In the order of --help.
+  const std::vector<Command> commands{add_info(app),     add_decompose(app), add_voxel(app),  add_compare(app),
+                                      add_validate(app), add_render(app),    add_query(app),  add_groups(app),
+                                      add_rules(app),    add_similar(app),   add_verify(app)};
   refuse_flag_values(named_subcommand(app, argc, argv), argc, argv);
   try {
     app.parse(argc, argv);
@@ -242,22 +309,11 @@ int run(int argc, char** argv) {
   }
   for (const CLI::App* cmd : app.get_subcommands()) refuse_empty_values(cmd);
   g_stderr->install();  // from here on warnings wait for the outcome
-  da.tolerance_given = tol->count() > 0;
-  va.resolution_given = vres->count() > 0;
-  ra.highlight_given = hl->count() > 0;
-  qa.cls_given = qc->count() > 0;
-  if (*dec || *vox || *val || *sim || *cmp || *vfy) install_stop_handlers();
-  if (*info) return cmd_info(info_mesh);
-  if (*dec) return cmd_decompose(da);
-  if (*ren) return cmd_render(ra);
-  if (*qry) return cmd_query(qa);
-  if (*grp) return cmd_groups(groups_dir, groups_json);
-  if (*vox) return cmd_voxel(va);
-  if (*cmp) return cmd_compare(ca);
-  if (*val) return cmd_validate(vla);
-  if (*sim) return cmd_similar(sa);
-  if (*rul) return cmd_rules(rules_dir, rules_out, rules_json);
-  if (*vfy) return cmd_verify(vfa);
+  for (const Command& c : commands) {
+    if (!*c.app) continue;
+    if (c.stoppable) install_stop_handlers();
+    return c.run();
+  }
   return 0;
 }
 

@@ -118,29 +118,164 @@ std::vector<int> class_motions(const Decomposition& d, int cls) {
   return {all.begin(), all.end()};
 }
 
-std::vector<ClassGroup> permutation_groups(const Decomposition& d) {
-  // Motions by value (keys point into d.motions: no copies).
+namespace {
+
+// Motions of a decomposition by value (keys point into d.motions: no copies), with inverses looked
+// up once.
+class MotionLookup {
+ public:
+  explicit MotionLookup(const Decomposition& d) : d_(d), inverses_(d.motions.size(), -2) {
+    index_.reserve(d.motions.size());
+    for (int i = 0; i < static_cast<int>(d.motions.size()); ++i) index_.emplace(&d.motions[i], i);
+  }
+  int index_of(const RigidMotion& m) const {
+    auto it = index_.find(&m);
+    return it == index_.end() ? -1 : it->second;
+  }
+  int inverse_of(int m) {
+    if (inverses_[m] == -2) {  // -2: not yet known
+      inverses_[m] = index_of(d_.motions[m].inverse());
+      // (m is the inverse's inverse as the index names it unless d.motions repeats a motion)
+      if (inverses_[m] >= 0 && index_of(d_.motions[m]) == m) inverses_[inverses_[m]] = m;
+    }
+    return inverses_[m];
+  }
+
+ private:
   struct ByValue {
     size_t operator()(const RigidMotion* m) const { return RigidMotionHash()(*m); }
     bool operator()(const RigidMotion* a, const RigidMotion* b) const { return *a == *b; }
   };
-  std::unordered_map<const RigidMotion*, int, ByValue, ByValue> index;
-  index.reserve(d.motions.size());
-  for (int i = 0; i < static_cast<int>(d.motions.size()); ++i) index.emplace(&d.motions[i], i);
-  auto index_of = [&](const RigidMotion& m) {
-    auto it = index.find(&m);
-    return it == index.end() ? -1 : it->second;
-  };
-  std::vector<int> inverses(d.motions.size(), -2);  // -2: not yet known
-  auto inverse_of = [&](int m) {
-    if (inverses[m] == -2) {
-      inverses[m] = index_of(d.motions[m].inverse());
-      // (m is the inverse's inverse as the index names it unless d.motions repeats a motion)
-      if (inverses[m] >= 0 && index_of(d.motions[m]) == m) inverses[inverses[m]] = m;
-    }
-    return inverses[m];
-  };
+  const Decomposition& d_;
+  std::unordered_map<const RigidMotion*, int, ByValue, ByValue> index_;
+  std::vector<int> inverses_;
+};
 
+void fail(ClassGroup& g, const std::string& why) {
+  if (g.consistent) g.inconsistency = why;
+  g.consistent = false;
+}
+
+// Consistency of the recorded images with the groupoid structure (see the top comment).
+void check_images(const Decomposition& d, const TileClass& c, MotionLookup& motions, ClassGroup& g) {
+  const TileInstance& tau = d.instances[g.representative];
+  auto inverse_of = [&](int m) { return motions.inverse_of(m); };
+  if (g.unknown_images > 0) fail(g, std::to_string(g.unknown_images) + " images of F_o(τ) are unknown");
+  {
+    std::map<int, int> hits;
+    for (size_t k = 0; k < tau.motions.size() && k < tau.images.size(); ++k)
+      if (tau.images[k] >= 0) ++hits[tau.images[k]];
+    for (const auto& [to, count] : hits)
+      if (d.instances[to].cls != c.id)
+        fail(g, "F_o(" + std::to_string(tau.id) + ") maps it onto instance " + std::to_string(to) + " of another class");
+    for (int i : c.instances)
+      if (hits[i] != static_cast<int>(g.self_motions.size()))
+        fail(g, "F_o(" + std::to_string(tau.id) + ") maps it onto instance " + std::to_string(i) + " " +
+             std::to_string(hits[i]) + " times, not |G_tau| = " + std::to_string(g.self_motions.size()));
+  }
+  for (int i : c.instances) {
+    const TileInstance& t = d.instances[i];
+    int self = 0;
+    for (size_t k = 0; k < t.motions.size() && k < t.images.size(); ++k) {
+      const int to = t.images[k];
+      if (to == i) ++self;
+      if (to < 0) continue;
+      const int inv = inverse_of(t.motions[k]);
+      if (inv < 0 || image_of(d.instances[to], inv) != i)
+        fail(g, "motion " + std::to_string(t.motions[k]) + " maps instance " + std::to_string(i) + " onto " +
+             std::to_string(to) + " but its inverse does not map " + std::to_string(to) + " back");
+    }
+    if (self != static_cast<int>(g.self_motions.size()))
+      fail(g, "instance " + std::to_string(i) + " has " + std::to_string(self) + " self-motions, instance " +
+           std::to_string(tau.id) + " has " + std::to_string(g.self_motions.size()));
+  }
+}
+
+// A small generating set of G_τ: greedily add elements not yet in the generated subgroup.
+// Products stay inside the recorded G_τ (a finite group when the images are consistent; if
+// they are not, a product may fall outside it, and the closure of arbitrary motions can be
+// infinite, e.g. rotations about parallel axes generate translations): products outside it
+// are reported and not followed.
+void find_self_generators(const Decomposition& d, ClassGroup& g) {
+  std::set<RigidMotion> self_set;
+  for (int m : g.self_motions) self_set.insert(d.motions[m]);
+  std::set<RigidMotion> sub{RigidMotion::identity()};
+  for (int m : g.self_motions) {
+    const RigidMotion& e = d.motions[m];
+    if (sub.count(e)) continue;
+    g.self_generators.push_back(m);
+    std::vector<RigidMotion> frontier(sub.begin(), sub.end());
+    while (!frontier.empty()) {  // close under multiplication by the generators
+      std::vector<RigidMotion> next;
+      for (const RigidMotion& x : frontier)
+        for (int gm : g.self_generators) {
+          RigidMotion y = d.motions[gm] * x;
+          if (!self_set.count(y)) {
+            fail(g, "G_tau is not closed under composition");
+            continue;
+          }
+          if (sub.insert(y).second) next.push_back(y);
+        }
+      frontier.swap(next);
+    }
+  }
+}
+
+// Generators of G_τ ≀ S_n as permutations of the instances with one motion per instance: the
+// transposition (τ_0 τ_1), the cycle (τ_0 … τ_{n-1}) and the self-motions of τ_0.
+void find_generators(const Decomposition& d, MotionLookup& motions, ClassGroup& g) {
+  const TileInstance& tau = d.instances[g.representative];
+  auto inverse_of = [&](int m) { return motions.inverse_of(m); };
+  auto index_of = [&](const RigidMotion& m) { return motions.index_of(m); };
+  const int n = g.n;
+  auto identity_perm = [&] {
+    std::vector<int> p = g.instances;
+    return p;
+  };
+  // The motion of F_o(τ_i) onto τ_j: recorded directly, else composed through τ_0 (g_j g_i⁻¹).
+  auto transport = [&](int i, int j) {
+    const TileInstance& from = d.instances[g.instances[i]];
+    int m = motion_onto(from, g.instances[j]);
+    if (m >= 0) return m;
+    const int gi = motion_onto(tau, g.instances[i]), gj = motion_onto(tau, g.instances[j]);
+    if (gi < 0 || gj < 0) return -1;
+    m = index_of(d.motions[gj] * d.motions[gi].inverse());
+    if (m >= 0 && !std::binary_search(from.motions.begin(), from.motions.end(), m)) m = -1;
+    return m;
+  };
+  if (n >= 2) {
+    // Transposition (τ_0 τ_1): f on τ_0, f⁻¹ on τ_1.
+    std::vector<int> perm = identity_perm(), mot(n, 0);
+    std::swap(perm[0], perm[1]);
+    mot[0] = transport(0, 1);
+    mot[1] = mot[0] >= 0 ? inverse_of(mot[0]) : transport(1, 0);
+    g.generators.push_back(perm);
+    g.generator_motions.push_back(mot);
+    g.generator_kinds.push_back("transposition");
+  }
+  if (n >= 3) {
+    std::vector<int> perm(n), mot(n);
+    for (int i = 0; i < n; ++i) {
+      perm[i] = g.instances[(i + 1) % n];
+      mot[i] = transport(i, (i + 1) % n);
+    }
+    g.generators.push_back(perm);
+    g.generator_motions.push_back(mot);
+    g.generator_kinds.push_back("cycle");
+  }
+  for (int m : g.self_generators) {
+    std::vector<int> mot(n, 0);
+    mot[0] = m;
+    g.generators.push_back(identity_perm());
+    g.generator_motions.push_back(mot);
+    g.generator_kinds.push_back("self");
+  }
+}
+
+}  // namespace
+
+std::vector<ClassGroup> permutation_groups(const Decomposition& d) {
+  MotionLookup motions(d);
   std::vector<ClassGroup> out;
   for (const TileClass& c : d.classes) {
     if (c.kind != TileKind::Discrete || c.instances.empty()) continue;
@@ -155,121 +290,14 @@ std::vector<ClassGroup> permutation_groups(const Decomposition& d) {
       if (img == tau.id) g.self_motions.push_back(tau.motions[k]);
       if (img < 0) ++g.unknown_images;
     }
-
-    // Consistency of the recorded images with the groupoid structure (see the top comment).
-    auto fail = [&](const std::string& why) {
-      if (g.consistent) g.inconsistency = why;
-      g.consistent = false;
-    };
-    if (g.unknown_images > 0) fail(std::to_string(g.unknown_images) + " images of F_o(τ) are unknown");
-    {
-      std::map<int, int> hits;
-      for (size_t k = 0; k < tau.motions.size() && k < tau.images.size(); ++k)
-        if (tau.images[k] >= 0) ++hits[tau.images[k]];
-      for (const auto& [to, count] : hits)
-        if (d.instances[to].cls != c.id)
-          fail("F_o(" + std::to_string(tau.id) + ") maps it onto instance " + std::to_string(to) + " of another class");
-      for (int i : c.instances)
-        if (hits[i] != static_cast<int>(g.self_motions.size()))
-          fail("F_o(" + std::to_string(tau.id) + ") maps it onto instance " + std::to_string(i) + " " +
-               std::to_string(hits[i]) + " times, not |G_tau| = " + std::to_string(g.self_motions.size()));
-    }
-    for (int i : c.instances) {
-      const TileInstance& t = d.instances[i];
-      int self = 0;
-      for (size_t k = 0; k < t.motions.size() && k < t.images.size(); ++k) {
-        const int to = t.images[k];
-        if (to == i) ++self;
-        if (to < 0) continue;
-        const int inv = inverse_of(t.motions[k]);
-        if (inv < 0 || image_of(d.instances[to], inv) != i)
-          fail("motion " + std::to_string(t.motions[k]) + " maps instance " + std::to_string(i) + " onto " +
-               std::to_string(to) + " but its inverse does not map " + std::to_string(to) + " back");
-      }
-      if (self != static_cast<int>(g.self_motions.size()))
-        fail("instance " + std::to_string(i) + " has " + std::to_string(self) + " self-motions, instance " +
-             std::to_string(tau.id) + " has " + std::to_string(g.self_motions.size()));
-    }
-
-    // A small generating set of G_τ: greedily add elements not yet in the generated subgroup.
-    // Products stay inside the recorded G_τ (a finite group when the images are consistent; if
-    // they are not, a product may fall outside it, and the closure of arbitrary motions can be
-    // infinite, e.g. rotations about parallel axes generate translations): products outside it
-    // are reported and not followed.
-    {
-      std::set<RigidMotion> self_set;
-      for (int m : g.self_motions) self_set.insert(d.motions[m]);
-      std::set<RigidMotion> sub{RigidMotion::identity()};
-      for (int m : g.self_motions) {
-        const RigidMotion& e = d.motions[m];
-        if (sub.count(e)) continue;
-        g.self_generators.push_back(m);
-        std::vector<RigidMotion> frontier(sub.begin(), sub.end());
-        while (!frontier.empty()) {  // close under multiplication by the generators
-          std::vector<RigidMotion> next;
-          for (const RigidMotion& x : frontier)
-            for (int gm : g.self_generators) {
-              RigidMotion y = d.motions[gm] * x;
-              if (!self_set.count(y)) {
-                fail("G_tau is not closed under composition");
-                continue;
-              }
-              if (sub.insert(y).second) next.push_back(y);
-            }
-          frontier.swap(next);
-        }
-      }
-    }
-
+    check_images(d, c, motions, g);
+    find_self_generators(d, g);
     // |G_τ|^n · n!
     mpz_class order = 1, base = static_cast<unsigned long>(g.self_motions.size());
     for (int i = 0; i < g.n; ++i) order *= base;
     for (int i = 2; i <= g.n; ++i) order *= i;
     g.order = order.get_str();
-
-    const int n = g.n;
-    auto identity_perm = [&] {
-      std::vector<int> p = g.instances;
-      return p;
-    };
-    // The motion of F_o(τ_i) onto τ_j: recorded directly, else composed through τ_0 (g_j g_i⁻¹).
-    auto transport = [&](int i, int j) {
-      const TileInstance& from = d.instances[g.instances[i]];
-      int m = motion_onto(from, g.instances[j]);
-      if (m >= 0) return m;
-      const int gi = motion_onto(tau, g.instances[i]), gj = motion_onto(tau, g.instances[j]);
-      if (gi < 0 || gj < 0) return -1;
-      m = index_of(d.motions[gj] * d.motions[gi].inverse());
-      if (m >= 0 && !std::binary_search(from.motions.begin(), from.motions.end(), m)) m = -1;
-      return m;
-    };
-    if (n >= 2) {
-      // Transposition (τ_0 τ_1): f on τ_0, f⁻¹ on τ_1.
-      std::vector<int> perm = identity_perm(), mot(n, 0);
-      std::swap(perm[0], perm[1]);
-      mot[0] = transport(0, 1);
-      mot[1] = mot[0] >= 0 ? inverse_of(mot[0]) : transport(1, 0);
-      g.generators.push_back(perm);
-      g.generator_motions.push_back(mot);
-      g.generator_kinds.push_back("transposition");
-    }
-    if (n >= 3) {
-      std::vector<int> perm(n), mot(n);
-      for (int i = 0; i < n; ++i) {
-        perm[i] = g.instances[(i + 1) % n];
-        mot[i] = transport(i, (i + 1) % n);
-      }
-      g.generators.push_back(perm);
-      g.generator_motions.push_back(mot);
-      g.generator_kinds.push_back("cycle");
-    }
-    for (int m : g.self_generators) {
-      std::vector<int> mot(n, 0);
-      mot[0] = m;
-      g.generators.push_back(identity_perm());
-      g.generator_motions.push_back(mot);
-      g.generator_kinds.push_back("self");
-    }
+    find_generators(d, motions, g);
     out.push_back(std::move(g));
   }
   return out;

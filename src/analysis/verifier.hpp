@@ -751,6 +751,15 @@ class Verifier {
   }
 
   void check_sample(long long index, const Vec3& x, int pl, int inst);
+  void check_kind(long long index, const Vec3& x, int inst, const Kind& found);
+  void check_soundness(long long index, const Vec3& x, int inst, const std::vector<PlaneGroup>& gx,
+                       const std::vector<int>& claimed, std::map<int, bool>& memo);
+  std::vector<RigidMotion> alignments_at(const NearSet& nx, long long& irrational);
+  void check_completeness(long long index, const Vec3& x, int inst, const NearSet& nx,
+                          const std::vector<PlaneGroup>& gx, const std::vector<int>& claimed,
+                          std::map<int, bool>& memo);
+  std::string class_problem(int inst, int J, int m, const std::vector<int>& claimed);
+  void check_classes(long long index, const Vec3& x, int pl, int inst, const std::vector<int>& claimed);
 
   struct Tile {
     std::array<Vec3, 3> v;

@@ -19,28 +19,9 @@ void Verifier::check_sample(long long index, const Vec3& x, int pl, int inst) {
   const NearSet nx = near(x);
   const std::vector<PlaneGroup> gx = groups(nx.faces);
 
-  // 1. kind
-  Kind found{TileKind::Discrete, Vec3()};
-  if (I.kind == TileKind::Unassigned) {
-    ++report_.unassigned;
-  } else {
-    found = kind_at(x, pl, nx);
-    ++report_.kind.checked;
-    bool ok = found.kind == I.kind;
-    if (ok && found.kind == TileKind::Extrusion) ok = I.direction && !I.direction->is_zero() && parallel(*I.direction, found.dir);
-    if (ok) {
-      ++report_.kind.passed;
-    } else {
-      std::string got = to_string(found.kind);
-      if (found.kind == TileKind::Extrusion)
-        got += " along (" + to_string(found.dir.x) + ", " + to_string(found.dir.y) + ", " + to_string(found.dir.z) + ")";
-      std::string claimed = to_string(I.kind);
-      if (I.kind == TileKind::Extrusion && I.direction)
-        claimed += " along (" + to_string(I.direction->x) + ", " + to_string(I.direction->y) + ", " +
-                   to_string(I.direction->z) + ")";
-      record("kind", index, x, inst, "claimed " + claimed + ", found " + got);
-    }
-  }
+  const Kind found = I.kind == TileKind::Unassigned ? Kind{} : kind_at(x, pl, nx);
+  if (I.kind == TileKind::Unassigned) ++report_.unassigned;
+  else check_kind(index, x, inst, found);
   if (I.kind != TileKind::Discrete) return;
 
   std::vector<int> claimed;
@@ -48,155 +29,198 @@ void Verifier::check_sample(long long index, const Vec3& x, int pl, int inst) {
   std::sort(claimed.begin(), claimed.end());
   claimed.erase(std::unique(claimed.begin(), claimed.end()), claimed.end());
   std::map<int, bool> memo;
+  check_soundness(index, x, inst, gx, claimed, memo);
+  if (found.kind == TileKind::Discrete) check_completeness(index, x, inst, nx, gx, claimed, memo);
+  check_classes(index, x, pl, inst, claimed);
+}
 
-  // 2. soundness: every claimed T has x ∈ P_T
-  {
-    ++report_.soundness.checked;
-    std::vector<int> bad;
-    for (int m : claimed)
-      if (!in_PT(x, gx, m, memo)) bad.push_back(m);
-    if (bad.empty()) {
-      ++report_.soundness.passed;
-    } else {
-      std::string why = std::to_string(bad.size()) + " of " + std::to_string(claimed.size()) +
-                        " claimed motions do not have x in P_T";
-      if (!reflections_)
-        for (int m : bad)
-          if (motions_[m].det() < 0) {
-            why += " (improper motions claimed under \"reflections\": false)";
-            break;
-          }
-      record("soundness", index, x, inst, why, bad);
-    }
+namespace {
+std::string kind_text(TileKind kind, const Vec3* dir) {
+  std::string s = to_string(kind);
+  if (kind == TileKind::Extrusion && dir)
+    s += " along (" + to_string(dir->x) + ", " + to_string(dir->y) + ", " + to_string(dir->z) + ")";
+  return s;
+}
+}  // namespace
+
+// 1. kind: slippage at x as the claimed tile kind says (SPEC §1).
+void Verifier::check_kind(long long index, const Vec3& x, int inst, const Kind& found) {
+  const TileInstance& I = d_.instances[size_t(inst)];
+  ++report_.kind.checked;
+  bool ok = found.kind == I.kind;
+  if (ok && found.kind == TileKind::Extrusion) ok = I.direction && !I.direction->is_zero() && parallel(*I.direction, found.dir);
+  if (ok) {
+    ++report_.kind.passed;
+    return;
   }
+  record("kind", index, x, inst,
+         "claimed " + kind_text(I.kind, I.direction ? &*I.direction : nullptr) + ", found " +
+             kind_text(found.kind, &found.dir));
+}
 
-  // 3. completeness: the rational alignments of one frame at x that pass are exactly F_o(I)
-  if (found.kind == TileKind::Discrete) {
-    std::vector<Frame> frames = frames_at(nx);
-    // Preferred kind first (two lines, then line-plane, then three planes), then fewest partners.
-    std::vector<std::pair<std::pair<int, size_t>, size_t>> order;
-    for (size_t k = 0; k < frames.size(); ++k) {
-      const auto& b = global_frames(frames[k].kind);
-      auto it = b.find(frames[k].key);
-      order.push_back({{frames[k].kind, it == b.end() ? 0 : it->second.size()}, k});
-    }
-    std::sort(order.begin(), order.end());
-    std::vector<RigidMotion> cands;
-    long long irrational = -1;
-    for (const auto& o : order) {
-      const Frame& f = frames[o.second];
-      const auto& b = global_frames(f.kind);
-      auto it = b.find(f.key);
-      std::vector<RigidMotion> c;
-      long long irr = 0;
-      if (it != b.end())
-        for (const Frame& g : it->second) align(f, g, reflections_, c, irr);
-      if (irrational < 0 || irr < irrational) {
-        irrational = irr;
-        cands = std::move(c);
+// 2. soundness: every claimed T has x ∈ P_T.
+void Verifier::check_soundness(long long index, const Vec3& x, int inst, const std::vector<PlaneGroup>& gx,
+                               const std::vector<int>& claimed, std::map<int, bool>& memo) {
+  ++report_.soundness.checked;
+  std::vector<int> bad;
+  for (int m : claimed)
+    if (!in_PT(x, gx, m, memo)) bad.push_back(m);
+  if (bad.empty()) {
+    ++report_.soundness.passed;
+    return;
+  }
+  std::string why = std::to_string(bad.size()) + " of " + std::to_string(claimed.size()) +
+                    " claimed motions do not have x in P_T";
+  if (!reflections_)
+    for (int m : bad)
+      if (motions_[m].det() < 0) {
+        why += " (improper motions claimed under \"reflections\": false)";
+        break;
       }
-      if (irrational == 0) break;
+  record("soundness", index, x, inst, why, bad);
+}
+
+// The rational alignments of the frame at x with the fewest irrational ones (zero ends the
+// search): preferred kind first (two lines, then line-plane, then three planes), then fewest
+// partners. `irrational` is left at that count, or -1 when x has no frame.
+std::vector<RigidMotion> Verifier::alignments_at(const NearSet& nx, long long& irrational) {
+  std::vector<Frame> frames = frames_at(nx);
+  std::vector<std::pair<std::pair<int, size_t>, size_t>> order;
+  for (size_t k = 0; k < frames.size(); ++k) {
+    const auto& b = global_frames(frames[k].kind);
+    auto it = b.find(frames[k].key);
+    order.push_back({{frames[k].kind, it == b.end() ? 0 : it->second.size()}, k});
+  }
+  std::sort(order.begin(), order.end());
+  std::vector<RigidMotion> cands;
+  irrational = -1;
+  for (const auto& o : order) {
+    const Frame& f = frames[o.second];
+    const auto& b = global_frames(f.kind);
+    auto it = b.find(f.key);
+    std::vector<RigidMotion> c;
+    long long irr = 0;
+    if (it != b.end())
+      for (const Frame& g : it->second) align(f, g, reflections_, c, irr);
+    if (irrational < 0 || irr < irrational) {
+      irrational = irr;
+      cands = std::move(c);
     }
-    const bool decidable = irrational == 0;
-    std::vector<int> passing;
-    if (!frames.empty()) {
-      std::set<int> ids;
-      for (const RigidMotion& T : cands) ids.insert(motions_.intern(T));
-      report_.candidates += (long long)ids.size();
-      for (int m : ids)
-        if (plausible(x, nx, m) && in_PT(x, gx, m, memo)) passing.push_back(m);
+    if (irrational == 0) break;
+  }
+  return cands;
+}
+
+// 3. completeness: the rational alignments of one frame at x that pass are exactly F_o(I).
+void Verifier::check_completeness(long long index, const Vec3& x, int inst, const NearSet& nx,
+                                  const std::vector<PlaneGroup>& gx, const std::vector<int>& claimed,
+                                  std::map<int, bool>& memo) {
+  long long irrational = -1;
+  const std::vector<RigidMotion> cands = alignments_at(nx, irrational);
+  if (irrational < 0) {
+    ++report_.not_decidable;  // no frame pins x down (SPEC §2.3 names no other)
+    return;
+  }
+  const bool decidable = irrational == 0;
+  std::set<int> ids;
+  for (const RigidMotion& T : cands) ids.insert(motions_.intern(T));
+  report_.candidates += (long long)ids.size();
+  std::vector<int> passing;
+  for (int m : ids)
+    if (plausible(x, nx, m) && in_PT(x, gx, m, memo)) passing.push_back(m);
+  std::vector<int> missing, extra;
+  std::set_difference(passing.begin(), passing.end(), claimed.begin(), claimed.end(), std::back_inserter(missing));
+  std::set_difference(claimed.begin(), claimed.end(), passing.begin(), passing.end(), std::back_inserter(extra));
+  if (!decidable && missing.empty()) {
+    ++report_.not_decidable;
+    return;
+  }
+  ++report_.completeness.checked;
+  if (missing.empty() && extra.empty()) {
+    ++report_.completeness.passed;
+    return;
+  }
+  std::string why;
+  if (!missing.empty()) why += std::to_string(missing.size()) + " r-symmetries at x are not claimed";
+  if (!extra.empty())
+    why += std::string(why.empty() ? "" : "; ") + std::to_string(extra.size()) +
+           " claimed motions are not r-symmetries at x";
+  if (!decidable) why += " (other alignments need irrational rotations)";
+  why += " (claimed: claimed but not found; found: found but not claimed)";
+  record("completeness", index, x, inst, why, extra, missing);
+}
+
+// Why instance J (holding Tx, T = motion m) breaks "J in I's class with F_o(J) = F_o(I) T⁻¹";
+// "" when it does not.
+std::string Verifier::class_problem(int inst, int J, int m, const std::vector<int>& claimed) {
+  const TileInstance& I = d_.instances[size_t(inst)];
+  const TileInstance& TJ = d_.instances[size_t(J)];
+  if (TJ.cls != I.cls)
+    return "Tx is in instance " + std::to_string(J) + " of class " + std::to_string(TJ.cls) + ", x in class " +
+           std::to_string(I.cls);
+  if (TJ.kind != TileKind::Discrete) return "Tx is in instance " + std::to_string(J) + " of kind " + to_string(TJ.kind);
+  std::vector<int> fj;
+  for (int u : TJ.motions) fj.push_back(claimed_id_[size_t(u)]);
+  std::sort(fj.begin(), fj.end());
+  fj.erase(std::unique(fj.begin(), fj.end()), fj.end());
+  const RigidMotion& Tinv = motions_[motions_.inverse(m)];
+  const PermMotion pinv = perm_form(Tinv);
+  std::vector<int> prod;
+  bool unknown = false;
+  for (int u : claimed) {
+    int p;
+    if (pinv.ok && perm_[size_t(u)].ok) {  // a product of signed permutations is one
+      auto f = perm_index_.find(perm_product(perm_[size_t(u)], pinv));
+      p = f == perm_index_.end() ? -1 : f->second;
+    } else {
+      p = motions_.find(motions_[u] * Tinv);
     }
-    std::vector<int> missing, extra;
-    std::set_difference(passing.begin(), passing.end(), claimed.begin(), claimed.end(), std::back_inserter(missing));
-    std::set_difference(claimed.begin(), claimed.end(), passing.begin(), passing.end(), std::back_inserter(extra));
-    if (frames.empty()) {
-      ++report_.not_decidable;  // no frame pins x down (SPEC §2.3 names no other)
-    } else if (decidable || !missing.empty()) {
-      ++report_.completeness.checked;
-      if (missing.empty() && extra.empty()) {
-        ++report_.completeness.passed;
+    if (p < 0) unknown = true;
+    else prod.push_back(p);
+  }
+  std::sort(prod.begin(), prod.end());
+  prod.erase(std::unique(prod.begin(), prod.end()), prod.end());
+  if (unknown || prod != fj)
+    return "F_o(" + std::to_string(J) + ") != F_o(" + std::to_string(inst) + ") T^-1 (" + std::to_string(fj.size()) +
+           " motions against " + std::to_string(claimed.size()) + ")";
+  return "";
+}
+
+// 4. classes: Tx in an instance J of I's class with F_o(J) = F_o(I) T⁻¹ (classes as orbits).
+void Verifier::check_classes(long long index, const Vec3& x, int pl, int inst, const std::vector<int>& claimed) {
+  ++report_.classes.checked;
+  std::string why;
+  std::vector<int> bad;
+  for (int m : claimed) {
+    const int j_pl = image_plane(m, pl);
+    const Vec3 tx = motions_[m].apply(x);
+    const int J = j_pl < 0 ? -1 : locate_instance(tx, j_pl);
+    std::string problem;
+    if (J == -1) {
+      problem = "Tx lies on no tiles.ply triangle";
+    } else if (J == -2) {
+      problem = "Tx lies on tiles.ply triangles of several instances";
+    } else {
+      const std::string tag = "J=" + std::to_string(J) + ":";
+      auto it = class_memo_.find({inst, m});
+      if (it != class_memo_.end() && it->second.rfind(tag, 0) == 0) {
+        problem = it->second.substr(tag.size());
       } else {
-        std::string why;
-        if (!missing.empty()) why += std::to_string(missing.size()) + " r-symmetries at x are not claimed";
-        if (!extra.empty())
-          why += std::string(why.empty() ? "" : "; ") + std::to_string(extra.size()) +
-                 " claimed motions are not r-symmetries at x";
-        if (!decidable) why += " (other alignments need irrational rotations)";
-        why += " (claimed: claimed but not found; found: found but not claimed)";
-        record("completeness", index, x, inst, why, extra, missing);
+        problem = class_problem(inst, J, m, claimed);
+        class_memo_[{inst, m}] = tag + problem;
       }
-    } else {
-      ++report_.not_decidable;
+    }
+    if (!problem.empty()) {
+      if (why.empty()) why = problem;
+      bad.push_back(m);
     }
   }
-
-  // 4. classes: Tx in an instance J of I's class with F_o(J) = F_o(I) T⁻¹
-  {
-    ++report_.classes.checked;
-    std::string why;
-    std::vector<int> bad;
-    for (int m : claimed) {
-      const int j_pl = image_plane(m, pl);
-      const Vec3 tx = motions_[m].apply(x);
-      const int J = j_pl < 0 ? -1 : locate_instance(tx, j_pl);
-      std::string problem;
-      if (J == -1) {
-        problem = "Tx lies on no tiles.ply triangle";
-      } else if (J == -2) {
-        problem = "Tx lies on tiles.ply triangles of several instances";
-      } else {
-        auto key = std::make_pair(inst, m);
-        auto it = class_memo_.find(key);
-        if (it != class_memo_.end() && it->second.rfind("J=" + std::to_string(J) + ":", 0) == 0) {
-          problem = it->second.substr(it->second.find(':') + 1);
-        } else {
-          const TileInstance& TJ = d_.instances[size_t(J)];
-          if (TJ.cls != I.cls) {
-            problem = "Tx is in instance " + std::to_string(J) + " of class " + std::to_string(TJ.cls) +
-                      ", x in class " + std::to_string(I.cls);
-          } else if (TJ.kind != TileKind::Discrete) {
-            problem = "Tx is in instance " + std::to_string(J) + " of kind " + to_string(TJ.kind);
-          } else {
-            std::vector<int> fj;
-            for (int u : TJ.motions) fj.push_back(claimed_id_[size_t(u)]);
-            std::sort(fj.begin(), fj.end());
-            fj.erase(std::unique(fj.begin(), fj.end()), fj.end());
-            const RigidMotion& Tinv = motions_[motions_.inverse(m)];
-            const PermMotion pinv = perm_form(Tinv);
-            std::vector<int> prod;
-            bool unknown = false;
-            for (int u : claimed) {
-              int p;
-              if (pinv.ok && perm_[size_t(u)].ok) {  // a product of signed permutations is one
-                auto f = perm_index_.find(perm_product(perm_[size_t(u)], pinv));
-                p = f == perm_index_.end() ? -1 : f->second;
-              } else {
-                p = motions_.find(motions_[u] * Tinv);
-              }
-              if (p < 0) unknown = true;
-              else prod.push_back(p);
-            }
-            std::sort(prod.begin(), prod.end());
-            prod.erase(std::unique(prod.begin(), prod.end()), prod.end());
-            if (unknown || prod != fj)
-              problem = "F_o(" + std::to_string(J) + ") != F_o(" + std::to_string(inst) + ") T^-1 (" +
-                        std::to_string(fj.size()) + " motions against " + std::to_string(claimed.size()) + ")";
-          }
-          class_memo_[key] = "J=" + std::to_string(J) + ":" + problem;
-        }
-      }
-      if (!problem.empty()) {
-        if (why.empty()) why = problem;
-        bad.push_back(m);
-      }
-    }
-    if (bad.empty()) {
-      ++report_.classes.passed;
-    } else {
-      record("classes", index, x, inst,
-             why + (bad.size() > 1 ? " (and " + std::to_string(bad.size() - 1) + " more motions)" : ""), bad);
-    }
+  if (bad.empty()) {
+    ++report_.classes.passed;
+    return;
   }
+  record("classes", index, x, inst,
+         why + (bad.size() > 1 ? " (and " + std::to_string(bad.size() - 1) + " more motions)" : ""), bad);
 }
 
 void Verifier::run(long long n_samples, uint64_t seed) {

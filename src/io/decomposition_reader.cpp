@@ -102,8 +102,8 @@ std::vector<int> int_list(const json& v, const std::string& where) {
   return out;
 }
 
-Decomposition parse(const json& j) {
-  Decomposition d;
+// SPEC §4's scalar fields (those a reader does not need are optional).
+void parse_header(const json& j, Decomposition& d) {
   if (!j.is_object()) bad("top level is not an object");
   if (auto it = j.find("format"); it != j.end() && *it != "microtiles/1") bad("format is not microtiles/1");
   if (auto it = j.find("input"); it != j.end() && it->is_string()) d.input = it->get<std::string>();
@@ -123,6 +123,9 @@ Decomposition parse(const json& j) {
   if (auto it = j.find("method"); it != j.end() && it->is_string()) d.method = it->get<std::string>();
   if (auto it = j.find("h"); it != j.end()) d.h_text = to_string(exact(*it, "\"h\""));
 
+}
+
+void parse_transforms(const json& j, Decomposition& d) {
   const json& tr = field(j, "transforms", "the file");
   if (!tr.is_array()) bad("\"transforms\" is not an array");
   for (size_t i = 0; i < tr.size(); ++i) {
@@ -142,8 +145,10 @@ Decomposition parse(const json& j) {
     d.motions.push_back(std::move(m));
   }
   if (d.motions.empty() || !d.motions[0].is_identity()) bad("transform 0 is not the identity");
-  const int nm = static_cast<int>(d.motions.size());
+}
 
+void parse_instances(const json& j, Decomposition& d) {
+  const int nm = static_cast<int>(d.motions.size());
   const json& in = field(j, "instances", "the file");
   if (!in.is_array()) bad("\"instances\" is not an array");
   const int ni = static_cast<int>(in.size());
@@ -179,6 +184,10 @@ Decomposition parse(const json& j) {
     d.instances.push_back(std::move(t));
   }
 
+}
+
+void parse_classes(const json& j, Decomposition& d) {
+  const int ni = static_cast<int>(d.instances.size());
   const json& cl = field(j, "classes", "the file");
   if (!cl.is_array()) bad("\"classes\" is not an array");
   const int nc = static_cast<int>(cl.size());
@@ -199,6 +208,10 @@ Decomposition parse(const json& j) {
   for (const auto& t : d.instances)
     if (t.cls < 0 || t.cls >= nc) bad("instance " + std::to_string(t.id) + " has class " + std::to_string(t.cls) + " (there are " + std::to_string(nc) + ")");
 
+}
+
+void parse_adjacency(const json& j, Decomposition& d) {
+  const int ni = static_cast<int>(d.instances.size());
   d.adjacency_known = j.contains("adjacency");
   if (auto it = j.find("adjacency"); it != j.end()) {  // extension; files written before it lack it
     if (!it->is_array()) bad("\"adjacency\" is not an array");
@@ -245,6 +258,9 @@ Decomposition parse(const json& j) {
     }
   }
 
+}
+
+void parse_stats(const json& j, Decomposition& d) {
   if (auto it = j.find("stats"); it != j.end() && it->is_object()) {
     auto get = [&](const char* k, auto& out) {
       auto f = it->find(k);
@@ -261,6 +277,16 @@ Decomposition parse(const json& j) {
     get("candidates", d.stats.candidates);
     get("motions", d.stats.motions);
   }
+}
+
+Decomposition parse(const json& j) {
+  Decomposition d;
+  parse_header(j, d);
+  parse_transforms(j, d);
+  parse_instances(j, d);
+  parse_classes(j, d);
+  parse_adjacency(j, d);
+  parse_stats(j, d);
   return d;
 }
 

@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <deque>
 #include <map>
+#include <optional>
 #include <set>
 #include <stdexcept>
 #include <string>
@@ -103,22 +104,10 @@ size_t fan(const std::vector<D3>& loop, Mesh& mesh) {
   return added;
 }
 
-// Appends the triangles of `piece` to `mesh`; returns the number of faces added (0 if degenerate).
-size_t tessellate(const TilePiece& piece, Mesh& mesh) {
-  if (piece.convex && piece.loops.size() == 1 && piece.loops[0].size() >= 3) {
-    for (const auto& p : piece.loops[0])
-      if (!finite(p)) return 0;
-    return fan(piece.loops[0], mesh);
-  }
-  if (piece.loops.empty() || piece.loops[0].size() < 3) return 0;
-  for (const auto& loop : piece.loops)
-    for (const auto& p : loop)
-      if (!finite(p)) return 0;
-
-  // Newell's normal of the outer loop.
-  // Drop repeated consecutive points (and a repeated closing point); loops with fewer than three
-  // distinct points carry no area: a degenerate outer loop drops the piece, a degenerate hole is
-  // ignored.
+// The piece's loops without repeated consecutive points (and a repeated closing point); loops
+// with fewer than three distinct points carry no area: a degenerate outer loop drops the piece
+// (empty result), a degenerate hole is ignored.
+std::vector<std::vector<D3>> distinct_loops(const TilePiece& piece) {
   std::vector<std::vector<D3>> loops;
   for (const auto& loop : piece.loops) {
     std::vector<D3> l;
@@ -126,15 +115,26 @@ size_t tessellate(const TilePiece& piece, Mesh& mesh) {
       if (l.empty() || l.back() != p) l.push_back(p);
     while (l.size() > 1 && l.back() == l.front()) l.pop_back();
     if (l.size() < 3) {
-      if (loops.empty()) return 0;
+      if (loops.empty()) return {};
       continue;
     }
     loops.push_back(std::move(l));
   }
-  if (loops.empty()) return 0;
+  return loops;
+}
 
-  const auto& outer = loops[0];
+// The plane of a loop for tessellation: Newell's normal n, the coordinates (u, v) it is projected
+// to (dropping the normal's largest coordinate k) and n . x = c through the loop's centroid (to
+// lift intersection points back).
+struct Projection {
   D3 n{0, 0, 0};
+  int k = 0, u = 1, v = 2;
+  double c = 0;
+};
+
+std::optional<Projection> projection_of(const std::vector<D3>& outer) {
+  Projection pr;
+  D3& n = pr.n;
   for (size_t i = 0; i < outer.size(); ++i) {
     const D3& a = outer[i];
     const D3& b = outer[(i + 1) % outer.size()];
@@ -142,22 +142,23 @@ size_t tessellate(const TilePiece& piece, Mesh& mesh) {
     n[1] += (a[2] - b[2]) * (a[0] + b[0]);
     n[2] += (a[0] - b[0]) * (a[1] + b[1]);
   }
-  int k = 0;
   for (int i = 1; i < 3; ++i)
-    if (std::abs(n[i]) > std::abs(n[k])) k = i;
-  if (!(std::abs(n[k]) > 0)) return 0;
-  const int u = (k + 1) % 3, v = (k + 2) % 3;  // cyclic: keeps orientation when n[k] > 0
-  // Plane n . x = c through the outer loop's centroid (to lift intersection points).
-  double c = 0;
-  for (const auto& p : outer) c += n[0] * p[0] + n[1] * p[1] + n[2] * p[2];
-  c /= double(outer.size());
+    if (std::abs(n[i]) > std::abs(n[pr.k])) pr.k = i;
+  if (!(std::abs(n[pr.k]) > 0)) return std::nullopt;
+  pr.u = (pr.k + 1) % 3, pr.v = (pr.k + 2) % 3;  // cyclic: keeps orientation when n[k] > 0
+  for (const auto& p : outer) pr.c += n[0] * p[0] + n[1] * p[1] + n[2] * p[2];
+  pr.c /= double(outer.size());
+  return pr;
+}
 
-  // Collect the loop segments; a segment present an even number of times cancels (even-odd
-  // rule), so the parity flood fill stays right where loops share an edge.
-  std::vector<D3> pts;
+// The loops' points (one per projected position) and their segments with multiplicities; a
+// segment present an even number of times cancels (even-odd rule), so the parity flood fill stays
+// right where loops share an edge.
+std::map<std::pair<int, int>, int> loop_segments(const std::vector<std::vector<D3>>& loops, const Projection& pr,
+                                                 std::vector<D3>& pts) {
   std::map<std::pair<double, double>, int> index2d;
   auto point_id = [&](const D3& p) {
-    auto key = std::make_pair(p[u], p[v]);
+    auto key = std::make_pair(p[pr.u], p[pr.v]);
     auto it = index2d.find(key);
     if (it != index2d.end()) return it->second;
     int id = int(pts.size());
@@ -173,6 +174,28 @@ size_t tessellate(const TilePiece& piece, Mesh& mesh) {
       ++segments[std::minmax(a, b)];
     }
   }
+  return segments;
+}
+
+// Appends the triangles of `piece` to `mesh`; returns the number of faces added (0 if degenerate).
+size_t tessellate(const TilePiece& piece, Mesh& mesh) {
+  if (piece.convex && piece.loops.size() == 1 && piece.loops[0].size() >= 3) {
+    for (const auto& p : piece.loops[0])
+      if (!finite(p)) return 0;
+    return fan(piece.loops[0], mesh);
+  }
+  if (piece.loops.empty() || piece.loops[0].size() < 3) return 0;
+  for (const auto& loop : piece.loops)
+    for (const auto& p : loop)
+      if (!finite(p)) return 0;
+  const std::vector<std::vector<D3>> loops = distinct_loops(piece);
+  if (loops.empty()) return 0;
+  const std::optional<Projection> proj = projection_of(loops[0]);
+  if (!proj) return 0;
+  const D3& n = proj->n;
+  const int k = proj->k, u = proj->u, v = proj->v;
+  std::vector<D3> pts;
+  const std::map<std::pair<int, int>, int> segments = loop_segments(loops, *proj, pts);
 
   Cdt cdt;
   std::vector<Cdt::Vertex_handle> vh(pts.size());
@@ -209,7 +232,7 @@ size_t tessellate(const TilePiece& piece, Mesh& mesh) {
     } else {  // a point created at a constraint intersection: lift it onto the plane
       p[u] = w->point().x();
       p[v] = w->point().y();
-      p[k] = (c - n[u] * p[u] - n[v] * p[v]) / n[k];
+      p[k] = (proj->c - n[u] * p[u] - n[v] * p[v]) / n[k];
     }
     int id = int(mesh.vertices.size());
     mesh.vertices.push_back(p);

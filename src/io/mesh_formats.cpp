@@ -493,153 +493,166 @@ std::string plural_of(const std::string& element) {
   return "'" + element + "' elements";
 }
 
-RawMesh read_ply(const std::string& label, std::string_view data) {
-  const ply::Header header = ply::read_header(data, label);
-  const std::vector<PlyElement>& elems = header.elements;
+// Where a PLY keeps the mesh: the vertex and face elements and the x, y, z and index properties.
+struct PlyMeshLayout {
+  int vi = -1, fi = -1;                   // element indices
+  int px = -1, py = -1, pz = -1, pf = -1;  // property indices
+};
 
-  // Locate the vertex coordinates and face indices.
-  int vi = -1, fi = -1;
-  int px = -1, py = -1, pz = -1, pf = -1;
+PlyMeshLayout locate_mesh(const std::vector<PlyElement>& elems, const std::string& label) {
+  PlyMeshLayout L;
   for (std::size_t e = 0; e < elems.size(); ++e) {
-    if (elems[e].name == "vertex" && vi < 0) {
-      vi = static_cast<int>(e);
+    if (elems[e].name == "vertex" && L.vi < 0) {
+      L.vi = static_cast<int>(e);
       for (std::size_t k = 0; k < elems[e].props.size(); ++k) {
         const auto& p = elems[e].props[k];
-        int* slot = p.name == "x" ? &px : p.name == "y" ? &py : p.name == "z" ? &pz : nullptr;
+        int* slot = p.name == "x" ? &L.px : p.name == "y" ? &L.py : p.name == "z" ? &L.pz : nullptr;
         if (slot) {
           if (p.is_list) fail(label, "vertex property '" + p.name + "' is a list");
           *slot = static_cast<int>(k);
         }
       }
-    } else if (elems[e].name == "face" && fi < 0) {
-      fi = static_cast<int>(e);
+    } else if (elems[e].name == "face" && L.fi < 0) {
+      L.fi = static_cast<int>(e);
       for (std::size_t k = 0; k < elems[e].props.size(); ++k) {
         const auto& p = elems[e].props[k];
-        if ((p.name == "vertex_indices" || p.name == "vertex_index") && p.is_list && pf < 0) {
+        if ((p.name == "vertex_indices" || p.name == "vertex_index") && p.is_list && L.pf < 0) {
           if (p.type.kind == PlyKind::Float) fail(label, "face vertex indices have a floating-point type");
-          pf = static_cast<int>(k);
+          L.pf = static_cast<int>(k);
         }
       }
     }
   }
-  if (vi < 0) fail(label, "PLY has no 'vertex' element");
-  if (px < 0 || py < 0 || pz < 0) fail(label, "PLY vertex element lacks x, y or z");
-  if (fi < 0) fail(label, "PLY has no 'face' element (no triangles)");
-  if (pf < 0) fail(label, "PLY face element has no 'vertex_indices' list");
-  if (elems[static_cast<std::size_t>(vi)].count > static_cast<uint64_t>(std::numeric_limits<int>::max()))
+  if (L.vi < 0) fail(label, "PLY has no 'vertex' element");
+  if (L.px < 0 || L.py < 0 || L.pz < 0) fail(label, "PLY vertex element lacks x, y or z");
+  if (L.fi < 0) fail(label, "PLY has no 'face' element (no triangles)");
+  if (L.pf < 0) fail(label, "PLY face element has no 'vertex_indices' list");
+  if (elems[static_cast<std::size_t>(L.vi)].count > static_cast<uint64_t>(std::numeric_limits<int>::max()))
     fail(label, "too many vertices");
+  return L;
+}
 
-  RawMesh m;
-  const std::size_t body = header.body;
+[[noreturn]] void ply_truncated(const std::string& label, const PlyElement& el, uint64_t got) {
+  fail(label, "truncated file: expected " + std::to_string(el.count) + " " + plural_of(el.name) + ", got " +
+                  std::to_string(got));
+}
 
-  auto truncated = [&](const PlyElement& el, uint64_t got) {
-    fail(label, "truncated file: expected " + std::to_string(el.count) + " " + plural_of(el.name) + ", got " +
-                    std::to_string(got));
-  };
-  // SPEC §2.1 bad indices: a face of 0-2 vertices is no polygon (not silently dropped).
-  auto short_face = [&](uint64_t item, long long n) {
-    fail(label, "face " + std::to_string(item) + " has " + std::to_string(n) +
-                    " vertex indices (a face needs at least 3)");
-  };
+// SPEC §2.1 bad indices: a face of 0-2 vertices is no polygon (not silently dropped).
+[[noreturn]] void ply_short_face(const std::string& label, uint64_t item, long long n) {
+  fail(label, "face " + std::to_string(item) + " has " + std::to_string(n) +
+                  " vertex indices (a face needs at least 3)");
+}
 
-  if (header.format == ply::Format::Ascii) {
-    TokenReader tr(data, body, header.body_line);
-    std::string_view tok;
-    for (std::size_t e = 0; e < elems.size(); ++e) {
-      const PlyElement& el = elems[e];
-      const bool is_v = static_cast<int>(e) == vi, is_f = static_cast<int>(e) == fi;
-      if (el.props.empty() && !is_v) continue;  // no data at all
-      for (uint64_t item = 0; item < el.count; ++item) {
+void read_ply_ascii(const std::string& label, std::string_view data, const ply::Header& header,
+                    const PlyMeshLayout& L, RawMesh& m) {
+  const std::vector<PlyElement>& elems = header.elements;
+  TokenReader tr(data, header.body, header.body_line);
+  std::string_view tok;
+  for (std::size_t e = 0; e < elems.size(); ++e) {
+    const PlyElement& el = elems[e];
+    const bool is_v = static_cast<int>(e) == L.vi, is_f = static_cast<int>(e) == L.fi;
+    if (el.props.empty() && !is_v) continue;  // no data at all
+    for (uint64_t item = 0; item < el.count; ++item) {
+      Rational xyz[3];
+      for (std::size_t k = 0; k < el.props.size(); ++k) {
+        const PlyProperty& p = el.props[k];
+        if (!tr.next(tok)) ply_truncated(label, el, item);
+        if (p.is_list) {
+          long long n;
+          if (!parse_ll(tok, n) || n < 0)
+            fail(label, "line " + std::to_string(tr.line()) + ": invalid list count " + quote(tok));
+          const bool indices = is_f && static_cast<int>(k) == L.pf;
+          if (indices && n < 3) ply_short_face(label, item, n);
+          for (long long j = 0; j < n; ++j) {
+            if (!tr.next(tok)) ply_truncated(label, el, item);
+            if (indices) {
+              long long v;
+              if (!parse_ll(tok, v))
+                fail(label, "line " + std::to_string(tr.line()) + ": invalid vertex index " + quote(tok));
+              m.add_index(v);
+            }
+          }
+          if (indices) m.end_face();
+        } else if (is_v && (static_cast<int>(k) == L.px || static_cast<int>(k) == L.py || static_cast<int>(k) == L.pz)) {
+          int c = static_cast<int>(k) == L.px ? 0 : static_cast<int>(k) == L.py ? 1 : 2;
+          xyz[c] = parse_coord(tok, label, tr.line());
+        } else {
+          // Ignored value: still reject NaN/inf spelled out.
+          std::string_view t = tok;
+          if (!t.empty() && (t[0] == '+' || t[0] == '-')) t.remove_prefix(1);
+          if (!t.empty() && t[0] != '\0' && std::strchr("nNiI", t[0]) != nullptr)
+            fail(label, "line " + std::to_string(tr.line()) + ": non-finite value " + quote(tok));
+        }
+      }
+      if (is_v) m.verts.emplace_back(std::move(xyz[0]), std::move(xyz[1]), std::move(xyz[2]));
+    }
+  }
+}
+
+void read_ply_binary(const std::string& label, std::string_view data, const ply::Header& header,
+                     const PlyMeshLayout& L, RawMesh& m) {
+  const std::vector<PlyElement>& elems = header.elements;
+  PlyBinaryReader rd(data, header.body, header.format == ply::Format::BinaryBigEndian);
+  for (std::size_t e = 0; e < elems.size(); ++e) {
+    const PlyElement& el = elems[e];
+    const bool is_v = static_cast<int>(e) == L.vi, is_f = static_cast<int>(e) == L.fi;
+    // The header's count against what the rest of the file can hold, before anything is
+    // allocated: an item takes at least its scalars and its lists' counts.
+    uint64_t item_bytes = 0;
+    for (const auto& p : el.props)
+      item_bytes += static_cast<uint64_t>(p.is_list ? p.count_type.size : p.type.size);
+    if (item_bytes > 0 && el.count > rd.remaining() / item_bytes) ply_truncated(label, el, rd.remaining() / item_bytes);
+    if (el.props.empty() && !is_v) continue;  // no data at all
+    if (is_v) m.verts.reserve(static_cast<std::size_t>(el.count));
+    uint64_t item = 0;
+    try {
+      for (; item < el.count; ++item) {
         Rational xyz[3];
         for (std::size_t k = 0; k < el.props.size(); ++k) {
           const PlyProperty& p = el.props[k];
-          if (!tr.next(tok)) truncated(el, item);
           if (p.is_list) {
-            long long n;
-            if (!parse_ll(tok, n) || n < 0)
-              fail(label, "line " + std::to_string(tr.line()) + ": invalid list count " + quote(tok));
-            const bool indices = is_f && static_cast<int>(k) == pf;
-            if (indices && n < 3) short_face(item, n);
-            for (long long j = 0; j < n; ++j) {
-              if (!tr.next(tok)) truncated(el, item);
-              if (indices) {
-                long long v;
-                if (!parse_ll(tok, v))
-                  fail(label, "line " + std::to_string(tr.line()) + ": invalid vertex index " + quote(tok));
-                m.add_index(v);
-              }
+            PlyNum c = rd.read(p.count_type);
+            if (c.i < 0) fail(label, plural_of(el.name) + " item " + std::to_string(item) + ": negative list count");
+            const uint64_t n = static_cast<uint64_t>(c.i);
+            if (!rd.fits(n * static_cast<uint64_t>(p.type.size))) throw PlyTruncated{};
+            const bool indices = is_f && static_cast<int>(k) == L.pf;
+            if (indices && n < 3) ply_short_face(label, item, static_cast<long long>(n));
+            for (uint64_t j = 0; j < n; ++j) {
+              PlyNum v = rd.read(p.type);
+              if (indices) m.add_index(v.i);
+              else if (v.is_float && !std::isfinite(v.d))
+                fail(label, "non-finite value (NaN/inf) in property '" + p.name + "'");
             }
             if (indices) m.end_face();
-          } else if (is_v && (static_cast<int>(k) == px || static_cast<int>(k) == py || static_cast<int>(k) == pz)) {
-            int c = static_cast<int>(k) == px ? 0 : static_cast<int>(k) == py ? 1 : 2;
-            xyz[c] = parse_coord(tok, label, tr.line());
           } else {
-            // Ignored value: still reject NaN/inf spelled out.
-            std::string_view t = tok;
-            if (!t.empty() && (t[0] == '+' || t[0] == '-')) t.remove_prefix(1);
-            if (!t.empty() && t[0] != '\0' && std::strchr("nNiI", t[0]) != nullptr)
-              fail(label, "line " + std::to_string(tr.line()) + ": non-finite value " + quote(tok));
+            PlyNum v = rd.read(p.type);
+            int c = !is_v ? -1
+                    : static_cast<int>(k) == L.px ? 0
+                    : static_cast<int>(k) == L.py ? 1
+                    : static_cast<int>(k) == L.pz ? 2
+                                                : -1;
+            if (c >= 0) {
+              xyz[c] = v.is_float ? exact_from_double(v.d, label, "vertex " + std::to_string(item))
+                                  : Rational(static_cast<long>(v.i));
+            } else if (v.is_float && !std::isfinite(v.d)) {
+              fail(label, "non-finite value (NaN/inf) in property '" + p.name + "'");
+            }
           }
         }
         if (is_v) m.verts.emplace_back(std::move(xyz[0]), std::move(xyz[1]), std::move(xyz[2]));
       }
-    }
-  } else {
-    PlyBinaryReader rd(data, body, header.format == ply::Format::BinaryBigEndian);
-    for (std::size_t e = 0; e < elems.size(); ++e) {
-      const PlyElement& el = elems[e];
-      const bool is_v = static_cast<int>(e) == vi, is_f = static_cast<int>(e) == fi;
-      // The header's count against what the rest of the file can hold, before anything is
-      // allocated: an item takes at least its scalars and its lists' counts.
-      uint64_t item_bytes = 0;
-      for (const auto& p : el.props)
-        item_bytes += static_cast<uint64_t>(p.is_list ? p.count_type.size : p.type.size);
-      if (item_bytes > 0 && el.count > rd.remaining() / item_bytes) truncated(el, rd.remaining() / item_bytes);
-      if (el.props.empty() && !is_v) continue;  // no data at all
-      if (is_v) m.verts.reserve(static_cast<std::size_t>(el.count));
-      uint64_t item = 0;
-      try {
-        for (; item < el.count; ++item) {
-          Rational xyz[3];
-          for (std::size_t k = 0; k < el.props.size(); ++k) {
-            const PlyProperty& p = el.props[k];
-            if (p.is_list) {
-              PlyNum c = rd.read(p.count_type);
-              if (c.i < 0) fail(label, plural_of(el.name) + " item " + std::to_string(item) + ": negative list count");
-              const uint64_t n = static_cast<uint64_t>(c.i);
-              if (!rd.fits(n * static_cast<uint64_t>(p.type.size))) throw PlyTruncated{};
-              const bool indices = is_f && static_cast<int>(k) == pf;
-              if (indices && n < 3) short_face(item, static_cast<long long>(n));
-              for (uint64_t j = 0; j < n; ++j) {
-                PlyNum v = rd.read(p.type);
-                if (indices) m.add_index(v.i);
-                else if (v.is_float && !std::isfinite(v.d))
-                  fail(label, "non-finite value (NaN/inf) in property '" + p.name + "'");
-              }
-              if (indices) m.end_face();
-            } else {
-              PlyNum v = rd.read(p.type);
-              int c = !is_v ? -1
-                      : static_cast<int>(k) == px ? 0
-                      : static_cast<int>(k) == py ? 1
-                      : static_cast<int>(k) == pz ? 2
-                                                  : -1;
-              if (c >= 0) {
-                xyz[c] = v.is_float ? exact_from_double(v.d, label, "vertex " + std::to_string(item))
-                                    : Rational(static_cast<long>(v.i));
-              } else if (v.is_float && !std::isfinite(v.d)) {
-                fail(label, "non-finite value (NaN/inf) in property '" + p.name + "'");
-              }
-            }
-          }
-          if (is_v) m.verts.emplace_back(std::move(xyz[0]), std::move(xyz[1]), std::move(xyz[2]));
-        }
-      } catch (const PlyTruncated&) {
-        truncated(el, item);
-      }
+    } catch (const PlyTruncated&) {
+      ply_truncated(label, el, item);
     }
   }
+}
 
+RawMesh read_ply(const std::string& label, std::string_view data) {
+  const ply::Header header = ply::read_header(data, label);
+  const PlyMeshLayout layout = locate_mesh(header.elements, label);
+  RawMesh m;
+  if (header.format == ply::Format::Ascii) read_ply_ascii(label, data, header, layout, m);
+  else read_ply_binary(label, data, header, layout, m);
   const long long nv = static_cast<long long>(m.verts.size());
   for (std::size_t f = 0; f < m.num_faces(); ++f)
     for (std::size_t j = m.start[f]; j < m.start[f + 1]; ++j)

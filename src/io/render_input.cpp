@@ -36,48 +36,20 @@ using namespace colours;
 // A regular file of at most kMaxInputBytes (src/io/scene.cpp): a FIFO or a device is refused unread.
 std::string slurp(const std::string& path) { return read_input_file(path); }
 
-// Splits a header line at blanks.
-std::vector<std::string_view> ply_words(std::string_view line) {
-  std::vector<std::string_view> w;
-  size_t i = 0;
-  while (i < line.size()) {
-    while (i < line.size() && (line[i] == ' ' || line[i] == '\t' || line[i] == '\r')) ++i;
-    const size_t b = i;
-    while (i < line.size() && line[i] != ' ' && line[i] != '\t' && line[i] != '\r') ++i;
-    if (i > b) w.push_back(line.substr(b, i - b));
-  }
-  return w;
-}
-
-// The next '\n'-terminated line of `text` from `pos` (a trailing '\r' removed).
-bool ply_line(std::string_view text, size_t& pos, std::string_view& line) {
-  if (pos >= text.size()) return false;
-  size_t e = text.find('\n', pos);
-  if (e == std::string_view::npos) e = text.size();
-  line = text.substr(pos, e - pos);
-  if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-  pos = e + 1;
-  return true;
-}
-
 // True when the file's PLY header declares a face property named `class` (a tiles.ply). Reads
 // only the start of a regular file (a FIFO or /dev/zero is not a tiles.ply; Scene::load says why).
 bool is_tiles_ply(const std::string& path) {
   const std::string head = read_input_prefix(path, 65536);
-  size_t pos = 0;
-  std::string_view line;
-  if (!ply_line(head, pos, line) || line.substr(0, 3) != "ply") return false;
-  bool in_face = false;
-  for (int n = 0; n < 200 && ply_line(head, pos, line); ++n) {
-    const auto w = ply_words(line);
-    if (w.empty()) continue;
-    if (w[0] == "end_header") break;
-    if (w[0] == "element") {
-      in_face = w.size() > 1 && w[1] == "face";
-    } else if (w[0] == "property" && in_face) {
-      if (w.size() > 2 && w[1] != "list" && w[2] == "class") return true;
-    }
+  ply::Header header;
+  try {
+    header = ply::read_header(head, path);
+  } catch (const InputError&) {
+    return false;  // not a PLY, or a damaged one: the mesh reader reports it
   }
+  for (const ply::Element& el : header.elements)
+    if (el.name == "face")
+      for (const ply::Property& pr : el.props)
+        if (!pr.is_list && pr.name == "class") return true;
   return false;
 }
 
@@ -89,6 +61,178 @@ std::string ply_number(double v) {
   return os.str();
 }
 
+// tiles.ply's data after its header (parse_tiles_ply below).
+class TilesPlyReader {
+ public:
+  TilesPlyReader(std::string_view text, const std::string& label)
+      : where_(label + ": "),
+        header_(ply::read_header(text, label)),
+        p_(text.data() + std::min(header_.body, text.size())),
+        end_(text.data() + text.size()),
+        ascii_(header_.format == ply::Format::Ascii) {}
+
+  void read(TriangleSoup& soup) {
+    bool have_vertices = false, have_faces = false;
+    for (const ply::Element& el : header_.elements) {
+      if (el.props.empty()) continue;  // no data at all, however many items
+      check_count(el);
+      if (el.name == "vertex") {
+        read_vertices(el, soup);
+        have_vertices = true;
+      } else if (el.name == "face") {
+        read_faces(el, soup);
+        have_faces = true;
+      } else {
+        skip(el);
+      }
+    }
+    if (!have_vertices || !have_faces) throw InputError(where_ + "needs vertex and face elements");
+  }
+
+ private:
+  static bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v'; }
+  uint64_t remaining() const { return uint64_t(end_ - p_); }
+
+  // One value of the given PLY type (ASCII: the next number, whatever the type). Always finite.
+  double value(const ply::Type& type) {
+    double v;
+    if (ascii_) {
+      while (p_ < end_ && is_blank(*p_)) ++p_;
+      if (p_ >= end_) throw InputError(where_ + "truncated data");
+      const char* b = p_;
+      while (p_ < end_ && !is_blank(*p_)) ++p_;
+      token_.assign(b, p_);
+      char* q = nullptr;
+      v = std::strtod(token_.c_str(), &q);
+      if (token_.empty() || q != token_.c_str() + token_.size())
+        throw InputError(where_ + "unparsable number '" + token_.substr(0, 40) + "'");
+    } else {
+      if (end_ - p_ < type.size) throw InputError(where_ + "truncated data");
+      v = ply::decode(reinterpret_cast<const unsigned char*>(p_), type,
+                      header_.format == ply::Format::BinaryBigEndian).value();
+      p_ += type.size;
+    }
+    if (!std::isfinite(v)) throw InputError(where_ + "non-finite number (NaN/inf)");
+    return v;
+  }
+
+  // A list's length: an integer that the remaining bytes can hold (ASCII: a digit and a blank each).
+  uint64_t list_length(const ply::Property& pr, const std::string& what) {
+    const double c = value(pr.count_type);
+    const uint64_t item = ascii_ ? 2 : uint64_t(pr.type.size);
+    if (c < 0 || c != std::floor(c) || c > double(remaining() / item + 1))
+      throw InputError(where_ + what + ": bad list length " + ply_number(c) + " (the file holds at most " +
+                       std::to_string(remaining() / item + 1) + " more values)");
+    return uint64_t(c);
+  }
+
+  int integer(double v, const std::string& what) const {
+    if (v != std::floor(v) || v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max())
+      throw InputError(where_ + what + " is not an integer: " + ply_number(v));
+    return int(v);
+  }
+
+  // The header's count against what the rest of the file can hold, before anything is allocated
+  // (binary: an item takes at least its scalars and its lists' counts; ASCII: a character and a
+  // blank per value).
+  void check_count(const ply::Element& el) const {
+    uint64_t item_bytes = 0;
+    for (const ply::Property& pr : el.props)
+      item_bytes += ascii_ ? 2 : uint64_t(pr.is_list ? pr.count_type.size : pr.type.size);
+    if (el.count > (remaining() + 1) / item_bytes)
+      throw InputError(where_ + "truncated data: the header claims " + std::to_string(el.count) + " '" + el.name +
+                       "' elements, the file has room for at most " + std::to_string((remaining() + 1) / item_bytes));
+  }
+
+  static int scalar_index(const ply::Element& el, const char* name) {
+    for (size_t i = 0; i < el.props.size(); ++i)
+      if (!el.props[i].is_list && el.props[i].name == name) return int(i);
+    return -1;
+  }
+
+  void skip_list(const ply::Property& pr, const std::string& what) {
+    const uint64_t cnt = list_length(pr, what);
+    for (uint64_t j = 0; j < cnt; ++j) value(pr.type);
+  }
+
+  void read_vertices(const ply::Element& el, TriangleSoup& soup) {
+    const int ix = scalar_index(el, "x"), iy = scalar_index(el, "y"), iz = scalar_index(el, "z");
+    if (ix < 0 || iy < 0 || iz < 0) throw InputError(where_ + "vertex without x, y, z");
+    soup.vertices.reserve(soup.vertices.size() + size_t(el.count));
+    std::vector<double> vals(el.props.size());
+    for (uint64_t n = 0; n < el.count; ++n) {
+      for (size_t i = 0; i < el.props.size(); ++i) {
+        if (el.props[i].is_list) skip_list(el.props[i], "vertex " + std::to_string(n));
+        else vals[i] = value(el.props[i].type);
+      }
+      soup.vertices.push_back({vals[size_t(ix)], vals[size_t(iy)], vals[size_t(iz)]});
+    }
+  }
+
+  // A face's vertex indices (SPEC §4: tiles.ply is a triangle mesh; a face of 0-2 indices is no
+  // polygon).
+  void read_polygon(const ply::Property& pr, const std::string& face, size_t vertices, std::vector<int>& poly) {
+    const uint64_t cnt = list_length(pr, face);
+    if (cnt < 3)
+      throw InputError(where_ + face + " has " + std::to_string(cnt) + " vertex indices (a face needs at least 3)");
+    poly.clear();
+    for (uint64_t j = 0; j < cnt; ++j) {
+      const double v = value(pr.type);
+      if (v != std::floor(v)) throw InputError(where_ + face + ": vertex index " + ply_number(v) + " is not an integer");
+      if (!(v >= 0 && v < double(vertices)))
+        throw InputError(where_ + face + ": vertex index " + ply_number(v) + " out of range (" +
+                         std::to_string(vertices) + " vertices)");
+      poly.push_back(int(v));
+    }
+  }
+
+  void read_faces(const ply::Element& el, TriangleSoup& soup) {
+    int il = -1;
+    for (size_t i = 0; i < el.props.size(); ++i)
+      if (el.props[i].is_list && (el.props[i].name == "vertex_indices" || el.props[i].name == "vertex_index"))
+        il = int(i);
+    if (il < 0) throw InputError(where_ + "face without vertex_indices");
+    const int iinst = scalar_index(el, "instance"), icls = scalar_index(el, "class"), ir = scalar_index(el, "red"),
+              ig = scalar_index(el, "green"), ib = scalar_index(el, "blue");
+    std::vector<double> vals(el.props.size(), -1.0);
+    std::vector<int> poly;
+    for (uint64_t n = 0; n < el.count; ++n) {
+      const std::string face = "face " + std::to_string(n);
+      for (size_t i = 0; i < el.props.size(); ++i) {
+        if (!el.props[i].is_list) vals[i] = value(el.props[i].type);
+        else if (int(i) != il) skip_list(el.props[i], face);
+        else read_polygon(el.props[i], face, soup.vertices.size(), poly);
+      }
+      const int inst = iinst < 0 ? -1 : integer(vals[size_t(iinst)], face + " instance");
+      const int cls = icls < 0 ? -1 : integer(vals[size_t(icls)], face + " class");
+      const RGB8 rgb = ir < 0 || ig < 0 || ib < 0
+                           ? kMeshGrey
+                           : RGB8{clamp8(vals[size_t(ir)]), clamp8(vals[size_t(ig)]), clamp8(vals[size_t(ib)])};
+      for (size_t k = 2; k < poly.size(); ++k) {  // fan
+        soup.triangles.push_back({poly[0], poly[k - 1], poly[k]});
+        soup.instance.push_back(inst);
+        soup.cls.push_back(cls);
+        soup.rgb.push_back(rgb);
+      }
+    }
+  }
+
+  void skip(const ply::Element& el) {
+    for (uint64_t n = 0; n < el.count; ++n)
+      for (const ply::Property& pr : el.props) {
+        if (pr.is_list) skip_list(pr, "'" + el.name + "' " + std::to_string(n));
+        else value(pr.type);
+      }
+  }
+
+  const std::string where_;
+  const ply::Header header_;
+  const char* p_;
+  const char* const end_;
+  const bool ascii_;
+  std::string token_;
+};
+
 // Reads a PLY (ASCII, binary_little_endian or binary_big_endian) with face properties
 // instance/class/red/green/blue (src/io/export.cpp write_ply writes ASCII; other tools may re-save it
 // in binary); properties are located by name, unknown elements and properties are skipped.
@@ -96,147 +240,7 @@ std::string ply_number(double v) {
 // before anything is allocated; faces need 3 or more indices; values must be finite, indices and
 // ids integers.
 void parse_tiles_ply(std::string_view text, const std::string& label, TriangleSoup& soup) {
-  const std::string where = label + ": ";
-  const ply::Header header = ply::read_header(text, label);
-  const std::vector<ply::Element>& elements = header.elements;
-  const char* p = text.data() + std::min(header.body, text.size());
-  const char* const end = text.data() + text.size();
-  const bool ascii = header.format == ply::Format::Ascii;
-  auto is_blank = [](char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v'; };
-  std::string token;
-  // One value of the given PLY type (ASCII: the next number, whatever the type). Always finite.
-  auto value = [&](const ply::Type& type) -> double {
-    double v;
-    if (ascii) {
-      while (p < end && is_blank(*p)) ++p;
-      if (p >= end) throw InputError(where + "truncated data");
-      const char* b = p;
-      while (p < end && !is_blank(*p)) ++p;
-      token.assign(b, p);
-      char* q = nullptr;
-      v = std::strtod(token.c_str(), &q);
-      if (token.empty() || q != token.c_str() + token.size())
-        throw InputError(where + "unparsable number '" + token.substr(0, 40) + "'");
-    } else {
-      if (end - p < type.size) throw InputError(where + "truncated data");
-      v = ply::decode(reinterpret_cast<const unsigned char*>(p), type,
-                      header.format == ply::Format::BinaryBigEndian).value();
-      p += type.size;
-    }
-    if (!std::isfinite(v)) throw InputError(where + "non-finite number (NaN/inf)");
-    return v;
-  };
-  auto remaining = [&]() { return uint64_t(end - p); };
-  // A list's length: an integer that the remaining bytes can hold (ASCII: a digit and a blank each).
-  auto list_length = [&](const ply::Property& pr, const std::string& what) -> uint64_t {
-    const double c = value(pr.count_type);
-    const uint64_t item = ascii ? 2 : uint64_t(pr.type.size);
-    if (c < 0 || c != std::floor(c) || c > double(remaining() / item + 1))
-      throw InputError(where + what + ": bad list length " + ply_number(c) + " (the file holds at most " +
-                       std::to_string(remaining() / item + 1) + " more values)");
-    return uint64_t(c);
-  };
-  auto integer = [&](double v, const std::string& what) -> int {
-    if (v != std::floor(v) || v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max())
-      throw InputError(where + what + " is not an integer: " + ply_number(v));
-    return int(v);
-  };
-
-  bool have_vertices = false, have_faces = false;
-  for (const ply::Element& el : elements) {
-    if (el.props.empty()) continue;  // no data at all, however many items
-    // The header's count against what the rest of the file can hold, before anything is
-    // allocated (binary: an item takes at least its scalars and its lists' counts; ASCII: a
-    // character and a blank per value).
-    uint64_t item_bytes = 0;
-    for (const ply::Property& pr : el.props)
-      item_bytes += ascii ? 2 : uint64_t(pr.is_list ? pr.count_type.size : pr.type.size);
-    if (el.count > (remaining() + 1) / item_bytes)
-      throw InputError(where + "truncated data: the header claims " + std::to_string(el.count) + " '" + el.name +
-                       "' elements, the file has room for at most " + std::to_string((remaining() + 1) / item_bytes));
-    auto index_of = [&](const char* name) {
-      for (size_t i = 0; i < el.props.size(); ++i)
-        if (!el.props[i].is_list && el.props[i].name == name) return int(i);
-      return -1;
-    };
-    if (el.name == "vertex") {
-      const int ix = index_of("x"), iy = index_of("y"), iz = index_of("z");
-      if (ix < 0 || iy < 0 || iz < 0) throw InputError(where + "vertex without x, y, z");
-      have_vertices = true;
-      soup.vertices.reserve(soup.vertices.size() + size_t(el.count));
-      std::vector<double> vals(el.props.size());
-      for (uint64_t n = 0; n < el.count; ++n) {
-        for (size_t i = 0; i < el.props.size(); ++i) {
-          if (el.props[i].is_list) {
-            const uint64_t cnt = list_length(el.props[i], "vertex " + std::to_string(n));
-            for (uint64_t j = 0; j < cnt; ++j) value(el.props[i].type);
-          } else {
-            vals[i] = value(el.props[i].type);
-          }
-        }
-        soup.vertices.push_back({vals[size_t(ix)], vals[size_t(iy)], vals[size_t(iz)]});
-      }
-    } else if (el.name == "face") {
-      int il = -1;
-      for (size_t i = 0; i < el.props.size(); ++i)
-        if (el.props[i].is_list && (el.props[i].name == "vertex_indices" || el.props[i].name == "vertex_index"))
-          il = int(i);
-      if (il < 0) throw InputError(where + "face without vertex_indices");
-      const int iinst = index_of("instance"), icls = index_of("class"), ir = index_of("red"),
-                ig = index_of("green"), ib = index_of("blue");
-      have_faces = true;
-      std::vector<double> vals(el.props.size(), -1.0);
-      std::vector<int> poly;
-      for (uint64_t n = 0; n < el.count; ++n) {
-        const std::string face = "face " + std::to_string(n);
-        for (size_t i = 0; i < el.props.size(); ++i) {
-          if (!el.props[i].is_list) {
-            vals[i] = value(el.props[i].type);
-            continue;
-          }
-          const uint64_t cnt = list_length(el.props[i], face);
-          if (int(i) != il) {
-            for (uint64_t j = 0; j < cnt; ++j) value(el.props[i].type);
-            continue;
-          }
-          // SPEC §4: tiles.ply is a triangle mesh; a face of 0-2 indices is no polygon.
-          if (cnt < 3)
-            throw InputError(where + face + " has " + std::to_string(cnt) + " vertex indices (a face needs at least 3)");
-          poly.clear();
-          for (uint64_t j = 0; j < cnt; ++j) {
-            const double v = value(el.props[i].type);
-            if (v != std::floor(v)) throw InputError(where + face + ": vertex index " + ply_number(v) + " is not an integer");
-            if (!(v >= 0 && v < double(soup.vertices.size())))
-              throw InputError(where + face + ": vertex index " + ply_number(v) + " out of range (" +
-                               std::to_string(soup.vertices.size()) + " vertices)");
-            poly.push_back(int(v));
-          }
-        }
-        const int inst = iinst < 0 ? -1 : integer(vals[size_t(iinst)], face + " instance");
-        const int cls = icls < 0 ? -1 : integer(vals[size_t(icls)], face + " class");
-        const RGB8 rgb = ir < 0 || ig < 0 || ib < 0
-                             ? kMeshGrey
-                             : RGB8{clamp8(vals[size_t(ir)]), clamp8(vals[size_t(ig)]), clamp8(vals[size_t(ib)])};
-        for (size_t k = 2; k < poly.size(); ++k) {  // fan
-          soup.triangles.push_back({poly[0], poly[k - 1], poly[k]});
-          soup.instance.push_back(inst);
-          soup.cls.push_back(cls);
-          soup.rgb.push_back(rgb);
-        }
-      }
-    } else {
-      for (uint64_t n = 0; n < el.count; ++n)
-        for (const ply::Property& pr : el.props) {
-          if (!pr.is_list) {
-            value(pr.type);
-            continue;
-          }
-          const uint64_t cnt = list_length(pr, "'" + el.name + "' " + std::to_string(n));
-          for (uint64_t j = 0; j < cnt; ++j) value(pr.type);
-        }
-    }
-  }
-  if (!have_vertices || !have_faces) throw InputError(where + "needs vertex and face elements");
+  TilesPlyReader(text, label).read(soup);
 }
 
 void read_tiles_ply(const std::string& path, TriangleSoup& soup) { parse_tiles_ply(read_input_file(path), path, soup); }

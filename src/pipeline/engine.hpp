@@ -432,6 +432,7 @@ class Engine {
   std::map<MotionRegion, std::vector<int>> run_plan(Sheet& sh, SheetPlan& plan, TaskBatch& prepare);
   std::vector<std::array<Vec3, 3>> moved_faces(const RigidMotion& Ti, const RigidMotion& T, const Box3& q) const;
   void update_remaining(Sheet& sh);
+  void prepare_rest(Sheet& sh);
   int image_sheet(int sheet, int m);
   int image_sheet(int sheet, int m, const Sheet::RotatedPlane& rp) const;  // rp filled: safe on threads
   static Sheet::RotatedPlane rotated_plane(const Sheet& sh, const RigidMotion& T);

@@ -26,6 +26,98 @@ void Engine::update_remaining(Sheet& sh) {
   if (sh.remaining.outer_box(&b.lo, &b.hi)) sh.remaining_box = space_box(sh.chart, b);
 }
 
+namespace {
+
+struct Atom {
+  ConicRegion region;
+  ChartBox box;             // a chart box holding it
+  std::vector<int> inside;  // the regions holding it
+};
+
+// The atoms of the overlay of the sheet's rest with the used regions (region k: omega k, or
+// eroded k - n_omega; users[k] the groups using it): each region cuts every atom it meets once.
+std::vector<Atom> overlay_atoms(const Sheet& sh, const std::vector<std::vector<int>>& users, int n_omega) {
+  std::vector<Atom> atoms;
+  if (!sh.remaining.empty()) atoms.push_back({sh.remaining, ChartBox{sh.lo, sh.hi}, {}});
+  for (int k = 0; k < static_cast<int>(users.size()); ++k) {
+    if (users[k].empty()) continue;
+    const ConicRegion& P = k < n_omega ? sh.windows.omegas[k] : sh.windows.eroded[k - n_omega];
+    if (P.empty()) continue;
+    const ChartBox pbox = chart_box(sh.windows.sections[k < n_omega ? k : sh.windows.eroded_omega[k - n_omega]]);
+    std::vector<Atom> next;
+    next.reserve(2 * atoms.size());  // Atom's move may throw (mpq_class), so growth would copy regions
+    for (Atom& a : atoms) {
+      if (!a.box.interiors_meet(pbox) || !a.region.do_intersect(P)) {
+        next.push_back(std::move(a));
+        continue;
+      }
+      Atom in{a.region, a.box.meet(pbox), a.inside};
+      in.region.intersect(P);
+      in.inside.push_back(k);
+      a.region.difference(P);
+      if (!a.region.empty()) next.push_back(std::move(a));
+      if (!in.region.empty()) next.push_back(std::move(in));
+    }
+    atoms = std::move(next);
+  }
+  return atoms;
+}
+
+// Sheet::cells from the atoms: an atom's labels are the identity and the motions of the groups
+// using a region holding it; atoms with equal labels are joined. Then the carried cells, each a
+// whole cell (a clash means the candidate set was incomplete). Returns how many were carried in.
+size_t assign_cells(Sheet& sh, std::vector<Atom>& atoms, const std::vector<std::vector<int>>& users,
+                    const std::vector<const std::vector<int>*>& group_motions) {
+  std::vector<size_t> seen(group_motions.size(), atoms.size());
+  std::map<std::vector<int>, size_t> cell_of;
+  for (size_t a = 0; a < atoms.size(); ++a) {
+    std::vector<int> labels{0};
+    for (int k : atoms[a].inside)
+      for (int g : users[k])
+        if (seen[g] != a) {
+          seen[g] = a;
+          labels.insert(labels.end(), group_motions[g]->begin(), group_motions[g]->end());
+        }
+    std::sort(labels.begin(), labels.end());
+    auto it = cell_of.emplace(std::move(labels), sh.cells.size());
+    if (it.second)
+      sh.cells.push_back({std::move(atoms[a].region), it.first->first});
+    else
+      sh.cells[it.first->second].first.join(atoms[a].region);
+  }
+  for (auto& cell : sh.cells) cell.first.compact_lines();  // before they are carried and joined
+  const size_t carried = sh.known.size();
+  for (auto& [labels, region] : sh.known) {
+    auto it = cell_of.emplace(labels, sh.cells.size());
+    if (it.second) {
+      sh.cells.push_back({std::move(region), labels});
+    } else {
+      sh.cells[it.first->second].first.join(region);
+      sh.carry_clash = true;  // cannot happen with a complete candidate set
+    }
+    sh.carried_labels.insert(labels);
+  }
+  // A canonical order (by labels), whatever order the regions cut in.
+  std::sort(sh.cells.begin(), sh.cells.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
+  return carried;
+}
+
+}  // namespace
+
+// Splits the sheet's rest (its discrete region less the cells carried in) into components and
+// boxes the carried cells, for collect_windows().
+void Engine::prepare_rest(Sheet& sh) {
+  update_remaining(sh);
+  for (ConicRegion& part : sh.remaining.components()) {
+    ChartBox box;
+    if (part.outer_box(&box.lo, &box.hi)) sh.windows.parts.emplace_back(box, std::move(part));
+  }
+  for (const auto& [labels, cell] : sh.known) {
+    ChartBox box;
+    if (cell.outer_box(&box.lo, &box.hi)) sh.windows.known_boxes.emplace_back(box, &cell);
+  }
+}
+
 // The cells of a sheet: its discrete region split by label set, T being a label where x ∈ P_T.
 // Every P_T is a union of cached window regions (Sheet::omegas, Sheet::eroded), so the sheet is
 // first cut into the atoms of the overlay of the distinct regions (each region cuts once, however
@@ -41,15 +133,7 @@ void Engine::overlay(int sheet) {
   if (sh.discrete.empty()) return;
   // Carried cells are whole cells: only the rest of the discrete region is computed, and only
   // windows meeting it are eroded (in that part, see collect_windows()).
-  update_remaining(sh);
-  for (ConicRegion& part : sh.remaining.components()) {
-    ChartBox box;
-    if (part.outer_box(&box.lo, &box.hi)) sh.windows.parts.emplace_back(box, std::move(part));
-  }
-  for (const auto& [labels, cell] : sh.known) {
-    ChartBox box;
-    if (cell.outer_box(&box.lo, &box.hi)) sh.windows.known_boxes.emplace_back(box, &cell);
-  }
+  prepare_rest(sh);
   // Let x be in the rest, T in F_o(x) and T x on sheet b. Then T x lies in no cell that was carried
   // into b before this sheet started: that cell's source also offered its image by T^-1 (a label
   // of it) here, and x would lie in a carried cell. So a motion onto a sheet whose every cell was
@@ -82,71 +166,14 @@ void Engine::overlay(int sheet) {
     eroded_groups += !ids.eroded.empty();
   }
   auto t_split = Clock::now();
-  struct Atom {
-    ConicRegion region;
-    ChartBox box;             // a chart box holding it
-    std::vector<int> inside;  // the regions holding it
-  };
-  std::vector<Atom> atoms;
-  if (!sh.remaining.empty()) atoms.push_back({sh.remaining, ChartBox{sh.lo, sh.hi}, {}});
-  for (int k = 0; k < static_cast<int>(users.size()); ++k) {
-    if (users[k].empty()) continue;
-    const ConicRegion& P = k < n_omega ? sh.windows.omegas[k] : sh.windows.eroded[k - n_omega];
-    if (P.empty()) continue;
-    const ChartBox pbox = chart_box(sh.windows.sections[k < n_omega ? k : sh.windows.eroded_omega[k - n_omega]]);
-    std::vector<Atom> next;
-    next.reserve(2 * atoms.size());  // Atom's move may throw (mpq_class), so growth would copy regions
-    for (Atom& a : atoms) {
-      if (!a.box.interiors_meet(pbox) || !a.region.do_intersect(P)) {
-        next.push_back(std::move(a));
-        continue;
-      }
-      Atom in{a.region, a.box.meet(pbox), a.inside};
-      in.region.intersect(P);
-      in.inside.push_back(k);
-      a.region.difference(P);
-      if (!a.region.empty()) next.push_back(std::move(a));
-      if (!in.region.empty()) next.push_back(std::move(in));
-    }
-    atoms = std::move(next);
-  }
+  std::vector<Atom> atoms = overlay_atoms(sh, users, n_omega);
   const size_t n_atoms = atoms.size();
-  std::vector<size_t> seen(group_motions.size(), n_atoms);
-  std::map<std::vector<int>, size_t> cell_of;
-  for (size_t a = 0; a < atoms.size(); ++a) {
-    std::vector<int> labels{0};
-    for (int k : atoms[a].inside)
-      for (int g : users[k])
-        if (seen[g] != a) {
-          seen[g] = a;
-          labels.insert(labels.end(), group_motions[g]->begin(), group_motions[g]->end());
-        }
-    std::sort(labels.begin(), labels.end());
-    auto it = cell_of.emplace(std::move(labels), sh.cells.size());
-    if (it.second)
-      sh.cells.push_back({std::move(atoms[a].region), it.first->first});
-    else
-      sh.cells[it.first->second].first.join(atoms[a].region);
-  }
-  for (auto& cell : sh.cells) cell.first.compact_lines();  // before they are carried and joined
-  const size_t carried = sh.known.size();
-  for (auto& [labels, region] : sh.known) {
-    auto it = cell_of.emplace(labels, sh.cells.size());
-    if (it.second) {
-      sh.cells.push_back({std::move(region), labels});
-    } else {
-      sh.cells[it.first->second].first.join(region);
-      sh.carry_clash = true;  // cannot happen with a complete candidate set
-    }
-    sh.carried_labels.insert(labels);
-  }
+  const size_t carried = assign_cells(sh, atoms, users, group_motions);
   sh.known.clear();
   sh.known_order.clear();
   sh.remaining = ConicRegion();
   sh.remaining_box.reset();
   sh.computed = true;
-  // A canonical order (by labels), whatever order the regions cut in.
-  std::sort(sh.cells.begin(), sh.cells.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
   overlay_seconds_[sheet] += since(t_split);
   progress("sheet " + std::to_string(sheet) + ": " + std::to_string(sheet_motions_[sheet].size()) +
            " motions, " + std::to_string(groups.size()) + " groups (" + std::to_string(eroded_groups) +
