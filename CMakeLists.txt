@@ -40,6 +40,7 @@ add_library(microtiles STATIC
   src/io/scene.cpp
   src/pipeline/adjacency.cpp
   src/pipeline/candidates.cpp
+  src/pipeline/carry.cpp
   src/pipeline/classes.cpp
   src/pipeline/decompose.cpp
   src/pipeline/engine_common.cpp

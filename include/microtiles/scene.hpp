@@ -33,6 +33,7 @@ std::string read_input_prefix(const std::string& path, std::size_t max_bytes);
 
 class Scene {
  public:
+  Scene() = default;  // no triangles
   // Reads OFF, OBJ, PLY (ASCII and binary little/big endian) or STL (ASCII and binary), chosen by
   // the file's content/extension. Polygons are triangulated; exactly equal vertices are merged;
   // zero-area triangles and repeats of a triangle are dropped and counted; where triangles meet
@@ -60,6 +61,9 @@ class Scene {
   const std::string& path() const { return path_; }
 
  private:
+  // counts: dropped degenerate, dropped duplicate, reversed duplicate, re-triangulated planes.
+  Scene(std::vector<Vec3> vertices, std::vector<std::array<int, 3>> triangles, const std::array<int, 4>& counts,
+        std::string path);
   std::vector<Vec3> vertices_;
   std::vector<std::array<int, 3>> triangles_;
   int dropped_degenerate_ = 0;

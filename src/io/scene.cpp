@@ -506,6 +506,16 @@ std::string read_input_prefix(const std::string& path, std::size_t max_bytes) {
   return buf;
 }
 
+Scene::Scene(std::vector<Vec3> vertices, std::vector<std::array<int, 3>> triangles, const std::array<int, 4>& counts,
+             std::string path)
+    : vertices_(std::move(vertices)),
+      triangles_(std::move(triangles)),
+      dropped_degenerate_(counts[0]),
+      dropped_duplicate_(counts[1]),
+      reversed_duplicate_(counts[2]),
+      retriangulated_planes_(counts[3]),
+      path_(std::move(path)) {}
+
 Scene Scene::load(const std::string& path) {
   const std::string buf = read_input_file(path);
   return parse(buf, path);
@@ -520,15 +530,7 @@ Scene Scene::parse(std::string_view bytes, const std::string& path) {
 
   RawMesh raw = read_mesh(data, path);
   Cleaned c = build_scene(path, std::move(raw.verts), raw.idx, raw.start, 0, true);
-  Scene s;
-  s.vertices_ = std::move(c.verts);
-  s.triangles_ = std::move(c.tris);
-  s.dropped_degenerate_ = c.dropped;
-  s.dropped_duplicate_ = c.duplicates;
-  s.reversed_duplicate_ = c.reversed;
-  s.retriangulated_planes_ = c.retriangulated;
-  s.path_ = path;
-  return s;
+  return Scene(std::move(c.verts), std::move(c.tris), {c.dropped, c.duplicates, c.reversed, c.retriangulated}, path);
 }
 
 Scene Scene::from_triangles(std::vector<Vec3> vertices, std::vector<std::array<int, 3>> triangles) {
@@ -549,14 +551,7 @@ Scene Scene::from_triangles(std::vector<Vec3> vertices, std::vector<std::array<i
   }
   triangles.clear();
   Cleaned c = build_scene(label, std::move(vertices), idx, start, 0, false);
-  Scene s;
-  s.vertices_ = std::move(c.verts);
-  s.triangles_ = std::move(c.tris);
-  s.dropped_degenerate_ = c.dropped;
-  s.dropped_duplicate_ = c.duplicates;
-  s.reversed_duplicate_ = c.reversed;
-  s.retriangulated_planes_ = c.retriangulated;
-  return s;
+  return Scene(std::move(c.verts), std::move(c.tris), {c.dropped, c.duplicates, c.reversed, c.retriangulated}, "");
 }
 
 }  // namespace microtiles

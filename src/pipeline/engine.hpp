@@ -2,7 +2,8 @@
 // and Engine, whose member functions live in the file of their stage:
 //   sheets.cpp      sheets of S and their slippage (planar / extrusion / discrete regions)
 //   windows.cpp     P_T per motion on a sheet: window regions, erosions, their plans
-//   overlay.cpp     the overlay of a sheet's P_T into cells, and carrying cells across sheets
+//   overlay.cpp     the overlay of a sheet's P_T into cells
+//   carry.cpp       whole cells carried to congruent sheets, and the schedule of sheets in waves
 //   instances.cpp   pieces joined into instances across feature lines, extrusion profiles
 //   adjacency.cpp   shared borders of instances and their docking images
 //   classes.cpp     discrete classes as orbits (motion images), slippable classes
@@ -100,7 +101,7 @@ struct Sheet {
     std::vector<char> whole;  // per omega: that part holds all of Disc ∩ W (omegas hold only that part)
     std::map<int, ConicRegion> full_omegas;  // Disc ∩ W of the omegas that are not whole, once asked
     std::map<int, Box3> part_boxes;          // 3D boxes holding the omegas that are not whole
-    // The connected parts of the part left (Sheet::remaining) and the carried cells, with chart
+    // The connected parts of the part left (Sheet::CarriedIn::remaining) and the carried cells, with chart
     // boxes holding them.
     std::vector<std::pair<ChartBox, ConicRegion>> parts;
     std::vector<std::pair<ChartBox, const ConicRegion*>> known_boxes;
@@ -121,19 +122,22 @@ struct Sheet {
     int seen_in_part = 0, repeats_in_part = 0;  // shapes first eroded in part, and seen again
   };
   WindowCaches windows;
-  // Whole cells carried here from sheets done before (F_o(T x) = F_o(x) T^-1, Engine::carry_cells),
-  // by label set, in the order they came.
-  std::map<std::vector<int>, ConicRegion> known;
-  std::vector<const std::vector<int>*> known_order;  // keys of `known` (stable in a std::map)
-  std::set<std::vector<int>> carried_labels;  // the label sets of the carried cells among `cells`
-  // Until the cells are built: the discrete region minus the first `subtracted` cells of
-  // known_order, and a 3D box holding it (none when it is empty); Engine::update_remaining.
-  bool has_remaining = false;
-  size_t subtracted = 0;
-  ConicRegion remaining;
-  std::optional<Box3> remaining_box;
-  bool computed = false;     // overlay() has built the cells
-  bool carry_clash = false;  // a computed cell had the labels of a carried one (joined, not carried on)
+  // Whole cells carried here from sheets done before (F_o(T x) = F_o(x) T^-1): written only by
+  // Engine::carry_cells (carry.cpp), read by overlay() (overlay.cpp, windows.cpp).
+  struct CarriedIn {
+    // By label set, in the order they came.
+    std::map<std::vector<int>, ConicRegion> known;
+    std::vector<const std::vector<int>*> known_order;  // keys of `known` (stable in a std::map)
+    std::set<std::vector<int>> labels;  // the label sets of the carried cells among `cells`
+    // Until the cells are built: the discrete region minus the first `subtracted` cells of
+    // known_order, and a 3D box holding it (none when it is empty); Engine::update_remaining.
+    bool has_remaining = false;
+    size_t subtracted = 0;
+    ConicRegion remaining;
+    std::optional<Box3> remaining_box;
+    bool clash = false;  // a computed cell had the labels of a carried one (joined, not carried on)
+  } carried;
+  bool computed = false;  // overlay() has built the cells
   // Per distinct rotation R of the motions: R n = sign * c (c canonical) and c . R o, o the
   // chart's origin (filled on first use).
   struct RotatedPlane {
@@ -431,8 +435,6 @@ class Engine {
   long long plan_windows(int sheet, SheetPlan& plan, TaskBatch& prepare);
   std::map<MotionRegion, std::vector<int>> run_plan(Sheet& sh, SheetPlan& plan, TaskBatch& prepare);
   std::vector<std::array<Vec3, 3>> moved_faces(const RigidMotion& Ti, const RigidMotion& T, const Box3& q) const;
-  void update_remaining(Sheet& sh);
-  void prepare_rest(Sheet& sh);
   int image_sheet(int sheet, int m);
   int image_sheet(int sheet, int m, const Sheet::RotatedPlane& rp) const;  // rp filled: safe on threads
   static Sheet::RotatedPlane rotated_plane(const Sheet& sh, const RigidMotion& T);
@@ -447,16 +449,18 @@ class Engine {
   std::unique_ptr<MotionTable> table_;  // products and inverses of the candidates
   std::vector<double> overlay_seconds_;  // per sheet: time spent splitting cells
   std::vector<double> sheet_seconds_;    // per sheet: all of overlay(), regions included
-  void overlay(int sheet);
-  // The sheets' cells, in waves (see compute_sheets), and the families of sheets whose regions
+  void prepare_rest(Sheet& sh);  // overlay.cpp
+  void overlay(int sheet);        // overlay.cpp
+  // carry.cpp: the sheets' cells, in waves (see compute_sheets), and the families of sheets whose regions
   // share exact numbers: each family stays on one thread (CORE's numbers are not thread-safe).
   void compute_sheets();
   void carry_cells(int sheet, const std::vector<char>& open, UnionFind* families,
                    const std::vector<char>* pending = nullptr,
                    std::set<std::pair<int, std::vector<int>>>* covered = nullptr);
+  void update_remaining(Sheet& sh);
   // The one flow against the order of the stages: cells computed on a sheet are carried to
-  // sheets not started yet (carry_cells writes Sheet::known there, overlay reads it), and what
-  // was offered lets plan_windows skip motions (overlay.cpp, windows.cpp).
+  // sheets not started yet (carry_cells writes Sheet::carried there, overlay reads it), and what
+  // was offered lets plan_windows skip motions (carry.cpp, windows.cpp).
   struct CarryState {
     // The families of sheets whose regions share exact numbers (each stays on one thread).
     std::vector<std::vector<int>> families;

@@ -364,8 +364,8 @@ void Engine::collect_windows(int m, int sheet, int target, const Box3* landing, 
   for (const Box3& w : boxes) {
     if (landing) {
       // Only the part of w in the box of the part left matters.
-      if (!sh.remaining_box || !boxes_meet(w, *sh.remaining_box)) continue;
-      const Box3 part = box_meet(w, *sh.remaining_box);
+      if (!sh.carried.remaining_box || !boxes_meet(w, *sh.carried.remaining_box)) continue;
+      const Box3 part = box_meet(w, *sh.carried.remaining_box);
       if (!boxes_meet(image_box(part, [&](const Vec3& p) { return T.apply(p); }), *landing)) continue;
     }
     auto cached = sh.windows.omega_ids.find(w);
@@ -526,11 +526,11 @@ long long Engine::plan_windows(int sheet, SheetPlan& plan, TaskBatch& prepare) {
           (target == sheet || (carry_.family_root[target] == carry_.family_root[sheet] && !sheets_[target].computed))) {
         Sheet& tb = sheets_[target];
         update_remaining(tb);
-        if (!tb.remaining_box) {
+        if (!tb.carried.remaining_box) {
           ++pruned;
           continue;
         }
-        landing = &*tb.remaining_box;
+        landing = &*tb.carried.remaining_box;
       }
       collect_windows(m, sheet, target, landing, plan);
       batch.publish(plan.queries.size());
