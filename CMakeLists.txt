@@ -65,6 +65,7 @@ add_library(microtiles STATIC
   src/util/cancel.cpp
   src/util/core_sandbox.cpp
   src/util/parallel.cpp
+  src/util/progress.cpp
 )
 target_include_directories(microtiles PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                                                   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
@@ -95,7 +96,7 @@ add_library(microtiles_internal INTERFACE)
 target_include_directories(microtiles_internal INTERFACE src)
 target_link_libraries(microtiles_internal INTERFACE microtiles)
 
-add_executable(microtiles_cli apps/microtiles.cpp apps/cli_support.cpp apps/commands_decompose.cpp
+add_executable(microtiles_cli apps/microtiles.cpp apps/cli_support.cpp apps/progress_line.cpp apps/commands_decompose.cpp
                               apps/commands_queries.cpp apps/commands_render.cpp)
 set_target_properties(microtiles_cli PROPERTIES OUTPUT_NAME microtiles)
 target_link_libraries(microtiles_cli PRIVATE microtiles_internal microtiles_malloc nlohmann_json::nlohmann_json)
@@ -140,6 +141,7 @@ if(Catch2_FOUND)
     add_dependencies(${name} microtiles_cli)  # the CLI tests run it
     catch_discover_tests(${name})
   endforeach()
+  target_link_libraries(test_cli PRIVATE util)  # forkpty: progress on a terminal
 endif()
 
 # paper_figures/make_figures.sh --small on the smallest scenes; checks PNGs and the generated table.

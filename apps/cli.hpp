@@ -115,6 +115,8 @@ class HeldStderr : public std::streambuf {
 };
 
 extern HeldStderr* g_stderr;
+// progress_line.cpp: library progress on stderr (a terminal, --verbose or MICROTILES_PROGRESS=1).
+void install_progress(bool verbose);
 void on_exit();
 void install_stop_handlers();
 void install_signal_handlers();

@@ -129,7 +129,15 @@ struct Command {
   CLI::App* app = nullptr;
   std::function<int()> run;
   bool stoppable = false;
+  std::shared_ptr<bool> verbose;  // long commands: --verbose (progress with diagnostics)
 };
+
+// Long work: interruptible, with progress on a terminal and --verbose.
+Command long_command(CLI::App* cmd, std::function<int()> run) {
+  auto verbose = std::make_shared<bool>(false);
+  cmd->add_flag("--verbose", *verbose, "progress with the engine's diagnostic lines (also when stderr is no terminal)");
+  return {cmd, std::move(run), true, verbose};
+}
 
 Command add_info(CLI::App& app) {
   auto path = std::make_shared<std::string>();
@@ -154,11 +162,10 @@ Command add_decompose(CLI::App& app) {
   cmd->add_flag("--json", a->json, "print the summary as JSON");
   cmd->add_option("--threads", a->threads, "worker threads (default: all cores; at most that many are used)");
   cmd->add_flag("--png", a->png, "also write tiles.png (iso view, 1200x900)");
-  return {cmd, [a, tol] {
-            a->tolerance_given = tol->count() > 0;
-            return cmd_decompose(*a);
-          },
-          true};
+  return long_command(cmd, [a, tol] {
+    a->tolerance_given = tol->count() > 0;
+    return cmd_decompose(*a);
+  });
 }
 
 Command add_voxel(CLI::App& app) {
@@ -176,11 +183,10 @@ Command add_voxel(CLI::App& app) {
   cmd->add_flag("--oriented", a->oriented, "neighbourhoods carry the outward side");
   cmd->add_flag("--reflections", a->reflections, "admit improper motions");
   cmd->add_flag("--json", a->json, "print the summary as JSON");
-  return {cmd, [a, vres] {
-            a->resolution_given = vres->count() > 0;
-            return cmd_voxel(*a);
-          },
-          true};
+  return long_command(cmd, [a, vres] {
+    a->resolution_given = vres->count() > 0;
+    return cmd_voxel(*a);
+  });
 }
 
 Command add_compare(CLI::App& app) {
@@ -190,7 +196,7 @@ Command add_compare(CLI::App& app) {
   cmd->add_option("OTHER_DIR", a->other, "output directory of 'voxel' or another program (SPEC section 4)")->required();
   cmd->add_option("--csv", a->csv, "also write the result as CSV");
   cmd->add_option("--k", a->k, "misassigned within k*h of an exact border counts as discretisation (default 2)");
-  return {cmd, [a] { return cmd_compare(*a); }, true};
+  return long_command(cmd, [a] { return cmd_compare(*a); });
 }
 
 Command add_validate(CLI::App& app) {
@@ -205,7 +211,7 @@ Command add_validate(CLI::App& app) {
   cmd->add_flag("--oriented", a->oriented, "both methods: neighbourhoods carry the outward side");
   cmd->add_flag("--reflections", a->reflections, "both methods: admit improper motions");
   cmd->add_flag("--no-prune", a->no_prune, "voxel: keep every candidate motion (no App. B pruning)");
-  return {cmd, [a] { return cmd_validate(*a); }, true};
+  return long_command(cmd, [a] { return cmd_validate(*a); });
 }
 
 Command add_render(CLI::App& app) {
@@ -275,7 +281,7 @@ Command add_similar(CLI::App& app) {
   cmd->add_option("--threads", a->threads, "worker threads (default: all cores; at most that many are used)");
   cmd->add_flag("!--no-png", a->png, "do not write similar.png");
   cmd->add_flag("--json", a->json, "print similarity.json on stdout instead of the summary");
-  return {cmd, [a] { return cmd_similar(*a); }, true};
+  return long_command(cmd, [a] { return cmd_similar(*a); });
 }
 
 Command add_verify(CLI::App& app) {
@@ -288,7 +294,7 @@ Command add_verify(CLI::App& app) {
   cmd->add_option("--margin", a->margin, "minimum distance to other instances' triangles (default r/20)");
   cmd->add_flag("--json", a->json, "print the report as JSON");
   cmd->add_flag("--cross-check", a->cross_check, "also decide P_T by polygon-set differences (self-test, slower)");
-  return {cmd, [a] { return cmd_verify(*a); }, true};
+  return long_command(cmd, [a] { return cmd_verify(*a); });
 }
 
 int run(int argc, char** argv) {
@@ -312,6 +318,7 @@ int run(int argc, char** argv) {
   for (const Command& c : commands) {
     if (!*c.app) continue;
     if (c.stoppable) install_stop_handlers();
+    if (c.verbose) install_progress(*c.verbose);
     return c.run();
   }
   return 0;

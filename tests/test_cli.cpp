@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 #include <fcntl.h>
 #include <signal.h>
+#include <pty.h>
 #include <sys/ioctl.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -518,4 +519,61 @@ TEST_CASE("CLI: SIGTERM during a decompose exits 143 and writes nothing", "[cli]
   CHECK(c.code() == 143);
   CHECK(lines(slurp(c.err)).back() == "error: interrupted");
   CHECK(!fs::exists(out));
+}
+
+// ---- progress (include/microtiles/progress.hpp, apps/progress_line.cpp) ----
+
+// box_2x3x5 in the default convention has 6 sheets (one per face plane), each with a discrete
+// region (its corners), so the overlay reports 6 sheets and --verbose prints 6 per-sheet lines.
+TEST_CASE("CLI: progress is silent off a terminal, and --verbose prints stages and diagnostics", "[cli][progress]") {
+  const fs::path out = temp_dir() / "progress_out";
+  const Run quiet = run({"decompose", box(), "--r", "1/4", "-o", out.string()});
+  CHECK(quiet.code == 0);
+  CHECK(quiet.err.empty());
+  const Run loud = run({"decompose", box(), "--r", "1/4", "-o", out.string(), "--verbose"});
+  INFO("stderr: " << loud.err);
+  CHECK(loud.code == 0);
+  const auto l = lines(loud.err);
+  int sheets = 0;
+  for (const auto& line : l) {
+    CHECK(line.rfind("[microtiles] ", 0) == 0);
+    sheets += line.rfind("[microtiles]   sheet ", 0) == 0;
+  }
+  CHECK(sheets == 6);
+  CHECK(loud.err.find("[microtiles] slippage: 6/6 done in ") != std::string::npos);
+  CHECK(loud.err.find("[microtiles] regions and overlay: 6/6 done in ") != std::string::npos);
+  for (const char* stage : {"candidates", "instances", "adjacency", "classes", "docking images", "slippable classes"})
+    CHECK(loud.err.find(std::string("[microtiles] ") + stage + "...\n") != std::string::npos);
+}
+
+// On a terminal (a pseudo-terminal here): one line per stage, redrawn in place with "\r" and
+// erase-line, ending in its final state; no diagnostics without --verbose.
+TEST_CASE("CLI: progress on a terminal is one updating line per stage", "[cli][progress]") {
+  const fs::path out = temp_dir() / "progress_tty_out";
+  int master = -1;
+  const pid_t pid = ::forkpty(&master, nullptr, nullptr, nullptr);
+  REQUIRE(pid >= 0);
+  if (pid == 0) {
+    const int devnull = ::open("/dev/null", O_WRONLY);
+    ::dup2(devnull, 1);  // the summary: only stderr stays on the terminal
+    std::vector<std::string> argv{MICROTILES_CLI, "decompose", box(), "--r", "1/4", "-o", out.string()};
+    std::vector<char*> a;
+    for (auto& s : argv) a.push_back(s.data());
+    a.push_back(nullptr);
+    ::execv(a[0], a.data());
+    ::_exit(127);
+  }
+  std::string tty;
+  char buf[4096];
+  for (ssize_t n; (n = ::read(master, buf, sizeof buf)) > 0;) tty.append(buf, size_t(n));  // EIO at the end
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  ::close(master);
+  INFO("terminal: " << tty);
+  CHECK((WIFEXITED(status) && WEXITSTATUS(status) == 0));
+  // The terminal turns "\n" into "\r\n".
+  CHECK(tty.find("\r\x1b[K[microtiles] regions and overlay 6/6 [########################] ") != std::string::npos);
+  CHECK(tty.find("\r\x1b[K[microtiles] slippage 6/6 [########################] ") != std::string::npos);
+  CHECK(tty.find("sheet ") == std::string::npos);
+  CHECK(tty.find("error") == std::string::npos);
 }

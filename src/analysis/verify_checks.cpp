@@ -1,6 +1,7 @@
 // The per-sample checks (kind, soundness, completeness, classes), the sampling loop and the
 // partition check of `microtiles verify` (analysis/verifier.hpp).
 #include "analysis/verifier.hpp"
+#include "util/progress.hpp"
 
 namespace microtiles::verify_detail {
 
@@ -239,6 +240,7 @@ void Verifier::run(long long n_samples, uint64_t seed) {
   };
   const uint64_t den = uint64_t(1) << 16;
   const long long max_attempts = std::max<long long>(10000, 100 * n_samples);
+  ProgressStage stage("samples", n_samples);
   while (report_.samples < n_samples && report_.attempts < max_attempts) {
     check_stop();
     ++report_.attempts;
@@ -276,6 +278,7 @@ void Verifier::run(long long n_samples, uint64_t seed) {
     }
     check_sample(report_.samples, x, tile.plane, tile.instance);
     ++report_.samples;
+    stage.advance();
   }
 }
 

@@ -10,7 +10,7 @@ SharedBorders Engine::find_adjacency(const Tiling& tiling, Decomposition& D) {
   const std::vector<Piece>& P = tiling.pieces;
   const LineBorders& on_lines = tiling.on_lines;
   const double tol = display_tolerance();
-  progress("adjacency...");
+  ProgressStage stage("adjacency", 0);
   const auto t_adj = Clock::now();
   SharedBorders shared;
   {
@@ -124,7 +124,7 @@ int Engine::docking_image(const Tiling& tiling, const SharedBorders& shared,
 // Docking images of the adjacencies with exactly one discrete end τ: where each T in F_o(τ) sends
 // the docking site, found among the neighbours of T(τ) by an exact point test.
 void Engine::docking_images(const Tiling& tiling, const SharedBorders& shared, UnionFind& cuf, Decomposition& D) {
-  progress("docking images...");
+  ProgressStage stage("docking images", 0);
   const std::vector<Piece>& P = tiling.pieces;
   const std::vector<std::vector<int>>& inst_pieces = tiling.of_instance;
   const int ni = static_cast<int>(D.instances.size());

@@ -18,11 +18,14 @@ namespace microtiles::pipeline {
 // the whole cell onto the whole cell with labels L U^-1 of its image sheet. A repetitive scene
 // then computes few cells of each orbit directly (the castle: ~2% of its discrete area). A cell is
 // not carried when some V U^-1 is not a candidate: the image sheet computes that part itself.
-void Engine::compute_sheets() {
+void Engine::compute_sheets(ProgressStage& sheets_done) {
   const int n = static_cast<int>(sheets_.size());
   UnionFind families(n);
   if (!opt_.carry_congruent_cells) {
-    parallel_for(n, opt_.threads, [&](int i) { overlay(i); });
+    parallel_for(n, opt_.threads, [&](int i) {
+      overlay(i);
+      sheets_done.advance();
+    });
   } else {
     std::vector<int> order(n);
     std::iota(order.begin(), order.end(), 0);
@@ -73,6 +76,7 @@ void Engine::compute_sheets() {
           const std::vector<int>& job = list[j];
           for (size_t k = 0; k < job.size(); ++k) {
             overlay(job[k]);
+            sheets_done.advance();
             if (k + 1 == job.size()) break;
             std::vector<char> next(n, 0);
             for (size_t l = k + 1; l < job.size(); ++l) next[job[l]] = 1;

@@ -171,11 +171,11 @@ void Engine::settle(const Tiling& tiling, TileInstance& inst, const Ties& tied) 
 // F_o(T tau) = F_o(tau) T^-1 names the image: each discrete instance's images under its motions,
 // and the classes as the orbits they join.
 UnionFind Engine::discrete_classes(const Tiling& tiling, Decomposition& D) {
-  progress("discrete classes...");
+  ProgressStage stage("classes", 0);
   locate_faces(tiling, D);
   const int ni = static_cast<int>(D.instances.size());
   UnionFind cuf(ni);
-  progress("motion images of discrete instances...");
+  progress_detail("motion images of discrete instances");
   const ImageIndex x = image_index(tiling, D);
   const std::vector<int>& discrete_ids = x.discrete_ids;
   // One instance per orbit, in instance order, gets its images directly; each of its images
@@ -241,7 +241,7 @@ UnionFind Engine::discrete_classes(const Tiling& tiling, Decomposition& D) {
 // Slippable classes (SPEC §1): planar components by their sheet configuration, extrusion
 // components by exact congruence of their cross-section profile.
 void Engine::slippable_classes(const Tiling& tiling, UnionFind& cuf, Decomposition& D) {
-  progress("slippable classes...");
+  ProgressStage stage("slippable classes", 0);
   const std::vector<Piece>& P = tiling.pieces;
   const std::vector<std::vector<int>>& inst_pieces = tiling.of_instance;
   std::vector<int> planar_ids, extrusion_ids;

@@ -29,12 +29,6 @@ Rational radius_squared_relative(const std::string& factor_text, const Rational&
 
 namespace pipeline {
 
-void progress(const std::string& what) {
-  check_stop();
-  static const bool on = isatty(2) || (std::getenv("MICROTILES_PROGRESS") && std::string(std::getenv("MICROTILES_PROGRESS")) == "1");
-  if (on) std::cerr << "[microtiles] " << what << std::endl;
-}
-
 // The pipeline of SPEC §2, one stage after the other; each stage's member functions live in the
 // file named beside it (see engine.hpp).
 Decomposition Engine::run() {
@@ -59,7 +53,6 @@ Decomposition Engine::run() {
   docking_images(tiling, borders, classes, D);                   // adjacency.cpp (Sec. 6)
   slippable_classes(tiling, classes, D);                         // classes.cpp (§1)
   number_classes(D, classes);
-  progress("classes done");
   D.stats.seconds.classes = since(t_instances);
 
   fill_scene_stats(D, scene_, F_, std::move(C_));
@@ -79,10 +72,12 @@ void Engine::find_features(Decomposition& D) {
 
 void Engine::find_candidates(Decomposition& D) {
   const auto t = Clock::now();
-  progress("candidates...");
-  C_ = generate_candidates(scene_, F_, {opt_.r2, opt_.oriented, opt_.reflections, opt_.threads});
-  progress(std::to_string(C_.frames) + " frames, " + std::to_string(C_.motions.size()) + " motions");
-  table_ = std::make_unique<MotionTable>(C_.motions, routes_.integer_products);
+  {
+    ProgressStage stage("candidates", 0);
+    C_ = generate_candidates(scene_, F_, {opt_.r2, opt_.oriented, opt_.reflections, opt_.threads});
+    table_ = std::make_unique<MotionTable>(C_.motions, routes_.integer_products);
+  }
+  progress_detail(std::to_string(C_.frames) + " frames, " + std::to_string(C_.motions.size()) + " motions");
   D.stats.seconds.candidates = since(t);
   record_irrational_alignments(D, C_);
 }

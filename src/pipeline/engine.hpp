@@ -36,6 +36,7 @@
 #include "pipeline/engine_common.hpp"
 #include "pipeline/feature_events.hpp"
 #include "util/parallel.hpp"
+#include "util/progress.hpp"
 #include "pipeline/motion_table.hpp"
 #include "geometry/conic_regions.hpp"
 #include "microtiles/candidates.hpp"
@@ -51,9 +52,6 @@ namespace microtiles::pipeline {
 using Clock = std::chrono::steady_clock;
 inline double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-// Progress of the long stages on stderr, only when stderr is a terminal (or MICROTILES_PROGRESS=1).
-// Every report is also a point where Ctrl-C stops the run (src/util/cancel.hpp).
-void progress(const std::string& what);
 
 struct SheetKey {
   int plane;
@@ -453,7 +451,7 @@ class Engine {
   void overlay(int sheet);        // overlay.cpp
   // carry.cpp: the sheets' cells, in waves (see compute_sheets), and the families of sheets whose regions
   // share exact numbers: each family stays on one thread (CORE's numbers are not thread-safe).
-  void compute_sheets();
+  void compute_sheets(ProgressStage& sheets_done);
   void carry_cells(int sheet, const std::vector<char>& open, UnionFind* families,
                    const std::vector<char>* pending = nullptr,
                    std::set<std::pair<int, std::vector<int>>>* covered = nullptr);

@@ -271,15 +271,15 @@ std::vector<Rational> Engine::sheet_configuration(const std::vector<Piece>& P, c
 }
 
 Tiling Engine::build_instances(Decomposition& D) {
-  progress("instances and classes...");
+  ProgressStage stage("instances", 0);
   Tiling tiling;
   std::vector<Piece>& P = tiling.pieces;
   P = pieces();
   UnionFind uf(static_cast<int>(P.size()));
-  progress(std::to_string(P.size()) + " pieces; connecting across feature edges...");
+  progress_detail(std::to_string(P.size()) + " pieces; connecting across feature edges");
   tiling.on_lines = line_borders(P);
   connect(P, tiling.on_lines, uf);
-  progress("areas and polylines...");
+  progress_detail("areas and polylines");
   // Polylines per sheet, so that two pieces sharing an arc get the same points (display only).
   const double tol = display_tolerance();
   std::vector<std::vector<std::vector<std::vector<std::array<double, 2>>>>> piece_polylines(P.size());

@@ -153,7 +153,7 @@ void Engine::overlay(int sheet) {
   sh.carried.remaining_box.reset();
   sh.computed = true;
   overlay_seconds_[sheet] += since(t_split);
-  progress("sheet " + std::to_string(sheet) + ": " + std::to_string(sheet_motions_[sheet].size()) +
+  progress_detail("sheet " + std::to_string(sheet) + ": " + std::to_string(sheet_motions_[sheet].size()) +
            " motions, " + std::to_string(groups.size()) + " groups (" + std::to_string(eroded_groups) +
            " with eroded windows, " + std::to_string(sh.windows.eroded.size()) + " distinct, " + std::to_string(sh.translated) + " as translates), " +
            std::to_string(n_atoms) + " atoms, " + std::to_string(sh.cells.size()) + " cells (" + std::to_string(carried) +
@@ -202,9 +202,11 @@ void Engine::regions_and_overlay(Decomposition& D) {
   sheet_seconds_.assign(sheets_.size(), 0);
   // Sheets are independent here; each is computed sequentially, so the result does not depend
   // on the number of threads.
-  progress("regions and overlay on " + std::to_string(sheets_.size()) + " sheets...");
   const auto t_sheets = Clock::now();
-  compute_sheets();
+  {
+    ProgressStage stage("regions and overlay", static_cast<long long>(sheets_.size()));
+    compute_sheets(stage);
+  }
   // Wall time of the parallel stage, split between regions and overlay in proportion to the
   // per-sheet times (their sums exceed the wall time with several threads).
   double split = 0, all = 0;

@@ -142,11 +142,14 @@ void Engine::slippage(Sheet& sh) {
 
 void Engine::find_slippage(Decomposition& D) {
   const auto t = Clock::now();
-  progress("slippage...");
   build_sheets();
   compute_events();
   // Sheets are independent (each owns its exact numbers: CORE's are not shared across threads).
-  parallel_for(static_cast<int>(sheets_.size()), opt_.threads, [&](int i) { slippage(sheets_[i]); });
+  ProgressStage stage("slippage", static_cast<long long>(sheets_.size()));
+  parallel_for(static_cast<int>(sheets_.size()), opt_.threads, [&](int i) {
+    slippage(sheets_[i]);
+    stage.advance();
+  });
   D.stats.seconds.slippage = since(t);
 }
 

@@ -14,6 +14,7 @@
 #include "microtiles/voxel.hpp"
 
 #include "voxel/voxel_engine.hpp"
+#include "util/progress.hpp"
 
 namespace microtiles {
 
@@ -59,15 +60,28 @@ Decomposition VoxelEngine::run(VoxelPruning* pruning) {
   find_candidates(D);  // the exact engine's candidate motions (SPEC §2.3)
 
   auto t = Clock::now();
-  occupancy();  // cubes.cpp: occupied cubes, their triangles and normals
+  {
+    ProgressStage stage("cubes", 0);
+    occupancy();  // cubes.cpp: occupied cubes, their triangles and normals
+  }
   D.stats.seconds.regions = since(t);
   t = Clock::now();
-  slippage();   // slippage.cpp: planar / extrusion / discrete per cube
+  {
+    ProgressStage stage("slippage", 0);
+    slippage();  // slippage.cpp: planar / extrusion / discrete per cube
+  }
   D.stats.seconds.slippage = since(t);
-  prune(D, pruning);  // pruning.cpp: App. B pruning of the candidates
-  annotate_all(D);    // annotate.cpp: F_o per discrete cube
+  {
+    ProgressStage stage("pruning", 0);
+    prune(D, pruning);  // pruning.cpp: App. B pruning of the candidates
+  }
+  {
+    ProgressStage stage("F_o per cube", 0);
+    annotate_all(D);  // annotate.cpp: F_o per discrete cube
+  }
 
   t = Clock::now();
+  ProgressStage stage("tiles and classes", 0);
   Tiling tiling = grow_tiles();                     // tiles.cpp: labels, region growing
   if (opt_.merge_small) merge_small_tiles(tiling);  // tiles.cpp: App. B small-tile merge
   build_instances(tiling, D);                       // tiles.cpp: instances and their pieces
@@ -136,6 +150,7 @@ void VoxelEngine::set_up_grid() {
 
 void VoxelEngine::find_candidates(Decomposition& D) {
   const auto t = Clock::now();
+  ProgressStage stage("candidates", 0);
   C_ = generate_candidates(scene_, F_, {opt_.r2, opt_.oriented, opt_.reflections, opt_.threads});
   D.stats.seconds.candidates = since(t);
   record_irrational_alignments(D, C_);
