@@ -31,6 +31,7 @@ add_library(microtiles STATIC
   src/io/atomic_file.cpp
   src/io/conforming.cpp
   src/io/decomposition_reader.cpp
+  src/io/exact_json.cpp
   src/io/export.cpp
   src/io/mesh_formats.cpp
   src/io/ply.cpp

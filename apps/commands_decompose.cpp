@@ -74,7 +74,7 @@ int cmd_decompose(const DecomposeArgs& a) {
   Decomposition d = decompose(s, o);
   check_stop();
   std::vector<std::pair<std::string, std::string>> extra;
-  if (a.exact_boundaries) extra.emplace_back("boundaries.json", d.boundaries_json + "\n");
+  if (a.exact_boundaries) extra.emplace_back("boundaries.json", boundaries_json(d) + "\n");
   write_decomposition_files(d, a.out, extra);
   if (a.png) write_folder_png(a.out, iso_view(), a.out + "/tiles.png");  // iso view of the tiles just written
   print_summary(d, a.json);

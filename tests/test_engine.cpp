@@ -32,6 +32,7 @@
 #include <nlohmann/json.hpp>
 
 #include "microtiles/decompose.hpp"
+#include "microtiles/export.hpp"
 #include "microtiles/features.hpp"
 #include "scenes.hpp"
 
@@ -806,7 +807,7 @@ TEST_CASE("wedge, r = 1/4: exact straight borders in boundaries.json", "[engine]
   Options o = options("1/4");
   o.exact_boundaries = true;
   const Decomposition d = decompose(Scene::load(data_path("wedge.off")), o);
-  const auto b = nlohmann::json::parse(d.boundaries_json);
+  const auto b = nlohmann::json::parse(boundaries_json(d));
   auto rat = [](const nlohmann::json& x) { return *microtiles::parse_rational(x.get<std::string>()); };
   int straight = 0, irrational = 0;
   for (const auto& piece : b["pieces"])

@@ -512,3 +512,57 @@ TEST_CASE("CLI query and groups: errors exit 2 with one 'error:' line", "[querie
   check_error({"groups", (temp_dir() / "missing_dir").string()});
   check_error({"query", dir, "--instances", "0", "--class", "0"});
 }
+
+// The exact shared borders (ExactBorder) survive decomposition.json: written, read back and written
+// again the adjacency is the same, and the values read are the engine's. The keep's borders have
+// conic arcs (circles around its corners) and straight arcs on lines kept with a root,
+// a u + b v + c ± sqrt(q) = 0 (the r-offsets of feature lines).
+TEST_CASE("read_decomposition: exact borders round trip (keep, --exact-boundaries)", "[queries][boundaries]") {
+  microtiles::Options o;
+  o.r2 = Q(1, 16);
+  o.r_text = "1/4";
+  o.exact_boundaries = true;
+  const Decomposition d = microtiles::decompose(microtiles::Scene::load(data_path("keep.off")), o);
+  const fs::path dir = temp_dir() / "keep_exact";
+  microtiles::write_decomposition_files(d, dir.string());
+  const Decomposition e = microtiles::read_decomposition(dir.string());
+  REQUIRE(e.adjacency.size() == d.adjacency.size());
+  int arcs = 0, rooted_lines = 0, conics = 0;
+  for (size_t k = 0; k < d.adjacency.size(); ++k) {
+    const auto &a = d.adjacency[k].exact, &b = e.adjacency[k].exact;
+    REQUIRE(a.size() == b.size());
+    REQUIRE(!a.empty());
+    for (size_t p = 0; p < a.size(); ++p) {
+      CHECK(a[p].on_line == b[p].on_line);
+      CHECK(a[p].p == b[p].p);
+      CHECK(a[p].d == b[p].d);
+      CHECK(a[p].t == b[p].t);
+      CHECK(a[p].chart.o == b[p].chart.o);
+      CHECK(a[p].chart.eb == b[p].chart.eb);
+      REQUIRE(a[p].arcs.size() == b[p].arcs.size());
+      for (size_t q = 0; q < a[p].arcs.size(); ++q) {
+        const auto &x = a[p].arcs[q], &y = b[p].arcs[q];
+        ++arcs;
+        CHECK(x.conic == y.conic);
+        CHECK(x.orientation == y.orientation);
+        CHECK(x.source == y.source);
+        CHECK(x.target == y.target);
+        REQUIRE(x.line.has_value() == y.line.has_value());
+        if (x.line) {
+          CHECK(x.line->root == y.line->root);
+          CHECK(x.line->sign == y.line->sign);
+          rooted_lines += x.line->sign != 0;
+        } else {
+          ++conics;
+        }
+      }
+    }
+  }
+  CHECK(arcs > 0);
+  CHECK(rooted_lines > 0);
+  CHECK(conics > 0);
+  std::ostringstream first, second;
+  microtiles::write_json(d, first);
+  microtiles::write_json(e, second);
+  CHECK(nlohmann::json::parse(first.str())["adjacency"] == nlohmann::json::parse(second.str())["adjacency"]);
+}

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "microtiles/boundaries.hpp"
 #include "microtiles/motion.hpp"
 #include "microtiles/scene.hpp"
 
@@ -57,7 +58,7 @@ struct TileAdjacency {
   int a = -1, b = -1;  // instance ids, a < b
   double length = 0;   // 3D length of the shared border (display only)
   std::vector<std::vector<std::array<double, 3>>> polylines;  // the shared border, 3D (display)
-  std::string exact;   // JSON array of its exact pieces (Options::exact_boundaries only)
+  std::vector<ExactBorder> exact;  // its exact pieces (Options::exact_boundaries only)
   // When exactly one of a, b is discrete (call it τ, the other σ): docking images. images[k] is the
   // instance other than T(τ) whose closure holds T(p), for T = motions[k] of F_o(τ) and p an
   // interior point of the shared border (-1: none or several). T maps the docking site (τ, σ)
@@ -119,7 +120,7 @@ struct Decomposition {
   std::vector<TileAdjacency> adjacency;  // sorted by (a, b)
   bool adjacency_known = true;           // false: read from a file written without "adjacency"
   Stats stats;
-  std::string boundaries_json;       // filled when options.exact_boundaries
+  std::vector<ExactPiece> boundaries;  // every piece's exact border (options.exact_boundaries only)
 };
 
 // Throws InputError for r <= 0 and for inconsistently oriented input under `oriented`.

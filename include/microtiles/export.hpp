@@ -32,6 +32,9 @@ struct OutputError : std::runtime_error {
 void write_decomposition_files(const Decomposition& d, const std::string& dir,
                                const std::vector<std::pair<std::string, std::string>>& extra = {});
 
+// boundaries.json (SPEC §4): Decomposition::boundaries, one line.
+std::string boundaries_json(const Decomposition& d);
+
 // The human summary printed on stdout (and its JSON form for --json).
 void write_summary(const Decomposition& d, std::ostream& out);
 void write_summary_json(const Decomposition& d, std::ostream& out);

@@ -825,7 +825,7 @@ std::vector<std::vector<std::vector<std::vector<std::array<double, 2>>>>> ConicR
 
 namespace {
 // 20 significant digits, evaluated by CORE to that precision (not through a double).
-std::string num(const Alg& x) { return "\"" + x.toString(20, true) + "\""; }
+std::string num(const Alg& x) { return x.toString(20, true); }
 
 bool on_line(const LineKey& k, const Point& p) {
   const Alg root = k.k == 0 ? Alg(0) : Alg(k.k) * CGAL::sqrt(al(k.q));
@@ -877,26 +877,27 @@ namespace {
 
 // A straight arc's exact line a u + b v + c + k sqrt(q) = 0 and the rational conic holding it:
 // the line itself (k = 0) or the line pair (a u + b v + c)^2 = q.
-std::string arc_json(const XCurve& c, const LineKeys& keys) {
-  std::ostringstream os;
+ExactArc exact_arc(const XCurve& c, const LineKeys& keys) {
+  ExactArc arc;
   if (c.orientation() == CGAL::COLLINEAR) {
     const LineKey& k = line_of(c, keys);
-    auto q = [](const Rational& x) { return "\"" + to_string(x) + "\""; };
-    os << "{\"conic\":[";
     if (k.k == 0)
-      os << "\"0\",\"0\",\"0\"," << q(k.a) << "," << q(k.b) << "," << q(k.c);
+      arc.conic = {0, 0, 0, k.a, k.b, k.c};
     else
-      os << q(k.a * k.a) << "," << q(k.b * k.b) << "," << q(2 * k.a * k.b) << "," << q(2 * k.a * k.c) << ","
-         << q(2 * k.b * k.c) << "," << q(k.c * k.c - k.q);
-    os << "],\"line\":{\"a\":" << q(k.a) << ",\"b\":" << q(k.b) << ",\"c\":" << q(k.c) << ",\"sqrt\":" << q(k.q)
-       << ",\"sign\":" << k.k << "}";
+      arc.conic = {k.a * k.a, k.b * k.b, 2 * k.a * k.b, 2 * k.a * k.c, 2 * k.b * k.c, k.c * k.c - k.q};
+    arc.line = ExactLine{k.a, k.b, k.c, k.q, k.k};
   } else {
-    os << "{\"conic\":[\"" << c.r() << "\",\"" << c.s() << "\",\"" << c.t() << "\",\"" << c.u() << "\",\""
-       << c.v() << "\",\"" << c.w() << "\"]";
+    auto q = [](const auto& coefficient) {
+      std::ostringstream os;
+      os << coefficient;
+      return Rational(os.str());
+    };
+    arc.conic = {q(c.r()), q(c.s()), q(c.t()), q(c.u()), q(c.v()), q(c.w())};
   }
-  os << ",\"orientation\":" << static_cast<int>(c.orientation()) << ",\"source\":[" << num(c.source().x()) << ","
-     << num(c.source().y()) << "],\"target\":[" << num(c.target().x()) << "," << num(c.target().y()) << "]}";
-  return os.str();
+  arc.orientation = static_cast<int>(c.orientation());
+  arc.source = {num(c.source().x()), num(c.source().y())};
+  arc.target = {num(c.target().x()), num(c.target().y())};
+  return arc;
 }
 }  // namespace
 
@@ -994,22 +995,14 @@ ConicRegion ConicRegion::mapped(const std::array<Rational, 4>& m, const Rational
   return out;
 }
 
-std::string ConicRegion::exact_boundary_json() const {
-  std::ostringstream os;
-  os << "[";
-  bool first_poly = true;
+std::vector<ExactLoop> ConicRegion::exact_boundary() const {
+  std::vector<ExactLoop> loops;
   for_each_loop(impl_->set, [&](int, const Polygon& pg, bool outer) {
-    os << (first_poly ? "" : ",") << "{\"outer\":" << (outer ? "true" : "false") << ",\"arcs\":[";
-    first_poly = false;
-    bool first = true;
-    for (auto it = pg.curves_begin(); it != pg.curves_end(); ++it) {
-      os << (first ? "" : ",") << arc_json(*it, impl_->lines);
-      first = false;
-    }
-    os << "]}";
+    ExactLoop& loop = loops.emplace_back();
+    loop.outer = outer;
+    for (auto it = pg.curves_begin(); it != pg.curves_end(); ++it) loop.arcs.push_back(exact_arc(*it, impl_->lines));
   });
-  os << "]";
-  return os.str();
+  return loops;
 }
 
 std::vector<std::shared_ptr<ConicRegion::Interval>> ConicRegion::border_on_line(
@@ -1199,10 +1192,6 @@ std::array<Alg, 3> to3(const PlaneChart& ch, const Alg& u, const Alg& v) {
   std::array<Alg, 3> X;
   for (int k = 0; k < 3; ++k) X[k] = al(ch.o[k]) + u * al(ch.ea[k]) + v * al(ch.eb[k]);
   return X;
-}
-
-std::string exact_vec_json(const Vec3& v) {
-  return "[\"" + to_string(v.x) + "\",\"" + to_string(v.y) + "\",\"" + to_string(v.z) + "\"]";
 }
 
 }  // namespace
@@ -1401,19 +1390,19 @@ double SharedBorder::length() const {
   return len;
 }
 
-std::string SharedBorder::exact_json() const {
-  std::ostringstream os;
+ExactBorder SharedBorder::exact() const {
+  ExactBorder b;
   if (impl_->on_line) {
-    os << "{\"line\":{\"p\":" << exact_vec_json(impl_->p) << ",\"d\":" << exact_vec_json(impl_->d)
-       << "},\"t\":[" << num(impl_->t0) << "," << num(impl_->t1) << "]}";
-    return os.str();
+    b.on_line = true;
+    b.p = impl_->p;
+    b.d = impl_->d;
+    b.t = {num(impl_->t0), num(impl_->t1)};
+    return b;
   }
   const PlaneChart& ch = impl_->chart;
-  os << "{\"chart\":{\"o\":" << exact_vec_json(ch.o) << ",\"ea\":" << exact_vec_json(ch.ea)
-     << ",\"eb\":" << exact_vec_json(ch.eb) << "},\"arcs\":[";
-  for (size_t i = 0; i < impl_->arcs.size(); ++i) os << (i ? "," : "") << arc_json(impl_->arcs[i], impl_->lines);
-  os << "]}";
-  return os.str();
+  b.chart = {ch.o, ch.ea, ch.eb};
+  for (const XCurve& c : impl_->arcs) b.arcs.push_back(exact_arc(c, impl_->lines));
+  return b;
 }
 
 void SharedBorder::Impl::ensure_site() {

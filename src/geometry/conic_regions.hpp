@@ -7,6 +7,7 @@
 #include <utility>
 #include <vector>
 
+#include "microtiles/boundaries.hpp"
 #include "geometry/chart.hpp"
 #include "microtiles/candidates.hpp"
 #include "microtiles/motion.hpp"
@@ -74,8 +75,8 @@ class ConicRegion {
   // [region][polygon][loop][point]; arcs that two of them share get the same points.
   static std::vector<std::vector<std::vector<std::vector<std::array<double, 2>>>>> polylines_of(
       const std::vector<const ConicRegion*>& regions, double tol);
-  // The border as exact conic arcs, as a JSON array (coefficients, orientation, endpoints).
-  std::string exact_boundary_json() const;
+  // The border as exact conic arcs (coefficients, orientation, endpoints), loop by loop.
+  std::vector<ExactLoop> exact_boundary() const;
 
   // Parameter intervals t = (X - p) . d / |d|^2 of the border segments lying on the segment
   // [p, p + d] (3D, on the plane of `chart`), cut to 0 <= t <= 1; only those of positive length.
@@ -136,7 +137,7 @@ class SharedBorder {
                                                     const Vec3& p, const Vec3& d);
   double length() const;  // 3D length (display only)
   std::vector<std::vector<std::array<double, 3>>> polylines(double tol) const;  // 3D
-  std::string exact_json() const;  // exact arcs (chart + conic coefficients) or the line interval
+  ExactBorder exact() const;  // exact arcs (chart + conic coefficients) or the line interval
   // True when T maps an interior point of this border (the midpoint of its first piece, never an
   // endpoint) into the closure of `region` (on the plane of `chart`). Exact.
   bool maps_into(const RigidMotion& T, const ConicRegion& region, const PlaneChart& chart) const;

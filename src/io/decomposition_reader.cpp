@@ -102,6 +102,60 @@ std::vector<int> int_list(const json& v, const std::string& where) {
   return out;
 }
 
+// 20-digit approximations of algebraic numbers (display and matching only): strings.
+std::array<std::string, 2> approximations(const json& v, const std::string& where) {
+  if (!v.is_array() || v.size() != 2 || !v[0].is_string() || !v[1].is_string())
+    bad(where + " is not two decimal strings");
+  return {v[0].get<std::string>(), v[1].get<std::string>()};
+}
+
+ExactChart exact_chart(const json& v, const std::string& where) {
+  if (!v.is_object()) bad(where + " is not an object");
+  return {exact_vec(field(v, "o", where), where + " o"), exact_vec(field(v, "ea", where), where + " ea"),
+          exact_vec(field(v, "eb", where), where + " eb")};
+}
+
+ExactArc exact_arc(const json& v, const std::string& where) {
+  if (!v.is_object()) bad(where + " is not an object");
+  ExactArc a;
+  const json& conic = field(v, "conic", where);
+  if (!conic.is_array() || conic.size() != 6) bad(where + " conic is not 6 exact numbers");
+  for (size_t k = 0; k < 6; ++k) a.conic[k] = exact(conic[k], where + " conic");
+  if (auto l = v.find("line"); l != v.end()) {
+    const std::string w = where + " line";
+    if (!l->is_object()) bad(w + " is not an object");
+    a.line = ExactLine{exact(field(*l, "a", w), w), exact(field(*l, "b", w), w), exact(field(*l, "c", w), w),
+                       exact(field(*l, "sqrt", w), w), integer(field(*l, "sign", w), w + " sign")};
+  }
+  a.orientation = integer(field(v, "orientation", where), where + " orientation");
+  if (a.orientation < -1 || a.orientation > 1) bad(where + " orientation is not -1, 0 or 1");
+  a.source = approximations(field(v, "source", where), where + " source");
+  a.target = approximations(field(v, "target", where), where + " target");
+  return a;
+}
+
+std::vector<ExactBorder> exact_borders(const json& v, const std::string& where) {
+  if (!v.is_array()) bad(where + " is not an array");
+  std::vector<ExactBorder> out;
+  for (const json& o : v) {
+    if (!o.is_object()) bad(where + " piece is not an object");
+    ExactBorder b;
+    if (auto l = o.find("line"); l != o.end()) {
+      b.on_line = true;
+      b.p = exact_vec(field(*l, "p", where), where + " p");
+      b.d = exact_vec(field(*l, "d", where), where + " d");
+      b.t = approximations(field(o, "t", where), where + " t");
+    } else {
+      b.chart = exact_chart(field(o, "chart", where), where + " chart");
+      const json& arcs = field(o, "arcs", where);
+      if (!arcs.is_array()) bad(where + " arcs is not an array");
+      for (const json& a : arcs) b.arcs.push_back(exact_arc(a, where + " arc"));
+    }
+    out.push_back(std::move(b));
+  }
+  return out;
+}
+
 // SPEC §4's scalar fields (those a reader does not need are optional).
 void parse_header(const json& j, Decomposition& d) {
   if (!j.is_object()) bad("top level is not an object");
@@ -251,7 +305,7 @@ void parse_adjacency(const json& j, Decomposition& d) {
         for (int m : adj.images)
           if (m < -1 || m >= ni) bad(where + " has image " + std::to_string(m));
       }
-      if (auto f = o.find("exact"); f != o.end()) adj.exact = f->dump();
+      if (auto f = o.find("exact"); f != o.end()) adj.exact = exact_borders(*f, where + " exact");
       if (!d.adjacency.empty() && std::make_pair(d.adjacency.back().a, d.adjacency.back().b) >= std::make_pair(adj.a, adj.b))
         bad(where + " is not sorted by (a, b) or repeats a pair");
       d.adjacency.push_back(std::move(adj));

@@ -23,6 +23,7 @@
 #include <utility>
 #include <vector>
 
+#include "io/exact_json.hpp"
 #include "io/atomic_file.hpp"
 #include "geometry/cdt_domains.hpp"
 #include "microtiles/queries.hpp"
@@ -425,7 +426,7 @@ void write_json(const Decomposition& d, std::ostream& out) {
     o["length"] = a.length;
     o["polylines"] = a.polylines;
     if (!a.images.empty()) o["images"] = a.images;
-    if (!a.exact.empty()) o["exact"] = ojson::parse(a.exact);
+    if (!a.exact.empty()) o["exact"] = exact_json::borders(a.exact);
     adjacency.push_back(std::move(o));
   }
   j["adjacency"] = std::move(adjacency);

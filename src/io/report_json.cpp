@@ -4,6 +4,7 @@
 
 #include "microtiles/queries.hpp"
 #include "microtiles/similar.hpp"
+#include "io/exact_json.hpp"
 
 namespace microtiles {
 
@@ -52,7 +53,7 @@ std::string rules_json(const Decomposition& d, const AssemblyRules& ar, const st
     b["instances"] = {rep.a, rep.b};
     b["length"] = rep.length;
     b["polylines"] = rep.polylines;
-    if (!rep.exact.empty()) b["exact"] = ojson::parse(rep.exact);
+    if (!rep.exact.empty()) b["exact"] = exact_json::borders(rep.exact);
     o["border"] = b;
     j["rules"].push_back(o);
   }

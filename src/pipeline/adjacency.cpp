@@ -59,13 +59,11 @@ SharedBorders Engine::find_adjacency(const Tiling& tiling, Decomposition& D) {
       TileAdjacency adj;
       adj.a = key.first;
       adj.b = key.second;
-      std::string exact = "[";
-      for (size_t k = 0; k < parts.size(); ++k) {
-        adj.length += parts[k]->length();
-        for (auto& line : parts[k]->polylines(tol)) adj.polylines.push_back(std::move(line));
-        if (opt_.exact_boundaries) exact += (k ? "," : "") + parts[k]->exact_json();
+      for (const auto& part : parts) {
+        adj.length += part->length();
+        for (auto& line : part->polylines(tol)) adj.polylines.push_back(std::move(line));
+        if (opt_.exact_boundaries) adj.exact.push_back(part->exact());
       }
-      if (opt_.exact_boundaries) adj.exact = exact + "]";
       D.adjacency.push_back(std::move(adj));
     }
   }

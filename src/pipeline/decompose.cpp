@@ -48,7 +48,7 @@ Decomposition Engine::run() {
   const auto t_instances = Clock::now();
   const Tiling tiling = build_instances(D);                      // instances.cpp (§2.8)
   const SharedBorders borders = find_adjacency(tiling, D);       // adjacency.cpp (Sec. 6)
-  if (opt_.exact_boundaries) D.boundaries_json = exact_boundaries(tiling);
+  if (opt_.exact_boundaries) D.boundaries = exact_boundaries(tiling);
   UnionFind classes = discrete_classes(tiling, D);               // classes.cpp (§2.9)
   docking_images(tiling, borders, classes, D);                   // adjacency.cpp (Sec. 6)
   slippable_classes(tiling, classes, D);                         // classes.cpp (§1)

@@ -369,7 +369,7 @@ class Engine {
   void regions_and_overlay(Decomposition& D);                  // overlay.cpp
   Tiling build_instances(Decomposition& D);                    // instances.cpp
   SharedBorders find_adjacency(const Tiling& tiling, Decomposition& D);  // adjacency.cpp
-  std::string exact_boundaries(const Tiling& tiling) const;    // instances.cpp
+  std::vector<ExactPiece> exact_boundaries(const Tiling& tiling) const;  // instances.cpp
   UnionFind discrete_classes(const Tiling& tiling, Decomposition& D);  // classes.cpp
   void docking_images(const Tiling& tiling, const SharedBorders& borders, UnionFind& classes,
                       Decomposition& D);                       // adjacency.cpp

@@ -332,21 +332,13 @@ Tiling Engine::build_instances(Decomposition& D) {
 
 // Per instance and piece: the sheet's chart X(u,v) = o + u ea + v eb and the exact border arcs
 // r u^2 + s v^2 + t uv + p u + q v + w = 0 between algebraic endpoints (boundaries.json).
-std::string Engine::exact_boundaries(const Tiling& tiling) const {
-  const std::vector<Piece>& P = tiling.pieces;
-  std::ostringstream js;
-  auto vec = [](const Vec3& v) {
-    return "[\"" + to_string(v.x) + "\",\"" + to_string(v.y) + "\",\"" + to_string(v.z) + "\"]";
-  };
-  js << "{\"format\":\"microtiles-boundaries/1\",\"pieces\":[";
-  for (size_t i = 0; i < P.size(); ++i) {
-    const PlaneChart& ch = sheets_[P[i].sheet].chart;
-    js << (i ? "," : "") << "{\"instance\":" << P[i].instance << ",\"plane\":" << sheets_[P[i].sheet].key.plane
-       << ",\"chart\":{\"o\":" << vec(ch.o) << ",\"ea\":" << vec(ch.ea) << ",\"eb\":" << vec(ch.eb)
-       << "},\"loops\":" << P[i].region.exact_boundary_json() << "}";
+std::vector<ExactPiece> Engine::exact_boundaries(const Tiling& tiling) const {
+  std::vector<ExactPiece> out;
+  for (const Piece& piece : tiling.pieces) {
+    const Sheet& sh = sheets_[piece.sheet];
+    out.push_back({piece.instance, sh.key.plane, {sh.chart.o, sh.chart.ea, sh.chart.eb}, piece.region.exact_boundary()});
   }
-  js << "]}";
-  return js.str();
+  return out;
 }
 
 double Engine::display_tolerance() const {
