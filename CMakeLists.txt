@@ -105,6 +105,24 @@ if(TARGET CLI11::CLI11)
   target_link_libraries(microtiles_cli PRIVATE CLI11::CLI11)
 endif()
 
+# --- Viewer (issue 27): view.html embeds three.js from Debian's libjs-three ---------------------
+find_path(MICROTILES_THREE_DIR build/three.min.js PATHS /usr/share/javascript/three
+          DOC "three.js as Debian's libjs-three lays it out (build/three.min.js, examples/js/controls/)")
+if(NOT MICROTILES_THREE_DIR OR NOT EXISTS ${MICROTILES_THREE_DIR}/examples/js/controls/OrbitControls.js)
+  message(FATAL_ERROR "three.js not found (view.html embeds it): apt-get install libjs-three, or run scripts/setup.sh")
+endif()
+set(view_sources ${MICROTILES_THREE_DIR}/build/three.min.js ${MICROTILES_THREE_DIR}/examples/js/controls/OrbitControls.js
+    ${CMAKE_SOURCE_DIR}/src/io/view/viewer.html ${CMAKE_SOURCE_DIR}/src/io/view/viewer.css
+    ${CMAKE_SOURCE_DIR}/src/io/view/viewer.js)
+add_custom_command(OUTPUT ${CMAKE_BINARY_DIR}/generated/view_assets.cpp
+  COMMAND ${CMAKE_COMMAND} -DOUT=${CMAKE_BINARY_DIR}/generated/view_assets.cpp
+          -DTHREE_JS=${MICROTILES_THREE_DIR}/build/three.min.js
+          -DORBIT_JS=${MICROTILES_THREE_DIR}/examples/js/controls/OrbitControls.js
+          -DVIEW_DIR=${CMAKE_SOURCE_DIR}/src/io/view -P ${CMAKE_SOURCE_DIR}/cmake/embed_view_assets.cmake
+  DEPENDS ${view_sources} ${CMAKE_SOURCE_DIR}/cmake/embed_view_assets.cmake
+  COMMENT "Embedding three.js and the viewer into view_assets.cpp")
+target_sources(microtiles PRIVATE src/io/view_html.cpp ${CMAKE_BINARY_DIR}/generated/view_assets.cpp)
+
 add_subdirectory(examples)
 
 # cmake --install BUILD --prefix P: the library, the public headers, the CLI and a CMake package
