@@ -122,6 +122,7 @@ add_custom_command(OUTPUT ${CMAKE_BINARY_DIR}/generated/view_assets.cpp
   DEPENDS ${view_sources} ${CMAKE_SOURCE_DIR}/cmake/embed_view_assets.cmake
   COMMENT "Embedding three.js and the viewer into view_assets.cpp")
 target_sources(microtiles PRIVATE src/io/view_html.cpp ${CMAKE_BINARY_DIR}/generated/view_assets.cpp)
+target_sources(microtiles_cli PRIVATE apps/commands_view.cpp)
 
 add_subdirectory(examples)
 

@@ -132,6 +132,7 @@ struct DecomposeArgs {
   std::string mesh, r, r_rel = "0.016", out = "out";
   bool oriented = false, reflections = false, exact_boundaries = false, json = false, png = false;
   bool carry = true;
+  bool view = false;  // also write view.html (microtiles/view.hpp)
   double tolerance = 0;
   bool tolerance_given = false;
   int threads = all_cores();
@@ -198,5 +199,11 @@ int cmd_similar(const SimilarArgs& a);
 // ---- commands_render.cpp ----
 int cmd_render(const RenderArgs& a);
 int cmd_verify(const VerifyArgs& a);
+// ---- commands_view.cpp ----
+struct ViewArgs {
+  std::string dir, out, mesh;
+};
+CLI::App* add_view_command(CLI::App& app, ViewArgs& a);
+int cmd_view(ViewArgs a);
 
 }  // namespace microtiles::cli

@@ -162,6 +162,7 @@ Command add_decompose(CLI::App& app) {
   cmd->add_flag("--json", a->json, "print the summary as JSON");
   cmd->add_option("--threads", a->threads, "worker threads (default: all cores; at most that many are used)");
   cmd->add_flag("--png", a->png, "also write tiles.png (iso view, 1200x900)");
+  cmd->add_flag("--view", a->view, "also write view.html, the page of 'microtiles view'");
   return long_command(cmd, [a, tol] {
     a->tolerance_given = tol->count() > 0;
     return cmd_decompose(*a);
@@ -297,13 +298,19 @@ Command add_verify(CLI::App& app) {
   return long_command(cmd, [a] { return cmd_verify(*a); });
 }
 
+Command add_view(CLI::App& app) {
+  auto a = std::make_shared<ViewArgs>();
+  auto* cmd = add_view_command(app, *a);  // commands_view.cpp
+  return {cmd, [a] { return cmd_view(*a); }};
+}
+
 int run(int argc, char** argv) {
   CLI::App app{"microtiles: exact microtile decompositions of triangle meshes"};
   app.require_subcommand(1);
   // In the order of --help.
   const std::vector<Command> commands{add_info(app),     add_decompose(app), add_voxel(app),  add_compare(app),
                                       add_validate(app), add_render(app),    add_query(app),  add_groups(app),
-                                      add_rules(app),    add_similar(app),   add_verify(app)};
+                                      add_rules(app),    add_similar(app),   add_verify(app), add_view(app)};
   refuse_flag_values(named_subcommand(app, argc, argv), argc, argv);
   try {
     app.parse(argc, argv);
