@@ -123,6 +123,17 @@ add_custom_command(OUTPUT ${CMAKE_BINARY_DIR}/generated/view_assets.cpp
   COMMENT "Embedding three.js and the viewer into view_assets.cpp")
 target_sources(microtiles PRIVATE src/io/view_html.cpp ${CMAKE_BINARY_DIR}/generated/view_assets.cpp)
 target_sources(microtiles_cli PRIVATE apps/commands_view.cpp)
+# The viewer in Debian's chromium, driven by playwright-core (tests/viewer: npm ci there, as
+# scripts/setup.sh does); skipped (77) where node, chromium or those modules are missing.
+find_program(MICROTILES_NODE node)
+if(MICROTILES_NODE)
+  add_test(NAME viewer_browser
+    COMMAND ${MICROTILES_NODE} ${CMAKE_SOURCE_DIR}/tests/viewer/check_view.mjs $<TARGET_FILE:microtiles_cli>
+            ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/viewer-test)
+else()
+  add_test(NAME viewer_browser COMMAND sh -c "echo 'skipped: no node on PATH (scripts/setup.sh installs it)'; exit 77")
+endif()
+set_tests_properties(viewer_browser PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 
 add_subdirectory(examples)
 
