@@ -204,8 +204,12 @@
       for (let k = 0; k < 3; ++k) colours.set(c, 9 * t + 3 * k);
     }
     colourAttr.needsUpdate = true;
-    for (const row of document.querySelectorAll('#legend-table tbody tr'))
-      row.classList.toggle('on', +row.dataset.cls === state.highlightClass);
+    for (const row of document.querySelectorAll('#legend-table tbody tr')) {
+      const c = data.classes[+row.dataset.cls];
+      row.classList.toggle('on', c.id === state.highlightClass);
+      const swatch = state.mode === 'kind' ? kindRgb[c.kind].map((x) => Math.round(255 * x)) : c.rgb;
+      row.querySelector('.swatch').style.background = `rgb(${swatch.join(',')})`;
+    }
     requestRender();
   }
 
@@ -338,7 +342,7 @@
   for (const c of data.classes) {
     const tr = document.createElement('tr');
     tr.dataset.cls = String(c.id);
-    tr.innerHTML = `<td><span class="swatch" style="background: rgb(${c.rgb.join(',')})"></span></td>` +
+    tr.innerHTML = '<td><span class="swatch"></span></td>' +
                    `<td>${c.id}</td><td>${c.kind}</td><td>${c.instances.length}</td>`;
     tr.addEventListener('click', () => {
       select(-1);
