@@ -298,8 +298,9 @@ TEST_CASE("CLI: --threads beyond the cores is clamped with a warning", "[cli]") 
   check_input_error({"voxel", box(), "--threads", "-2", "-o", out.string()});
 }
 
-// query, groups, rules and compare on a folder that has no readable decomposition.json: missing
-// folder, a file instead of a folder, an empty folder, decomposition.json a folder or a FIFO.
+// query, groups, rules, compare, render and view on a folder that has no readable
+// decomposition.json: missing folder, a file instead of a folder, an empty folder,
+// decomposition.json a folder or a FIFO.
 TEST_CASE("CLI: a folder without a readable decomposition.json is a user error", "[cli]") {
   const fs::path base = temp_dir() / "no_json";
   fs::remove_all(base);
@@ -318,6 +319,7 @@ TEST_CASE("CLI: a folder without a readable decomposition.json is a user error",
     check_input_error_soon({"compare", good.string(), dir});
     check_input_error_soon({"compare", dir, good.string()});
     check_input_error_soon({"render", dir});
+    check_input_error_soon({"view", dir, "-o", (base / "view.html").string()});
   }
 }
 

@@ -85,8 +85,14 @@ ojson page_data(const Decomposition& d, const TriangleSoup& soup, const std::vec
                 const std::string& feature_note) {
   using namespace colours;
   const size_t n_inst = d.instances.size();
-  for (size_t i = 0; i < n_inst; ++i)
+  // The page indexes instances and classes by id.
+  for (size_t c = 0; c < d.classes.size(); ++c)
+    if (d.classes[c].id != int(c)) throw InputError("decomposition: class ids are not 0, 1, 2, ...");
+  for (size_t i = 0; i < n_inst; ++i) {
     if (d.instances[i].id != int(i)) throw InputError("decomposition: instance ids are not 0, 1, 2, ...");
+    if (d.instances[i].cls < 0 || size_t(d.instances[i].cls) >= d.classes.size())
+      throw InputError("decomposition: instance " + std::to_string(i) + " has no class");
+  }
   for (size_t t = 0; t < soup.triangles.size(); ++t)
     if (soup.instance[t] < 0 || size_t(soup.instance[t]) >= n_inst)
       throw InputError("tiles.ply: face " + std::to_string(t) + " has instance " + std::to_string(soup.instance[t]) +
