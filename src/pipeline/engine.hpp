@@ -411,14 +411,14 @@ class Engine {
     std::map<Vec3, std::vector<int>> edges_at;  // per vertex: the feature edges ending there
     std::vector<std::vector<Vec3>> line_events;  // event points per feature line
     std::map<Plane, int> plane_index;
+    std::map<SheetKey, int> sheet_index;
+    bool faces_disjoint = false;  // no two faces of a sheet overlap in area (Sheet::faces_disjoint)
   } index_;
   std::vector<Sheet> sheets_;
-  bool faces_disjoint_ = false;  // no two faces of a sheet overlap in area (Sheet::faces_disjoint)
-  std::map<SheetKey, int> sheet_index_;
   std::vector<std::vector<int>> sheet_motions_;  // motions with a window meeting the sheet
 
   int sheet_of_face(int f) const {
-    return sheet_index_.at({F_.face_plane[f], opt_.oriented ? F_.face_side[f] : 0});
+    return index_.sheet_index.at({F_.face_plane[f], opt_.oriented ? F_.face_side[f] : 0});
   }
   void build_sheets();
   void compute_events();
@@ -445,8 +445,10 @@ class Engine {
   const LocalBorder& local_border(const Box3& q);
   LocalShapes shapes_;  // S ∩ q per box and its shape, shared by the sheets (windows.cpp)
   std::unique_ptr<MotionTable> table_;  // products and inverses of the candidates
-  std::vector<double> overlay_seconds_;  // per sheet: time spent splitting cells
-  std::vector<double> sheet_seconds_;    // per sheet: all of overlay(), regions included
+  struct SheetTimes {
+    std::vector<double> overlay;  // per sheet: time spent splitting cells
+    std::vector<double> all;      // per sheet: all of overlay(), regions included
+  } sheet_times_;
   void prepare_rest(Sheet& sh);  // overlay.cpp
   void overlay(int sheet);        // overlay.cpp
   // carry.cpp: the sheets' cells, in waves (see compute_sheets), and the families of sheets whose regions

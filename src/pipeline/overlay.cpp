@@ -106,7 +106,7 @@ void Engine::overlay(int sheet) {
     double& total;
     Clock::time_point start;
     ~Timer() { total += since(start); }
-  } timer{sheet_seconds_[sheet], Clock::now()};
+  } timer{sheet_times_.all[sheet], Clock::now()};
   Sheet& sh = sheets_[sheet];
   if (sh.discrete.empty()) return;
   // Carried cells are whole cells: only the rest of the discrete region is computed, and only
@@ -152,7 +152,7 @@ void Engine::overlay(int sheet) {
   sh.carried.remaining = ConicRegion();
   sh.carried.remaining_box.reset();
   sh.computed = true;
-  overlay_seconds_[sheet] += since(t_split);
+  sheet_times_.overlay[sheet] += since(t_split);
   progress_detail("sheet " + std::to_string(sheet) + ": " + std::to_string(sheet_motions_[sheet].size()) +
            " motions, " + std::to_string(groups.size()) + " groups (" + std::to_string(eroded_groups) +
            " with eroded windows, " + std::to_string(sh.windows.eroded.size()) + " distinct, " + std::to_string(sh.translated) + " as translates), " +
@@ -198,8 +198,8 @@ void Engine::regions_and_overlay(Decomposition& D) {
   {
     for (Sheet& sh : sheets_) sh.rotated.resize(table_->rotation_count());
   }
-  overlay_seconds_.assign(sheets_.size(), 0);
-  sheet_seconds_.assign(sheets_.size(), 0);
+  sheet_times_.overlay.assign(sheets_.size(), 0);
+  sheet_times_.all.assign(sheets_.size(), 0);
   // Sheets are independent here; each is computed sequentially, so the result does not depend
   // on the number of threads.
   const auto t_sheets = Clock::now();
@@ -211,8 +211,8 @@ void Engine::regions_and_overlay(Decomposition& D) {
   // per-sheet times (their sums exceed the wall time with several threads).
   double split = 0, all = 0;
   for (size_t i = 0; i < sheets_.size(); ++i) {
-    split += overlay_seconds_[i];
-    all += sheet_seconds_[i];
+    split += sheet_times_.overlay[i];
+    all += sheet_times_.all[i];
   }
   D.stats.seconds.overlay = all > 0 ? since(t_sheets) * split / all : 0;
   for (const Sheet& sh : sheets_) {

@@ -17,7 +17,7 @@ void Engine::build_sheets() {
 
   for (int f = 0; f < static_cast<int>(index_.tris.size()); ++f) {
     SheetKey key{F_.face_plane[f], opt_.oriented ? F_.face_side[f] : 0};
-    auto it = sheet_index_.emplace(key, static_cast<int>(sheets_.size()));
+    auto it = index_.sheet_index.emplace(key, static_cast<int>(sheets_.size()));
     if (it.second) {
       Sheet sh;
       sh.key = key;
@@ -46,7 +46,7 @@ void Engine::build_sheets() {
     sh.hi.u += m;
     sh.hi.v += m;
   }
-  faces_disjoint_ = std::all_of(sheets_.begin(), sheets_.end(), [](const Sheet& sh) { return sh.faces_disjoint; });
+  index_.faces_disjoint = std::all_of(sheets_.begin(), sheets_.end(), [](const Sheet& sh) { return sh.faces_disjoint; });
   const auto& Vv = scene_.vertices();
   index_.face_edges.resize(index_.tris.size());
   for (const FeatureEdge& e : F_.edges) {

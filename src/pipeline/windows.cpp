@@ -18,7 +18,7 @@ const LocalBorder& Engine::local_border(const Box3& q) {
   }
   std::vector<std::array<Vec3, 4>> out;
   for (auto& [key, tris] : by_sheet) {
-    const Sheet& sheet = sheets_[sheet_index_.at(key)];
+    const Sheet& sheet = sheets_[index_.sheet_index.at(key)];
     const PlaneChart& ch = sheet.chart;
     const ChartBox b = chart_box(tris);
     const auto qs = box_section(ch, q, b.lo, b.hi);
@@ -214,7 +214,7 @@ void Engine::prepare_erosion(const Sheet& sh, ErosionJob& job) const {
   for (auto& [key, ab] : by_sheet) {
     // Δ ∩ q = (S ∩ q) Δ (T^-1 S ∩ q): faces of both cancel, and the rest are cut to q first
     // (everything farther than r from w does not matter), which keeps the polygon sets small.
-    drop_common(ab.first, ab.second, faces_disjoint_);
+    drop_common(ab.first, ab.second, index_.faces_disjoint);
     if (ab.first.empty() && ab.second.empty()) continue;
     PlaneChart ch(key.first);
     const auto mine = in_chart(ch, ab.first), moved = in_chart(ch, ab.second);
@@ -223,7 +223,7 @@ void Engine::prepare_erosion(const Sheet& sh, ErosionJob& job) const {
     const auto qs = box_section(ch, q, b.lo, b.hi);
     if (qs.empty()) continue;
     auto union_of = [&](const std::vector<std::array<P2, 3>>& tris) {
-      return faces_disjoint_ ? RatPolygonSet::from_disjoint_convex(pieces_in(qs, tris))
+      return index_.faces_disjoint ? RatPolygonSet::from_disjoint_convex(pieces_in(qs, tris))
                              : RatPolygonSet::from_polygons(pieces_in(qs, tris));
     };
     RatPolygonSet D = union_of(mine.empty() ? moved : mine);
@@ -334,8 +334,8 @@ int Engine::image_sheet(int sheet, int m, const Sheet::RotatedPlane& rp) const {
   const RigidMotion& T = C_.motions[m];
   auto it = index_.plane_index.find(Plane{rp.c, rp.offset + dot(rp.c, T.t)});
   if (it == index_.plane_index.end()) return -1;
-  auto image = sheet_index_.find({it->second, opt_.oriented ? (rp.sign * sh.key.side) : 0});
-  return image == sheet_index_.end() ? -1 : image->second;
+  auto image = index_.sheet_index.find({it->second, opt_.oriented ? (rp.sign * sh.key.side) : 0});
+  return image == index_.sheet_index.end() ? -1 : image->second;
 }
 
 // P_T restricted to the discrete region of a sheet and to the windows of T; `target` is
