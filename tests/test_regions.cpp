@@ -7,10 +7,22 @@
 #include <iomanip>
 
 #include "geometry/conic_regions.hpp"
+#include "io/exact_json.hpp"
 
 using namespace microtiles;
 
 namespace {
+
+// The region's exact border as boundaries.json writes it (io/exact_json.cpp).
+std::string boundary_text(const ConicRegion& region) {
+  nlohmann::ordered_json loops = nlohmann::ordered_json::array();
+  for (const ExactLoop& loop : region.exact_boundary()) {
+    nlohmann::ordered_json arcs = nlohmann::ordered_json::array();
+    for (const ExactArc& a : loop.arcs) arcs.push_back(exact_json::arc(a));
+    loops.push_back({{"outer", loop.outer}, {"arcs", arcs}});
+  }
+  return loops.dump();
+}
 
 Rational q(long p, long d = 1) {
   Rational r(p, d);
@@ -98,7 +110,7 @@ TEST_CASE("translated: equals the neighbourhood of the translated input", "[regi
     INFO("areas " << std::setprecision(15) << a.chart_area() << " " << moved.chart_area() << " " << b.chart_area());
     CHECK(std::fabs(moved.chart_area() - a.chart_area()) < 1e-12 * a.chart_area());
     // Every straight border of the translate still lies on a recorded exact line.
-    CHECK_NOTHROW(moved.exact_boundary_json());
+    CHECK_NOTHROW(moved.exact_boundary());
     CHECK_FALSE(a.translated(0, 0).do_intersect(a.translated(10, 0)));
   }
 }
@@ -145,7 +157,7 @@ TEST_CASE("moved: equals the neighbourhood of the moved input", "[regions]") {
     REQUIRE_FALSE(a.empty());
     const ConicRegion moved = a.moved(from, c.T, to);
     CHECK(same_set(moved, b));
-    CHECK_NOTHROW(moved.exact_boundary_json());
+    CHECK_NOTHROW(moved.exact_boundary());
     CHECK(same_set(moved.moved(to, c.T.inverse(), from), a));  // the way back lands on the region
   }
 }
@@ -276,7 +288,7 @@ TEST_CASE("compact_lines drops only the lines no border lies on", "[regions]") {
   C.compact_lines();
   CHECK(C.line_count() + 3 <= R.line_count());
   CHECK(same_set(C, R));
-  CHECK(C.exact_boundary_json() == R.exact_boundary_json());
+  CHECK(boundary_text(C) == boundary_text(R));
   RigidMotion quarter;
   quarter.R = {0, -1, 0, 1, 0, 0, 0, 0, 1};
   quarter.t = Vec3(1, 2, 0);
@@ -315,7 +327,7 @@ TEST_CASE("subtract_near: equals the difference with the whole neighbourhood", "
     b.difference(ConicRegion::near(chart, in, r2, P2{-8, -8}, P2{8, 8}));
     CHECK(a.empty() == c.emptied);
     CHECK(same_set(a, b));
-    CHECK_NOTHROW(a.exact_boundary_json());
+    CHECK_NOTHROW(a.exact_boundary());
   }
 }
 
