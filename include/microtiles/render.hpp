@@ -10,6 +10,8 @@
 
 namespace microtiles {
 
+struct Decomposition;
+
 using RGB8 = std::array<uint8_t, 3>;
 
 // What `microtiles render` understands. Invalid values throw InputError from render().
@@ -57,6 +59,11 @@ std::array<int, 2> parse_size(const std::string& text);
 // Reads a decomposition directory (DIR/tiles.ply and, for the legend, DIR/decomposition.json), a
 // tiles.ply file directly, or any mesh Scene::load reads (then grey, no legend). Throws InputError.
 TriangleSoup load_render_input(const std::string& input);
+
+// The tiles of a decomposition in memory, triangulated as tiles.ply has them (the same vertices,
+// triangles and face tags), with the legend of its classes. Empty when `d` carries no tile
+// geometry (read back from decomposition.json).
+TriangleSoup tile_soup(const Decomposition& d);
 
 // Renders the views side by side, with the legend strip on the right. Throws InputError.
 Image render(const TriangleSoup& soup, const RenderOptions& options);

@@ -292,6 +292,23 @@ void read_tiles_ply_bytes(std::string_view bytes, const std::string& label, Tria
   parse_tiles_ply(bytes, label, soup);
 }
 
+TriangleSoup tile_soup(const Decomposition& d) {
+  std::ostringstream ply;  // shortest round-trip doubles: the soup holds tiles.ply's numbers exactly
+  write_ply(d, ply);
+  TriangleSoup soup;
+  parse_tiles_ply(ply.str(), "tiles.ply", soup);
+  std::map<int, RGB8> colour;
+  for (size_t t = 0; t < soup.triangles.size(); ++t) colour.emplace(soup.cls[t], soup.rgb[t]);
+  for (const TileClass& c : d.classes) {
+    const auto it = colour.find(c.id);
+    const RGB8 rgb = c.kind == TileKind::Unassigned ? kUnassignedGrey
+                     : it != colour.end()           ? it->second
+                                                    : tile_colour(c.kind, c.id);
+    soup.legend.push_back({c.id, to_string(c.kind), int(c.instances.size()), rgb});
+  }
+  return soup;
+}
+
 TriangleSoup load_render_input(const std::string& input) {
   TriangleSoup soup;
   std::error_code ec;
