@@ -137,6 +137,22 @@ set_tests_properties(viewer_browser PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 
 add_subdirectory(examples)
 
+# The Python module (python/). Debian's /usr/bin/python3 by default: it sees Debian's pybind11 and
+# numpy, which another python3 first on PATH (pyenv) may not.
+if(NOT Python_EXECUTABLE AND PYTHON_EXECUTABLE)
+  set(Python_EXECUTABLE ${PYTHON_EXECUTABLE})
+elseif(NOT Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python_EXECUTABLE /usr/bin/python3)
+endif()
+find_package(Python 3 QUIET COMPONENTS Interpreter Development.Module)
+if(Python_FOUND)
+  find_package(pybind11 CONFIG QUIET)
+endif()
+option(MICROTILES_PYTHON "Build the Python module (Debian: pybind11-dev python3-pybind11)" ${pybind11_FOUND})
+if(MICROTILES_PYTHON)
+  add_subdirectory(python)
+endif()
+
 # cmake --install BUILD --prefix P: the library, the public headers, the CLI and a CMake package
 # (find_package(microtiles CONFIG) gives microtiles::microtiles).
 install(TARGETS microtiles EXPORT microtilesTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})

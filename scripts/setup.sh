@@ -3,7 +3,8 @@
 set -euo pipefail
 pkgs=(cmake g++ make libcgal-dev libgmp-dev libmpfr-dev libeigen3-dev libboost-dev catch2
       nlohmann-json3-dev libcli11-dev libstb-dev libtbb-dev libbenchmark-dev libtcmalloc-minimal4
-      libjs-three chromium)  # view.html embeds three.js; ctest viewer_browser drives chromium
+      libjs-three chromium  # view.html embeds three.js; ctest viewer_browser drives chromium
+      pybind11-dev python3-pybind11 python3-dev python3-numpy python3-pytest)  # the Python module
 missing=()
 for p in "${pkgs[@]}"; do dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p"); done
 command -v npm >/dev/null 2>&1 || missing+=(nodejs npm)  # a node of another source may be there already
