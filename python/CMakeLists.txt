@@ -36,6 +36,13 @@ endif()
 install(TARGETS microtiles_python LIBRARY DESTINATION ${MICROTILES_PYTHON_INSTALL_DIR}/microtiles COMPONENT python)
 install(FILES microtiles/__init__.py DESTINATION ${MICROTILES_PYTHON_INSTALL_DIR}/microtiles COMPONENT python)
 
+# The pytest suite, with the module from this build and the CLI (the tests compare their numbers
+# and messages with it).
+set(python_env PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR} PYTHONDONTWRITEBYTECODE=1 MICROTILES_CLI=$<TARGET_FILE:microtiles_cli>
+               MICROTILES_SOURCE=${PROJECT_SOURCE_DIR} MICROTILES_SCRATCH=${CMAKE_CURRENT_BINARY_DIR}/test-scratch)
+add_test(NAME python_module
+  COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+set_tests_properties(python_module PROPERTIES ENVIRONMENT "${python_env}" TIMEOUT 600)
 # The installed package (cmake --install --component python) imported from a scratch prefix.
 add_test(NAME python_install
   COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR} -DPREFIX=${CMAKE_CURRENT_BINARY_DIR}/install-test
