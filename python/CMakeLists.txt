@@ -36,13 +36,17 @@ endif()
 install(TARGETS microtiles_python LIBRARY DESTINATION ${MICROTILES_PYTHON_INSTALL_DIR}/microtiles COMPONENT python)
 install(FILES microtiles/__init__.py DESTINATION ${MICROTILES_PYTHON_INSTALL_DIR}/microtiles COMPONENT python)
 
-# The pytest suite, with the module from this build and the CLI (the tests compare their numbers
-# and messages with it).
+# The pytest suite and the quickstart example, with the module from this build and the CLI (the
+# tests compare their numbers and messages with it).
 set(python_env PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR} PYTHONDONTWRITEBYTECODE=1 MICROTILES_CLI=$<TARGET_FILE:microtiles_cli>
                MICROTILES_SOURCE=${PROJECT_SOURCE_DIR} MICROTILES_SCRATCH=${CMAKE_CURRENT_BINARY_DIR}/test-scratch)
 add_test(NAME python_module
   COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests)
-set_tests_properties(python_module PROPERTIES ENVIRONMENT "${python_env}" TIMEOUT 600)
+add_test(NAME python_quickstart
+  COMMAND ${Python_EXECUTABLE} ${PROJECT_SOURCE_DIR}/examples/python/quickstart.py ${CMAKE_CURRENT_BINARY_DIR}/quickstart)
+set_tests_properties(python_module python_quickstart PROPERTIES ENVIRONMENT "${python_env}" TIMEOUT 600)
+set_tests_properties(python_quickstart PROPERTIES PASS_REGULAR_EXPRESSION
+  "class 0: discrete, 8 instances, area 1.5\nclass 1: planar, 6 instances, area 43.5\nclass 2: extrusion, 12 instances, area 17\n.*\nwrote .*box.png\n$")
 # The installed package (cmake --install --component python) imported from a scratch prefix.
 add_test(NAME python_install
   COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR} -DPREFIX=${CMAKE_CURRENT_BINARY_DIR}/install-test
