@@ -8,7 +8,7 @@ import textwrap
 import pytest
 
 import microtiles
-from conftest import BOX, SOURCE
+from conftest import BOX, CUBE, SOURCE
 
 DATA = SOURCE / "tests/data"
 
@@ -106,3 +106,9 @@ def test_ctrl_c_stops_a_decomposition():
     lines = p.stdout.splitlines()
     assert lines[0].startswith("interrupted after ") and float(lines[0].split()[2]) < 30, p.stdout
     assert lines[1] == "3 classes"
+
+
+def test_more_threads_than_cores_warns(cube):
+    with pytest.warns(microtiles.MicrotilesWarning, match=r"^threads=100000: using \d+, the number of cores$"):
+        d = microtiles.decompose(CUBE, r="1/4", threads=100000)
+    assert len(d.instances) == len(cube.instances)
