@@ -67,6 +67,7 @@ add_library(microtiles STATIC
   src/util/core_sandbox.cpp
   src/util/parallel.cpp
   src/util/progress.cpp
+  src/util/text.cpp
 )
 target_include_directories(microtiles PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                                                   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>

@@ -39,6 +39,7 @@
 #include <nlohmann/json.hpp>
 
 #include "io/atomic_file.hpp"
+#include "util/held_lines.hpp"
 #include "util/cancel.hpp"
 
 using namespace microtiles;
@@ -56,62 +57,26 @@ std::string reason(int e);  // errno as text
 void write_stderr(const std::string& s);
 
 // std::cerr once installed: warnings are held until the outcome is known (an error line must not
-// follow them), progress lines pass at once.
-class HeldStderr : public std::streambuf {
+// follow them). Progress is written to stderr directly (progress_line.cpp).
+class HeldStderr : public HeldLines {
  public:
   void install() { std::cerr.rdbuf(this); }
   void release() {
-    std::string t;
-    {
-      std::lock_guard<std::mutex> lock(m_);
-      t.swap(held_);
-      t += line_;
-      line_.clear();
-    }
-    write_stderr(escape_args(t));
+    std::string text;
+    for (const std::string& line : take()) text += line + "\n";
+    write_stderr(escape_args(text));
   }
-  void drop() {
-    std::lock_guard<std::mutex> lock(m_);
-    held_.clear();
-    line_.clear();
-  }
+  void drop() { take(); }
   // CORE reports a fatal error as "CORE ERROR (file F, line L):MESSAGE" and calls exit(1).
   std::string core_error() {
-    std::lock_guard<std::mutex> lock(m_);
-    const std::string all = held_ + line_;
-    const size_t at = all.find("CORE ERROR");
-    if (at == std::string::npos) return "";
-    const size_t colon = all.find("):", at);
-    const size_t from = colon == std::string::npos ? at : colon + 2;
-    return all.substr(from, all.find('\n', from) - from);
-  }
-
- protected:
-  int overflow(int c) override {
-    if (c != traits_type::eof()) {
-      std::lock_guard<std::mutex> lock(m_);
-      put(char(c));
+    for (const std::string& line : peek()) {
+      const size_t at = line.find("CORE ERROR");
+      if (at == std::string::npos) continue;
+      const size_t colon = line.find("):", at);
+      return line.substr(colon == std::string::npos ? at : colon + 2);
     }
-    return traits_type::not_eof(c);
+    return "";
   }
-  std::streamsize xsputn(const char* s, std::streamsize n) override {
-    std::lock_guard<std::mutex> lock(m_);
-    for (std::streamsize i = 0; i < n; ++i) put(s[i]);
-    return n;
-  }
-
- private:
-  void put(char c) {
-    line_ += c;
-    if (c != '\n') return;
-    if (line_.rfind("[microtiles] ", 0) == 0)
-      write_stderr(line_);
-    else
-      held_ += line_;
-    line_.clear();
-  }
-  std::mutex m_;
-  std::string line_, held_;
 };
 
 extern HeldStderr* g_stderr;

@@ -30,22 +30,7 @@ std::string escape_args(std::string text) {
 
 // One line: paths from the command line escaped, other line breaks (multi-line library texts) as
 // "; ", any other control character escaped.
-std::string one_line(const std::string& msg) {
-  const std::string in = escape_args(msg);
-  std::string out;
-  bool brk = false;
-  for (char c : in) {
-    if (c == '\n' || c == '\r') {
-      brk = true;
-      continue;
-    }
-    if (brk && !out.empty()) out += "; ";
-    brk = false;
-    out += has_control(std::string(1, c)) ? printable(std::string(1, c)) : std::string(1, c);
-  }
-  while (!out.empty() && out.back() == ' ') out.pop_back();
-  return out;
-}
+std::string one_line(const std::string& msg) { return single_line(escape_args(msg)); }
 
 void write_stderr(const std::string& s) {
   for (size_t done = 0; done < s.size();) {
@@ -57,8 +42,7 @@ void write_stderr(const std::string& s) {
 }
 
 // The library reports warnings on std::cerr as it goes; they are held until the command has
-// succeeded, so that an error is the only line on stderr. Progress ("[microtiles] ...", shown on a
-// terminal) passes at once.
+// succeeded, so that an error is the only line on stderr.
 
 HeldStderr* g_stderr = nullptr;  // never destroyed: std::cerr may be used during static destruction
 

@@ -20,6 +20,12 @@ void add_radius_options(CLI::App* cmd, std::string& r, std::string& r_rel) {
   cmd->add_option("--r-rel", r_rel, "radius relative to the bounding-box diagonal (default 0.016)")->excludes(r_opt);
 }
 
+// The conventions of SPEC §1 (default: unoriented neighbourhoods, proper motions only).
+void add_convention_flags(CLI::App* cmd, bool& oriented, bool& reflections) {
+  cmd->add_flag("--oriented", oriented, "neighbourhoods carry the outward side");
+  cmd->add_flag("--reflections", reflections, "admit improper motions");
+}
+
 // The subcommand named on the command line (before parsing), or null.
 const CLI::App* named_subcommand(const CLI::App& app, int argc, char** argv) {
   for (int i = 1; i < argc; ++i)
@@ -151,8 +157,7 @@ Command add_decompose(CLI::App& app) {
   auto* cmd = app.add_subcommand("decompose", "compute the exact microtile decomposition");
   cmd->add_option("MESH", a->mesh, "mesh file (OFF, OBJ, PLY, STL)")->required();
   add_radius_options(cmd, a->r, a->r_rel);
-  cmd->add_flag("--oriented", a->oriented, "neighbourhoods carry the outward side");
-  cmd->add_flag("--reflections", a->reflections, "admit improper motions");
+  add_convention_flags(cmd, a->oriented, a->reflections);
   cmd->add_option("-o,--output", a->out, "output directory (default out)");
   auto* tol = cmd->add_option("--tolerance", a->tolerance, "polyline tolerance of exported curves (default r/100)");
   cmd->add_flag("--exact-boundaries", a->exact_boundaries, "write boundaries.json with exact arcs");
@@ -181,8 +186,7 @@ Command add_voxel(CLI::App& app) {
   cmd->add_option("--min-class-cubes", a->min_cubes, "classes only for tiles of more cubes (default 32)");
   cmd->add_flag("--no-merge", a->no_merge, "skip the App. B small-tile merge filter");
   cmd->add_flag("--no-prune", a->no_prune, "keep every candidate motion (no App. B pruning)");
-  cmd->add_flag("--oriented", a->oriented, "neighbourhoods carry the outward side");
-  cmd->add_flag("--reflections", a->reflections, "admit improper motions");
+  add_convention_flags(cmd, a->oriented, a->reflections);
   cmd->add_flag("--json", a->json, "print the summary as JSON");
   return long_command(cmd, [a, vres] {
     a->resolution_given = vres->count() > 0;
@@ -276,8 +280,7 @@ Command add_similar(CLI::App& app) {
   cmd->add_option("B", a->b, "second mesh")->required();
   auto* sr = cmd->add_option("--r", a->r, "radius r (exact decimal or p/q)");
   cmd->add_option("--r-rel", a->r_rel, "radius relative to A's bounding-box diagonal (default 0.016)")->excludes(sr);
-  cmd->add_flag("--oriented", a->oriented, "neighbourhoods carry the outward side");
-  cmd->add_flag("--reflections", a->reflections, "admit improper motions");
+  add_convention_flags(cmd, a->oriented, a->reflections);
   cmd->add_option("-o,--output", a->out, "output directory (default similar)");
   cmd->add_option("--threads", a->threads, "worker threads (default: all cores; at most that many are used)");
   cmd->add_flag("!--no-png", a->png, "do not write similar.png");

@@ -13,8 +13,8 @@ set(package_dir ${CMAKE_CURRENT_BINARY_DIR}/microtiles)
 # NO_EXTRAS: no link-time optimisation of the glue (the work is in the library; LTO only slows the link).
 pybind11_add_module(microtiles_python NO_EXTRAS microtiles_py.cpp)
 set_target_properties(microtiles_python PROPERTIES OUTPUT_NAME _microtiles LIBRARY_OUTPUT_DIRECTORY ${package_dir})
-# microtiles_internal only for src/util/cancel.hpp (stopping the engine on Ctrl-C); everything else
-# is the public API.
+# microtiles_internal only for src/util/ (stopping the engine on Ctrl-C, held warnings, one-line
+# messages); everything else is the public API.
 target_link_libraries(microtiles_python PRIVATE microtiles_internal)
 configure_file(microtiles/__init__.py ${package_dir}/__init__.py COPYONLY)
 

@@ -32,6 +32,8 @@
 #include "microtiles/scene.hpp"
 #include "microtiles/similar.hpp"
 #include "util/cancel.hpp"
+#include "util/held_lines.hpp"
+#include "util/text.hpp"
 
 namespace py = pybind11;
 using namespace microtiles;
@@ -68,21 +70,7 @@ Rational parse_exact(const std::string& text, const std::string& where) {
 
 // ---- errors: the CLI's one-line messages (apps/microtiles.cpp) as Python exceptions ----
 
-std::string one_line(const std::string& msg) {
-  std::string out;
-  bool brk = false;
-  for (char c : msg) {
-    if (c == '\n' || c == '\r') {
-      brk = true;
-      continue;
-    }
-    if (brk && !out.empty()) out += "; ";
-    brk = false;
-    out += c;
-  }
-  while (!out.empty() && out.back() == ' ') out.pop_back();
-  return out;
-}
+std::string one_line(const std::string& msg) { return single_line(msg); }
 
 // A write target that cannot be written (no such folder, permission, disk full) is an OSError in
 // Python, whichever of InputError / OutputError the library reports it as.
@@ -99,55 +87,15 @@ auto as_os_error(F&& f) -> decltype(f()) {
 
 PyObject* g_warning = nullptr;  // microtiles.MicrotilesWarning
 
-// std::cerr while a call runs: progress lines ("[microtiles] ...") pass to stderr at once, the rest
-// is held and turned into Python warnings afterwards.
-class HeldCerr : public std::streambuf {
+// std::cerr while a call runs: held, and turned into Python warnings afterwards.
+class HeldCerr : public HeldLines {
  public:
   HeldCerr() : old_(std::cerr.rdbuf(this)) {}
   ~HeldCerr() override { std::cerr.rdbuf(old_); }
-  std::vector<std::string> lines() {
-    std::lock_guard<std::mutex> lock(m_);
-    if (!line_.empty()) held_.push_back(line_);
-    line_.clear();
-    return held_;
-  }
-
- protected:
-  int overflow(int c) override {
-    if (c != traits_type::eof()) {
-      std::lock_guard<std::mutex> lock(m_);
-      put(char(c));
-    }
-    return traits_type::not_eof(c);
-  }
-  std::streamsize xsputn(const char* s, std::streamsize n) override {
-    std::lock_guard<std::mutex> lock(m_);
-    for (std::streamsize i = 0; i < n; ++i) put(s[i]);
-    return n;
-  }
+  std::vector<std::string> lines() { return take(); }
 
  private:
-  void put(char c) {
-    if (c != '\n') {
-      line_ += c;
-      return;
-    }
-    if (line_.rfind("[microtiles] ", 0) == 0) {
-      const std::string out = line_ + "\n";
-      for (size_t done = 0; done < out.size();) {
-        const ssize_t w = ::write(2, out.data() + done, out.size() - done);
-        if (w <= 0) break;
-        done += size_t(w);
-      }
-    } else {
-      held_.push_back(line_);
-    }
-    line_.clear();
-  }
   std::streambuf* old_;
-  std::mutex m_;
-  std::string line_;
-  std::vector<std::string> held_;
 };
 
 // One library call at a time: std::cerr and the stop flag are process-wide.

@@ -11,11 +11,10 @@
 #include <vector>
 
 #include "microtiles/export.hpp"  // OutputError
+#include "util/text.hpp"          // printable
 
 namespace microtiles {
 
-// `s` with control characters escaped (\n, \t, \xHH): paths in one-line messages.
-std::string printable(const std::string& s);
 
 // Checks early, creating nothing, that `dir` (option `what`, e.g. "-o") is an output folder or can
 // be made one: a bad -o then fails before any work, and an interrupted run leaves no empty folder.
