@@ -43,7 +43,7 @@ Decomposition Engine::run() {
   find_features(D);        // decompose.cpp: features of S, input checks
   find_candidates(D);      // decompose.cpp: candidate motions (SPEC §2.3), their MotionTable
   find_slippage(D);        // sheets.cpp: sheets, planar / extrusion / discrete regions (§2.4)
-  regions_and_overlay(D);  // overlay.cpp: P_T per motion and the cells of each sheet (§2.5-2.7)
+  regions_and_overlay(D);  // overlay.cpp, windows.cpp, carry.cpp: P_T per motion, cells per sheet (§2.5-2.7)
 
   const auto t_instances = Clock::now();
   const Tiling tiling = build_instances(D);                      // instances.cpp (§2.8)
