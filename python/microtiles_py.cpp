@@ -342,52 +342,15 @@ py::list motion_rotation(const RigidMotion& m) {
   return rows;
 }
 
-}  // namespace
-
-PYBIND11_MODULE(_microtiles, m) {
-  m.doc() = "Exact microtile decompositions (Kalojanov et al. 2012); see the package microtiles.";
-
-  g_warning = PyErr_NewExceptionWithDoc("microtiles.MicrotilesWarning",
-                                        "A warning of the library (dropped triangles, CORE, thread count).",
-                                        PyExc_UserWarning, nullptr);
-  m.attr("MicrotilesWarning") = py::handle(g_warning);
-
-  py::register_exception_translator([](std::exception_ptr p) {
-    try {
-      if (p) std::rethrow_exception(p);
-    } catch (const py::builtin_exception&) {
-      throw;
-    } catch (const py::error_already_set&) {
-      throw;
-    } catch (const InputError& e) {
-      PyErr_SetString(PyExc_ValueError, one_line(e.what()).c_str());
-    } catch (const OutputError& e) {
-      PyErr_SetString(PyExc_OSError, one_line(e.what()).c_str());
-    } catch (const Interrupted&) {
-      PyErr_SetNone(PyExc_KeyboardInterrupt);
-    } catch (const std::filesystem::filesystem_error& e) {
-      PyErr_SetString(PyExc_OSError,
-                      one_line("cannot access " + e.path1().string() + ": " + e.code().message()).c_str());
-    } catch (const std::bad_alloc&) {
-      PyErr_SetString(PyExc_MemoryError, "out of memory");
-    } catch (const std::system_error& e) {
-      if (e.code() == std::errc::resource_unavailable_try_again)
-        PyErr_SetString(
-            PyExc_OSError,
-            ("cannot start the worker threads (" + e.code().message() + "): try a smaller threads").c_str());
-      else
-        PyErr_SetString(PyExc_RuntimeError, one_line(std::string("internal: ") + e.what()).c_str());
-    } catch (const std::exception& e) {
-      PyErr_SetString(PyExc_RuntimeError, one_line(std::string("internal: ") + e.what()).c_str());
-    }
-  });
-
-  // ---- numbers ----
+// Numbers.
+void bind_numbers(py::module_& m) {
   m.def(
       "_exact", [](const std::string& text) { return fraction(parse_exact(text, "")); }, py::arg("text"),
       "The exact value of a decimal or p/q text, as the mesh readers parse it.");
+}
 
-  // ---- Scene ----
+// Scene.
+void bind_scene(py::module_& m) {
   py::class_<Scene>(m, "Scene", "A triangle mesh with exact rational vertices (SPEC §1).")
       .def_static(
           "load",
@@ -434,8 +397,10 @@ PYBIND11_MODULE(_microtiles, m) {
                std::to_string(s.vertices().size()) + " vertices, " + std::to_string(s.triangles().size()) +
                " triangles>";
       });
+}
 
-  // ---- value types of a decomposition ----
+// Value types of a decomposition.
+void bind_value_types(py::module_& m) {
   py::class_<RigidMotion>(m, "Motion", "An exact rigid motion x -> R x + t.")
       .def_property_readonly("rotation", &motion_rotation, "R as 3 rows of 3 Fractions")
       .def_property_readonly(
@@ -537,8 +502,10 @@ PYBIND11_MODULE(_microtiles, m) {
       .def_readonly("slippable", &AssemblyRules::slippable)
       .def_readonly("same_class_discrete", &AssemblyRules::same_class_discrete)
       .def_readonly("unmatched", &AssemblyRules::unmatched);
+}
 
-  // ---- Decomposition ----
+// Decomposition.
+void bind_decomposition(py::module_& m) {
   py::class_<PyDecomposition, DecompositionPtr>(m, "Decomposition", "An exact microtile decomposition.")
       .def_property_readonly("input", [](const PyDecomposition& p) { return p.d.input; })
       .def_property_readonly("method", [](const PyDecomposition& p) { return p.d.method; })
@@ -663,8 +630,10 @@ PYBIND11_MODULE(_microtiles, m) {
       },
       py::arg("input"), py::arg("path"), MICROTILES_RENDER_ARGS,
       "`microtiles render`: a decomposition folder, a tiles.ply or a mesh to a PNG");
+}
 
-  // ---- similarity ----
+// Similarity.
+void bind_similarity(py::module_& m) {
   py::class_<MissingClass>(m, "MissingClass")
       .def_readonly("cls", &MissingClass::cls)
       .def_property_readonly("kind", [](const MissingClass& c) { return std::string(to_string(c.kind)); })
@@ -707,4 +676,51 @@ PYBIND11_MODULE(_microtiles, m) {
       },
       py::arg("a"), py::arg("b"), py::arg("r"), py::arg("r_rel"), py::arg("oriented"), py::arg("reflections"),
       py::arg("threads"));
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_microtiles, m) {
+  m.doc() = "Exact microtile decompositions (Kalojanov et al. 2012); see the package microtiles.";
+
+  g_warning = PyErr_NewExceptionWithDoc("microtiles.MicrotilesWarning",
+                                        "A warning of the library (dropped triangles, CORE, thread count).",
+                                        PyExc_UserWarning, nullptr);
+  m.attr("MicrotilesWarning") = py::handle(g_warning);
+
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const py::builtin_exception&) {
+      throw;
+    } catch (const py::error_already_set&) {
+      throw;
+    } catch (const InputError& e) {
+      PyErr_SetString(PyExc_ValueError, one_line(e.what()).c_str());
+    } catch (const OutputError& e) {
+      PyErr_SetString(PyExc_OSError, one_line(e.what()).c_str());
+    } catch (const Interrupted&) {
+      PyErr_SetNone(PyExc_KeyboardInterrupt);
+    } catch (const std::filesystem::filesystem_error& e) {
+      PyErr_SetString(PyExc_OSError,
+                      one_line("cannot access " + e.path1().string() + ": " + e.code().message()).c_str());
+    } catch (const std::bad_alloc&) {
+      PyErr_SetString(PyExc_MemoryError, "out of memory");
+    } catch (const std::system_error& e) {
+      if (e.code() == std::errc::resource_unavailable_try_again)
+        PyErr_SetString(
+            PyExc_OSError,
+            ("cannot start the worker threads (" + e.code().message() + "): try a smaller threads").c_str());
+      else
+        PyErr_SetString(PyExc_RuntimeError, one_line(std::string("internal: ") + e.what()).c_str());
+    } catch (const std::exception& e) {
+      PyErr_SetString(PyExc_RuntimeError, one_line(std::string("internal: ") + e.what()).c_str());
+    }
+  });
+
+  bind_numbers(m);
+  bind_scene(m);
+  bind_value_types(m);
+  bind_decomposition(m);
+  bind_similarity(m);
 }
