@@ -27,9 +27,6 @@
 
 namespace microtiles {
 
-// The tiles.ply reader on bytes (src/io/render_input.cpp).
-void read_tiles_ply_bytes(std::string_view bytes, const std::string& label, TriangleSoup& soup);
-
 namespace {
 
 namespace fs = std::filesystem;
@@ -275,10 +272,7 @@ std::string page(const ojson& data) {
 std::string view_three_version() { return "r" + std::string(view_assets::three_revision); }
 
 std::string view_html(const Decomposition& d, const Scene& scene) {
-  std::ostringstream ply;
-  write_ply(d, ply);
-  TriangleSoup soup;
-  read_tiles_ply_bytes(ply.str(), "tiles.ply", soup);
+  const TriangleSoup soup = tile_soup(d);  // the triangles of tiles.ply
   const std::vector<Segment> lines = feature_segments(extract_features(scene));
   return page(page_data(d, soup, &lines, ""));
 }
