@@ -162,6 +162,38 @@ TEST_CASE("slippage of the 2x3x5 box: planar, extrusion and discrete areas by ha
   }
 }
 
+// Slippage is local (a point's kind depends on S within r): three 2x3x5 boxes in a row along x
+// with gaps 1 and 1/3, both more than r = 1/4 (no neighbourhood reaches another box), have exactly
+// three times one box's areas (slippage of the 2x3x5 box above), although their coplanar faces
+// share sheets. The sheet computes its faces in clusters (Engine::face_clusters): the gap 1 > 2 r
+// separates the first box, the gap 1/3 < 2 r puts the other two in one cluster.
+TEST_CASE("slippage of three boxes on one floor: three times one box, in every convention", "[stages][slippage]") {
+  RigidMotion shift = RigidMotion::identity();
+  std::vector<scenes::Mesh> parts{box_mesh(2, 3, 5)};
+  for (const Rational& x : {Rational(3), Rational(16, 3)}) {  // gaps 1 and 1/3
+    shift.t = Vec3(x, 0, 0);
+    parts.push_back(scenes::transformed(box_mesh(2, 3, 5), shift));
+  }
+  for (int c = 0; c < 4; ++c) {
+    DYNAMIC_SECTION(convention_names[c]) {
+      EngineProbe probe(to_scene(scenes::merged(parts)), convention(c));
+      probe.through_slippage();
+      double planar = 0, extrusion = 0, discrete = 0;
+      size_t floor_faces = 0;
+      for (const auto& sh : probe.sheets()) {
+        planar += sheet_area(sh, sh.planar);
+        discrete += sheet_area(sh, sh.discrete);
+        for (const auto& [d, region] : sh.extrusion) extrusion += sheet_area(sh, region);
+        floor_faces = std::max(floor_faces, sh.faces.size());
+      }
+      CHECK(floor_faces == 6);  // z = 0 (and z = 5): the three bottoms, two triangles each
+      CHECK(planar == Approx(3 * 43.5).epsilon(1e-12));
+      CHECK(extrusion == Approx(3 * 17).epsilon(1e-12));
+      CHECK(discrete == Approx(3 * 1.5).epsilon(1e-12));
+    }
+  }
+}
+
 TEST_CASE("overlay of one sheet of the box: four corner cells of 24 labels", "[stages][overlay]") {
   // The sheet z = 0 (2 x 3) has a discrete region of four r x r corner squares. A point of a
   // corner square is r-similar to the matching point of every corner by the 3 rotations about the

@@ -423,6 +423,12 @@ class Engine {
   void build_sheets();
   void compute_events();
   void slippage(Sheet& sh);
+  struct ClusterSlippage {
+    ConicRegion planar, discrete;
+    std::vector<ConicRegion> extrusion;  // per direction of the sheet
+  };
+  std::vector<std::vector<int>> face_clusters(const Sheet& sh) const;
+  ClusterSlippage cluster_slippage(const Sheet& sh, const std::vector<int>& faces, const std::set<Vec3>& dirs) const;
   NearInput faces_input(const std::vector<int>& faces) const;
   // P_T on a sheet, planned in three steps (plan_windows): its live windows (collect_windows, on
   // the sheet's thread: it builds the window regions), what each needs from S (query_window, on

@@ -81,36 +81,65 @@ NearInput Engine::faces_input(const std::vector<int>& faces) const {
   return in;
 }
 
-void Engine::slippage(Sheet& sh) {
-  check_stop();
-  const Vec3& n = sh.chart.plane.n;
-  Box3 q = inflate(sh.box, r_up_);
-  std::vector<int> near_faces = index_.grid->query(q);
-  std::vector<int> nonpar;
-  std::set<Vec3> dirs;
-  for (int f : near_faces) {
-    const Vec3& m = F_.planes[F_.face_plane[f]].n;
-    if (!parallel(m, n)) {
-      nonpar.push_back(f);
-      dirs.insert(canonical_direction(cross(n, m)));
+// The faces of a sheet in clusters no two of which come within 2 r_up of each other (boxes):
+// slippage at a point depends on S within r of it only, so each cluster is computed with the
+// faces and features near it (a plane shared by n copies of a part costs n times one copy, not n²).
+std::vector<std::vector<int>> Engine::face_clusters(const Sheet& sh) const {
+  std::map<int, int> local;  // face -> index in sh.faces
+  for (size_t k = 0; k < sh.faces.size(); ++k) local.emplace(sh.faces[k], static_cast<int>(k));
+  UnionFind uf(static_cast<int>(sh.faces.size()));
+  const Rational reach = 2 * r_up_;
+  for (size_t k = 0; k < sh.faces.size(); ++k)
+    for (int g : index_.grid->query(inflate(index_.tri_boxes[sh.faces[k]], reach))) {
+      auto it = local.find(g);
+      if (it != local.end() && boxes_meet(index_.tri_boxes[g], inflate(index_.tri_boxes[sh.faces[k]], reach)))
+        uf.unite(static_cast<int>(k), it->second);
     }
-  }
-  std::vector<int> edges;
-  for (int e = 0; e < static_cast<int>(index_.feature_segments.size()); ++e) {
-    Box3 b = triangle_box({index_.feature_segments[e].first, index_.feature_segments[e].second, index_.feature_segments[e].first});
-    if (!boxes_meet(b, q)) continue;
-    edges.push_back(e);
-    if (sgn(dot(index_.feature_dirs[e], n)) == 0) dirs.insert(index_.feature_dirs[e]);
-  }
-  ConicRegion reg = ConicRegion::from_rational(sh.region);
+  std::map<int, std::vector<int>> by_root;
+  for (size_t k = 0; k < sh.faces.size(); ++k) by_root[uf.find(static_cast<int>(k))].push_back(sh.faces[k]);
+  std::vector<std::vector<int>> out;
+  for (auto& [root, faces] : by_root) out.push_back(std::move(faces));
+  return out;
+}
 
+// Slippage (SPEC §2.4) of the faces `faces` of a sheet: their planar and discrete regions and,
+// per direction of `dirs`, their extrusion region (empty ones included).
+Engine::ClusterSlippage Engine::cluster_slippage(const Sheet& sh, const std::vector<int>& faces,
+                                                 const std::set<Vec3>& dirs) const {
+  const Vec3& n = sh.chart.plane.n;
+  Box3 box = index_.tri_boxes[faces[0]];
+  std::vector<std::array<P2, 3>> t2;
+  for (int f : faces) {
+    box = merge(box, index_.tri_boxes[f]);
+    t2.push_back({sh.chart.to2d(index_.tris[f][0]), sh.chart.to2d(index_.tris[f][1]), sh.chart.to2d(index_.tris[f][2])});
+  }
+  const Box3 q = inflate(box, r_up_);
+  const RatPolygonSet region = RatPolygonSet::from_triangles(t2);
+  P2 lo, hi;
+  region.bbox(&lo, &hi);
+  const Rational m = r_up_ + 1;
+  lo.u -= m;
+  lo.v -= m;
+  hi.u += m;
+  hi.v += m;
+  std::vector<int> nonpar;
+  for (int f : index_.grid->query(q))
+    if (!parallel(F_.planes[F_.face_plane[f]].n, n)) nonpar.push_back(f);
+  std::vector<int> edges;
+  for (int e = 0; e < static_cast<int>(index_.feature_segments.size()); ++e)
+    if (boxes_meet(triangle_box({index_.feature_segments[e].first, index_.feature_segments[e].second,
+                                 index_.feature_segments[e].first}),
+                   q))
+      edges.push_back(e);
+  const ConicRegion reg = ConicRegion::from_rational(region);
+  ClusterSlippage out;
   NearInput np = faces_input(nonpar);
   for (int e : edges) np.segments.push_back(index_.feature_segments[e]);
-  sh.planar = reg;
-  sh.planar.subtract_near(sh.chart, np, opt_.r2, sh.lo, sh.hi);
+  out.planar = reg;
+  out.planar.subtract_near(sh.chart, np, opt_.r2, lo, hi);
   ConicRegion notplanar = reg;
-  notplanar.difference(sh.planar);
-  sh.discrete = notplanar;
+  notplanar.difference(out.planar);
+  out.discrete = notplanar;
   for (const Vec3& d : dirs) {
     std::vector<int> viol_faces;
     for (int f : nonpar)
@@ -118,22 +147,64 @@ void Engine::slippage(Sheet& sh) {
     NearInput in = faces_input(viol_faces);
     for (int e : edges)
       if (!parallel(index_.feature_dirs[e], d)) in.segments.push_back(index_.feature_segments[e]);
+    for (size_t l = 0; l < F_.lines.size(); ++l)
+      if (parallel(F_.lines[l].dir, d))
+        for (const Vec3& p : index_.line_events[l])
+          if (boxes_meet(Box3{p, p}, q)) in.points.push_back(p);
+    ConicRegion ext = notplanar;
+    ext.subtract_near(sh.chart, in, opt_.r2, lo, hi);
+    if (!ext.empty()) out.discrete.difference(ext);  // discrete ⊂ notplanar
+    out.extrusion.push_back(std::move(ext));
+  }
+  return out;
+}
+
+void Engine::slippage(Sheet& sh) {
+  check_stop();
+  const Vec3& n = sh.chart.plane.n;
+  Box3 q = inflate(sh.box, r_up_);
+  std::set<Vec3> dirs;
+  for (int f : index_.grid->query(q)) {
+    const Vec3& m = F_.planes[F_.face_plane[f]].n;
+    if (!parallel(m, n)) dirs.insert(canonical_direction(cross(n, m)));
+  }
+  for (int e = 0; e < static_cast<int>(index_.feature_segments.size()); ++e) {
+    Box3 b = triangle_box({index_.feature_segments[e].first, index_.feature_segments[e].second, index_.feature_segments[e].first});
+    if (boxes_meet(b, q) && sgn(dot(index_.feature_dirs[e], n)) == 0) dirs.insert(index_.feature_dirs[e]);
+  }
+  for (const Vec3& d : dirs) {
     Sheet::SlipDirection sd{d, {}};
     for (size_t l = 0; l < F_.lines.size(); ++l)
       if (parallel(F_.lines[l].dir, d))
         for (const Vec3& p : index_.line_events[l]) {
-          Box3 b{p, p};
-          if (!boxes_meet(b, q)) continue;
-          in.points.push_back(p);
+          if (!boxes_meet(Box3{p, p}, q)) continue;
           auto ending = index_.edges_at.find(p);
           sd.points.emplace_back(p, ending == index_.edges_at.end() ? std::vector<int>{} : ending->second);
         }
     sh.directions.push_back(std::move(sd));
-    ConicRegion ext = notplanar;
-    ext.subtract_near(sh.chart, in, opt_.r2, sh.lo, sh.hi);
-    if (ext.empty()) continue;
-    sh.discrete.difference(ext);  // discrete ⊂ notplanar: discrete ∩ u = discrete \ (notplanar \ u)
-    sh.extrusion.emplace_back(d, std::move(ext));
+  }
+  std::vector<ConicRegion> planar, discrete;
+  std::vector<std::vector<ConicRegion>> extrusion(dirs.size());
+  for (const std::vector<int>& faces : face_clusters(sh)) {
+    ClusterSlippage c = cluster_slippage(sh, faces, dirs);
+    planar.push_back(std::move(c.planar));
+    discrete.push_back(std::move(c.discrete));
+    for (size_t k = 0; k < dirs.size(); ++k) extrusion[k].push_back(std::move(c.extrusion[k]));
+  }
+  auto join = [](const std::vector<ConicRegion>& parts) {
+    if (parts.size() == 1) return parts[0];
+    std::vector<const ConicRegion*> ptrs;
+    for (const ConicRegion& p : parts) ptrs.push_back(&p);
+    ConicRegion all;
+    all.join_all(ptrs);
+    return all;
+  };
+  sh.planar = join(planar);
+  sh.discrete = join(discrete);
+  size_t k = 0;
+  for (const Vec3& d : dirs) {
+    ConicRegion ext = join(extrusion[k++]);
+    if (!ext.empty()) sh.extrusion.emplace_back(d, std::move(ext));
   }
   sh.planar.compact_lines();
   sh.discrete.compact_lines();
