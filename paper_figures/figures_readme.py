@@ -25,12 +25,15 @@ CAPTIONS = {
     "Fig. 6": "Simple models: three unit-cube sculptures decomposed jointly (S = S1 u S2 u S3; the "
               "classes met by each sculpture are listed below), and seven boxes in one scene "
               "(each box has 3 microtiles: faces, edges, corners).",
-    "Fig. 7": "Castle (keep), staircase and courthouse-like building. With the exact engine every "
+    "Fig. 7": "Castle, keep, staircase and courthouse-like building. With the exact engine every "
               "point of the surface belongs to a tile: there is no grey unassigned area.",
     "Fig. 8": "A spaceship-like model, and a cascade of models of increasing complexity: the newly "
               "added parts create new tiles.",
 }
 ORDER = ["Fig. 1", "Fig. 2", "Fig. 6", "Fig. 7", "Fig. 8"]
+# The paper's reported times of its voxel prototype (Sec. 8, Core 2 Quad Q9400), by scene.
+PAPER_TIMES = {"seven_boxes": "≈ 1 min", "sculptures": "≈ 10 min", "staircase": "18 min",
+               "courthouse": "40 min", "castle": "≈ 1 h"}
 KINDS = ("planar", "extrusion", "discrete")
 
 
@@ -186,8 +189,8 @@ def main(argv):
     out.append("## Table")
     out.append("")
     out.append("| figure | scene | method | triangles | r | classes (planar / extrusion / discrete) "
-               "| instances (planar / extrusion / discrete) | motions | seconds |")
-    out.append("|---|---|---|---|---|---|---|---|---|")
+               "| instances (planar / extrusion / discrete) | motions | seconds | paper (voxel prototype) |")
+    out.append("|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         s = r["s"]
 
@@ -195,10 +198,11 @@ def main(argv):
             text = " / ".join(str(counts[k]) for k in KINDS)
             extra = sorted(k for k in counts if k not in KINDS and counts[k])
             return text + "".join(" + %d %s" % (counts[k], k) for k in extra)
-        out.append("| %s | %s | %s | %d | %s | %d (%s) | %d (%s) | %d | %.1f |" % (
+        paper = PAPER_TIMES.get(r["scene"], "") if s["method"] == "exact" else ""
+        out.append("| %s | %s | %s | %d | %s | %d (%s) | %d (%s) | %d | %.1f | %s |" % (
             r["fig"], r["scene"], s["method"] + ((" " + r["extra"]) if r["extra"] else ""),
             s["triangles"], s["r"], s["n_classes"], by_kind(s["classes"]),
-            s["n_instances"], by_kind(s["instances"]), s["motions"], s["seconds"]))
+            s["n_instances"], by_kind(s["instances"]), s["motions"], s["seconds"], paper))
     out.append("")
     if any(r["method"] == "voxel" for r in rows):
         out.append("Voxel rows: the baseline of the paper's prototype on the same scene and r; "
@@ -206,7 +210,8 @@ def main(argv):
         out.append("")
     out.append("`seconds`: the engine's own total wall time (`stats.seconds.total`, so it includes any contention), on the machine "
                "that ran the script; `motions`: the distinct rigid motions of the decomposition "
-               "(`transforms`, the identity included).")
+               "(`transforms`, the identity included); `paper`: the time the paper reports for its voxel "
+               "prototype on its own model of that scene (Sec. 8, a Core 2 Quad Q9400), for scale only.")
     out.append("")
     os.makedirs(os.path.dirname(os.path.abspath(readme)), exist_ok=True)
     with open(readme, "w", newline="\n") as f:

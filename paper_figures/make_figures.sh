@@ -87,6 +87,7 @@ else
   run "Fig. 2" castle_wing 0.25
   run "Fig. 6" sculptures 0.25 exact iso    # wide, low scenes: one large iso view
   run "Fig. 6" seven_boxes 0.25 exact iso
+  run "Fig. 7" castle 0.5731                 # its default r: 0.016 of its diagonal, to 4 digits
   run "Fig. 7" keep 0.25
   run "Fig. 7" staircase 0.25
   run "Fig. 7" courthouse 0.25

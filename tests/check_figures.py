@@ -129,7 +129,7 @@ def main(argv):
     row_re = re.compile(r"^(\d+) \((\d+) / (\d+) / (\d+)\)$")
     parsed = {}
     for s, cells in rows.items():
-        fig, scene, method, tris, r, cls, inst, motions, seconds = cells
+        fig, scene, method, tris, r, cls, inst, motions, seconds, paper = cells
         d, c, i = counts(os.path.join(out, s))
         check(method == "exact", "%s: method %s" % (s, method))
         check(int(tris) == off_triangles(os.path.join(ROOT, "data", s + ".off")), "%s: triangles %s" % (s, tris))
@@ -145,6 +145,7 @@ def main(argv):
         check(pi == (len(d["instances"]),) + tuple(i[k] for k in KINDS), "%s: instances %s vs json %s" % (s, pi, i))
         check(int(motions) == len(d["transforms"]), "%s: motions %s" % (s, motions))
         check(abs(float(seconds) - d["stats"]["seconds"]["total"]) <= 0.05 + 1e-9, "%s: seconds %s" % (s, seconds))
+        check(paper == "", "%s: the paper reports no time for it: %r" % (s, paper))  # exemplar, box, L prism
 
     # hand-derived counts (see the docstring)
     check(parsed.get("box_2x3x5") == ((3, 1, 1, 1), (26, 6, 12, 8)), "box_2x3x5 hand counts: %s" % (parsed.get("box_2x3x5"),))
