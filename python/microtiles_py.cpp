@@ -31,6 +31,7 @@
 #include "microtiles/render.hpp"
 #include "microtiles/scene.hpp"
 #include "microtiles/similar.hpp"
+#include "microtiles/progress.hpp"
 #include "util/cancel.hpp"
 #include "util/held_lines.hpp"
 #include "util/text.hpp"
@@ -108,6 +109,69 @@ void emit_warnings(const std::vector<std::string>& lines) {
   }
 }
 
+// Library progress (include/microtiles/progress.hpp) as events for a Python callback: recorded by
+// the library's threads, delivered by the calling thread with the GIL held (run_long). Updates of
+// one stage between two deliveries are coalesced into the latest.
+struct ProgressEvent {
+  std::string stage;
+  long long done = 0, total = 0;
+  bool finished = false;
+};
+
+class ProgressEvents : public ProgressSink {
+ public:
+  void begin(const std::string& stage, long long total) override {
+    std::lock_guard<std::mutex> lock(m_);
+    finish_locked();
+    current_ = {stage, 0, total, false};
+    active_ = true;
+    events_.push_back(current_);
+  }
+  void update(long long done) override {
+    std::lock_guard<std::mutex> lock(m_);
+    if (!active_ || done <= current_.done) return;
+    current_.done = done;
+    if (!events_.empty() && events_.back().stage == current_.stage && !events_.back().finished)
+      events_.back() = current_;
+    else
+      events_.push_back(current_);
+  }
+  void end() override {
+    std::lock_guard<std::mutex> lock(m_);
+    finish_locked();
+  }
+  std::vector<ProgressEvent> take() {
+    std::lock_guard<std::mutex> lock(m_);
+    std::vector<ProgressEvent> out;
+    out.swap(events_);
+    return out;
+  }
+
+ private:
+  void finish_locked() {
+    if (!active_) return;
+    active_ = false;
+    current_.finished = true;
+    events_.push_back(current_);
+  }
+  std::mutex m_;
+  ProgressEvent current_;
+  bool active_ = false;
+  std::vector<ProgressEvent> events_;
+};
+
+// microtiles.set_progress: a callable or None. Never destroyed: no reference is dropped after the
+// interpreter has gone.
+py::object& progress_callback() {
+  static auto* callback = new py::object(py::none());
+  return *callback;
+}
+
+void deliver(ProgressEvents& events) {
+  if (progress_callback().is_none()) return;
+  for (const ProgressEvent& e : events.take()) progress_callback()(e.stage, e.done, e.total, e.finished);
+}
+
 // Runs f() on a worker thread while this one, the GIL released, checks every 0.1 s for Ctrl-C
 // (Python runs signal handlers only in the main thread, and only when asked with the GIL held).
 // Ctrl-C asks the engine to stop (src/util/cancel.hpp), waits for it to unwind and raises
@@ -119,10 +183,14 @@ auto run_long(F&& f) -> decltype(f()) {
   std::exception_ptr error;
   std::vector<std::string> warnings;
   PyObject *kb_type = nullptr, *kb_value = nullptr, *kb_trace = nullptr;
+  ProgressEvents events;
+  const bool report = !progress_callback().is_none();
+  std::exception_ptr callback_error;
   {
     py::gil_scoped_release nogil;
     std::lock_guard<std::mutex> lock(g_call);
     HeldCerr held;
+    if (report) set_progress_sink(&events);
     std::mutex m;
     std::condition_variable cv;
     bool done = false;
@@ -145,15 +213,25 @@ auto run_long(F&& f) -> decltype(f()) {
         if (PyErr_CheckSignals() != 0) {
           PyErr_Fetch(&kb_type, &kb_value, &kb_trace);
           request_stop();
+        } else if (report && !callback_error) {
+          try {
+            deliver(events);
+          } catch (...) {  // the callback raised: stop the call and raise that
+            callback_error = std::current_exception();
+            request_stop();
+          }
         }
       }
       l.lock();
     }
     l.unlock();
     worker.join();
-    if (kb_type) clear_stop();
+    if (report) set_progress_sink(nullptr);
+    if (kb_type || callback_error) clear_stop();
     warnings = held.lines();
   }
+  if (callback_error) std::rethrow_exception(callback_error);
+  if (report && !kb_type) deliver(events);  // what came after the last poll
   if (kb_type) {
     PyErr_Restore(kb_type, kb_value, kb_trace);
     throw py::error_already_set();
@@ -344,6 +422,9 @@ py::list motion_rotation(const RigidMotion& m) {
 
 // Numbers.
 void bind_numbers(py::module_& m) {
+  m.def(
+      "_set_progress", [](py::object callback) { progress_callback() = std::move(callback); }, py::arg("callback"),
+      "callback(stage, done, total, finished) for the stages of every long call, or None.");
   m.def(
       "_exact", [](const std::string& text) { return fraction(parse_exact(text, "")); }, py::arg("text"),
       "The exact value of a decimal or p/q text, as the mesh readers parse it.");

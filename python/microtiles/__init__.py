@@ -24,7 +24,7 @@ from ._microtiles import (AssemblyRule, AssemblyRules, Adjacency, ClassGroup, De
                           MicrotilesWarning, MissingClass, Motion, QueryResult, Scene, Similarity,
                           SlippableBorders, TileClass, read_decomposition, render_png)
 
-__all__ = ["Scene", "Decomposition", "Motion", "Instance", "TileClass", "Adjacency", "QueryResult",
+__all__ = ["set_progress", "Scene", "Decomposition", "Motion", "Instance", "TileClass", "Adjacency", "QueryResult",
            "ClassGroup", "AssemblyRule", "AssemblyRules", "SlippableBorders", "Similarity", "MissingClass",
            "MicrotilesWarning", "FloatInputWarning", "decompose", "similar", "read_decomposition",
            "render_png", "rational", "exact_text"]
@@ -137,6 +137,30 @@ def _radius(r, r_rel):
 
 def _scene(s):
     return s if isinstance(s, Scene) else Scene.load(s)
+
+
+def set_progress(progress):
+    """Progress of the long calls (decompose, similar, Scene.load, render...), stage by stage.
+
+    progress: True for one updating line per stage on sys.stderr (as the CLI draws on a terminal),
+    a callable progress(stage, done, total, finished) (total 0: the stage does not count its
+    work; called at most ten times a second from the calling thread, with the GIL; an exception
+    it raises stops the call and is raised from it), or None / False for none (the default).
+    """
+    if progress is True:
+        progress = _print_progress
+    elif progress is False:
+        progress = None
+    elif progress is not None and not callable(progress):
+        raise TypeError("set_progress: expected True, False, None or a callable")
+    _microtiles._set_progress(progress)
+
+
+def _print_progress(stage, done, total, finished):
+    import sys
+    count = f" {done}/{total}" if total > 0 else ""
+    sys.stderr.write(f"\r\x1b[K[microtiles] {stage}{count}" + ("\n" if finished else ""))
+    sys.stderr.flush()
 
 
 def decompose(scene, r=None, r_rel=None, oriented=False, reflections=False, threads=0):
