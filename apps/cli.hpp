@@ -108,6 +108,7 @@ struct VoxelArgs {
   int resolution = 0, threads = all_cores(), min_cubes = 32;
   bool resolution_given = false;
   bool no_merge = false, json = false, oriented = false, reflections = false, no_prune = false;
+  bool view = false;  // also write view.html (microtiles/view.hpp)
 };
 
 struct CompareArgs {

@@ -117,7 +117,9 @@ int cmd_voxel(VoxelArgs a) {
   const VoxelOptions o = voxel_options(s, a);
   Decomposition d = voxel_decompose(s, o);
   check_stop();
-  write_decomposition_files(d, a.out);
+  std::vector<std::pair<std::string, std::string>> extra;
+  if (a.view) extra.emplace_back("view.html", view_html(d, s));
+  write_decomposition_files(d, a.out, extra);
   print_summary(d, a.json);
   return 0;
 }

@@ -188,6 +188,7 @@ Command add_voxel(CLI::App& app) {
   cmd->add_flag("--no-prune", a->no_prune, "keep every candidate motion (no App. B pruning)");
   add_convention_flags(cmd, a->oriented, a->reflections);
   cmd->add_flag("--json", a->json, "print the summary as JSON");
+  cmd->add_flag("--view", a->view, "also write view.html, the page of 'microtiles view'");
   return long_command(cmd, [a, vres] {
     a->resolution_given = vres->count() > 0;
     return cmd_voxel(*a);

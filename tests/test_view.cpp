@@ -142,6 +142,27 @@ TEST_CASE("view: decompose --view and view DIR write the same page, with the dec
   CHECK(v["motions"]["translations"].get<std::string>().find("0 0 0 " + t1) == 0);
 }
 
+// The voxel method's folders too: voxel --view writes the page that view DIR writes of its folder,
+// with its unassigned class (the cube at r = 1/4, h = 1/8: corners of 2 x 2 cubes are below the
+// --min-class-cubes threshold of 32 cubes and stay unassigned).
+TEST_CASE("view: voxel --view and view DIR write the same page", "[view]") {
+  const fs::path dir = temp_dir() / "view_voxel_cube";
+  auto r = run({"voxel", kCube, "--r", "1/4", "--h", "1/8", "-o", dir.string(), "--view"});
+  REQUIRE(r.code == 0);
+  const fs::path again = temp_dir() / "view_voxel_cube_again.html";
+  r = run({"view", dir.string(), "-o", again.string()});
+  REQUIRE(r.code == 0);
+  const std::string page = slurp(dir / "view.html");
+  CHECK(slurp(again) == page);
+  const json d = json::parse(slurp(dir / "decomposition.json"));
+  const json v = page_data(page);
+  CHECK(v["instances"].size() == d["instances"].size());
+  CHECK(v["classes"].size() == d["classes"].size());
+  bool unassigned = false;
+  for (const json& c : d["classes"]) unassigned = unassigned || c["kind"] == "unassigned";
+  CHECK(unassigned);
+}
+
 TEST_CASE("view: feature lines only from the mesh decomposed", "[view]") {
   const fs::path dir = cube_folder();
   const fs::path moved = temp_dir() / "view_moved";
