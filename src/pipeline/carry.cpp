@@ -1,6 +1,6 @@
 // The one backward flow of the pipeline: whole cells carried from a computed sheet to congruent
 // places on sheets not computed yet (F_o(U x) = F_o(x) U⁻¹), and the schedule of sheets in waves
-// that makes it deterministic. Only this file writes a sheet's carried cells (Sheet::known) and
+// that makes it deterministic. Only this file writes a sheet's carried cells (Sheet::CarriedIn) and
 // CarryState; overlay() reads them through update_remaining().
 #include "pipeline/engine.hpp"
 
