@@ -29,6 +29,7 @@ add_library(microtiles STATIC
   src/geometry/polygon_sets.cpp
   src/geometry/rational.cpp
   src/io/atomic_file.cpp
+  src/io/compact_fo.cpp
   src/io/conforming.cpp
   src/io/decomposition_reader.cpp
   src/io/exact_json.cpp

@@ -16,6 +16,9 @@
 //     (permutation_groups' consistency) and every image was found (complete, when no alignment
 //     is irrational). (Slippable classes gather non-congruent instances -- edges of different
 //     lengths -- so the same-area rule is for discrete classes only.)
+//     In compact form (io/compact_fo.hpp: representative τ_0, stabiliser G, canonical C_i) every
+//     F_o(τ_i) is exactly ⋃_j C_j G C_i⁻¹, C_j g C_i⁻¹ mapping τ_i onto τ_j: microtiles/2 loses
+//     nothing.
 //  5. threads = 1 and threads = 2 give the same decomposition.json except for the timings.
 //  6. Two routes to every window erosion: deciding empty windows from their generators
 //     (Routes::generator_covering) gives the same decomposition.json as building every one with
@@ -32,6 +35,7 @@
 #include "pipeline/routes.hpp"
 #include "microtiles/export.hpp"
 #include "microtiles/queries.hpp"
+#include "io/compact_fo.hpp"
 #include "scenes.hpp"
 
 using namespace scenes;
@@ -133,6 +137,9 @@ void check_properties(const Case& c) {
     CHECK(g.consistent);
     CHECK(g.unknown_images == 0);
   }
+  // 4'. F_o in compact form (microtiles/2): F_o(τ_i) = ⋃_j C_j G C_i⁻¹ gives every list and image.
+  const microtiles::CompactFo compact = microtiles::compact_fo(d);
+  CHECK(microtiles::check_compact_fo(d, compact) == "");
   if (d.irrational_unresolved == 0) CHECK(d.complete);
 }
 
