@@ -27,6 +27,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <functional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -140,6 +141,20 @@ void check_properties(const Case& c) {
   // 4'. F_o in compact form (microtiles/2): F_o(τ_i) = ⋃_j C_j G C_i⁻¹ gives every list and image.
   const microtiles::CompactFo compact = microtiles::compact_fo(d);
   CHECK(microtiles::check_compact_fo(d, compact) == "");
+  // ... and the check sees a wrong image (two images of an instance swapped) or a lost motion.
+  for (const auto& i : d.instances) {
+    const auto k = std::adjacent_find(i.images.begin(), i.images.end(), std::not_equal_to<int>());
+    if (i.kind != TileKind::Discrete || k == i.images.end()) continue;
+    Decomposition swapped = d;
+    auto& images = swapped.instances[size_t(i.id)].images;
+    std::iter_swap(images.begin() + (k - i.images.begin()), images.begin() + (k - i.images.begin()) + 1);
+    CHECK(microtiles::check_compact_fo(swapped, compact) != "");
+    Decomposition lost = d;
+    lost.instances[size_t(i.id)].motions.pop_back();
+    lost.instances[size_t(i.id)].images.pop_back();
+    CHECK(microtiles::check_compact_fo(lost, compact) != "");
+    break;
+  }
   if (d.irrational_unresolved == 0) CHECK(d.complete);
 }
 
