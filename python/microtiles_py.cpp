@@ -71,8 +71,6 @@ Rational parse_exact(const std::string& text, const std::string& where) {
 
 // ---- errors: the CLI's one-line messages (apps/microtiles.cpp) as Python exceptions ----
 
-std::string one_line(const std::string& msg) { return single_line(msg); }
-
 // A write target that cannot be written (no such folder, permission, disk full) is an OSError in
 // Python, whichever of InputError / OutputError the library reports it as.
 template <class F>
@@ -93,7 +91,6 @@ class HeldCerr : public HeldLines {
  public:
   HeldCerr() : old_(std::cerr.rdbuf(this)) {}
   ~HeldCerr() override { std::cerr.rdbuf(old_); }
-  std::vector<std::string> lines() { return take(); }
 
  private:
   std::streambuf* old_;
@@ -228,7 +225,7 @@ auto run_long(F&& f) -> decltype(f()) {
     worker.join();
     if (report) set_progress_sink(nullptr);
     if (kb_type || callback_error) clear_stop();
-    warnings = held.lines();
+    warnings = held.take();
   }
   if (callback_error) std::rethrow_exception(callback_error);
   if (report && !kb_type) deliver(events);  // what came after the last poll
@@ -777,14 +774,14 @@ PYBIND11_MODULE(_microtiles, m) {
     } catch (const py::error_already_set&) {
       throw;
     } catch (const InputError& e) {
-      PyErr_SetString(PyExc_ValueError, one_line(e.what()).c_str());
+      PyErr_SetString(PyExc_ValueError, single_line(e.what()).c_str());
     } catch (const OutputError& e) {
-      PyErr_SetString(PyExc_OSError, one_line(e.what()).c_str());
+      PyErr_SetString(PyExc_OSError, single_line(e.what()).c_str());
     } catch (const Interrupted&) {
       PyErr_SetNone(PyExc_KeyboardInterrupt);
     } catch (const std::filesystem::filesystem_error& e) {
       PyErr_SetString(PyExc_OSError,
-                      one_line("cannot access " + e.path1().string() + ": " + e.code().message()).c_str());
+                      single_line("cannot access " + e.path1().string() + ": " + e.code().message()).c_str());
     } catch (const std::bad_alloc&) {
       PyErr_SetString(PyExc_MemoryError, "out of memory");
     } catch (const std::system_error& e) {
@@ -793,9 +790,9 @@ PYBIND11_MODULE(_microtiles, m) {
             PyExc_OSError,
             ("cannot start the worker threads (" + e.code().message() + "): try a smaller threads").c_str());
       else
-        PyErr_SetString(PyExc_RuntimeError, one_line(std::string("internal: ") + e.what()).c_str());
+        PyErr_SetString(PyExc_RuntimeError, single_line(std::string("internal: ") + e.what()).c_str());
     } catch (const std::exception& e) {
-      PyErr_SetString(PyExc_RuntimeError, one_line(std::string("internal: ") + e.what()).c_str());
+      PyErr_SetString(PyExc_RuntimeError, single_line(std::string("internal: ") + e.what()).c_str());
     }
   });
 
