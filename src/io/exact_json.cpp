@@ -6,8 +6,9 @@ namespace microtiles {
 
 namespace exact_json {
 
-namespace {
 ojson vec(const Vec3& v) { return ojson::array({to_string(v.x), to_string(v.y), to_string(v.z)}); }
+
+namespace {
 ojson chart(const ExactChart& c) {
   ojson o;
   o["o"] = vec(c.o);

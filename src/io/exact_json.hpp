@@ -10,6 +10,7 @@ namespace microtiles::exact_json {
 
 using ojson = nlohmann::ordered_json;
 
+ojson vec(const Vec3& v);  // ["x", "y", "z"], exact
 ojson arc(const ExactArc& a);
 ojson border(const ExactBorder& b);
 ojson borders(const std::vector<ExactBorder>& bs);  // an array

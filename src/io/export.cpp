@@ -45,7 +45,17 @@ namespace {
 
 using ojson = nlohmann::ordered_json;
 
-ojson exact_vec(const Vec3& v) { return ojson::array({to_string(v.x), to_string(v.y), to_string(v.z)}); }
+// The fields decomposition.json and the --json summary share, in their order: the conventions,
+// whether the result is complete, what the input cleaning dropped.
+void conventions_and_outcome(const Decomposition& d, ojson& j) {
+  j["oriented"] = d.options.oriented;
+  j["reflections"] = d.options.reflections;
+  j["complete"] = d.complete;
+  j["irrational_alignments"] = d.irrational_alignments;
+  j["irrational_unresolved"] = d.irrational_unresolved;
+  j["dropped_degenerate"] = d.dropped_degenerate;
+  j["dropped_duplicate"] = d.dropped_duplicate;
+}
 
 ojson pruning_json(const PruningStats& p) {
   return {{"enabled", p.enabled}, {"generated", p.generated}, {"corner", p.corner}, {"line", p.line}};
@@ -340,13 +350,7 @@ void write_json(const Decomposition& d, std::ostream& out) {
   j["input"] = d.input;
   j["r"] = d.options.r_text;
   j["r2"] = to_string(d.options.r2);
-  j["oriented"] = d.options.oriented;
-  j["reflections"] = d.options.reflections;
-  j["complete"] = d.complete;
-  j["irrational_alignments"] = d.irrational_alignments;
-  j["irrational_unresolved"] = d.irrational_unresolved;
-  j["dropped_degenerate"] = d.dropped_degenerate;
-  j["dropped_duplicate"] = d.dropped_duplicate;
+  conventions_and_outcome(d, j);
   j["method"] = d.method;
   if (!d.h_text.empty()) j["h"] = d.h_text;  // voxel only: the cube side, exact
 
@@ -359,7 +363,7 @@ void write_json(const Decomposition& d, std::ostream& out) {
     for (int r = 0; r < 3; ++r)
       rot.push_back(ojson::array({to_string(m.R[3 * r]), to_string(m.R[3 * r + 1]), to_string(m.R[3 * r + 2])}));
     t["rotation"] = std::move(rot);
-    t["translation"] = exact_vec(m.t);
+    t["translation"] = exact_json::vec(m.t);
     transforms.push_back(std::move(t));
   }
   j["transforms"] = std::move(transforms);
@@ -374,7 +378,7 @@ void write_json(const Decomposition& d, std::ostream& out) {
       i["transforms"] = inst.motions;
       i["images"] = inst.images;  // extension of SPEC §4: the instance each transform maps this onto
     }
-    if (inst.kind == TileKind::Extrusion && inst.direction) i["direction"] = exact_vec(*inst.direction);
+    if (inst.kind == TileKind::Extrusion && inst.direction) i["direction"] = exact_json::vec(*inst.direction);
     i["area"] = inst.area;
     instances.push_back(std::move(i));
   }
@@ -541,13 +545,7 @@ void write_summary_json(const Decomposition& d, std::ostream& out) {
   ojson j;
   j["input"] = d.input;
   j["r"] = d.options.r_text;
-  j["oriented"] = d.options.oriented;
-  j["reflections"] = d.options.reflections;
-  j["complete"] = d.complete;
-  j["irrational_alignments"] = d.irrational_alignments;
-  j["irrational_unresolved"] = d.irrational_unresolved;
-  j["dropped_degenerate"] = d.dropped_degenerate;
-  j["dropped_duplicate"] = d.dropped_duplicate;
+  conventions_and_outcome(d, j);
   j["triangles"] = d.stats.triangles;
   j["feature_edges"] = d.stats.feature_edges;
   j["frames"] = d.stats.frames;
