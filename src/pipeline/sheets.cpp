@@ -89,12 +89,13 @@ std::vector<std::vector<int>> Engine::face_clusters(const Sheet& sh) const {
   for (size_t k = 0; k < sh.faces.size(); ++k) local.emplace(sh.faces[k], static_cast<int>(k));
   UnionFind uf(static_cast<int>(sh.faces.size()));
   const Rational reach = 2 * r_up_;
-  for (size_t k = 0; k < sh.faces.size(); ++k)
-    for (int g : index_.grid->query(inflate(index_.tri_boxes[sh.faces[k]], reach))) {
+  for (size_t k = 0; k < sh.faces.size(); ++k) {
+    const Box3 near = inflate(index_.tri_boxes[sh.faces[k]], reach);
+    for (int g : index_.grid->query(near)) {
       auto it = local.find(g);
-      if (it != local.end() && boxes_meet(index_.tri_boxes[g], inflate(index_.tri_boxes[sh.faces[k]], reach)))
-        uf.unite(static_cast<int>(k), it->second);
+      if (it != local.end() && boxes_meet(index_.tri_boxes[g], near)) uf.unite(static_cast<int>(k), it->second);
     }
+  }
   std::map<int, std::vector<int>> by_root;
   for (size_t k = 0; k < sh.faces.size(); ++k) by_root[uf.find(static_cast<int>(k))].push_back(sh.faces[k]);
   std::vector<std::vector<int>> out;
@@ -122,15 +123,17 @@ Engine::ClusterSlippage Engine::cluster_slippage(const Sheet& sh, const std::vec
   lo.v -= m;
   hi.u += m;
   hi.v += m;
-  std::vector<int> nonpar;
-  for (int f : index_.grid->query(q))
+  std::vector<int> nonpar, edges;
+  for (int f : index_.grid->query(q)) {
     if (!parallel(F_.planes[F_.face_plane[f]].n, n)) nonpar.push_back(f);
-  std::vector<int> edges;
-  for (int e = 0; e < static_cast<int>(index_.feature_segments.size()); ++e)
-    if (boxes_meet(triangle_box({index_.feature_segments[e].first, index_.feature_segments[e].second,
-                                 index_.feature_segments[e].first}),
-                   q))
-      edges.push_back(e);
+    // A feature edge lies on its faces, so one meeting q is on a face whose box meets q.
+    for (int e : index_.face_edges[f]) {
+      const auto& [a, b] = index_.feature_segments[e];
+      if (boxes_meet(triangle_box({a, b, a}), q)) edges.push_back(e);
+    }
+  }
+  std::sort(edges.begin(), edges.end());  // in feature order, once each
+  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
   const ConicRegion reg = ConicRegion::from_rational(region);
   ClusterSlippage out;
   NearInput np = faces_input(nonpar);
