@@ -96,6 +96,7 @@ int thread_count(int requested);
 struct DecomposeArgs {
   std::string mesh, r, r_rel = "0.016", out = "out";
   bool oriented = false, reflections = false, exact_boundaries = false, json = false, png = false;
+  bool fo_lists = false;  // --fo-lists: every instance's full F_o in decomposition.json
   bool carry = true;
   bool view = false;  // also write view.html (microtiles/view.hpp)
   double tolerance = 0;

@@ -77,7 +77,7 @@ int cmd_decompose(const DecomposeArgs& a) {
   std::vector<std::pair<std::string, std::string>> extra;
   if (a.exact_boundaries) extra.emplace_back("boundaries.json", boundaries_json(d) + "\n");
   if (a.view) extra.emplace_back("view.html", view_html(d, s));
-  write_decomposition_files(d, a.out, extra);
+  write_decomposition_files(d, a.out, extra, WriteOptions{a.fo_lists});
   if (a.png) write_folder_png(a.out, iso_view(), a.out + "/tiles.png");  // iso view of the tiles just written
   print_summary(d, a.json);
   return 0;

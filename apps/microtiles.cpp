@@ -161,6 +161,8 @@ Command add_decompose(CLI::App& app) {
   cmd->add_option("-o,--output", a->out, "output directory (default out)");
   auto* tol = cmd->add_option("--tolerance", a->tolerance, "polyline tolerance of exported curves (default r/100)");
   cmd->add_flag("--exact-boundaries", a->exact_boundaries, "write boundaries.json with exact arcs");
+  cmd->add_flag("--fo-lists", a->fo_lists,
+                "also write every instance's full F_o and docking images (quadratic in repetition; as microtiles/1)");
   cmd->add_flag("!--no-carry", a->carry,
                 "compute every sheet's cells instead of carrying them to congruent places (slower; the same "
                 "decomposition up to instance numbering)");

@@ -63,7 +63,7 @@ def summary(directory):
         "n_classes": len(d["classes"]),
         "instances": instances,
         "n_instances": len(d["instances"]),
-        "motions": len(d["transforms"]),
+        "motions": st.get("fo_motions", len(d["transforms"])),  # microtiles/2: "transforms" is compact
         "seconds": st["seconds"]["total"] if isinstance(st["seconds"], dict) else st["seconds"],
         "kind_of_class": {c["id"]: c["kind"] for c in d["classes"]},
     }
@@ -210,7 +210,7 @@ def main(argv):
         out.append("")
     out.append("`seconds`: the engine's own total wall time (`stats.seconds.total`, so it includes any contention), on the machine "
                "that ran the script; `motions`: the distinct rigid motions of the decomposition "
-               "(`transforms`, the identity included); `paper`: the time the paper reports for its voxel "
+               "(`stats.fo_motions`: the identity and every motion of some F_o); `paper`: the time the paper reports for its voxel "
                "prototype on its own model of that scene (Sec. 8, a Core 2 Quad Q9400), for scale only.")
     out.append("")
     os.makedirs(os.path.dirname(os.path.abspath(readme)), exist_ok=True)

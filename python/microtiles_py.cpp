@@ -519,6 +519,8 @@ void bind_value_types(py::module_& m) {
           "extrusion direction (Fractions), None otherwise")
       .def_readonly("area", &TileInstance::area, "display only")
       .def_readonly("face", &TileInstance::face, "an input triangle the tile meets (-1: unknown)")
+      .def_readonly("canonical", &TileInstance::canonical,
+                    "compact F_o: a motion mapping the class's representative onto this instance (-1: none)")
       .def("__repr__", [](const TileInstance& t) {
         return "<Instance " + std::to_string(t.id) + ": class " + std::to_string(t.cls) + ", " + to_string(t.kind) +
                ", |F_o| = " + std::to_string(t.motions.size()) + ">";
@@ -528,6 +530,9 @@ void bind_value_types(py::module_& m) {
       .def_readonly("id", &TileClass::id)
       .def_property_readonly("kind", [](const TileClass& c) { return std::string(to_string(c.kind)); })
       .def_readonly("instances", &TileClass::instances)
+      .def_readonly("representative", &TileClass::representative,
+                    "compact F_o: the instance τ_0 (-1: the class has no compact form)")
+      .def_readonly("stabilizer", &TileClass::stabilizer, "compact F_o: the motions of F_o(τ_0) fixing τ_0 (ids)")
       .def("__repr__", [](const TileClass& c) {
         return "<TileClass " + std::to_string(c.id) + ": " + to_string(c.kind) + ", " +
                std::to_string(c.instances.size()) + " instances>";
@@ -624,16 +629,18 @@ void bind_decomposition(py::module_& m) {
           "the summary `microtiles decompose` prints")
       .def(
           "write",
-          [](PyDecomposition& p, const py::object& dir) {
+          [](PyDecomposition& p, const py::object& dir, bool fo_lists) {
             const std::string d = fspath(dir);
             as_os_error([&] {
               return run_long([&] {
-                write_decomposition_files(p.d, d);
+                write_decomposition_files(p.d, d, {}, WriteOptions{fo_lists});
                 return 0;
               });
             });
           },
-          py::arg("dir"), "DIR/decomposition.json and DIR/tiles.ply, replaced only when complete (OSError on failure)")
+          py::arg("dir"), py::arg("fo_lists") = false,
+          "DIR/decomposition.json (microtiles/2; fo_lists: every F_o listed too) and DIR/tiles.ply, replaced only "
+          "when complete (OSError on failure)")
       .def(
           "render",
           [](PyDecomposition& p, const py::object& view, const py::object& size, const std::string& color,

@@ -7,7 +7,7 @@ Checks
   * the script exits 0 and writes one PNG per scene (PNG signature, IHDR size 960x480 as requested
     with --size), and every image link of the generated README resolves to an existing file;
   * every table row matches its decomposition.json, counted here independently (classes by kind
-    from the kinds of each class's instances, instances by kind, motions = len(transforms)), and
+    from the kinds of each class's instances, instances by kind, motions = stats.fo_motions), and
     the triangle column matches the triangles of data/SCENE.off read here;
   * hand-derived counts (r = 1/4 is smaller than half of every edge, so every face keeps a planar
     tile, every edge an extrusion tile between the tiles of its two end corners, every corner a
@@ -143,7 +143,7 @@ def main(argv):
         parsed[s] = (pc, pi)
         check(pc == (len(d["classes"]),) + tuple(c[k] for k in KINDS), "%s: classes %s vs json %s" % (s, pc, c))
         check(pi == (len(d["instances"]),) + tuple(i[k] for k in KINDS), "%s: instances %s vs json %s" % (s, pi, i))
-        check(int(motions) == len(d["transforms"]), "%s: motions %s" % (s, motions))
+        check(int(motions) == d["stats"].get("fo_motions", len(d["transforms"])), "%s: motions %s" % (s, motions))
         check(abs(float(seconds) - d["stats"]["seconds"]["total"]) <= 0.05 + 1e-9, "%s: seconds %s" % (s, seconds))
         check(paper == "", "%s: the paper reports no time for it: %r" % (s, paper))  # exemplar, box, L prism
 

@@ -28,7 +28,7 @@ inline void check_json_contract(const std::string& text) {
   for (auto it = oj.begin(); it != oj.end(); ++it) got.push_back(it.key());
   CHECK(got == keys);
 
-  CHECK(j["format"] == "microtiles/1");
+  CHECK(j["format"] == "microtiles/2");
   CHECK(j["input"].is_string());
   CHECK(j["r"].is_string());
   REQUIRE(j["r2"].is_string());
@@ -78,9 +78,11 @@ inline void check_json_contract(const std::string& text) {
     CHECK(kinds.count(in["kind"].get<std::string>()) == 1);
     CHECK(in["area"].is_number());
     const bool discrete = in["kind"] == "discrete";
-    CHECK(in.contains("transforms") == discrete);
+    // F_o: a canonical motion (microtiles/2's compact form), the full list, or both (--fo-lists).
+    CHECK((discrete ? in.contains("transforms") || in.contains("canonical") : !in.contains("transforms") && !in.contains("canonical")));
     CHECK(in.contains("direction") == (in["kind"] == "extrusion"));
-    if (discrete) {
+    if (in.contains("canonical")) CHECK(in["canonical"].get<size_t>() < nt);
+    if (discrete && in.contains("transforms")) {
       for (const json& m : in["transforms"]) CHECK(m.get<size_t>() < nt);
       if (in.contains("images") && !in["images"].empty()) CHECK(in["images"].size() == in["transforms"].size());
     }
@@ -89,6 +91,14 @@ inline void check_json_contract(const std::string& text) {
   for (size_t c = 0; c < nc; ++c) {
     const json& cl = j["classes"][c];
     CHECK(cl["id"] == c);
+    if (cl.contains("representative")) {  // compact form: τ_0 first, G sorted, tables of n |G| slots
+      CHECK(cl["kind"] == "discrete");
+      CHECK(cl["representative"] == cl["instances"][0]);
+      REQUIRE(cl["stabilizer"].is_array());
+      CHECK(!cl["stabilizer"].empty());
+      for (const json& m : cl["stabilizer"]) CHECK(m.get<size_t>() < nt);
+      for (const json& table : cl["docking"]) CHECK(table.size() == cl["instances"].size() * cl["stabilizer"].size());
+    }
     for (const json& i : cl["instances"]) {
       REQUIRE(i.get<size_t>() < ni);
       CHECK(j["instances"][i.get<size_t>()]["class"] == c);
@@ -100,7 +110,7 @@ inline void check_json_contract(const std::string& text) {
 
   const json& s = j["stats"];
   for (const char* k : {"triangles", "vertices", "planes", "feature_edges", "feature_lines", "frames",
-                        "candidates", "motions", "tiles", "classes"})
+                        "candidates", "motions", "fo_motions", "tiles", "classes"})
     CHECK(s[k].is_number_integer());
   CHECK(s["tiles"] == ni);
   CHECK(s["classes"] == nc);

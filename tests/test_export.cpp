@@ -13,6 +13,9 @@
 
 #include "microtiles/export.hpp"
 #include "json_contract.hpp"
+#include "microtiles/decompose.hpp"
+#include "scenes.hpp"
+#include <set>
 
 using namespace microtiles;
 using json = nlohmann::json;
@@ -200,7 +203,7 @@ TEST_CASE("decomposition.json follows SPEC section 4", "[export]") {
   const json j = json::parse(text);
   check_json_contract(text);  // keys in SPEC order, exact strings, cross references (json_contract.hpp)
 
-  CHECK(j["format"] == "microtiles/1");
+  CHECK(j["format"] == "microtiles/2");
   CHECK(j["input"] == "tests/data/sample.off");
   CHECK(j["r"] == "0.25");
   CHECK(j["r2"] == "1/16");
@@ -461,4 +464,59 @@ TEST_CASE("summaries", "[export]") {
   for (const char* k : {"read", "features", "candidates", "slippage", "regions", "overlay", "classes", "total"})
     CHECK(j["seconds"][k].is_number());
   CHECK(j["seconds"]["total"].get<double>() == 0.4);
+}
+
+// microtiles/2 on the 2 x 3 x 5 box at r = 1/4 (proper motions), derived by hand: the 8 corner
+// tiles are the one discrete class, |F_o| = 24 (any corner onto any of the 8 in the 3 proper
+// ways that map its trihedron onto the other's), so G = the identity and the two turns about
+// τ_0's diagonal, |G| = 3. Canonical motions: the identity for τ_0 and 7 distinct others (each
+// maps τ_0 onto another corner), so "transforms" holds 1 + 7 + 2 = 10 motions instead of every
+// motion of some F_o. Each corner borders its 3 edge tiles (faces touch it in points only): 24
+// docking sites, each pulled back by C_σ⁻¹ onto one of τ_0's 3 borders; sites on different
+// borders of τ_0 dock on different edge tiles under the identity, so 3 carriers of 8 x 3 slots.
+TEST_CASE("microtiles/2: F_o of the box's corners in compact form, counted by hand", "[export]") {
+  const Decomposition d = decompose(scenes::to_scene(scenes::box_mesh(2, 3, 5)), scenes::options("1/4", false, 1));
+  std::ostringstream compact, lists;
+  write_json(d, compact);
+  write_json(d, lists, WriteOptions{true});
+  check_json_contract(compact.str());
+  check_json_contract(lists.str());
+  const json j = json::parse(compact.str()), l = json::parse(lists.str());
+  std::vector<json> discrete;
+  for (const json& c : j["classes"])
+    if (c["kind"] == "discrete") discrete.push_back(c);
+  REQUIRE(discrete.size() == 1);
+  const json& corners = discrete[0];
+  CHECK(corners["instances"].size() == 8);
+  CHECK(corners["representative"] == corners["instances"][0]);
+  CHECK(corners["stabilizer"].size() == 3);
+  CHECK(corners["stabilizer"][0] == 0);  // the identity
+  CHECK(j["transforms"].size() == 10);
+  CHECK(j["stats"]["fo_motions"] == d.motions.size());
+  std::set<int> canonical;
+  for (const json& i : corners["instances"]) {
+    const json& inst = j["instances"][i.get<size_t>()];
+    CHECK(!inst.contains("transforms"));
+    canonical.insert(inst["canonical"].get<int>());
+  }
+  CHECK(canonical.size() == 8);
+  CHECK(j["instances"][corners["representative"].get<size_t>()]["canonical"] == 0);
+  REQUIRE(corners["docking"].size() == 3);
+  for (const json& table : corners["docking"]) CHECK(table.size() == 24);
+  int sites = 0;
+  for (const json& a : j["adjacency"]) {
+    CHECK(!a.contains("images"));
+    if (a.contains("carrier")) ++sites;
+  }
+  CHECK(sites == 24);
+  // --fo-lists: the same file plus every list (24 motions per corner) and docking images.
+  CHECK(l["transforms"].size() == d.motions.size());
+  for (const json& i : corners["instances"]) {
+    const json& inst = l["instances"][i.get<size_t>()];
+    CHECK(inst["transforms"].size() == 24);
+    CHECK(inst["images"].size() == 24);
+  }
+  int listed = 0;
+  for (const json& a : l["adjacency"]) listed += a.contains("images") && a.contains("carrier");
+  CHECK(listed == 24);
 }

@@ -583,6 +583,57 @@ TEST_CASE("hostile: decomposition.json missing, not a file, or malformed", "[io]
   }
 }
 
+// microtiles/2's compact form read back: a damaged one is a one-line error naming what is wrong,
+// and one that would expand beyond the reader's limit is refused before the expansion starts.
+TEST_CASE("decomposition.json: damaged or hostile compact F_o is refused", "[io][hostile]") {
+  auto text = [](const std::string& t) { return input_error([&] { read_decomposition_text(t, "d.json"); }); };
+  const std::string id = R"({"id":0,"rotation":[["1","0","0"],["0","1","0"],["0","0","1"]],"translation":["0","0","0"]})";
+  const std::string shift = R"({"id":1,"rotation":[["1","0","0"],["0","1","0"],["0","0","1"]],"translation":["2","0","0"]})";
+  // Two unit translates: τ_0 = instance 0, G = {id}, C_1 = the shift by 2. Expanded: F_o(0) =
+  // {id, +2}, F_o(1) = {id, -2} (a motion the file does not hold, appended in sorted order).
+  auto file = [&](const std::string& inst0, const std::string& cls, const std::string& adjacency = "[]") {
+    return R"({"format":"microtiles/2","transforms":[)" + id + "," + shift + R"(],"instances":[{"id":0,"class":0,"kind":"discrete",)" +
+           inst0 + R"(},{"id":1,"class":0,"kind":"discrete","canonical":1},{"id":2,"class":1,"kind":"planar"}],"classes":[{"id":0,"kind":"discrete","instances":[0,1],)" +
+           cls + R"(},{"id":1,"kind":"planar","instances":[2]}],"adjacency":)" + adjacency + "}";
+  };
+  const std::string good_class = R"("representative":0,"stabilizer":[0],"docking":[[2,-1]])";
+  const Decomposition d = microtiles::read_decomposition_text(file(R"("canonical":0)", good_class,
+                                                                  R"([{"instances":[0,2],"carrier":0}])"), "d.json");
+  REQUIRE(d.motions.size() == 3);  // identity, then by value: t = (-2, 0, 0) before (2, 0, 0)
+  CHECK(d.motions[1].t.x == -2);
+  CHECK(d.motions[2].t.x == 2);
+  CHECK(d.instances[0].motions == std::vector<int>{0, 2});
+  CHECK(d.instances[0].images == std::vector<int>{0, 1});
+  CHECK(d.instances[1].motions == std::vector<int>{0, 1});
+  CHECK(d.instances[1].images == std::vector<int>{1, 0});
+  CHECK(d.instances[1].canonical == 2);
+  // The site of (0, 2): the identity docks at 2 itself, the shift (slot j = 1) says -1.
+  CHECK(d.adjacency[0].images == std::vector<int>{2, -1});
+
+  CHECK_THAT(text(file(R"("canonical":1)", good_class)), Catch::Contains("canonical motion of its representative is not the identity"));
+  CHECK_THAT(text(file(R"("canonical":7)", good_class)), Catch::Contains("instance 0 refers to transform 7"));
+  CHECK_THAT(text(file(R"("canonical":0)", R"("representative":1,"stabilizer":[0])")), Catch::Contains("not its first instance"));
+  CHECK_THAT(text(file(R"("canonical":0)", R"("representative":0,"stabilizer":[1])")), Catch::Contains("stabilizer lacks the identity"));
+  CHECK_THAT(text(file(R"("canonical":0)", R"("representative":0,"stabilizer":[0],"docking":[[2]])")),
+             Catch::Contains("docking table of 1 entries for 2 motions"));
+  CHECK_THAT(text(file(R"("canonical":0)", good_class, R"([{"instances":[0,2],"carrier":3}])")),
+             Catch::Contains("names carrier 3 of class 0 (it has 1)"));
+  CHECK_THAT(text(file(R"("canonical":0,"transforms":[0,1],"images":[1,0])", good_class)),
+             Catch::Contains("its transforms and images differ from its compact form"));
+  CHECK_THAT(text(file(R"("transforms":[0])", R"("representative":0,"stabilizer":[0])")),
+             Catch::Contains("instance 0 has no canonical motion"));
+
+  // 20000 instances of one class: 4e8 list entries from a 1 MB file, refused at once.
+  std::string many = R"({"format":"microtiles/2","transforms":[)" + id + R"(],"instances":[)";
+  std::string ids;
+  for (int i = 0; i < 20000; ++i) {
+    many += (i ? "," : "") + std::string(R"({"id":)") + std::to_string(i) + R"(,"class":0,"kind":"discrete","canonical":0})";
+    ids += (i ? "," : "") + std::to_string(i);
+  }
+  many += R"(],"classes":[{"id":0,"kind":"discrete","instances":[)" + ids + R"(],"representative":0,"stabilizer":[0]}]})";
+  CHECK_THAT(text(many), Catch::Contains("expands to 400000000 list entries, more than the reader's limit"));
+}
+
 TEST_CASE("hostile: header counts are checked against the file before allocating", "[io][hostile]") {
   // tiles.ply: `element vertex 2147483648` was reserved as is (bad_alloc, exit 3).
   CHECK(read_tiles(tiles_ply()) == "no error");

@@ -16,9 +16,10 @@
 //     (permutation_groups' consistency) and every image was found (complete, when no alignment
 //     is irrational). (Slippable classes gather non-congruent instances -- edges of different
 //     lengths -- so the same-area rule is for discrete classes only.)
-//     In compact form (io/compact_fo.hpp: representative τ_0, stabiliser G, canonical C_i) every
-//     F_o(τ_i) is exactly ⋃_j C_j G C_i⁻¹, C_j g C_i⁻¹ mapping τ_i onto τ_j: microtiles/2 loses
-//     nothing.
+//     In compact form (io/compact_fo.hpp: representative τ_0, stabiliser G, canonical C_i, docking
+//     tables) every F_o(τ_i) is exactly ⋃_j C_j G C_i⁻¹, C_j g C_i⁻¹ mapping τ_i onto τ_j, and
+//     every docking image is its carrier's: microtiles/2 loses nothing, and decomposition.json
+//     read back gives the same motion ids, lists and images with and without --fo-lists.
 //  5. threads = 1 and threads = 2 give the same decomposition.json except for the timings.
 //  6. Two routes to every window erosion: deciding empty windows from their generators
 //     (Routes::generator_covering) gives the same decomposition.json as building every one with
@@ -37,6 +38,7 @@
 #include "microtiles/export.hpp"
 #include "microtiles/queries.hpp"
 #include "io/compact_fo.hpp"
+#include "fuzz/entry_points.hpp"  // read_decomposition_text
 #include "scenes.hpp"
 
 using namespace scenes;
@@ -138,22 +140,59 @@ void check_properties(const Case& c) {
     CHECK(g.consistent);
     CHECK(g.unknown_images == 0);
   }
-  // 4'. F_o in compact form (microtiles/2): F_o(τ_i) = ⋃_j C_j G C_i⁻¹ gives every list and image.
-  const microtiles::CompactFo compact = microtiles::compact_fo(d);
-  CHECK(microtiles::check_compact_fo(d, compact) == "");
-  // ... and the check sees a wrong image (two images of an instance swapped) or a lost motion.
+  // 4'. F_o in compact form (microtiles/2): every discrete class of the exact engine has one, and
+  // F_o(τ_i) = ⋃_j C_j G C_i⁻¹ gives every list, image and docking image.
+  for (const auto& cl : d.classes) CHECK((cl.representative >= 0) == (cl.kind == TileKind::Discrete));
+  CHECK(microtiles::check_compact_fo(d) == "");
+  // ... and the check sees a wrong image (two images of an instance swapped), a lost motion and
+  // a wrong docking table entry.
   for (const auto& i : d.instances) {
     const auto k = std::adjacent_find(i.images.begin(), i.images.end(), std::not_equal_to<int>());
     if (i.kind != TileKind::Discrete || k == i.images.end()) continue;
     Decomposition swapped = d;
     auto& images = swapped.instances[size_t(i.id)].images;
     std::iter_swap(images.begin() + (k - i.images.begin()), images.begin() + (k - i.images.begin()) + 1);
-    CHECK(microtiles::check_compact_fo(swapped, compact) != "");
+    CHECK(microtiles::check_compact_fo(swapped) != "");
     Decomposition lost = d;
     lost.instances[size_t(i.id)].motions.pop_back();
     lost.instances[size_t(i.id)].images.pop_back();
-    CHECK(microtiles::check_compact_fo(lost, compact) != "");
+    CHECK(microtiles::check_compact_fo(lost) != "");
     break;
+  }
+  for (const auto& a : d.adjacency) {
+    if (a.carrier < 0) continue;
+    const TileInstance& tau = d.instances[size_t(d.instances[size_t(a.a)].kind == TileKind::Discrete ? a.a : a.b)];
+    const size_t m = tau.motions.size() > 1 ? 1 : 0;  // motions[0] is the identity: it docks by definition
+    if (m == 0) continue;
+    Decomposition wrong = d;
+    const auto& e = microtiles::expanded_fo(d, tau.id);
+    const auto it = std::find_if(e.begin(), e.end(), [&](const auto& x) { return x.motion == d.motions[size_t(tau.motions[m])]; });
+    REQUIRE(it != e.end());
+    int& entry = wrong.classes[size_t(tau.cls)].docking[size_t(a.carrier)][size_t(it->slot)];
+    entry = entry == -1 ? tau.id : -1;
+    CHECK(microtiles::check_compact_fo(wrong) != "");
+    break;
+  }
+  // 4''. decomposition.json read back gives the same lists, ids and docking images from the
+  // compact form (the default) and from the lists (--fo-lists).
+  for (const bool lists : {false, true}) {
+    INFO((lists ? "--fo-lists" : "compact"));
+    std::ostringstream os;
+    microtiles::write_json(d, os, microtiles::WriteOptions{lists});
+    const Decomposition back = microtiles::read_decomposition_text(os.str(), "decomposition.json");
+    CHECK(back.motions == d.motions);
+    REQUIRE(back.instances.size() == d.instances.size());
+    for (size_t i = 0; i < d.instances.size(); ++i) {
+      CHECK(back.instances[i].motions == d.instances[i].motions);
+      CHECK(back.instances[i].images == d.instances[i].images);
+      CHECK(back.instances[i].canonical == d.instances[i].canonical);
+    }
+    REQUIRE(back.adjacency.size() == d.adjacency.size());
+    for (size_t a = 0; a < d.adjacency.size(); ++a) CHECK(back.adjacency[a].images == d.adjacency[a].images);
+    for (size_t c = 0; c < d.classes.size(); ++c) {
+      CHECK(back.classes[c].stabilizer == d.classes[c].stabilizer);
+      CHECK(back.classes[c].docking == d.classes[c].docking);
+    }
   }
   if (d.irrational_unresolved == 0) CHECK(d.complete);
 }

@@ -78,6 +78,15 @@ std::string corrupted(const std::string& dir, const std::string& name, Edit edit
   fs::copy_file(fs::path(dir) / "tiles.ply", out / "tiles.ply");
   json d = json::parse(slurp(fs::path(dir) / "decomposition.json"));
   d.erase("adjacency");
+  // Written with --fo-lists, the file has F_o twice; the compact form is dropped so that an edit
+  // of the lists is what verify reads (a class without compact form, as the voxel method writes).
+  bool lists = true;
+  for (const json& i : d["instances"]) lists = lists && (i["kind"] != "discrete" || i.contains("transforms"));
+  if (lists) {
+    for (json& i : d["instances"]) i.erase("canonical");
+    for (json& c : d["classes"])
+      for (const char* k : {"representative", "stabilizer", "docking"}) c.erase(k);
+  }
   edit(d);
   std::ofstream(out / "decomposition.json") << d.dump(1);
   return out.string();
@@ -152,7 +161,7 @@ TEST_CASE("verify: the border route and the polygon-set route agree on every P_T
 }
 
 TEST_CASE("verify: corrupted decompositions fail with the check named", "[verify]") {
-  const std::string box = decomposed("box_2x3x5.off", {"--r", "9/10"}, "box_r09");
+  const std::string box = decomposed("box_2x3x5.off", {"--r", "9/10", "--fo-lists"}, "box_r09_lists");
   const std::vector<std::string> samples = {"--samples", "300"};
   {  // the pristine copy passes (so what fails below is the corruption)
     const Verified v = verify("box_2x3x5.off", corrupted(box, "none", [](json&) {}), samples);
@@ -180,7 +189,7 @@ TEST_CASE("verify: corrupted decompositions fail with the check named", "[verify
   }
 
   SECTION("(b) the classes of two instances of two classes swapped") {
-    const std::string lp = decomposed("l_prism.off", {"--r", "0.45"}, "l_prism_r045");
+    const std::string lp = decomposed("l_prism.off", {"--r", "0.45", "--fo-lists"}, "l_prism_r045_lists");
     const std::string dir = corrupted(lp, "swap", [](json& d) {
       // The two discrete classes of largest area with at least two instances each.
       std::vector<json*> cls;

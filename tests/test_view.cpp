@@ -72,7 +72,8 @@ json page_data(const std::string& html) {
 fs::path cube_folder() {
   static const fs::path dir = [] {
     const fs::path d = temp_dir() / "view_cube";
-    const auto r = run({"decompose", kCube, "--r", "1/4", "-o", d.string(), "--view"});
+    // --fo-lists: the page's F_o data is compared with the lists below.
+    const auto r = run({"decompose", kCube, "--r", "1/4", "-o", d.string(), "--view", "--fo-lists"});
     REQUIRE(r.code == 0);
     return d;
   }();

@@ -389,7 +389,7 @@ TEST_CASE("CLI voxel / compare / validate", "[voxel][cli]") {
   const json vx = json::parse(cli_test::slurp(out + "/valr/voxel-64/decomposition.json"));
   CHECK(ex["reflections"] == true);
   CHECK(vx["reflections"] == true);
-  CHECK(ex["transforms"].size() == 232);
+  CHECK(ex["stats"]["fo_motions"] == 232);
 }
 
 // data/l_prism.off at r = 1/4: the exact counts and their derivations are in tests/test_engine.cpp

@@ -44,6 +44,10 @@ struct TileInstance {
   TileKind kind = TileKind::Discrete;
   std::vector<int> motions;        // F_o as indices into Decomposition::motions (discrete only)
   std::vector<int> images;         // images[k]: the instance motions[k] maps this one onto (-1: not found)
+  // F_o in compact form (SPEC §4, microtiles/2): a motion of F_o(τ_0) mapping the class's
+  // representative τ_0 onto this instance (the least id; the identity for τ_0), or -1 when the
+  // class has no compact form (voxel classes need not be orbits).
+  int canonical = -1;
   std::optional<Vec3> direction;   // extrusion only
   double area = 0;
   std::vector<TilePiece> pieces;
@@ -64,12 +68,25 @@ struct TileAdjacency {
   // interior point of the shared border (-1: none or several). T maps the docking site (τ, σ)
   // onto (T(τ), images[k]). Empty otherwise.
   std::vector<int> images;
+  // The same in compact form: an index into TileClass::docking of τ's class (-1: none). For
+  // T = C_j g C_τ⁻¹ ≠ id in F_o(τ), images[k] = docking[carrier][j |G| + g]; the identity maps
+  // the site onto itself (the other end).
+  int carrier = -1;
 };
 
 struct TileClass {
   int id = 0;
   TileKind kind = TileKind::Discrete;
   std::vector<int> instances;
+  // F_o in compact form (discrete classes of the exact engine): F_o(τ_i) = ⋃_j C_j G C_i⁻¹ with
+  // τ_0 = `representative` (instances[0]), G = `stabilizer` = {T ∈ F_o(τ_0) : T(τ_0) = τ_0}
+  // (sorted motion ids) and C_j = instances[j]'s canonical motion; C_j g C_i⁻¹ maps τ_i onto τ_j.
+  int representative = -1;  // -1: no compact form (the instances' lists only)
+  std::vector<int> stabilizer;
+  // Docking images per site up to motions: docking[c][j |G| + g] is the instance other than
+  // C_j g(τ_0) whose closure holds C_j g(x), x a site point of the class's carrier c (-1: none
+  // or several); the adjacencies sharing x name c (TileAdjacency::carrier).
+  std::vector<std::vector<int>> docking;
 };
 
 struct StageSeconds {

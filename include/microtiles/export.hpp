@@ -11,7 +11,13 @@
 
 namespace microtiles {
 
-void write_json(const Decomposition& d, std::ostream& out);
+// decomposition.json in format microtiles/2: F_o in compact form where the decomposition has it
+// (TileClass::representative); fo_lists (--fo-lists) also writes every discrete instance's full
+// F_o and images and every adjacency's docking images, as microtiles/1 did.
+struct WriteOptions {
+  bool fo_lists = false;
+};
+void write_json(const Decomposition& d, std::ostream& out, const WriteOptions& options = {});
 // Tessellates every tile piece (constrained triangulation of its polyline loops) and writes a
 // binary-free ASCII PLY with face properties instance, class, red, green, blue.
 void write_ply(const Decomposition& d, std::ostream& out);
@@ -30,7 +36,8 @@ struct OutputError : std::runtime_error {
 // an interruption, a full disk or an exception leaves the previous files intact. Creates DIR.
 // Throws InputError, OutputError, or Interrupted (src/util/cancel.hpp) before the first rename.
 void write_decomposition_files(const Decomposition& d, const std::string& dir,
-                               const std::vector<std::pair<std::string, std::string>>& extra = {});
+                               const std::vector<std::pair<std::string, std::string>>& extra = {},
+                               const WriteOptions& options = {});
 
 // boundaries.json (SPEC §4): Decomposition::boundaries, one line.
 std::string boundaries_json(const Decomposition& d);

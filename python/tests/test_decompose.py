@@ -71,6 +71,31 @@ def test_same_json_as_the_cli(cube, cli_decomposition):
     assert without_seconds(cube.to_json()) == cli_json
 
 
+def test_compact_form_and_fo_lists(cube, cli_decomposition, scratch):
+    # The cube's 8 corners: representative τ_0 = the class's first instance, G = the identity and
+    # the two turns about τ_0's diagonal (|F_o| = 24 = 8 corners x 3), one canonical motion per
+    # corner, the identity for τ_0; F_o(τ_i) = ⋃_j C_j G C_i⁻¹ (checked here by value).
+    corners = next(c for c in cube.classes if c.kind == "discrete")
+    assert corners.representative == corners.instances[0]
+    assert len(corners.stabilizer) == 3 and corners.stabilizer[0] == 0
+    rho = cube.instances[corners.representative]
+    assert rho.canonical == 0
+    C = {i: cube.motions[cube.instances[i].canonical] for i in corners.instances}
+    for i in corners.instances:
+        Ci_inverse = C[i].inverse()
+        expanded = {C[j] * cube.motions[g] * Ci_inverse for j in corners.instances for g in corners.stabilizer}
+        assert expanded == {cube.motions[m] for m in cube.instances[i].motions}
+    # write(fo_lists=True) is the CLI's --fo-lists; both read back to the same lists.
+    cli_json, _ = cli_decomposition(CUBE, "--fo-lists")
+    cube.write(scratch / "py-lists", fo_lists=True)
+    written = json.loads((scratch / "py-lists" / "decomposition.json").read_text())
+    del cli_json["stats"]["seconds"], written["stats"]["seconds"]
+    assert written == cli_json
+    assert all("transforms" in i for i in written["instances"] if i["kind"] == "discrete")
+    back = microtiles.read_decomposition(scratch / "py-lists")
+    assert [i.motions for i in back.instances] == [i.motions for i in cube.instances]
+
+
 def test_threads_do_not_change_the_result(box):
     two = microtiles.decompose(BOX, r="1/4", threads=2)
     every = microtiles.decompose(BOX, r="1/4", threads=0)

@@ -1,69 +1,285 @@
 #include "io/compact_fo.hpp"
 
 #include <algorithm>
-#include <map>
+#include <numeric>
 #include <stdexcept>
+#include <unordered_map>
 
 namespace microtiles {
 
-CompactFo compact_fo(const Decomposition& d) {
-  CompactFo c;
-  c.canonical.assign(d.instances.size(), -1);
+namespace {
+
+[[noreturn]] void bad(const std::string& what) { throw std::invalid_argument(what); }
+
+// F_o entries (motion, image) plus docking images the reader expands at most: ~2 GB of lists.
+constexpr long double kMaxExpandedEntries = 1e8;
+
+// The compact fields of every class that has them, checked against each other (not against
+// geometry): representative first, stabiliser sorted and holding the identity, one canonical
+// motion per instance (the identity for τ_0), docking tables of n |G| slots.
+void check_structure(const Decomposition& d) {
+  const int nm = static_cast<int>(d.motions.size()), ni = static_cast<int>(d.instances.size());
+  auto motion = [&](int m, const std::string& where) {
+    if (m < 0 || m >= nm) bad(where + " refers to transform " + std::to_string(m) + " (there are " + std::to_string(nm) + ")");
+    return m;
+  };
   for (const TileClass& k : d.classes) {
-    if (k.kind != TileKind::Discrete || k.instances.empty()) continue;
-    CompactClass cc;
-    cc.cls = k.id;
-    cc.representative = k.instances[0];
-    const TileInstance& tau = d.instances[size_t(cc.representative)];
-    for (size_t m = 0; m < tau.motions.size() && m < tau.images.size(); ++m) {
-      const int to = tau.images[m];
-      if (to == tau.id) cc.stabilizer.push_back(tau.motions[m]);
-      if (to >= 0 && c.canonical[size_t(to)] < 0) c.canonical[size_t(to)] = tau.motions[m];  // motions sorted: the smallest
+    const std::string where = "class " + std::to_string(k.id);
+    if (k.representative < 0) {
+      if (!k.stabilizer.empty() || !k.docking.empty()) bad(where + " has a stabilizer or docking tables but no representative");
+      for (int i : k.instances)
+        if (d.instances[size_t(i)].canonical >= 0) bad("instance " + std::to_string(i) + " has a canonical motion but its class no representative");
+      continue;
     }
-    for (int i : k.instances)
-      if (c.canonical[size_t(i)] < 0)
-        throw std::logic_error("class " + std::to_string(k.id) + ": no motion of F_o(" + std::to_string(tau.id) +
-                               ") maps it onto instance " + std::to_string(i));
-    c.classes.push_back(std::move(cc));
+    if (k.kind != TileKind::Discrete || k.instances.empty() || k.representative != k.instances[0])
+      bad(where + " has a representative that is not its first instance (or is not discrete)");
+    if (k.stabilizer.empty()) bad(where + " has an empty stabilizer");
+    for (size_t g = 0; g < k.stabilizer.size(); ++g)
+      if (motion(k.stabilizer[g], where + " stabilizer") <= (g ? k.stabilizer[g - 1] : -1))
+        bad(where + " stabilizer is not sorted and distinct");
+    if (std::none_of(k.stabilizer.begin(), k.stabilizer.end(), [&](int m) { return d.motions[size_t(m)].is_identity(); }))
+      bad(where + " stabilizer lacks the identity");
+    for (int i : k.instances) {
+      const std::string w = "instance " + std::to_string(i);
+      if (d.instances[size_t(i)].canonical < 0) bad(w + " has no canonical motion (its class is compact)");
+      motion(d.instances[size_t(i)].canonical, w + " canonical");
+    }
+    if (!d.motions[size_t(d.instances[size_t(k.representative)].canonical)].is_identity())
+      bad(where + ": the canonical motion of its representative is not the identity");
+    const size_t slots = k.instances.size() * k.stabilizer.size();
+    for (const auto& table : k.docking) {
+      if (table.size() != slots)
+        bad(where + " has a docking table of " + std::to_string(table.size()) + " entries for " + std::to_string(slots) + " motions");
+      for (int x : table)
+        if (x < -1 || x >= ni) bad(where + " has docking image " + std::to_string(x));
+    }
   }
-  return c;
 }
 
-std::vector<ExpandedMotion> expanded_fo(const Decomposition& d, const CompactFo& c, int instance) {
+const TileInstance* discrete_end(const Decomposition& d, const TileAdjacency& adj) {
+  const TileInstance &A = d.instances[size_t(adj.a)], &B = d.instances[size_t(adj.b)];
+  if ((A.kind == TileKind::Discrete) == (B.kind == TileKind::Discrete)) return nullptr;
+  return A.kind == TileKind::Discrete ? &A : &B;
+}
+
+}  // namespace
+
+std::vector<ExpandedMotion> expanded_fo(const Decomposition& d, int instance) {
   std::vector<ExpandedMotion> out;
   const TileInstance& ti = d.instances[size_t(instance)];
-  if (ti.kind != TileKind::Discrete) return out;
-  const auto cls = std::find_if(c.classes.begin(), c.classes.end(), [&](const CompactClass& k) { return k.cls == ti.cls; });
-  if (cls == c.classes.end()) return out;
-  const RigidMotion Ci_inverse = d.motions[size_t(c.canonical[size_t(instance)])].inverse();
-  for (int j : d.classes[size_t(ti.cls)].instances) {
-    const RigidMotion& Cj = d.motions[size_t(c.canonical[size_t(j)])];
-    for (int g : cls->stabilizer) out.push_back({Cj * d.motions[size_t(g)] * Ci_inverse, j});
+  if (ti.kind != TileKind::Discrete || ti.cls < 0 || d.classes[size_t(ti.cls)].representative < 0) return out;
+  const TileClass& k = d.classes[size_t(ti.cls)];
+  const RigidMotion Ci_inverse = d.motions[size_t(ti.canonical)].inverse();
+  const int order = static_cast<int>(k.stabilizer.size());
+  for (size_t j = 0; j < k.instances.size(); ++j) {
+    const RigidMotion& Cj = d.motions[size_t(d.instances[size_t(k.instances[j])].canonical)];
+    for (int g = 0; g < order; ++g)
+      out.push_back({Cj * d.motions[size_t(k.stabilizer[size_t(g)])] * Ci_inverse, k.instances[j], static_cast<int>(j) * order + g});
   }
   std::sort(out.begin(), out.end(), [](const ExpandedMotion& a, const ExpandedMotion& b) { return a.motion < b.motion; });
   return out;
 }
 
-std::string check_compact_fo(const Decomposition& d, const CompactFo& c) {
+std::string check_compact_fo(const Decomposition& d) {
+  try {
+    check_structure(d);
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  std::vector<std::vector<ExpandedMotion>> expanded(d.instances.size());
   for (const TileInstance& ti : d.instances) {
     if (ti.kind != TileKind::Discrete) continue;
+    const std::string where = "instance " + std::to_string(ti.id) + ": ";
+    if (d.classes[size_t(ti.cls)].representative < 0) return where + "its class has no compact form";
     std::vector<ExpandedMotion> listed;
     for (size_t m = 0; m < ti.motions.size(); ++m)
       listed.push_back({d.motions[size_t(ti.motions[m])], m < ti.images.size() ? ti.images[m] : -1});
     std::sort(listed.begin(), listed.end(), [](const ExpandedMotion& a, const ExpandedMotion& b) { return a.motion < b.motion; });
-    const std::vector<ExpandedMotion> expanded = expanded_fo(d, c, ti.id);
-    const std::string where = "instance " + std::to_string(ti.id) + ": ";
-    if (expanded.size() != listed.size())
-      return where + std::to_string(expanded.size()) + " motions from the compact form, " +
-             std::to_string(listed.size()) + " listed";
+    expanded[size_t(ti.id)] = expanded_fo(d, ti.id);
+    const std::vector<ExpandedMotion>& e = expanded[size_t(ti.id)];
+    if (e.size() != listed.size())
+      return where + std::to_string(e.size()) + " motions from the compact form, " + std::to_string(listed.size()) + " listed";
     for (size_t k = 0; k < listed.size(); ++k) {
-      if (expanded[k].motion != listed[k].motion) return where + "a motion of the compact form is not listed";
-      if (expanded[k].image != listed[k].image)
+      if (e[k].motion != listed[k].motion) return where + "a motion of the compact form is not listed";
+      if (e[k].image != listed[k].image)
         return where + "motion " + motion_text(listed[k].motion) + " maps it onto " + std::to_string(listed[k].image) +
-               ", the compact form says " + std::to_string(expanded[k].image);
+               ", the compact form says " + std::to_string(e[k].image);
+    }
+  }
+  // Docking images: the listed ones are in F_o's id order, which is its order by value here
+  // only when ids are; compared by motion.
+  for (size_t a = 0; a < d.adjacency.size(); ++a) {
+    const TileAdjacency& adj = d.adjacency[a];
+    const TileInstance* tau = discrete_end(d, adj);
+    const std::string where = "adjacency " + std::to_string(a) + ": ";
+    if (!tau || adj.images.empty()) {
+      if (adj.carrier >= 0) return where + "a carrier without docking images";
+      continue;
+    }
+    const TileClass& k = d.classes[size_t(tau->cls)];
+    if (adj.carrier < 0 || adj.carrier >= static_cast<int>(k.docking.size())) return where + "no carrier";
+    const auto& table = k.docking[size_t(adj.carrier)];
+    const std::vector<ExpandedMotion>& e = expanded[size_t(tau->id)];
+    for (size_t m = 0; m < tau->motions.size(); ++m) {
+      const RigidMotion& T = d.motions[size_t(tau->motions[m])];
+      const auto it = std::lower_bound(e.begin(), e.end(), T, [](const ExpandedMotion& x, const RigidMotion& y) { return x.motion < y; });
+      const int other = adj.a == tau->id ? adj.b : adj.a;
+      const int compact = T.is_identity() ? other : table[size_t(it->slot)];
+      if (compact != adj.images[m])
+        return where + "motion " + motion_text(T) + " docks it at " + std::to_string(adj.images[m]) + ", the compact form says " +
+               std::to_string(compact);
     }
   }
   return "";
+}
+
+void expand_compact_fo(Decomposition& d) {
+  check_structure(d);
+  const int ni = static_cast<int>(d.instances.size());
+  // The classes to expand: compact ones with an instance or a docking site lacking its list.
+  std::vector<char> expand(d.classes.size(), 0);
+  for (const TileClass& k : d.classes)
+    if (k.representative >= 0)
+      for (int i : k.instances)
+        if (d.instances[size_t(i)].motions.empty()) expand[size_t(k.id)] = 1;
+  std::vector<std::vector<int>> docked(d.instances.size());  // per discrete instance: adjacencies naming a carrier
+  for (size_t a = 0; a < d.adjacency.size(); ++a) {
+    const TileAdjacency& adj = d.adjacency[a];
+    if (adj.carrier < 0) continue;
+    const TileInstance* tau = discrete_end(d, adj);
+    if (!tau) bad("adjacency " + std::to_string(a) + " names a carrier but has not exactly one discrete instance");
+    const TileClass& k = d.classes[size_t(tau->cls)];
+    if (adj.carrier >= static_cast<int>(k.docking.size()))
+      bad("adjacency " + std::to_string(a) + " names carrier " + std::to_string(adj.carrier) + " of class " + std::to_string(k.id) +
+          " (it has " + std::to_string(k.docking.size()) + ")");
+    docked[size_t(tau->id)].push_back(static_cast<int>(a));
+    if (adj.images.empty()) expand[size_t(k.id)] = 1;
+  }
+  if (std::find(expand.begin(), expand.end(), 1) == expand.end()) return;
+  // A few bytes of file stand for n |G| entries per instance: the expansion is bounded before
+  // it starts (a hostile file must not make the reader run for hours).
+  long double entries_total = 0;
+  for (const TileClass& k : d.classes)
+    if (expand[size_t(k.id)]) entries_total += static_cast<long double>(k.instances.size()) * k.instances.size() * k.stabilizer.size();
+  for (size_t i = 0; i < docked.size(); ++i)
+    if (!docked[i].empty() && expand[size_t(d.instances[i].cls)]) {
+      const TileClass& k = d.classes[size_t(d.instances[i].cls)];
+      entries_total += static_cast<long double>(docked[i].size()) * k.instances.size() * k.stabilizer.size();
+    }
+  if (entries_total > kMaxExpandedEntries)
+    bad("its compact F_o expands to " + std::to_string(static_cast<long long>(entries_total)) +
+        " list entries, more than the reader's limit of " + std::to_string(static_cast<long long>(kMaxExpandedEntries)));
+
+  // Every motion once: the file's, then the products.
+  std::unordered_map<RigidMotion, int, RigidMotionHash> temp_of;
+  std::vector<RigidMotion> values;
+  auto intern = [&](const RigidMotion& m) {
+    const auto [it, added] = temp_of.emplace(m, static_cast<int>(values.size()));
+    if (added) values.push_back(m);
+    return it->second;
+  };
+  std::vector<int> file_temp;
+  for (const RigidMotion& m : d.motions) file_temp.push_back(intern(m));
+  struct Entry {
+    int motion;  // temporary id, then final
+    int image, slot;
+  };
+  std::vector<std::vector<Entry>> entries(d.instances.size());
+  for (const TileClass& k : d.classes) {
+    if (!expand[size_t(k.id)]) continue;
+    const size_t order = k.stabilizer.size();
+    std::vector<RigidMotion> Cg;  // C_j g, by slot
+    for (int j : k.instances)
+      for (int g : k.stabilizer) Cg.push_back(d.motions[size_t(d.instances[size_t(j)].canonical)] * d.motions[size_t(g)]);
+    for (int i : k.instances) {
+      const RigidMotion Ci_inverse = d.motions[size_t(d.instances[size_t(i)].canonical)].inverse();
+      auto& e = entries[size_t(i)];
+      e.reserve(Cg.size());
+      for (size_t s = 0; s < Cg.size(); ++s) e.push_back({intern(Cg[s] * Ci_inverse), k.instances[s / order], static_cast<int>(s)});
+    }
+  }
+  // The final numbering: the identity, then by value.
+  std::vector<int> by_value(values.size());
+  std::iota(by_value.begin(), by_value.end(), 0);
+  const int identity = file_temp[0];
+  std::sort(by_value.begin(), by_value.end(), [&](int a, int b) {
+    if ((a == identity) != (b == identity)) return a == identity;
+    return values[size_t(a)] < values[size_t(b)];
+  });
+  std::vector<int> final_of(values.size());
+  for (size_t r = 0; r < by_value.size(); ++r) final_of[size_t(by_value[r])] = static_cast<int>(r);
+  auto renumbered = [&](int file_id) { return final_of[size_t(file_temp[size_t(file_id)])]; };
+
+  for (TileClass& k : d.classes) {
+    if (k.representative < 0) continue;
+    // The stabiliser sorted again in final ids; the docking tables' g follow.
+    const size_t order = k.stabilizer.size();
+    std::vector<int> g_rank(order);
+    std::iota(g_rank.begin(), g_rank.end(), 0);
+    std::sort(g_rank.begin(), g_rank.end(), [&](int a, int b) { return renumbered(k.stabilizer[size_t(a)]) < renumbered(k.stabilizer[size_t(b)]); });
+    std::vector<int> new_g(order);  // file g -> final g
+    for (size_t r = 0; r < order; ++r) new_g[size_t(g_rank[r])] = static_cast<int>(r);
+    std::vector<int> stabilizer(order);
+    for (size_t g = 0; g < order; ++g) stabilizer[size_t(new_g[g])] = renumbered(k.stabilizer[g]);
+    k.stabilizer = std::move(stabilizer);
+    auto new_slot = [&](int s) { return s - s % static_cast<int>(order) + new_g[size_t(s % static_cast<int>(order))]; };
+    for (auto& table : k.docking) {
+      std::vector<int> t(table.size());
+      for (size_t s = 0; s < table.size(); ++s) t[size_t(new_slot(static_cast<int>(s)))] = table[s];
+      table = std::move(t);
+    }
+    for (int i : k.instances)
+      for (Entry& e : entries[size_t(i)]) e.slot = new_slot(e.slot);
+  }
+  auto sorted_lists = [&](const TileInstance& t) {  // its own lists in final ids, pairs re-sorted
+    std::vector<Entry> e;
+    for (size_t m = 0; m < t.motions.size(); ++m) e.push_back({renumbered(t.motions[m]), m < t.images.size() ? t.images[m] : -1, -1});
+    std::sort(e.begin(), e.end(), [](const Entry& a, const Entry& b) { return a.motion < b.motion; });
+    return e;
+  };
+  for (TileInstance& t : d.instances) {
+    if (t.canonical >= 0) t.canonical = renumbered(t.canonical);
+    auto& e = entries[size_t(t.id)];
+    const std::string where = "instance " + std::to_string(t.id);
+    if (t.kind == TileKind::Discrete && expand[size_t(t.cls)]) {
+      for (Entry& x : e) x.motion = final_of[size_t(x.motion)];
+      std::sort(e.begin(), e.end(), [](const Entry& a, const Entry& b) { return a.motion < b.motion; });
+      for (size_t m = 1; m < e.size(); ++m)
+        if (e[m].motion == e[m - 1].motion) bad(where + ": its compact form gives one motion twice");
+      if (!t.motions.empty()) {
+        const std::vector<Entry> listed = sorted_lists(t);
+        bool same = listed.size() == e.size();
+        for (size_t m = 0; same && m < e.size(); ++m) same = listed[m].motion == e[m].motion && listed[m].image == e[m].image;
+        if (!same) bad(where + ": its transforms and images differ from its compact form");
+      }
+    } else {
+      e = sorted_lists(t);
+    }
+    t.motions.clear();
+    t.images.clear();
+    for (const Entry& x : e) {
+      t.motions.push_back(x.motion);
+      t.images.push_back(x.image);
+    }
+  }
+  std::vector<RigidMotion> motions;
+  motions.reserve(values.size());
+  for (int v : by_value) motions.push_back(std::move(values[size_t(v)]));
+  d.motions = std::move(motions);
+  // Docking images from the tables (the identity docks at the other end).
+  for (const TileInstance& t : d.instances) {
+    const auto& e = entries[size_t(t.id)];
+    for (int a : docked[size_t(t.id)]) {
+      TileAdjacency& adj = d.adjacency[size_t(a)];
+      if (!expand[size_t(t.cls)]) continue;
+      const auto& table = d.classes[size_t(t.cls)].docking[size_t(adj.carrier)];
+      std::vector<int> images;
+      for (const Entry& x : e) images.push_back(x.motion == 0 ? (adj.a == t.id ? adj.b : adj.a) : table[size_t(x.slot)]);
+      if (!adj.images.empty() && adj.images != images)
+        bad("adjacency " + std::to_string(a) + ": its docking images differ from its carrier's");
+      adj.images = std::move(images);
+    }
+  }
 }
 
 }  // namespace microtiles

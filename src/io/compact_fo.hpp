@@ -1,8 +1,9 @@
-// F_o in compact form (SPEC §4, format microtiles/2): per discrete class a representative τ_0 and
-// its stabiliser G = {T ∈ F_o(τ_0) : T(τ_0) = τ_0}, per instance τ_i a canonical motion C_i with
-// C_i(τ_0) = τ_i; then F_o(τ_i) = ⋃_j C_j G C_i⁻¹ and C_j g C_i⁻¹ maps τ_i onto τ_j. Linear in the
-// instances where the lists are quadratic. The writer of microtiles/2 will write these; here they
-// are computed from a decomposition and expanded again, exactly, to check that nothing is lost.
+// F_o in compact form (SPEC §4, format microtiles/2): per discrete class a representative τ_0,
+// its stabiliser G = {T ∈ F_o(τ_0) : T(τ_0) = τ_0} and docking tables, per instance τ_i a
+// canonical motion C_i with C_i(τ_0) = τ_i; then F_o(τ_i) = ⋃_j C_j G C_i⁻¹, and C_j g C_i⁻¹ maps
+// τ_i onto τ_j (decompose.hpp: TileClass, TileInstance::canonical, TileAdjacency::carrier).
+// Linear in the instances where the lists are quadratic. The engine computes the compact form
+// (pipeline/classes.cpp); here it is expanded again, exactly, for the reader and the tests.
 #pragma once
 #include <string>
 #include <vector>
@@ -11,30 +12,25 @@
 
 namespace microtiles {
 
-struct CompactClass {
-  int cls = -1;
-  int representative = -1;      // τ_0: the class's first instance
-  std::vector<int> stabilizer;  // G as ids into Decomposition::motions, sorted
-};
-
-struct CompactFo {
-  std::vector<CompactClass> classes;  // the discrete classes, in class order
-  std::vector<int> canonical;         // per instance: C_i (the smallest id with C_i(τ_0) = τ_i); -1 if not discrete
-};
-
-// Throws std::logic_error when a discrete class is not an orbit under its recorded images (a
-// representative that does not reach an instance of its class).
-CompactFo compact_fo(const Decomposition& d);
-
-// F_o(τ_i) = ⋃_j C_j G C_i⁻¹ with the instance each motion maps τ_i onto, as motions (not ids:
-// products need not be in Decomposition::motions), sorted by motion; empty for slippable ones.
+// F_o(τ_i) from the compact form, as motions (products need not be in Decomposition::motions),
+// sorted by motion, each with the instance it maps τ_i onto and its slot j |G| + g; empty unless
+// the instance's class has a compact form.
 struct ExpandedMotion {
   RigidMotion motion;
   int image = -1;
+  int slot = -1;
 };
-std::vector<ExpandedMotion> expanded_fo(const Decomposition& d, const CompactFo& c, int instance);
+std::vector<ExpandedMotion> expanded_fo(const Decomposition& d, int instance);
 
-// "" when expanded_fo gives every discrete instance's F_o and images exactly as listed; else why.
-std::string check_compact_fo(const Decomposition& d, const CompactFo& c);
+// "" when the compact form gives every discrete instance's F_o and images, and every docking
+// image, exactly as listed; else why.
+std::string check_compact_fo(const Decomposition& d);
+
+// The reader's half (decomposition_reader.cpp): the lists of every compact class whose instances
+// came without them, and the docking images of the adjacencies that name a carrier. The motions
+// then become the identity and the union of every F_o sorted (as the engine numbers them), the
+// ids of the compact form renumbered with them. Throws std::invalid_argument on an inconsistent
+// compact form (a damaged file), naming what.
+void expand_compact_fo(Decomposition& d);
 
 }  // namespace microtiles

@@ -21,6 +21,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "io/compact_fo.hpp"
 #include "microtiles/scene.hpp"
 
 namespace microtiles {
@@ -159,7 +160,8 @@ std::vector<ExactBorder> exact_borders(const json& v, const std::string& where) 
 // SPEC §4's scalar fields (those a reader does not need are optional).
 void parse_header(const json& j, Decomposition& d) {
   if (!j.is_object()) bad("top level is not an object");
-  if (auto it = j.find("format"); it != j.end() && *it != "microtiles/1") bad("format is not microtiles/1");
+  if (auto it = j.find("format"); it != j.end() && *it != "microtiles/1" && *it != "microtiles/2")
+    bad("format is not microtiles/1 or microtiles/2");
   if (auto it = j.find("input"); it != j.end() && it->is_string()) d.input = it->get<std::string>();
   if (auto it = j.find("r"); it != j.end() && it->is_string()) d.options.r_text = it->get<std::string>();
   if (auto it = j.find("r2"); it != j.end()) d.options.r2 = exact(*it, "\"r2\"");
@@ -214,10 +216,19 @@ void parse_instances(const json& j, Decomposition& d) {
     if (t.id != i) bad(where + " has id " + std::to_string(t.id) + " (ids must be 0, 1, 2, ...)");
     t.cls = integer(field(o, "class", where), where + " class");
     t.kind = kind_of(field(o, "kind", where), where + " kind");
-    if (t.kind == TileKind::Discrete) {
+    auto motion = [&](int m) {
+      if (m < 0 || m >= nm) bad(where + " refers to transform " + std::to_string(m) + " (there are " + std::to_string(nm) + ")");
+      return m;
+    };
+    if (auto it = o.find("canonical"); it != o.end()) {
+      if (t.kind != TileKind::Discrete) bad(where + " has a canonical motion but is not discrete");
+      t.canonical = motion(integer(*it, where + " canonical"));
+    }
+    // Discrete instances list F_o (microtiles/1, --fo-lists, classes without compact form) or
+    // name their canonical motion (microtiles/2); compact_fo.cpp expands and checks the latter.
+    if (t.kind == TileKind::Discrete && (t.canonical < 0 || o.contains("transforms"))) {
       t.motions = int_list(field(o, "transforms", where), where + " transforms");
-      for (int m : t.motions)
-        if (m < 0 || m >= nm) bad(where + " refers to transform " + std::to_string(m) + " (there are " + std::to_string(nm) + ")");
+      for (int m : t.motions) motion(m);
       if (!std::is_sorted(t.motions.begin(), t.motions.end()) ||
           std::adjacent_find(t.motions.begin(), t.motions.end()) != t.motions.end())
         bad(where + " transforms are not sorted and distinct");
@@ -252,6 +263,14 @@ void parse_classes(const json& j, Decomposition& d) {
     if (k.id != c) bad(where + " has id " + std::to_string(k.id) + " (ids must be 0, 1, 2, ...)");
     k.kind = kind_of(field(cl[c], "kind", where), where + " kind");
     k.instances = int_list(field(cl[c], "instances", where), where + " instances");
+    if (auto it = cl[c].find("representative"); it != cl[c].end()) {
+      k.representative = integer(*it, where + " representative");
+      k.stabilizer = int_list(field(cl[c], "stabilizer", where), where + " stabilizer");
+      if (auto dk = cl[c].find("docking"); dk != cl[c].end()) {
+        if (!dk->is_array()) bad(where + " docking is not an array");
+        for (const json& table : *dk) k.docking.push_back(int_list(table, where + " docking table"));
+      }
+    }
     for (int i : k.instances) {
       if (i < 0 || i >= ni) bad(where + " refers to instance " + std::to_string(i));
       if (d.instances[i].cls != c) bad(where + " lists instance " + std::to_string(i) + " of class " + std::to_string(d.instances[i].cls));
@@ -297,14 +316,10 @@ void parse_adjacency(const json& j, Decomposition& d) {
       }
       if (auto f = o.find("images"); f != o.end()) {
         adj.images = int_list(*f, where + " images");
-        const TileInstance &A = d.instances[adj.a], &B = d.instances[adj.b];
-        if ((A.kind == TileKind::Discrete) == (B.kind == TileKind::Discrete))
-          bad(where + " has docking images but not exactly one discrete instance");
-        const TileInstance& tau = A.kind == TileKind::Discrete ? A : B;
-        if (adj.images.size() != tau.motions.size()) bad(where + " has " + std::to_string(adj.images.size()) + " images for " + std::to_string(tau.motions.size()) + " transforms");
         for (int m : adj.images)
           if (m < -1 || m >= ni) bad(where + " has image " + std::to_string(m));
       }
+      if (auto f = o.find("carrier"); f != o.end()) adj.carrier = integer(*f, where + " carrier");
       if (auto f = o.find("exact"); f != o.end()) adj.exact = exact_borders(*f, where + " exact");
       if (!d.adjacency.empty() && std::make_pair(d.adjacency.back().a, d.adjacency.back().b) >= std::make_pair(adj.a, adj.b))
         bad(where + " is not sorted by (a, b) or repeats a pair");
@@ -333,6 +348,21 @@ void parse_stats(const json& j, Decomposition& d) {
   }
 }
 
+// Docking images name F_o(τ) of their discrete end, known once the compact form is expanded.
+void check_docking_images(const Decomposition& d) {
+  for (size_t e = 0; e < d.adjacency.size(); ++e) {
+    const TileAdjacency& adj = d.adjacency[e];
+    if (adj.images.empty()) continue;
+    const std::string where = "adjacency " + std::to_string(e);
+    const TileInstance &A = d.instances[size_t(adj.a)], &B = d.instances[size_t(adj.b)];
+    if ((A.kind == TileKind::Discrete) == (B.kind == TileKind::Discrete))
+      bad(where + " has docking images but not exactly one discrete instance");
+    const TileInstance& tau = A.kind == TileKind::Discrete ? A : B;
+    if (adj.images.size() != tau.motions.size())
+      bad(where + " has " + std::to_string(adj.images.size()) + " images for " + std::to_string(tau.motions.size()) + " transforms");
+  }
+}
+
 Decomposition parse(const json& j) {
   Decomposition d;
   parse_header(j, d);
@@ -341,6 +371,12 @@ Decomposition parse(const json& j) {
   parse_classes(j, d);
   parse_adjacency(j, d);
   parse_stats(j, d);
+  try {
+    expand_compact_fo(d);
+  } catch (const std::invalid_argument& e) {
+    bad(e.what());
+  }
+  check_docking_images(d);
   return d;
 }
 

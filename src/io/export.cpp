@@ -344,9 +344,9 @@ ojson group_json(const ClassGroup& g) {
 }
 }  // namespace
 
-void write_json(const Decomposition& d, std::ostream& out) {
+void write_json(const Decomposition& d, std::ostream& out, const WriteOptions& w) {
   ojson j;
-  j["format"] = "microtiles/1";
+  j["format"] = "microtiles/2";
   j["input"] = d.input;
   j["r"] = d.options.r_text;
   j["r2"] = to_string(d.options.r2);
@@ -354,11 +354,29 @@ void write_json(const Decomposition& d, std::ostream& out) {
   j["method"] = d.method;
   if (!d.h_text.empty()) j["h"] = d.h_text;  // voxel only: the cube side, exact
 
+  // Instances of a class in compact form carry their canonical motion; the lists are written
+  // for the others and, with --fo-lists, for every instance. With a compact form "transforms"
+  // holds only the motions written, renumbered in their order (so every list stays sorted);
+  // without one (the voxel method: its generated motions) and with --fo-lists, every motion.
+  auto compact = [&](const TileInstance& inst) { return inst.canonical >= 0; };
+  auto lists = [&](const TileInstance& inst) { return inst.kind == TileKind::Discrete && (w.fo_lists || !compact(inst)); };
+  const bool every_motion = w.fo_lists || std::none_of(d.instances.begin(), d.instances.end(), compact);
+  std::vector<int> id_of(d.motions.size(), every_motion ? 0 : -1);
+  if (!d.motions.empty()) id_of[0] = 0;
+  for (const TileInstance& inst : d.instances) {
+    if (compact(inst)) id_of[size_t(inst.canonical)] = 0;
+    if (lists(inst))
+      for (int m : inst.motions) id_of[size_t(m)] = 0;
+  }
+  for (const TileClass& c : d.classes)
+    for (int m : c.stabilizer) id_of[size_t(m)] = 0;
   ojson transforms = ojson::array();
   for (size_t i = 0; i < d.motions.size(); ++i) {
+    if (id_of[i] < 0) continue;
+    id_of[i] = static_cast<int>(transforms.size());
     const RigidMotion& m = d.motions[i];
     ojson t;
-    t["id"] = i;
+    t["id"] = id_of[i];
     ojson rot = ojson::array();
     for (int r = 0; r < 3; ++r)
       rot.push_back(ojson::array({to_string(m.R[3 * r]), to_string(m.R[3 * r + 1]), to_string(m.R[3 * r + 2])}));
@@ -367,6 +385,11 @@ void write_json(const Decomposition& d, std::ostream& out) {
     transforms.push_back(std::move(t));
   }
   j["transforms"] = std::move(transforms);
+  auto ids = [&](const std::vector<int>& motions) {
+    ojson a = ojson::array();
+    for (int m : motions) a.push_back(id_of[size_t(m)]);
+    return a;
+  };
 
   ojson instances = ojson::array();
   for (const TileInstance& inst : d.instances) {
@@ -374,8 +397,9 @@ void write_json(const Decomposition& d, std::ostream& out) {
     i["id"] = inst.id;
     i["class"] = inst.cls;
     i["kind"] = to_string(inst.kind);
-    if (inst.kind == TileKind::Discrete) {
-      i["transforms"] = inst.motions;
+    if (compact(inst)) i["canonical"] = id_of[size_t(inst.canonical)];
+    if (lists(inst)) {
+      i["transforms"] = ids(inst.motions);
       i["images"] = inst.images;  // extension of SPEC §4: the instance each transform maps this onto
     }
     if (inst.kind == TileKind::Extrusion && inst.direction) i["direction"] = exact_json::vec(*inst.direction);
@@ -394,6 +418,11 @@ void write_json(const Decomposition& d, std::ostream& out) {
     o["id"] = c.id;
     o["kind"] = to_string(c.kind);
     o["instances"] = c.instances;
+    if (c.representative >= 0) {
+      o["representative"] = c.representative;
+      o["stabilizer"] = ids(c.stabilizer);
+      o["docking"] = c.docking;
+    }
     if (auto it = group_of.find(c.id); it != group_of.end()) o["group"] = group_json(*it->second);
     classes.push_back(std::move(o));
   }
@@ -409,6 +438,7 @@ void write_json(const Decomposition& d, std::ostream& out) {
   st["frames"] = s.frames;
   st["candidates"] = s.candidates;
   st["motions"] = s.motions;
+  st["fo_motions"] = d.motions.size();  // the identity and every motion of some F_o (exact engine)
   st["tiles"] = d.instances.size();
   st["classes"] = d.classes.size();
   if (d.method == "voxel") st["cubes"] = s.cubes;
@@ -429,7 +459,8 @@ void write_json(const Decomposition& d, std::ostream& out) {
     o["instances"] = {a.a, a.b};
     o["length"] = a.length;
     o["polylines"] = a.polylines;
-    if (!a.images.empty()) o["images"] = a.images;
+    if (a.carrier >= 0) o["carrier"] = a.carrier;
+    if (!a.images.empty() && (w.fo_lists || a.carrier < 0)) o["images"] = a.images;
     if (!a.exact.empty()) o["exact"] = exact_json::borders(a.exact);
     adjacency.push_back(std::move(o));
   }
@@ -568,12 +599,13 @@ void write_summary_json(const Decomposition& d, std::ostream& out) {
 }
 
 void write_decomposition_files(const Decomposition& d, const std::string& dir,
-                               const std::vector<std::pair<std::string, std::string>>& extra) {
+                               const std::vector<std::pair<std::string, std::string>>& extra,
+                               const WriteOptions& options) {
   make_output_dir(dir, "the output folder");
   OutputSet set;
   write_ply(d, set.add(dir + "/tiles.ply"));
   for (const auto& [name, text] : extra) set.add(dir + "/" + name) << text;
-  write_json(d, set.add(dir + "/decomposition.json"));  // last: readers look for it first
+  write_json(d, set.add(dir + "/decomposition.json"), options);  // last: readers look for it first
   set.commit();
 }
 

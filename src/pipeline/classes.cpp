@@ -280,3 +280,107 @@ void Engine::slippable_classes(const Tiling& tiling, UnionFind& cuf, Decompositi
 }
 
 }  // namespace microtiles::pipeline
+
+namespace microtiles::pipeline {
+
+namespace {
+
+// A site's docking images as a table over (j, g), -2 where it says nothing (its own identity).
+bool compatible(const std::vector<int>& carrier, const std::vector<int>& table) {
+  for (size_t s = 0; s < table.size(); ++s)
+    if (carrier[s] != -2 && table[s] != -2 && carrier[s] != table[s]) return false;
+  return true;
+}
+
+}  // namespace
+
+// One discrete class in compact form (SPEC §4, microtiles/2), read off τ_0's motions and images:
+// G, the canonical C_j (the least motion of F_o(τ_0) onto τ_j), and each docking site's images
+// as a table over the (j, g) of V = U C_σ = C_j g, shared by the sites with one table. False
+// (nothing written) when the lists do not have that form or a product is no candidate.
+bool Engine::compact_class(TileClass& k, const std::vector<std::vector<int>>& docked, Decomposition& D) const {
+  const TileInstance& rho = D.instances[size_t(k.instances[0])];
+  const size_t n = k.instances.size();
+  std::unordered_map<int, int> index_of;  // instance id -> j
+  for (size_t j = 0; j < n; ++j) index_of.emplace(k.instances[j], static_cast<int>(j));
+  std::vector<int> canonical(n, -1), stabilizer;
+  for (size_t v = 0; v < rho.motions.size(); ++v) {
+    const auto it = index_of.find(v < rho.images.size() ? rho.images[v] : -1);
+    if (it == index_of.end()) return false;
+    if (canonical[size_t(it->second)] < 0) canonical[size_t(it->second)] = rho.motions[v];  // sorted: the least
+    if (it->first == rho.id) stabilizer.push_back(rho.motions[v]);
+  }
+  if (canonical[0] != 0 || std::count(canonical.begin(), canonical.end(), -1) ||
+      rho.motions.size() != n * stabilizer.size())
+    return false;
+  const size_t order = stabilizer.size();
+  // (j, g) of each slot v of F_o(τ_0): g = C_j^-1 V.
+  std::vector<int> inverse_canonical(n), jg_of(rho.motions.size());
+  for (size_t j = 0; j < n; ++j)
+    if ((inverse_canonical[j] = table_->times_inverse(0, canonical[j])) < 0) return false;
+  for (size_t v = 0; v < rho.motions.size(); ++v) {
+    const int j = index_of.at(rho.images[v]);
+    const int g = table_->product(inverse_canonical[size_t(j)], rho.motions[v]);
+    const auto it = std::lower_bound(stabilizer.begin(), stabilizer.end(), g);
+    if (g < 0 || it == stabilizer.end() || *it != g) return false;
+    jg_of[v] = j * static_cast<int>(order) + static_cast<int>(it - stabilizer.begin());
+  }
+  std::vector<std::vector<int>> carriers;
+  std::vector<std::pair<int, int>> carrier_of;  // (adjacency, carrier)
+  int last = -1;
+  for (size_t i = 0; i < n; ++i) {
+    const TileInstance& sigma = D.instances[size_t(k.instances[i])];
+    if (docked[size_t(sigma.id)].empty()) continue;
+    std::vector<int> slot(sigma.motions.size(), -1);  // (j, g) of U C_σ per motion U of σ
+    for (size_t u = 0; u < sigma.motions.size(); ++u) {
+      if (sigma.motions[u] == 0) continue;  // the identity docks by definition
+      const int V = table_->product(sigma.motions[u], canonical[i]);
+      const auto it = std::lower_bound(rho.motions.begin(), rho.motions.end(), V);
+      if (V < 0 || it == rho.motions.end() || *it != V) return false;
+      slot[u] = jg_of[size_t(it - rho.motions.begin())];
+    }
+    for (int a : docked[size_t(sigma.id)]) {
+      const TileAdjacency& adj = D.adjacency[size_t(a)];
+      if (adj.images.size() != slot.size()) return false;
+      std::vector<int> table(n * order, -2);
+      for (size_t u = 0; u < slot.size(); ++u)
+        if (slot[u] >= 0) table[size_t(slot[u])] = adj.images[u];
+      // The carrier matched last first: congruent sites come in runs.
+      int c = -1;
+      if (last >= 0 && compatible(carriers[size_t(last)], table)) c = last;
+      for (int e = 0; c < 0 && e < static_cast<int>(carriers.size()); ++e)
+        if (e != last && compatible(carriers[size_t(e)], table)) c = e;
+      if (c < 0) {
+        c = static_cast<int>(carriers.size());
+        carriers.push_back(std::move(table));
+      } else {
+        std::vector<int>& known = carriers[size_t(c)];
+        for (size_t s = 0; s < table.size(); ++s)
+          if (known[s] == -2) known[s] = table[s];
+      }
+      last = c;
+      carrier_of.emplace_back(a, c);
+    }
+  }
+  k.representative = rho.id;
+  k.stabilizer = std::move(stabilizer);
+  for (auto& table : carriers) std::replace(table.begin(), table.end(), -2, -1);  // asked by no site
+  k.docking = std::move(carriers);
+  for (size_t j = 0; j < n; ++j) D.instances[size_t(k.instances[j])].canonical = canonical[j];
+  for (const auto& [a, c] : carrier_of) D.adjacency[size_t(a)].carrier = c;
+  return true;
+}
+
+void Engine::compact_form(Decomposition& D) const {
+  std::vector<std::vector<int>> docked(D.instances.size());  // per discrete instance: adjacencies with images
+  for (size_t a = 0; a < D.adjacency.size(); ++a) {
+    const TileAdjacency& adj = D.adjacency[a];
+    if (adj.images.empty()) continue;
+    docked[size_t(D.instances[size_t(adj.a)].kind == TileKind::Discrete ? adj.a : adj.b)].push_back(static_cast<int>(a));
+  }
+  for (TileClass& k : D.classes)
+    if (k.kind == TileKind::Discrete && !k.instances.empty() && !compact_class(k, docked, D))
+      std::cerr << "warning: class " << k.id << " has no compact form; decomposition.json lists its F_o\n";
+}
+
+}  // namespace microtiles::pipeline

@@ -53,6 +53,7 @@ Decomposition Engine::run() {
   docking_images(tiling, borders, classes, D);                   // adjacency.cpp (Sec. 6)
   slippable_classes(tiling, classes, D);                         // classes.cpp (§1)
   number_classes(D, classes);
+  compact_form(D);                                               // classes.cpp (SPEC §4, microtiles/2)
   D.stats.seconds.classes = since(t_instances);
 
   fill_scene_stats(D, scene_, F_, std::move(C_));

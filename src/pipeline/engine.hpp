@@ -6,7 +6,7 @@
 //   carry.cpp       whole cells carried to congruent sheets, and the schedule of sheets in waves
 //   instances.cpp   pieces joined into instances across feature lines, extrusion profiles
 //   adjacency.cpp   shared borders of instances and their docking images
-//   classes.cpp     discrete classes as orbits (motion images), slippable classes
+//   classes.cpp     discrete classes as orbits (motion images), slippable classes, F_o in compact form
 //   decompose.cpp   the driver (Engine::run), features and candidates, and decompose()
 // window_geometry.cpp holds the exact geometry those share (box sections, Δ tests).
 #pragma once
@@ -374,6 +374,8 @@ class Engine {
   void docking_images(const Tiling& tiling, const SharedBorders& borders, UnionFind& classes,
                       Decomposition& D);                       // adjacency.cpp
   void slippable_classes(const Tiling& tiling, UnionFind& classes, Decomposition& D);  // classes.cpp
+  void compact_form(Decomposition& D) const;                   // classes.cpp (SPEC §4)
+  bool compact_class(TileClass& k, const std::vector<std::vector<int>>& docked, Decomposition& D) const;
   int docking_image(const Tiling& tiling, const SharedBorders& shared, const std::vector<std::vector<int>>& neighbours,
                     const TileAdjacency& adj, const TileInstance& tau, size_t k) const;  // adjacency.cpp
 

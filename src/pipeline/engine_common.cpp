@@ -167,8 +167,12 @@ void keep_tile_motions(Decomposition& D) {
       kept.push_back(std::move(D.motions[m]));
     }
   // The map is increasing, so every F_o stays sorted (and its images in step).
-  for (TileInstance& inst : D.instances)
+  for (TileInstance& inst : D.instances) {
     for (int& m : inst.motions) m = renumber[m];
+    if (inst.canonical >= 0) inst.canonical = renumber[inst.canonical];
+  }
+  for (TileClass& k : D.classes)
+    for (int& m : k.stabilizer) m = renumber[m];
   D.motions = std::move(kept);
 }
 

@@ -115,7 +115,8 @@ const run = (...args) => execFileSync(cli, args, { stdio: ['ignore', 'ignore', '
 // The box (unit cube [0.5, 2]^3 at r = 1/4: planar face interiors, extrusion edge strips, 8 corner
 // tiles with |F_o| = 24 and |G_tau| = 3) through decompose --view; the keep through view.
 const cubeDir = path.join(out, 'cube'), keepDir = path.join(out, 'keep');
-run('decompose', path.join(source, 'tests/data/cube_quads.off'), '--r', '1/4', '-o', cubeDir, '--view');
+// --fo-lists: the check of a motion below reads the corner's F_o list and images.
+run('decompose', path.join(source, 'tests/data/cube_quads.off'), '--r', '1/4', '-o', cubeDir, '--view', '--fo-lists');
 run('decompose', path.join(source, 'data/keep.off'), '--r', '1/4', '-o', keepDir);
 run('view', keepDir, '-o', path.join(out, 'keep-view.html'));
 run('view', cubeDir, '-o', path.join(out, 'cube-view.html'));
