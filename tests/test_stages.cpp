@@ -99,6 +99,29 @@ TEST_CASE("candidates of the box: the count by hand, closed under inverse, in ev
   }
 }
 
+TEST_CASE("candidates: translations on integers and on rationals give the same set, in every convention", "[stages][candidates]") {
+  // The keep (repetition: many pairs per motion), the L prism, the mirror pair and the staircase;
+  // motions, their windows and the alignment counts must agree exactly.
+  for (const char* name : {"keep.off", "l_prism.off", "mirror_pair.off", "staircase.off"}) {
+    const Scene s = Scene::load(data_path(name));
+    const microtiles::Features F = microtiles::extract_features(s);
+    for (int c = 0; c < 4; ++c) {
+      DYNAMIC_SECTION(name << ", " << convention_names[c]) {
+        const Options o = convention(c);
+        CandidateOptions integer{o.r2, o.oriented, o.reflections, 2}, rational = integer;
+        rational.integer_translations = false;
+        const microtiles::CandidateSet a = microtiles::generate_candidates(s, F, integer);
+        const microtiles::CandidateSet b = microtiles::generate_candidates(s, F, rational);
+        CHECK(a.motions.size() > 1);
+        CHECK(a.motions == b.motions);
+        CHECK(a.windows == b.windows);
+        CHECK(a.window_boxes == b.window_boxes);
+        CHECK(a.alignments == b.alignments);
+      }
+    }
+  }
+}
+
 TEST_CASE("the MotionTable agrees with multiplying motions, on both routes", "[stages][candidates]") {
   // Products and inverses by table lookup (rotation tables; translations on the integer lattice
   // or in an exact hash) against the product computed whole and found in a set.

@@ -32,6 +32,10 @@ struct CandidateOptions {
   bool oriented = false;
   bool reflections = false;
   int threads = 1;  // the alignments are tested on this many threads; the result is the same
+  // Translations of axis-permuting alignments found as exact 128-bit integers over a common
+  // denominator when every anchor fits (decimal input); off: on rationals. Same result (a test
+  // switch, as Routes::integer_products).
+  bool integer_translations = true;
 };
 
 struct CandidateSet {

@@ -247,6 +247,7 @@ CandidateSet generate_candidates(const Scene& scene, const Features& f, const Ca
   for (int i = 0; i < static_cast<int>(frames.size()); ++i) buckets[frames[i].key].push_back(i);
   Builder builder{opt, scene, f, out.patches, line_halfplanes(scene, f), r_up};
   builder.all_frames = &frames;
+  if (opt.integer_translations) builder.scale_anchors(frames);
   for (const Frame& fr : frames) builder.targets.push_back(builder.target_data(fr));
   // The source frames and their target groups (by direction id: one set of aligning rotations
   // each), claimed by one Builder per thread (GMP numbers only, no CORE: each copy owns its
@@ -305,6 +306,7 @@ CandidateSet generate_candidates(const Scene& scene, const Features& f, const Ca
   std::vector<Sorted> sorted(workers.size());
   parallel_for(parts, parts, [&](int w) {
     Builder& b = workers[w];
+    b.settle_found();
     Sorted& s = sorted[w];
     for (const RigidMotion& m : b.rotation_table) s.global.push_back(rotation_order.at(m.R));
     s.entries.reserve(b.found.size());

@@ -209,6 +209,90 @@ struct Builder {
   std::unordered_map<std::pair<int, Vec3>, std::vector<int>, FoundHash> found;
   const std::vector<Frame>* all_frames = nullptr;
 
+  // The integer route of the translations (decimal input gives it): every anchor times one
+  // common denominator D is an int64 vector (anchor_D, empty when they do not fit), a rotation is
+  // N / q with integers below 2^40, and t = B.anchor - R A.anchor is then found as the exact
+  // int128 vector q D t and hashed without GMP; settle_found() turns the distinct ones into
+  // rationals once. Repetition makes the pairs quadratic and the motions far fewer.
+  mpz_class anchor_den = 1;
+  std::vector<std::array<int64_t, 3>> anchor_D;  // per frame
+  struct IntRotation {
+    bool ok = false;
+    std::array<int64_t, 9> N{};
+    int64_t q = 1;
+  };
+  std::vector<IntRotation> int_rotation;  // per rotation_table entry
+  struct IntKey {
+    int rotation;
+    std::array<__int128, 3> t;  // q D t
+    bool operator==(const IntKey& o) const { return rotation == o.rotation && t == o.t; }
+  };
+  struct IntKeyHash {
+    size_t operator()(const IntKey& k) const {
+      uint64_t h = splitmix64(static_cast<uint64_t>(k.rotation));
+      for (const __int128 c : k.t) h = splitmix64(h ^ static_cast<uint64_t>(c) ^ splitmix64(static_cast<uint64_t>(c >> 64)));
+      return static_cast<size_t>(h);
+    }
+  };
+  std::unordered_map<IntKey, std::vector<int>, IntKeyHash> found_int;
+
+  // D and the scaled anchors, when every one fits in 62 bits.
+  void scale_anchors(const std::vector<Frame>& frames) {
+    auto fits = [](const mpz_class& z) { return mpz_sizeinbase(z.get_mpz_t(), 2) <= 62; };
+    mpz_class D = 1;
+    for (const Frame& fr : frames)
+      for (int c = 0; c < 3; ++c) {
+        mpz_lcm(D.get_mpz_t(), D.get_mpz_t(), fr.anchor[c].get_den_mpz_t());
+        if (!fits(D)) return;
+      }
+    std::vector<std::array<int64_t, 3>> scaled;
+    scaled.reserve(frames.size());
+    for (const Frame& fr : frames) {
+      std::array<int64_t, 3> x{};
+      for (int c = 0; c < 3; ++c) {
+        const mpz_class v(fr.anchor[c] * D);
+        if (!fits(v)) return;
+        x[c] = v.get_si();
+      }
+      scaled.push_back(x);
+    }
+    anchor_den = D;
+    anchor_D = std::move(scaled);
+  }
+  void intern_int_rotation(const RigidMotion& m) {
+    IntRotation r;
+    mpz_class q = 1;
+    for (const Rational& e : m.R) mpz_lcm(q.get_mpz_t(), q.get_mpz_t(), e.get_den_mpz_t());
+    if (mpz_sizeinbase(q.get_mpz_t(), 2) <= 40) {
+      r.ok = true;
+      r.q = q.get_si();
+      for (int k = 0; k < 9; ++k) r.N[k] = mpz_class(m.R[k] * q).get_si();  // |R_k| <= 1
+    }
+    int_rotation.push_back(r);
+  }
+  static mpz_class to_mpz(__int128 x) {
+    const bool negative = x < 0;
+    const unsigned __int128 u = negative ? -static_cast<unsigned __int128>(x) : static_cast<unsigned __int128>(x);
+    mpz_class z(static_cast<unsigned long>(u >> 64));
+    z <<= 64;
+    z += mpz_class(static_cast<unsigned long>(u & ~0UL));
+    return negative ? mpz_class(-z) : z;
+  }
+  // The integer route's motions as rationals, joined to those found on the rational route.
+  void settle_found() {
+    for (auto& [k, sources] : found_int) {
+      const mpz_class den = int_rotation[size_t(k.rotation)].q * anchor_den;
+      Vec3 t;
+      for (int c = 0; c < 3; ++c) {
+        t[c] = Rational(to_mpz(k.t[c]), den);
+        t[c].canonicalize();
+      }
+      auto& into = found[{k.rotation, std::move(t)}];
+      into.insert(into.end(), sources.begin(), sources.end());
+    }
+    found_int.clear();
+  }
+
   // Everything the pair tests compare, relative to the frame's anchor: a motion aligning A with B
   // has translation B.anchor - R A.anchor, so "R X + t against Y" becomes "R X - R A.anchor
   // against Y - B.anchor" and a pair is decided by comparisons alone. Directions and half-plane
@@ -292,7 +376,10 @@ struct Builder {
               if ((A.oriented_normal[2] || B.oriented_normal[2]) && sgn(dot(img, B.u[2])) < 0) continue;
             }
             const int id = rotation_ids.emplace(m->R, static_cast<int>(rotation_table.size())).first->second;
-            if (id == static_cast<int>(rotation_table.size())) rotation_table.push_back(*m);
+            if (id == static_cast<int>(rotation_table.size())) {
+              rotation_table.push_back(*m);
+              intern_int_rotation(*m);
+            }
             out->push_back({s0, s1, *m, m->is_signed_permutation(), id});
           }
     }
@@ -303,6 +390,7 @@ struct Builder {
   // computed once per source frame and rotation, then tested against every target frame.
   struct Rotated {
     Vec3 anchor;
+    std::optional<std::array<__int128, 3>> anchor_qD;  // N (D A.anchor) = q D R A.anchor, on the integer route
     std::vector<std::array<Vec3, 3>> faces[3];  // the rotated near_faces of each patch
     Relative rel;  // the rotated elements relative to the rotated anchor, against B's directions
   };
@@ -318,6 +406,14 @@ struct Builder {
     const RigidMotion& R = rot.R;
     Rotated x;
     x.anchor = R.rotate(A.anchor);
+    if (!anchor_D.empty() && int_rotation[size_t(rot.id)].ok) {
+      const auto& N = int_rotation[size_t(rot.id)].N;
+      const auto& a = anchor_D[size_t(&A - all_frames->data())];
+      std::array<__int128, 3> y{};
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) y[i] += static_cast<__int128>(N[3 * i + j]) * a[j];
+      x.anchor_qD = y;
+    }
     // B stands for every target of this rotation: they share its directions.
     for (int i = 0; i < 2; ++i) {
       if (A.line[i] < 0) continue;
@@ -573,10 +669,23 @@ struct Builder {
         const Relative& tb = targets[b];
         if (A.kind == 0 && x->rel.foot != tb.foot) continue;
         if (!relative_overlap(A, x->rel, tb)) continue;
+        // A source's alignments are found together: a motion it generates twice is kept once.
+        auto add = [a](std::vector<int>& sources) {
+          if (sources.empty() || sources.back() != a) sources.push_back(a);
+        };
+        if (rot.axis_permuting && x->anchor_qD) {
+          const int64_t q = int_rotation[size_t(rot.id)].q;
+          const auto& b_D = anchor_D[size_t(b)];
+          IntKey key{rot.id, {}};
+          for (int c = 0; c < 3; ++c) key.t[c] = static_cast<__int128>(q) * b_D[c] - (*x->anchor_qD)[c];
+          ++alignments;
+          add(found_int[key]);
+          continue;
+        }
         Vec3 t = B.anchor - x->anchor;
         if (!rot.axis_permuting && !faces_overlap(A, B, *x, t)) continue;
         ++alignments;
-        found[{rot.id, std::move(t)}].push_back(a);
+        add(found[{rot.id, std::move(t)}]);
       }
     }
   }
