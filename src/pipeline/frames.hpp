@@ -287,10 +287,11 @@ struct Builder {
         t[c] = Rational(to_mpz(k.t[c]), den);
         t[c].canonicalize();
       }
-      auto& into = found[{k.rotation, std::move(t)}];
-      into.insert(into.end(), sources.begin(), sources.end());
+      auto [into, fresh] = found.try_emplace({k.rotation, std::move(t)});
+      if (fresh) into->second = std::move(sources);
+      else into->second.insert(into->second.end(), sources.begin(), sources.end());
     }
-    found_int.clear();
+    found_int = {};  // its memory back now, not at the end of the stage
   }
 
   // Everything the pair tests compare, relative to the frame's anchor: a motion aligning A with B
