@@ -1,6 +1,8 @@
 #include "io/compact_fo.hpp"
 
 #include <algorithm>
+#include <array>
+#include <map>
 #include <numeric>
 #include <stdexcept>
 #include <unordered_map>
@@ -170,16 +172,78 @@ void expand_compact_fo(Decomposition& d) {
     bad("its compact F_o expands to " + std::to_string(static_cast<long long>(entries_total)) +
         " list entries, more than the reader's limit of " + std::to_string(static_cast<long long>(kMaxExpandedEntries)));
 
-  // Every motion once: the file's, then the products.
-  std::unordered_map<RigidMotion, int, RigidMotionHash> temp_of;
-  std::vector<RigidMotion> values;
-  auto intern = [&](const RigidMotion& m) {
-    const auto [it, added] = temp_of.emplace(m, static_cast<int>(values.size()));
-    if (added) values.push_back(m);
+  // Every motion once, as (rotation, translation): the file's, then the products. Rotations are
+  // few (interned, their products tabled); a product is then R_a t_b + t_a, without GMP for
+  // signed permutations (axis-parallel scenes).
+  struct Rotation {
+    std::array<Rational, 9> R;
+    std::array<int, 3> axis{};  // a signed permutation: (R v)_i = sign_i v_axis_i
+    std::array<int, 3> sign{};
+    bool permutation = false;
+  };
+  std::vector<Rotation> rotations;
+  std::map<std::array<Rational, 9>, int> rotation_id;
+  auto intern_rotation = [&](const std::array<Rational, 9>& R) {
+    const auto [it, added] = rotation_id.emplace(R, static_cast<int>(rotations.size()));
+    if (added) {
+      Rotation r{R, {}, {}, true};
+      for (int i = 0; i < 3; ++i) {
+        int nonzero = 0;
+        for (int j = 0; j < 3; ++j)
+          if (sgn(R[3 * i + j]) != 0) {
+            ++nonzero;
+            r.axis[i] = j;
+            r.sign[i] = sgn(R[3 * i + j]);
+            if (abs(R[3 * i + j]) != 1) r.permutation = false;
+          }
+        if (nonzero != 1) r.permutation = false;
+      }
+      rotations.push_back(std::move(r));
+    }
+    return it->second;
+  };
+  auto rotate = [&](int r, const Vec3& v) {
+    const Rotation& rot = rotations[size_t(r)];
+    if (!rot.permutation) {
+      RigidMotion m;
+      m.R = rot.R;
+      return m.rotate(v);
+    }
+    Vec3 out;
+    for (int i = 0; i < 3; ++i) out[i] = rot.sign[i] > 0 ? v[rot.axis[i]] : Rational(-v[rot.axis[i]]);
+    return out;
+  };
+  std::map<std::pair<int, int>, int> rotation_product;
+  auto times = [&](int a, int b) {  // R_a R_b, interned
+    const auto it = rotation_product.find({a, b});
+    if (it != rotation_product.end()) return it->second;
+    RigidMotion A, B;
+    A.R = rotations[size_t(a)].R;
+    B.R = rotations[size_t(b)].R;
+    const int id = intern_rotation((A * B).R);
+    rotation_product.emplace(std::make_pair(a, b), id);
+    return id;
+  };
+  struct Interned {
+    int rotation;
+    Vec3 t;
+  };
+  struct InternedHash {
+    size_t operator()(const std::pair<int, Vec3>& k) const {
+      RigidMotion m;  // the hash of the translation, salted by the rotation
+      m.t = k.second;
+      return RigidMotionHash{}(m) ^ (static_cast<size_t>(k.first) * 0x9e3779b97f4a7c15ULL);
+    }
+  };
+  std::unordered_map<std::pair<int, Vec3>, int, InternedHash> temp_of;
+  std::vector<Interned> values;
+  auto intern = [&](int rotation, Vec3 t) {
+    const auto [it, added] = temp_of.emplace(std::make_pair(rotation, t), static_cast<int>(values.size()));
+    if (added) values.push_back({rotation, std::move(t)});
     return it->second;
   };
   std::vector<int> file_temp;
-  for (const RigidMotion& m : d.motions) file_temp.push_back(intern(m));
+  for (const RigidMotion& m : d.motions) file_temp.push_back(intern(intern_rotation(m.R), m.t));
   struct Entry {
     int motion;  // temporary id, then final
     int image, slot;
@@ -188,23 +252,41 @@ void expand_compact_fo(Decomposition& d) {
   for (const TileClass& k : d.classes) {
     if (!expand[size_t(k.id)]) continue;
     const size_t order = k.stabilizer.size();
-    std::vector<RigidMotion> Cg;  // C_j g, by slot
-    for (int j : k.instances)
-      for (int g : k.stabilizer) Cg.push_back(d.motions[size_t(d.instances[size_t(j)].canonical)] * d.motions[size_t(g)]);
+    std::vector<Interned> Cg;  // C_j g, by slot
+    for (int j : k.instances) {
+      const Interned& C = values[size_t(file_temp[size_t(d.instances[size_t(j)].canonical)])];
+      for (int g : k.stabilizer) {
+        const Interned& G = values[size_t(file_temp[size_t(g)])];
+        Cg.push_back({times(C.rotation, G.rotation), rotate(C.rotation, G.t) + C.t});
+      }
+    }
     for (int i : k.instances) {
-      const RigidMotion Ci_inverse = d.motions[size_t(d.instances[size_t(i)].canonical)].inverse();
+      const RigidMotion inverse = d.motions[size_t(d.instances[size_t(i)].canonical)].inverse();
+      const int inverse_rotation = intern_rotation(inverse.R);
       auto& e = entries[size_t(i)];
       e.reserve(Cg.size());
-      for (size_t s = 0; s < Cg.size(); ++s) e.push_back({intern(Cg[s] * Ci_inverse), k.instances[s / order], static_cast<int>(s)});
+      for (size_t s = 0; s < Cg.size(); ++s)  // (C_j g) C_i^-1
+        e.push_back({intern(times(Cg[s].rotation, inverse_rotation), rotate(Cg[s].rotation, inverse.t) + Cg[s].t),
+                     k.instances[s / order], static_cast<int>(s)});
     }
   }
   // The final numbering: the identity, then by value.
   std::vector<int> by_value(values.size());
   std::iota(by_value.begin(), by_value.end(), 0);
   const int identity = file_temp[0];
+  // RigidMotion's order: by R, then by t; rotations ranked once.
+  std::vector<int> rotation_rank(rotations.size());
+  {
+    std::vector<int> by_R(rotations.size());
+    std::iota(by_R.begin(), by_R.end(), 0);
+    std::sort(by_R.begin(), by_R.end(), [&](int a, int b) { return rotations[size_t(a)].R < rotations[size_t(b)].R; });
+    for (size_t r = 0; r < by_R.size(); ++r) rotation_rank[size_t(by_R[r])] = static_cast<int>(r);
+  }
   std::sort(by_value.begin(), by_value.end(), [&](int a, int b) {
     if ((a == identity) != (b == identity)) return a == identity;
-    return values[size_t(a)] < values[size_t(b)];
+    const Interned &x = values[size_t(a)], &y = values[size_t(b)];
+    if (x.rotation != y.rotation) return rotation_rank[size_t(x.rotation)] < rotation_rank[size_t(y.rotation)];
+    return x.t < y.t;
   });
   std::vector<int> final_of(values.size());
   for (size_t r = 0; r < by_value.size(); ++r) final_of[size_t(by_value[r])] = static_cast<int>(r);
@@ -262,9 +344,12 @@ void expand_compact_fo(Decomposition& d) {
       t.images.push_back(x.image);
     }
   }
-  std::vector<RigidMotion> motions;
-  motions.reserve(values.size());
-  for (int v : by_value) motions.push_back(std::move(values[size_t(v)]));
+  std::vector<RigidMotion> motions(values.size());  // sized first: mpq_class's move may throw
+  for (size_t r = 0; r < by_value.size(); ++r) {
+    Interned& v = values[size_t(by_value[r])];
+    motions[r].R = rotations[size_t(v.rotation)].R;
+    motions[r].t = std::move(v.t);
+  }
   d.motions = std::move(motions);
   // Docking images from the tables (the identity docks at the other end).
   for (const TileInstance& t : d.instances) {
