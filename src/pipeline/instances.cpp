@@ -144,25 +144,60 @@ std::vector<Profile> Engine::extrusion_profiles(const std::vector<Piece>& P, con
     }
   };
 
-  // near[n][l]: line l is within r of instance n. A piece bordering the segment along a positive
-  // length has points arbitrarily close to it; the other (instance, line) pairs are asked of the
-  // pieces geometrically.
-  std::vector<std::vector<char>> near(pieces.size(), std::vector<char>(F_.lines.size(), 0));
+  // The lines each instance may be within r of: parallel to its direction, with a box within
+  // r_up of the instance's (necessary for both tests below; found on a grid, so n copies of a part
+  // cost n times one, not n times every line of the scene). In line order.
+  std::vector<std::vector<int>> cand(pieces.size());
+  {
+    std::vector<Box3> line_box;
+    for (const FeatureLine& L : F_.lines) line_box.push_back(triangle_box({L.p, L.q, L.p}));
+    Rational cell = 4 * r_up_, ext = F_.bbox_max.x - F_.bbox_min.x;
+    for (int k = 1; k < 3; ++k)
+      if (F_.bbox_max[k] - F_.bbox_min[k] > ext) ext = F_.bbox_max[k] - F_.bbox_min[k];
+    if (cell * 64 < ext) cell = ext / 64;  // bounded cell count, as the scene's grid
+    const BoxGrid grid(line_box, cell);
+    std::map<Vec3, std::vector<char>> parallel_to;  // per direction: per line
+    for (size_t n = 0; n < pieces.size(); ++n) {
+      std::vector<char>& par = parallel_to[dirs[n]];
+      if (par.empty())
+        for (const FeatureLine& L : F_.lines) par.push_back(parallel(L.dir, dirs[n]) ? 1 : 0);
+      std::optional<Box3> box;
+      for (int pi : pieces[n]) {
+        ChartBox c;
+        if (!P[pi].region.outer_box(&c.lo, &c.hi)) continue;  // an empty piece is near nothing
+        const Box3 b = space_box(sheets_[P[pi].sheet].chart, c);
+        box = box ? merge(*box, b) : b;
+      }
+      if (!box) continue;
+      for (int l : grid.query(inflate(*box, r_up_)))
+        if (par[size_t(l)]) cand[n].push_back(l);
+    }
+  }
+  auto slot = [&](int n, int l) {
+    const auto& c = cand[size_t(n)];
+    return static_cast<size_t>(std::lower_bound(c.begin(), c.end(), l) - c.begin());
+  };
+
+  // near[n][c]: line cand[n][c] is within r of instance n. A piece bordering the segment along a
+  // positive length has points arbitrarily close to it; the other (instance, line) pairs are
+  // asked of the pieces geometrically.
+  std::vector<std::vector<char>> near(pieces.size());
   for (const FeatureLine& L : F_.lines) segments.push_back({L.p, L.q});
   std::vector<std::vector<Query>> on_sheet(sheets_.size());
-  for (size_t n = 0; n < pieces.size(); ++n)
-    for (size_t l = 0; l < F_.lines.size(); ++l) {
-      const FeatureLine& L = F_.lines[l];
-      if (!parallel(L.dir, dirs[n])) continue;
-      for (const auto& [pi, iv] : on_lines[l])
+  for (size_t n = 0; n < pieces.size(); ++n) {
+    near[n].assign(cand[n].size(), 0);
+    for (size_t c = 0; c < cand[n].size(); ++c) {
+      const int l = cand[n][c];
+      for (const auto& [pi, iv] : on_lines[size_t(l)])
         if (std::find(pieces[n].begin(), pieces[n].end(), pi) != pieces[n].end() && intervals_overlap(*iv, *unit))
-          near[n][l] = 1;
-      if (!near[n][l]) ask(on_sheet, static_cast<int>(n), static_cast<int>(l));
+          near[n][c] = 1;
+      if (!near[n][c]) ask(on_sheet, static_cast<int>(n), l);
     }
+  }
   std::vector<std::vector<char>> hit = strip_hits(on_sheet);
   for (size_t s = 0; s < sheets_.size(); ++s)
     for (size_t k = 0; k < on_sheet[s].size(); ++k)
-      if (hit[s][k]) near[on_sheet[s][k].n][on_sheet[s][k].segment] = 1;
+      if (hit[s][k]) near[size_t(on_sheet[s][k].n)][slot(on_sheet[s][k].n, on_sheet[s][k].segment)] = 1;
 
   // The faces along a line (in-face direction, and the outward normal under `oriented`) change
   // only at its event points, which an extrusion instance stays r away from (SPEC §1): the
@@ -193,36 +228,37 @@ std::vector<Profile> Engine::extrusion_profiles(const std::vector<Piece>& P, con
       }
     }
   }
-  std::vector<std::vector<int>> run_of(pieces.size(), std::vector<int>(F_.lines.size(), 0));
+  std::vector<std::pair<int, int>> run_at(segments.size(), {-1, -1});  // run segment -> (line, run)
+  for (size_t l = 0; l < F_.lines.size(); ++l)
+    for (size_t r = 0; r < run_segment[l].size(); ++r) run_at[size_t(run_segment[l][r])] = {static_cast<int>(l), static_cast<int>(r)};
+  std::vector<std::vector<int>> run_of(pieces.size());  // per instance and slot of cand
   std::vector<std::vector<Query>> on_runs(sheets_.size());
-  for (size_t n = 0; n < pieces.size(); ++n)
-    for (size_t l = 0; l < F_.lines.size(); ++l)
-      if (near[n][l] && runs[l].size() > 1) {
-        run_of[n][l] = -1;
-        for (int seg : run_segment[l]) ask(on_runs, static_cast<int>(n), seg);
+  for (size_t n = 0; n < pieces.size(); ++n) {
+    run_of[n].assign(cand[n].size(), 0);
+    for (size_t c = 0; c < cand[n].size(); ++c)
+      if (near[n][c] && runs[size_t(cand[n][c])].size() > 1) {
+        run_of[n][c] = -1;
+        for (int seg : run_segment[size_t(cand[n][c])]) ask(on_runs, static_cast<int>(n), seg);
       }
+  }
   hit = strip_hits(on_runs);
   for (size_t s = 0; s < sheets_.size(); ++s)
     for (size_t k = 0; k < on_runs[s].size(); ++k) {
       const Query& q = on_runs[s][k];
       if (!hit[s][k]) continue;
-      for (size_t l = 0; l < F_.lines.size(); ++l) {
-        const auto& segs = run_segment[l];
-        auto it = std::find(segs.begin(), segs.end(), q.segment);
-        if (it == segs.end()) continue;
-        const int run = static_cast<int>(it - segs.begin());
-        if (run_of[q.n][l] < 0 || run < run_of[q.n][l]) run_of[q.n][l] = run;
-      }
+      const auto [l, run] = run_at[size_t(q.segment)];
+      int& of = run_of[size_t(q.n)][slot(q.n, l)];
+      if (of < 0 || run < of) of = run;
     }
 
   std::vector<Profile> out(pieces.size());
   for (size_t n = 0; n < pieces.size(); ++n) {
     out[n].d = dirs[n];
-    for (size_t l = 0; l < F_.lines.size(); ++l) {
-      if (!near[n][l]) continue;
-      if (run_of[n][l] < 0) throw std::logic_error("internal error: an extrusion instance near a line is near none of its runs");
-      out[n].points.push_back(F_.lines[l].p);
-      out[n].faces.push_back(runs[l][run_of[n][l]]);
+    for (size_t c = 0; c < cand[n].size(); ++c) {
+      if (!near[n][c]) continue;
+      if (run_of[n][c] < 0) throw std::logic_error("internal error: an extrusion instance near a line is near none of its runs");
+      out[n].points.push_back(F_.lines[size_t(cand[n][c])].p);
+      out[n].faces.push_back(runs[size_t(cand[n][c])][size_t(run_of[n][c])]);
     }
   }
   return out;
