@@ -131,16 +131,26 @@ std::vector<Frame> build_frames(const Features& f, const std::vector<PlanePatch>
     line_2r[i] = inflate(line_box[i], 2 * r_up);
   }
   const auto& P = patches;
-  std::vector<Box3> patch_r(P.size()), patch_2r(P.size());
+  std::vector<Box3> patch_box(P.size()), patch_r(P.size()), patch_2r(P.size());
   for (size_t k = 0; k < P.size(); ++k) {
+    patch_box[k] = P[k].box;
     patch_r[k] = inflate(P[k].box, r_up);
     patch_2r[k] = inflate(P[k].box, 2 * r_up);
   }
 
+  // The pairs of elements within 2 r_up (boxes) from grids, in index order (n copies of a part:
+  // n times one copy's pairs, not n² times).
+  Rational cell = 4 * r_up, ext = f.bbox_max.x - f.bbox_min.x;
+  for (int k = 1; k < 3; ++k)
+    if (f.bbox_max[k] - f.bbox_min[k] > ext) ext = f.bbox_max[k] - f.bbox_min[k];
+  if (cell * 64 < ext) cell = ext / 64;  // bounded cell count, as the engine's grid
+  const BoxGrid line_grid(line_box, cell);
+
   // Line-line frames.
   for (size_t i = 0; i < L.size(); ++i)
-    for (size_t j = 0; j < L.size(); ++j) {
-      if (i == j || !intersect(line_2r[i], line_box[j], nullptr)) continue;
+    for (const int jj : line_grid.query(line_2r[i])) {
+      const size_t j = static_cast<size_t>(jj);
+      if (i == j) continue;
       if (parallel(L[i].dir, L[j].dir)) continue;
       if (segment_distance2(L[i].p, L[i].q, L[j].p, L[j].q) > four_r2) continue;
       Frame fr;
@@ -166,13 +176,15 @@ std::vector<Frame> build_frames(const Features& f, const std::vector<PlanePatch>
       frames.push_back(fr);
     }
 
+  const BoxGrid patch_grid(patch_box, cell);
+
   // Line-plane frames.
   for (size_t i = 0; i < L.size(); ++i)
-    for (size_t k = 0; k < P.size(); ++k) {
+    for (const int kk : patch_grid.query(line_2r[i])) {
+      const size_t k = static_cast<size_t>(kk);
       const Plane& pl = f.planes[P[k].plane];
       // Parallel (no anchor) or perpendicular (rotation about the line left free) pairs do not
       // pin a motion down.
-      if (!intersect(line_2r[i], P[k].box, nullptr)) continue;
       if (sgn(dot(L[i].dir, pl.n)) == 0 || parallel(L[i].dir, pl.n)) continue;
       Frame fr;
       fr.kind = 1;
@@ -192,10 +204,8 @@ std::vector<Frame> build_frames(const Features& f, const std::vector<PlanePatch>
   // Plane triples with independent normals, pairwise within 2r (by boxes: a superset).
   std::vector<std::vector<int>> near(P.size());
   for (size_t a = 0; a < P.size(); ++a)
-    for (size_t b = 0; b < P.size(); ++b)
-      if (a != b && intersect(patch_2r[a], P[b].box, nullptr) &&
-          !parallel(f.planes[P[a].plane].n, f.planes[P[b].plane].n))
-        near[a].push_back(static_cast<int>(b));
+    for (const int b : patch_grid.query(patch_2r[a]))
+      if (static_cast<int>(a) != b && !parallel(f.planes[P[a].plane].n, f.planes[P[b].plane].n)) near[a].push_back(b);
   for (size_t a = 0; a < P.size(); ++a)
     for (int b : near[a])
       for (int c : near[a]) {
