@@ -234,7 +234,39 @@ struct Builder {
       return static_cast<size_t>(h);
     }
   };
-  std::unordered_map<IntKey, std::vector<int>, IntKeyHash> found_int;
+  // (rotation, q D t) -> source frames, open addressing with the keys in the slots: one cache
+  // line per lookup where a node map costs two (the pairs are tens of millions on 64 copies).
+  struct IntFound {
+    struct Slot {
+      IntKey key;
+      int list = -1;  // into lists; -1: empty
+    };
+    std::vector<Slot> slots;
+    size_t mask = 0;
+    std::vector<IntKey> keys;  // per list
+    std::vector<std::vector<int>> lists;
+    std::vector<int>& operator[](const IntKey& k) {
+      if (2 * (lists.size() + 1) > slots.size()) grow();
+      size_t h = IntKeyHash{}(k) & mask;
+      for (; slots[h].list >= 0; h = (h + 1) & mask)
+        if (slots[h].key == k) return lists[size_t(slots[h].list)];
+      slots[h] = {k, static_cast<int>(lists.size())};
+      keys.push_back(k);
+      lists.emplace_back();
+      return lists.back();
+    }
+    void grow() {
+      std::vector<Slot> old = std::move(slots);
+      slots.assign(std::max<size_t>(1024, 2 * old.size()), Slot{});
+      mask = slots.size() - 1;
+      for (const Slot& o : old)
+        if (o.list >= 0) {
+          size_t h = IntKeyHash{}(o.key) & mask;
+          while (slots[h].list >= 0) h = (h + 1) & mask;
+          slots[h] = o;
+        }
+    }
+  } found_int;
 
   // D and the scaled anchors, when every one fits in 62 bits.
   void scale_anchors(const std::vector<Frame>& frames) {
@@ -280,7 +312,9 @@ struct Builder {
   }
   // The integer route's motions as rationals, joined to those found on the rational route.
   void settle_found() {
-    for (auto& [k, sources] : found_int) {
+    for (size_t e = 0; e < found_int.keys.size(); ++e) {
+      const IntKey& k = found_int.keys[e];
+      std::vector<int>& sources = found_int.lists[e];
       const mpz_class den = int_rotation[size_t(k.rotation)].q * anchor_den;
       Vec3 t;
       for (int c = 0; c < 3; ++c) {
