@@ -48,6 +48,16 @@ struct OuterBox {
   }
 };
 
+// The cell of the scene's grids: 4 r (so a query grown by 2 r spans few cells), but at most 64
+// cells along the bounding box's longest side (bounded cell count). Speed only.
+inline Rational grid_cell(const Rational& r_up, const Vec3& bbox_min, const Vec3& bbox_max) {
+  Rational cell = 4 * r_up, ext = bbox_max.x - bbox_min.x;
+  for (int k = 1; k < 3; ++k)
+    if (bbox_max[k] - bbox_min[k] > ext) ext = bbox_max[k] - bbox_min[k];
+  if (cell * 64 < ext) cell = ext / 64;
+  return cell;
+}
+
 class BoxGrid {
  public:
   // boxes must outlive the grid.

@@ -140,10 +140,7 @@ std::vector<Frame> build_frames(const Features& f, const std::vector<PlanePatch>
 
   // The pairs of elements within 2 r_up (boxes) from grids, in index order (n copies of a part:
   // n times one copy's pairs, not n² times).
-  Rational cell = 4 * r_up, ext = f.bbox_max.x - f.bbox_min.x;
-  for (int k = 1; k < 3; ++k)
-    if (f.bbox_max[k] - f.bbox_min[k] > ext) ext = f.bbox_max[k] - f.bbox_min[k];
-  if (cell * 64 < ext) cell = ext / 64;  // bounded cell count, as the engine's grid
+  const Rational cell = grid_cell(r_up, f.bbox_min, f.bbox_max);
   const BoxGrid line_grid(line_box, cell);
 
   // Line-line frames.

@@ -151,11 +151,7 @@ std::vector<Profile> Engine::extrusion_profiles(const std::vector<Piece>& P, con
   {
     std::vector<Box3> line_box;
     for (const FeatureLine& L : F_.lines) line_box.push_back(triangle_box({L.p, L.q, L.p}));
-    Rational cell = 4 * r_up_, ext = F_.bbox_max.x - F_.bbox_min.x;
-    for (int k = 1; k < 3; ++k)
-      if (F_.bbox_max[k] - F_.bbox_min[k] > ext) ext = F_.bbox_max[k] - F_.bbox_min[k];
-    if (cell * 64 < ext) cell = ext / 64;  // bounded cell count, as the scene's grid
-    const BoxGrid grid(line_box, cell);
+    const BoxGrid grid(line_box, grid_cell(r_up_, F_.bbox_min, F_.bbox_max));
     std::map<Vec3, std::vector<char>> parallel_to;  // per direction: per line
     for (size_t n = 0; n < pieces.size(); ++n) {
       std::vector<char>& par = parallel_to[dirs[n]];

@@ -8,12 +8,7 @@ void Engine::build_sheets() {
   const auto& V = scene_.vertices();
   for (const auto& t : scene_.triangles()) index_.tris.push_back({V[t[0]], V[t[1]], V[t[2]]});
   for (const auto& t : index_.tris) index_.tri_boxes.push_back(triangle_box(t));
-  Rational cell = 4 * r_up_;
-  Rational ext = F_.bbox_max.x - F_.bbox_min.x;
-  for (int k = 1; k < 3; ++k)
-    if (F_.bbox_max[k] - F_.bbox_min[k] > ext) ext = F_.bbox_max[k] - F_.bbox_min[k];
-  if (cell * 64 < ext) cell = ext / 64;  // bounded cell count
-  index_.grid.reset(new BoxGrid(index_.tri_boxes, cell));
+  index_.grid.reset(new BoxGrid(index_.tri_boxes, grid_cell(r_up_, F_.bbox_min, F_.bbox_max)));
 
   for (int f = 0; f < static_cast<int>(index_.tris.size()); ++f) {
     SheetKey key{F_.face_plane[f], opt_.oriented ? F_.face_side[f] : 0};
