@@ -137,7 +137,6 @@ std::string check_compact_fo(const Decomposition& d) {
 
 void expand_compact_fo(Decomposition& d) {
   check_structure(d);
-  const int ni = static_cast<int>(d.instances.size());
   // The classes to expand: compact ones with an instance or a docking site lacking its list.
   std::vector<char> expand(d.classes.size(), 0);
   for (const TileClass& k : d.classes)
@@ -176,7 +175,7 @@ void expand_compact_fo(Decomposition& d) {
   // few (interned, their products tabled); a product is then R_a t_b + t_a, without GMP for
   // signed permutations (axis-parallel scenes).
   struct Rotation {
-    std::array<Rational, 9> R;
+    RigidMotion M;              // the rotation (t = 0)
     std::array<int, 3> axis{};  // a signed permutation: (R v)_i = sign_i v_axis_i
     std::array<int, 3> sign{};
     bool permutation = false;
@@ -186,7 +185,8 @@ void expand_compact_fo(Decomposition& d) {
   auto intern_rotation = [&](const std::array<Rational, 9>& R) {
     const auto [it, added] = rotation_id.emplace(R, static_cast<int>(rotations.size()));
     if (added) {
-      Rotation r{R, {}, {}, true};
+      Rotation r{RigidMotion::identity(), {}, {}, true};
+      r.M.R = R;
       for (int i = 0; i < 3; ++i) {
         int nonzero = 0;
         for (int j = 0; j < 3; ++j)
@@ -204,11 +204,7 @@ void expand_compact_fo(Decomposition& d) {
   };
   auto rotate = [&](int r, const Vec3& v) {
     const Rotation& rot = rotations[size_t(r)];
-    if (!rot.permutation) {
-      RigidMotion m;
-      m.R = rot.R;
-      return m.rotate(v);
-    }
+    if (!rot.permutation) return rot.M.rotate(v);
     Vec3 out;
     for (int i = 0; i < 3; ++i) out[i] = rot.sign[i] > 0 ? v[rot.axis[i]] : Rational(-v[rot.axis[i]]);
     return out;
@@ -217,10 +213,7 @@ void expand_compact_fo(Decomposition& d) {
   auto times = [&](int a, int b) {  // R_a R_b, interned
     const auto it = rotation_product.find({a, b});
     if (it != rotation_product.end()) return it->second;
-    RigidMotion A, B;
-    A.R = rotations[size_t(a)].R;
-    B.R = rotations[size_t(b)].R;
-    const int id = intern_rotation((A * B).R);
+    const int id = intern_rotation((rotations[size_t(a)].M * rotations[size_t(b)].M).R);
     rotation_product.emplace(std::make_pair(a, b), id);
     return id;
   };
@@ -279,7 +272,7 @@ void expand_compact_fo(Decomposition& d) {
   {
     std::vector<int> by_R(rotations.size());
     std::iota(by_R.begin(), by_R.end(), 0);
-    std::sort(by_R.begin(), by_R.end(), [&](int a, int b) { return rotations[size_t(a)].R < rotations[size_t(b)].R; });
+    std::sort(by_R.begin(), by_R.end(), [&](int a, int b) { return rotations[size_t(a)].M.R < rotations[size_t(b)].M.R; });
     for (size_t r = 0; r < by_R.size(); ++r) rotation_rank[size_t(by_R[r])] = static_cast<int>(r);
   }
   std::sort(by_value.begin(), by_value.end(), [&](int a, int b) {
@@ -347,16 +340,16 @@ void expand_compact_fo(Decomposition& d) {
   std::vector<RigidMotion> motions(values.size());  // sized first: mpq_class's move may throw
   for (size_t r = 0; r < by_value.size(); ++r) {
     Interned& v = values[size_t(by_value[r])];
-    motions[r].R = rotations[size_t(v.rotation)].R;
+    motions[r].R = rotations[size_t(v.rotation)].M.R;
     motions[r].t = std::move(v.t);
   }
   d.motions = std::move(motions);
   // Docking images from the tables (the identity docks at the other end).
   for (const TileInstance& t : d.instances) {
+    if (docked[size_t(t.id)].empty() || !expand[size_t(t.cls)]) continue;
     const auto& e = entries[size_t(t.id)];
     for (int a : docked[size_t(t.id)]) {
       TileAdjacency& adj = d.adjacency[size_t(a)];
-      if (!expand[size_t(t.cls)]) continue;
       const auto& table = d.classes[size_t(t.cls)].docking[size_t(adj.carrier)];
       std::vector<int> images;
       for (const Entry& x : e) images.push_back(x.motion == 0 ? (adj.a == t.id ? adj.b : adj.a) : table[size_t(x.slot)]);

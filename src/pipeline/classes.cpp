@@ -279,10 +279,6 @@ void Engine::slippable_classes(const Tiling& tiling, UnionFind& cuf, Decompositi
   }
 }
 
-}  // namespace microtiles::pipeline
-
-namespace microtiles::pipeline {
-
 namespace {
 
 // A site's docking images as a table over (j, g), -2 where it says nothing (its own identity).
