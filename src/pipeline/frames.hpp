@@ -19,6 +19,7 @@
 #include "util/parallel.hpp"
 #include "util/splitmix64.hpp"
 #include "microtiles/candidates.hpp"
+#include "pipeline/motion_table.hpp"
 
 namespace microtiles::candidates_detail {
 
@@ -216,12 +217,7 @@ struct Builder {
   // rationals once. Repetition makes the pairs quadratic and the motions far fewer.
   mpz_class anchor_den = 1;
   std::vector<std::array<int64_t, 3>> anchor_D;  // per frame
-  struct IntRotation {
-    bool ok = false;
-    std::array<int64_t, 9> N{};
-    int64_t q = 1;
-  };
-  std::vector<IntRotation> int_rotation;  // per rotation_table entry
+  std::vector<std::optional<IntegerRotation>> int_rotation;  // per rotation_table entry
   struct IntKey {
     int rotation;
     std::array<__int128, 3> t;  // q D t
@@ -270,37 +266,13 @@ struct Builder {
 
   // D and the scaled anchors, when every one fits in 62 bits.
   void scale_anchors(const std::vector<Frame>& frames) {
-    auto fits = [](const mpz_class& z) { return mpz_sizeinbase(z.get_mpz_t(), 2) <= 62; };
-    mpz_class D = 1;
-    for (const Frame& fr : frames)
-      for (int c = 0; c < 3; ++c) {
-        mpz_lcm(D.get_mpz_t(), D.get_mpz_t(), fr.anchor[c].get_den_mpz_t());
-        if (!fits(D)) return;
-      }
-    std::vector<std::array<int64_t, 3>> scaled;
-    scaled.reserve(frames.size());
-    for (const Frame& fr : frames) {
-      std::array<int64_t, 3> x{};
-      for (int c = 0; c < 3; ++c) {
-        const mpz_class v(fr.anchor[c] * D);
-        if (!fits(v)) return;
-        x[c] = v.get_si();
-      }
-      scaled.push_back(x);
+    std::vector<const Vec3*> anchors;
+    anchors.reserve(frames.size());
+    for (const Frame& fr : frames) anchors.push_back(&fr.anchor);
+    if (std::optional<IntegerLattice> lattice = integer_lattice(anchors)) {
+      anchor_den = std::move(lattice->D);
+      anchor_D = std::move(lattice->scaled);
     }
-    anchor_den = D;
-    anchor_D = std::move(scaled);
-  }
-  void intern_int_rotation(const RigidMotion& m) {
-    IntRotation r;
-    mpz_class q = 1;
-    for (const Rational& e : m.R) mpz_lcm(q.get_mpz_t(), q.get_mpz_t(), e.get_den_mpz_t());
-    if (mpz_sizeinbase(q.get_mpz_t(), 2) <= 40) {
-      r.ok = true;
-      r.q = q.get_si();
-      for (int k = 0; k < 9; ++k) r.N[k] = mpz_class(m.R[k] * q).get_si();  // |R_k| <= 1
-    }
-    int_rotation.push_back(r);
   }
   static mpz_class to_mpz(__int128 x) {
     const bool negative = x < 0;
@@ -315,7 +287,7 @@ struct Builder {
     for (size_t e = 0; e < found_int.keys.size(); ++e) {
       const IntKey& k = found_int.keys[e];
       std::vector<int>& sources = found_int.lists[e];
-      const mpz_class den = int_rotation[size_t(k.rotation)].q * anchor_den;
+      const mpz_class den = int_rotation[size_t(k.rotation)]->q * anchor_den;
       Vec3 t;
       for (int c = 0; c < 3; ++c) {
         t[c] = Rational(to_mpz(k.t[c]), den);
@@ -413,7 +385,7 @@ struct Builder {
             const int id = rotation_ids.emplace(m->R, static_cast<int>(rotation_table.size())).first->second;
             if (id == static_cast<int>(rotation_table.size())) {
               rotation_table.push_back(*m);
-              intern_int_rotation(*m);
+              int_rotation.push_back(integer_rotation(m->R));
             }
             out->push_back({s0, s1, *m, m->is_signed_permutation(), id});
           }
@@ -441,8 +413,8 @@ struct Builder {
     const RigidMotion& R = rot.R;
     Rotated x;
     x.anchor = R.rotate(A.anchor);
-    if (!anchor_D.empty() && int_rotation[size_t(rot.id)].ok) {
-      const auto& N = int_rotation[size_t(rot.id)].N;
+    if (!anchor_D.empty() && int_rotation[size_t(rot.id)]) {
+      const auto& N = int_rotation[size_t(rot.id)]->N;
       const auto& a = anchor_D[size_t(&A - all_frames->data())];
       std::array<__int128, 3> y{};
       for (int i = 0; i < 3; ++i)
@@ -709,7 +681,7 @@ struct Builder {
           if (sources.empty() || sources.back() != a) sources.push_back(a);
         };
         if (rot.axis_permuting && x->anchor_qD) {
-          const int64_t q = int_rotation[size_t(rot.id)].q;
+          const int64_t q = int_rotation[size_t(rot.id)]->q;
           const auto& b_D = anchor_D[size_t(b)];
           IntKey key{rot.id, {}};
           for (int c = 0; c < 3; ++c) key.t[c] = static_cast<__int128>(q) * b_D[c] - (*x->anchor_qD)[c];

@@ -16,6 +16,36 @@ uint64_t lattice_hash(int rotation, const std::array<int64_t, 3>& t) {
 }
 }  // namespace
 
+std::optional<IntegerRotation> integer_rotation(const std::array<Rational, 9>& R) {
+  mpz_class q = 1;
+  for (const Rational& e : R) mpz_lcm(q.get_mpz_t(), q.get_mpz_t(), e.get_den_mpz_t());
+  if (mpz_sizeinbase(q.get_mpz_t(), 2) > 40) return std::nullopt;
+  IntegerRotation out{{}, q.get_si()};
+  for (int k = 0; k < 9; ++k) out.N[k] = mpz_class(R[k] * q).get_si();  // |R_k| <= 1
+  return out;
+}
+
+std::optional<IntegerLattice> integer_lattice(const std::vector<const Vec3*>& points) {
+  auto fits = [](const mpz_class& z) { return mpz_sizeinbase(z.get_mpz_t(), 2) <= 62; };
+  IntegerLattice out{1, {}};
+  for (const Vec3* p : points)
+    for (int c = 0; c < 3; ++c) {
+      mpz_lcm(out.D.get_mpz_t(), out.D.get_mpz_t(), (*p)[c].get_den_mpz_t());
+      if (!fits(out.D)) return std::nullopt;
+    }
+  out.scaled.reserve(points.size());
+  for (const Vec3* p : points) {
+    std::array<int64_t, 3> x{};
+    for (int c = 0; c < 3; ++c) {
+      const mpz_class v((*p)[c] * out.D);
+      if (!fits(v)) return std::nullopt;
+      x[c] = v.get_si();
+    }
+    out.scaled.push_back(x);
+  }
+  return out;
+}
+
 size_t MotionTable::ByRotationHash::operator()(const ByRotation& k) const {
   uint64_t h = splitmix64(static_cast<uint64_t>(k.rotation));
   for (int c = 0; c < 3; ++c) h = mix_rational(h, (*k.t)[c]);
@@ -82,36 +112,20 @@ void MotionTable::intern_rotations() {
 
 void MotionTable::intern_lattice(bool integer_products) {
   if (!integer_products) return;
-  auto fits = [](const mpz_class& z, size_t bits) { return mpz_sizeinbase(z.get_mpz_t(), 2) <= bits; };
-  mpz_class D = 1;
-  for (const RigidMotion& T : motions_)
-    for (int c = 0; c < 3; ++c) {
-      mpz_lcm(D.get_mpz_t(), D.get_mpz_t(), T.t[c].get_den_mpz_t());
-      if (!fits(D, 62)) return;
-    }
+  std::vector<const Vec3*> translations;
+  translations.reserve(motions_.size());
+  for (const RigidMotion& T : motions_) translations.push_back(&T.t);
+  std::optional<IntegerLattice> lattice = integer_lattice(translations);
+  if (!lattice) return;
   std::vector<std::array<int64_t, 9>> num;
   std::vector<int64_t> den;
   for (const RigidMotion& R : rotations_) {
-    mpz_class q = 1;
-    for (const Rational& e : R.R) mpz_lcm(q.get_mpz_t(), q.get_mpz_t(), e.get_den_mpz_t());
-    if (!fits(q, 40)) return;
-    std::array<int64_t, 9> n{};
-    for (int k = 0; k < 9; ++k) n[k] = mpz_class(R.R[k] * q).get_si();  // |R_k| <= 1
-    num.push_back(n);
-    den.push_back(q.get_si());
+    const std::optional<IntegerRotation> r = integer_rotation(R.R);
+    if (!r) return;
+    num.push_back(r->N);
+    den.push_back(r->q);
   }
-  std::vector<std::array<int64_t, 3>> lt;
-  lt.reserve(motions_.size());
-  for (const RigidMotion& T : motions_) {
-    std::array<int64_t, 3> x{};
-    for (int c = 0; c < 3; ++c) {
-      const mpz_class v = mpz_class(T.t[c] * D);
-      if (!fits(v, 62)) return;
-      x[c] = v.get_si();
-    }
-    lt.push_back(x);
-  }
-  lattice_t_ = std::move(lt);
+  lattice_t_ = std::move(lattice->scaled);
   rotation_num_ = std::move(num);
   rotation_den_ = std::move(den);
   size_t slots = 2;  // at most half full

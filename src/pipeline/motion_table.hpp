@@ -11,12 +11,28 @@
 #pragma once
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <unordered_map>
 #include <vector>
 
 #include "microtiles/motion.hpp"
 
 namespace microtiles {
+
+// The integer forms of the lattice routes (MotionTable, and the candidates' translations):
+// R = N / q with q the least common denominator of R's entries, below 2^40 (|N_k| <= q) ...
+struct IntegerRotation {
+  std::array<int64_t, 9> N;
+  int64_t q;
+};
+std::optional<IntegerRotation> integer_rotation(const std::array<Rational, 9>& R);
+// ... and points p_i as D p_i, int64 vectors, D the least common denominator of all their
+// coordinates; nullopt unless D and every D p_i fit in 62 bits.
+struct IntegerLattice {
+  mpz_class D;
+  std::vector<std::array<int64_t, 3>> scaled;
+};
+std::optional<IntegerLattice> integer_lattice(const std::vector<const Vec3*>& points);
 
 class MotionTable {
  public:
