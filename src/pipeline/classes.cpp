@@ -74,13 +74,7 @@ Engine::ImageIndex Engine::image_index(const Tiling& tiling, const Decomposition
   // discrete instances from their pieces' outer boxes.
   std::vector<std::optional<Box3>>& inst_box = x.boxes;
   inst_box.assign(ni, std::nullopt);
-  for (const Piece& piece : P) {
-    ChartBox c;
-    if (piece.kind != TileKind::Discrete || !piece.region.outer_box(&c.lo, &c.hi)) continue;
-    const Box3 b = space_box(sheets_[piece.sheet].chart, c);
-    std::optional<Box3>& all = inst_box[piece.instance];
-    all = all ? merge(*all, b) : b;
-  }
+  for (int id : discrete_ids) inst_box[id] = pieces_box(P, inst_pieces[id]);
   std::vector<std::vector<int>>& sheets_of = x.sheets_of;
   sheets_of.assign(ni, {});
   for (size_t i = 0; i < P.size(); ++i) sheets_of[P[i].instance].push_back(P[i].sheet);

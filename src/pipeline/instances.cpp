@@ -97,6 +97,17 @@ void Engine::connect(const std::vector<Piece>& P, const LineBorders& on_lines, U
   }
 }
 
+std::optional<Box3> Engine::pieces_box(const std::vector<Piece>& P, const std::vector<int>& pieces) const {
+  std::optional<Box3> box;
+  for (int pi : pieces) {
+    ChartBox c;
+    if (!P[size_t(pi)].region.outer_box(&c.lo, &c.hi)) continue;
+    const Box3 b = space_box(sheets_[size_t(P[size_t(pi)].sheet)].chart, c);
+    box = box ? merge(*box, b) : b;
+  }
+  return box;
+}
+
 std::vector<Profile> Engine::extrusion_profiles(const std::vector<Piece>& P, const LineBorders& on_lines,
                                                const std::vector<std::vector<int>>& pieces,
                                                const std::vector<Vec3>& dirs) {
@@ -157,14 +168,8 @@ std::vector<Profile> Engine::extrusion_profiles(const std::vector<Piece>& P, con
       std::vector<char>& par = parallel_to[dirs[n]];
       if (par.empty())
         for (const FeatureLine& L : F_.lines) par.push_back(parallel(L.dir, dirs[n]) ? 1 : 0);
-      std::optional<Box3> box;
-      for (int pi : pieces[n]) {
-        ChartBox c;
-        if (!P[pi].region.outer_box(&c.lo, &c.hi)) continue;  // an empty piece is near nothing
-        const Box3 b = space_box(sheets_[P[pi].sheet].chart, c);
-        box = box ? merge(*box, b) : b;
-      }
-      if (!box) continue;
+      const std::optional<Box3> box = pieces_box(P, pieces[n]);
+      if (!box) continue;  // empty pieces are near nothing
       for (int l : grid.query(inflate(*box, r_up_)))
         if (par[size_t(l)]) cand[n].push_back(l);
     }
