@@ -232,10 +232,10 @@ Command add_render(CLI::App& app) {
   cmd->add_option("--size", a->size, "WIDTHxHEIGHT of the whole sheet (default 1600x1200)");
   cmd->add_option("--color", a->color, "class, instance or kind (default class)");
   auto* hl = cmd->add_option("--highlight", a->highlight, "class id to keep; other classes are dimmed");
-  return {cmd, [a, hl] {
-            a->highlight_given = hl->count() > 0;
-            return cmd_render(*a);
-          }};
+  return long_command(cmd, [a, hl] {
+    a->highlight_given = hl->count() > 0;
+    return cmd_render(*a);
+  });
 }
 
 Command add_query(CLI::App& app) {
@@ -245,10 +245,10 @@ Command add_query(CLI::App& app) {
   auto* qi = cmd->add_option("--instances", a->instances, "comma-separated discrete instance ids, e.g. 3,5,9");
   auto* qc = cmd->add_option("--class", a->cls, "list the instances of class K and the union of their F_o")->excludes(qi);
   cmd->add_flag("--json", a->json, "print JSON");
-  return {cmd, [a, qc] {
-            a->cls_given = qc->count() > 0;
-            return cmd_query(*a);
-          }};
+  return long_command(cmd, [a, qc] {
+    a->cls_given = qc->count() > 0;
+    return cmd_query(*a);
+  });
 }
 
 Command add_groups(CLI::App& app) {
@@ -260,7 +260,7 @@ Command add_groups(CLI::App& app) {
   auto* cmd = app.add_subcommand("groups", "permutation groups of the discrete tile classes");
   cmd->add_option("DIR", a->dir, "output directory of 'decompose'")->required();
   cmd->add_flag("--json", a->json, "print JSON");
-  return {cmd, [a] { return cmd_groups(a->dir, a->json); }};
+  return long_command(cmd, [a] { return cmd_groups(a->dir, a->json); });
 }
 
 Command add_rules(CLI::App& app) {
@@ -273,7 +273,7 @@ Command add_rules(CLI::App& app) {
   cmd->add_option("DIR", a->dir, "output directory of 'decompose'")->required();
   cmd->add_option("-o,--output", a->out, "rules JSON file (default DIR/rules.json)");
   cmd->add_flag("--json", a->json, "print the rules JSON on stdout instead of the summary");
-  return {cmd, [a] { return cmd_rules(a->dir, a->out, a->json); }};
+  return long_command(cmd, [a] { return cmd_rules(a->dir, a->out, a->json); });
 }
 
 Command add_similar(CLI::App& app) {

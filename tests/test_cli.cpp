@@ -546,6 +546,24 @@ TEST_CASE("CLI: progress is silent off a terminal, and --verbose prints stages a
   CHECK(loud.err.find("[microtiles] regions and overlay: 6/6 done in ") != std::string::npos);
   for (const char* stage : {"candidates", "instances", "adjacency", "classes", "docking images", "slippable classes"})
     CHECK(loud.err.find(std::string("[microtiles] ") + stage + "...\n") != std::string::npos);
+  CHECK(loud.err.find("[microtiles] writing " + out.string() + ": done in ") != std::string::npos);
+  // The readers' stages (quadratic in repetition when the compact form is expanded): silent off
+  // a terminal, shown by --verbose, in the commands that read a decomposition.
+  for (const char* cmd : {"groups", "query", "rules"}) {
+    std::vector<std::string> args{cmd, out.string()};
+    if (std::string(cmd) == "query") args.insert(args.end(), {"--class", "0"});
+    const Run plain = run(args);
+    INFO(cmd << " stderr: " << plain.err);
+    CHECK(plain.code == 0);
+    CHECK(plain.err.empty());
+    args.push_back("--verbose");
+    const Run told = run(args);
+    INFO(cmd << " --verbose stderr: " << told.err);
+    CHECK(told.code == 0);
+    const std::string json = out.string() + "/decomposition.json";
+    CHECK(told.err.find("[microtiles] reading " + json + ": done in ") != std::string::npos);
+    CHECK(told.err.find("[microtiles] F_o from the compact form: done in ") != std::string::npos);
+  }
 }
 
 // On a terminal (a pseudo-terminal here): one line per stage, redrawn in place with "\r" and

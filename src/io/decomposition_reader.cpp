@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <optional>
 #include <string_view>
 #include <functional>
 #include <tuple>
@@ -22,6 +23,7 @@
 #include <vector>
 
 #include "io/compact_fo.hpp"
+#include "util/progress.hpp"
 #include "microtiles/scene.hpp"
 
 namespace microtiles {
@@ -371,13 +373,19 @@ Decomposition parse(const json& j) {
   parse_classes(j, d);
   parse_adjacency(j, d);
   parse_stats(j, d);
+  return d;
+}
+
+// The lists the compact form stands for: a stage of its own, as it is quadratic in repetition
+// (64 keeps: 12 s).
+void expand(Decomposition& d) {
+  ProgressStage stage("F_o from the compact form", 0);
   try {
     expand_compact_fo(d);
   } catch (const std::invalid_argument& e) {
     bad(e.what());
   }
   check_docking_images(d);
-  return d;
 }
 
 }  // namespace
@@ -385,6 +393,7 @@ Decomposition parse(const json& j) {
 // The parse of decomposition.json's text, with one-line messages naming `label` (no nlohmann
 // internals). Nesting is bounded first: the writer nests 6 levels, and json::dump recurses.
 Decomposition read_decomposition_text(std::string_view text, const std::string& label) {
+  std::optional<ProgressStage> reading(std::in_place, "reading " + label, 0);
   constexpr int kMaxDepth = 64;
   {
     int depth = 0;
@@ -413,7 +422,11 @@ Decomposition read_decomposition_text(std::string_view text, const std::string& 
     throw InputError(label + ": not valid JSON");
   }
   try {
-    return parse(j);
+    Decomposition d = parse(j);
+    j = json();  // its memory back before the lists are made
+    reading.reset();
+    expand(d);
+    return d;
   } catch (const Malformed& m) {
     throw InputError(one_line(label + ": malformed: " + m.what));
   } catch (const json::exception& e) {

@@ -27,6 +27,7 @@
 #include "io/atomic_file.hpp"
 #include "geometry/cdt_domains.hpp"
 #include "microtiles/queries.hpp"
+#include "util/progress.hpp"
 #include "util/splitmix64.hpp"
 
 namespace microtiles {
@@ -601,6 +602,7 @@ void write_summary_json(const Decomposition& d, std::ostream& out) {
 void write_decomposition_files(const Decomposition& d, const std::string& dir,
                                const std::vector<std::pair<std::string, std::string>>& extra,
                                const WriteOptions& options) {
+  ProgressStage stage("writing " + dir, 0);
   make_output_dir(dir, "the output folder");
   OutputSet set;
   write_ply(d, set.add(dir + "/tiles.ply"));
