@@ -275,7 +275,7 @@ void Engine::slippable_classes(const Tiling& tiling, UnionFind& cuf, Decompositi
 
 namespace {
 
-// A site's docking images as a table over (j, g), -2 where it says nothing (its own identity).
+// A site's docking images as a table over (j, g), -2 where it says nothing.
 bool compatible(const std::vector<int>& carrier, const std::vector<int>& table) {
   for (size_t s = 0; s < table.size(); ++s)
     if (carrier[s] != -2 && table[s] != -2 && carrier[s] != table[s]) return false;
@@ -321,9 +321,11 @@ bool Engine::compact_class(TileClass& k, const std::vector<std::vector<int>>& do
   for (size_t i = 0; i < n; ++i) {
     const TileInstance& sigma = D.instances[size_t(k.instances[i])];
     if (docked[size_t(sigma.id)].empty()) continue;
-    std::vector<int> slot(sigma.motions.size(), -1);  // (j, g) of U C_σ per motion U of σ
+    // (j, g) of U C_σ per motion U of σ; the identity's slot holds the site's other end, so that
+    // only sites that are images of each other share a table (a copy of τ_0's part reads its
+    // neighbours there, pipeline/parts.hpp).
+    std::vector<int> slot(sigma.motions.size(), -1);
     for (size_t u = 0; u < sigma.motions.size(); ++u) {
-      if (sigma.motions[u] == 0) continue;  // the identity docks by definition
       const int V = table_->product(sigma.motions[u], canonical[i]);
       const auto it = std::lower_bound(rho.motions.begin(), rho.motions.end(), V);
       if (V < 0 || it == rho.motions.end() || *it != V) return false;
