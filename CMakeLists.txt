@@ -50,6 +50,7 @@ add_library(microtiles STATIC
   src/pipeline/instances.cpp
   src/pipeline/motion_table.cpp
   src/pipeline/overlay.cpp
+  src/pipeline/parts.cpp
   src/pipeline/sheets.cpp
   src/pipeline/window_geometry.cpp
   src/pipeline/windows.cpp

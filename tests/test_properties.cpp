@@ -28,7 +28,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <functional>
+#include <map>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -44,6 +47,9 @@
 using namespace scenes;
 using microtiles::decompose;
 using microtiles::Routes;
+using microtiles::TileAdjacency;
+using microtiles::TileClass;
+using microtiles::TilePiece;
 
 namespace {
 
@@ -339,6 +345,174 @@ TEST_CASE("motion products on the translation lattice agree with rational produc
       check_same_classes(exact, lattice);
     }
   }
+}
+
+namespace {
+// Where an instance lies: the area-weighted centroid of its pieces' display loops (holes
+// subtracted). Only to pair the instances of two routes, which sample curved borders in
+// different charts (within the tolerance r/100).
+std::array<double, 3> centroid(const TileInstance& t) {
+  std::array<double, 3> sum{0, 0, 0};
+  double weight = 0;
+  for (const TilePiece& p : t.pieces)
+    for (size_t l = 0; l < p.loops.size(); ++l) {
+      const auto& L = p.loops[l];
+      std::array<double, 3> c{0, 0, 0}, n{0, 0, 0};
+      double area2 = 0;  // |fan normal sum|, the loop's doubled area
+      for (size_t i = 1; i + 1 < L.size(); ++i) {
+        std::array<double, 3> u, v;
+        for (int k = 0; k < 3; ++k) {
+          u[size_t(k)] = L[i][size_t(k)] - L[0][size_t(k)];
+          v[size_t(k)] = L[i + 1][size_t(k)] - L[0][size_t(k)];
+        }
+        const std::array<double, 3> x{u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+        for (int k = 0; k < 3; ++k) n[size_t(k)] += x[size_t(k)];
+      }
+      const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+      if (len == 0) continue;
+      for (size_t i = 1; i + 1 < L.size(); ++i) {
+        std::array<double, 3> u, v;
+        for (int k = 0; k < 3; ++k) {
+          u[size_t(k)] = L[i][size_t(k)] - L[0][size_t(k)];
+          v[size_t(k)] = L[i + 1][size_t(k)] - L[0][size_t(k)];
+        }
+        const double a = ((u[1] * v[2] - u[2] * v[1]) * n[0] + (u[2] * v[0] - u[0] * v[2]) * n[1] + (u[0] * v[1] - u[1] * v[0]) * n[2]) / len;
+        area2 += a;
+        for (int k = 0; k < 3; ++k) c[size_t(k)] += a * (L[0][size_t(k)] + L[i][size_t(k)] + L[i + 1][size_t(k)]) / 3;
+      }
+      const double w = l == 0 ? 1.0 : -1.0;  // loops[0] outer, then holes
+      for (int k = 0; k < 3; ++k) sum[size_t(k)] += w * c[size_t(k)];
+      weight += w * area2;
+    }
+  for (double& x : sum) x = weight != 0 ? x / weight : 0;
+  return sum;
+}
+
+// match[i]: the instance of `ref` that is instance i of `d`: same kind, direction, F_o set (exact)
+// and area, and the only such one whose centroid lies within 1e-2.
+std::vector<int> match_instances(const Decomposition& d, const Decomposition& ref) {
+  REQUIRE(d.instances.size() == ref.instances.size());
+  std::vector<std::array<double, 3>> at;
+  std::vector<std::set<RigidMotion>> fo;
+  for (const TileInstance& t : ref.instances) {
+    at.push_back(centroid(t));
+    fo.push_back(fo_set(ref, t));
+  }
+  std::vector<int> match;
+  std::set<int> used;
+  for (const TileInstance& t : d.instances) {
+    const auto c = centroid(t);
+    const std::set<RigidMotion> f = fo_set(d, t);
+    std::vector<int> found;
+    for (const TileInstance& u : ref.instances) {
+      const size_t j = size_t(u.id);
+      if (u.kind != t.kind || u.direction != t.direction || std::fabs(u.area - t.area) > 1e-9 || fo[j] != f) continue;
+      double dist = 0;
+      for (int k = 0; k < 3; ++k) dist = std::max(dist, std::fabs(at[j][size_t(k)] - c[size_t(k)]));
+      if (dist < 1e-2) found.push_back(u.id);
+    }
+    INFO("instance " << t.id);
+    REQUIRE(found.size() == 1);
+    REQUIRE(used.insert(found[0]).second);
+    match.push_back(found[0]);
+  }
+  return match;
+}
+
+// The same decomposition up to numbering: instances paired by match_instances(), then the
+// classes as partitions, every F_o with its images, the adjacency pairs with their docking
+// images, the union of F_o and completeness.
+void check_same_as_sets(const Decomposition& ref, const Decomposition& d) {
+  const std::vector<int> m = match_instances(d, ref);
+  auto mapped = [&](int i) { return i < 0 ? -1 : m[size_t(i)]; };
+  std::set<std::set<int>> classes, ref_classes;
+  for (const TileClass& k : d.classes) {
+    std::set<int> c;
+    for (int i : k.instances) c.insert(m[size_t(i)]);
+    classes.insert(c);
+  }
+  for (const TileClass& k : ref.classes) ref_classes.insert(std::set<int>(k.instances.begin(), k.instances.end()));
+  CHECK(classes == ref_classes);
+  auto images_by_motion = [](const Decomposition& x, const TileInstance& t, const std::vector<int>& images, auto map) {
+    std::map<RigidMotion, int> out;
+    for (size_t k = 0; k < t.motions.size(); ++k) out.emplace(x.motions[size_t(t.motions[k])], map(images[k]));
+    return out;
+  };
+  auto same = [](int i) { return i; };
+  for (const TileInstance& t : d.instances) {
+    const TileInstance& u = ref.instances[size_t(m[size_t(t.id)])];
+    CHECK(images_by_motion(d, t, t.images, mapped) == images_by_motion(ref, u, u.images, same));
+  }
+  std::map<std::pair<int, int>, const TileAdjacency*> ref_adjacency;
+  for (const TileAdjacency& a : ref.adjacency) ref_adjacency.emplace(std::make_pair(a.a, a.b), &a);
+  REQUIRE(d.adjacency.size() == ref.adjacency.size());
+  for (const TileAdjacency& a : d.adjacency) {
+    const auto key = std::minmax(m[size_t(a.a)], m[size_t(a.b)]);
+    const auto it = ref_adjacency.find(key);
+    REQUIRE(it != ref_adjacency.end());
+    const TileAdjacency& b = *it->second;
+    CHECK(std::fabs(a.length - b.length) < 1e-9);
+    REQUIRE(a.images.size() == b.images.size());
+    if (a.images.empty()) continue;
+    const TileInstance& tau = d.instances[size_t(d.instances[size_t(a.a)].kind == TileKind::Discrete ? a.a : a.b)];
+    const TileInstance& ref_tau = ref.instances[size_t(m[size_t(tau.id)])];
+    CHECK(images_by_motion(d, tau, a.images, mapped) == images_by_motion(ref, ref_tau, b.images, same));
+  }
+  CHECK(std::set<RigidMotion>(d.motions.begin(), d.motions.end()) == std::set<RigidMotion>(ref.motions.begin(), ref.motions.end()));
+  CHECK(d.motions.size() == ref.motions.size());
+  CHECK(d.complete == ref.complete);
+}
+
+// A mesh of a loaded scene, for moving and merging copies.
+Mesh mesh_of(const Scene& s) { return {s.vertices(), s.triangles()}; }
+}  // namespace
+
+namespace {
+// Two routes to a scene of separated copies of parts (Routes::congruent_parts): one copy of each
+// part decomposed and the result moved to the others, against the whole scene at once, in every
+// convention; `copies` counted by hand.
+void check_parts_route(const Mesh& mesh, int copies) {
+  const Scene scene = to_scene(mesh);
+  Routes whole;
+  whole.congruent_parts = false;
+  for (const Convention& conv : kConventions) {
+    DYNAMIC_SECTION(conv.name) {
+      const Options opt = in_convention(options("1/4"), conv);
+      const Decomposition by_parts = decompose(scene, opt), at_once = decompose(scene, opt, whole);
+      CHECK(by_parts.stats.copied_parts == copies);
+      CHECK(at_once.stats.copied_parts == 0);
+      check_same_as_sets(at_once, by_parts);
+      CHECK(check_compact_fo(by_parts) == "");
+      CHECK(check_fo_algebra(by_parts) == "");
+    }
+  }
+}
+
+Mesh shifted(const Mesh& m, const Vec3& t) { return transformed(m, make_motion({1, 0, 0, 0, 1, 0, 0, 0, 1}, t)); }
+}  // namespace
+
+// A 2 x 2 grid of keeps (keep.off spans [0, 4] x [0, 4] in x and y; 6 apart leaves gaps of
+// 2 > 2 r): 3 copies of the first keep.
+TEST_CASE("parts moved to their copies agree with the whole scene: 2 x 2 keeps", "[properties][parts]") {
+  const Mesh keep = mesh_of(Scene::load(data_path("keep.off")));
+  check_parts_route(merged({keep, shifted(keep, Vec3(6, 0, 0)), shifted(keep, Vec3(0, 6, 0)), shifted(keep, Vec3(6, 6, 0))}), 3);
+}
+
+// An L prism and a copy turned by 90° about z, two boxes 2 x 3 x 5 and a third split along the
+// other diagonals (the same shape, not the same triangles: a part of its own), 20 apart: 2 copies.
+TEST_CASE("parts moved to their copies agree with the whole scene: turned and re-triangulated parts", "[properties][parts]") {
+  const Mesh l_prism = mesh_of(Scene::load(data_path("l_prism.off")));
+  const RigidMotion quarter_z = make_motion({0, -1, 0, 1, 0, 0, 0, 0, 1}, Vec3(20, 0, 0));
+  check_parts_route(merged({l_prism, transformed(l_prism, quarter_z), box_mesh(2, 3, 5, QuadSplit::Diagonal, 4, Vec3(0, -20, 0)),
+                            box_mesh(2, 3, 5, QuadSplit::Diagonal, 4, Vec3(20, -20, 0)),
+                            box_mesh(2, 3, 5, QuadSplit::Flipped, 4, Vec3(40, -20, 0))}),
+                    2);
+}
+
+// Bundled scenes of several parts, none a copy of another: the whole-scene route.
+TEST_CASE("scenes without separated copies are decomposed whole", "[properties][parts]") {
+  for (const char* name : {"sculptures.off", "seven_boxes.off", "mirror_pair.off"})
+    CHECK(decompose(Scene::load(data_path(name)), options("1/4")).stats.copied_parts == 0);
 }
 
 TEST_CASE("window erosions decided from generators agree with the conic erosion", "[properties][covering]") {

@@ -115,6 +115,10 @@ struct Stats {
   // place (Options::carry_congruent_cells).
   long long cells_computed = 0, cells_carried = 0;
   long long cubes = 0;  // voxel method: occupied cubes
+  // Parts of S decomposed as exact copies of another part, apart from every other part by more
+  // than 2 r (src/pipeline/parts.hpp): frames, candidates, motions, windows and cells above then
+  // count the work on one copy of each part; 0 when the whole scene was decomposed.
+  int copied_parts = 0;
   std::optional<PruningStats> pruning;  // voxel method
   StageSeconds seconds;
 };

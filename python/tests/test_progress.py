@@ -6,8 +6,9 @@ from conftest import SOURCE
 
 KEEP = SOURCE / "data/keep.off"
 # The exact engine's stages in the order of SPEC §2 (src/pipeline/decompose.cpp).
-STAGES = ["candidates", "slippage", "regions and overlay", "instances", "adjacency", "classes",
-          "docking images", "slippable classes"]
+# "congruent parts" looks for separated copies first (the keep is one part: the whole scene follows).
+STAGES = ["congruent parts", "candidates", "slippage", "regions and overlay", "instances", "adjacency",
+          "classes", "docking images", "slippable classes"]
 
 
 @pytest.fixture

@@ -1,9 +1,12 @@
 #include "io/compact_fo.hpp"
 
+#include "pipeline/motion_table.hpp"  // the integer lattice of translations
+
 #include <algorithm>
 #include <array>
 #include <map>
 #include <numeric>
+#include <optional>
 #include <stdexcept>
 #include <unordered_map>
 
@@ -12,9 +15,6 @@ namespace microtiles {
 namespace {
 
 [[noreturn]] void bad(const std::string& what) { throw std::invalid_argument(what); }
-
-// F_o entries (motion, image) plus docking images the reader expands at most: ~2 GB of lists.
-constexpr long double kMaxExpandedEntries = 1e8;
 
 // The compact fields of every class that has them, checked against each other (not against
 // geometry): representative first, stabiliser sorted and holding the identity, one canonical
@@ -135,7 +135,7 @@ std::string check_compact_fo(const Decomposition& d) {
   return "";
 }
 
-void expand_compact_fo(Decomposition& d) {
+void expand_compact_fo(Decomposition& d, long double max_entries) {
   check_structure(d);
   // The classes to expand: compact ones with an instance or a docking site lacking its list.
   std::vector<char> expand(d.classes.size(), 0);
@@ -167,9 +167,9 @@ void expand_compact_fo(Decomposition& d) {
       const TileClass& k = d.classes[size_t(d.instances[i].cls)];
       entries_total += static_cast<long double>(docked[i].size()) * k.instances.size() * k.stabilizer.size();
     }
-  if (entries_total > kMaxExpandedEntries)
+  if (entries_total > max_entries)
     bad("its compact F_o expands to " + std::to_string(static_cast<long long>(entries_total)) +
-        " list entries, more than the reader's limit of " + std::to_string(static_cast<long long>(kMaxExpandedEntries)));
+        " list entries, more than the reader's limit of " + std::to_string(static_cast<long long>(max_entries)));
 
   // Every motion once, as (rotation, translation): the file's, then the products. Rotations are
   // few (interned, their products tabled); a product is then R_a t_b + t_a, without GMP for
@@ -235,8 +235,47 @@ void expand_compact_fo(Decomposition& d) {
     if (added) values.push_back({rotation, std::move(t)});
     return it->second;
   };
+  // The lattice route: when every rotation is a signed permutation and the translations lie on
+  // Z^3 / D with 62-bit numerators (decimal input), every product stays on that lattice and is
+  // found as a 128-bit vector D t (GMP only for the distinct ones, at the end).
+  using Lattice = std::array<__int128, 3>;
+  for (const RigidMotion& m : d.motions) intern_rotation(m.R);
+  std::optional<IntegerLattice> lattice;
+  if (std::all_of(rotations.begin(), rotations.end(), [](const Rotation& r) { return r.permutation; })) {
+    std::vector<const Vec3*> points;
+    for (const RigidMotion& m : d.motions) points.push_back(&m.t);
+    lattice = integer_lattice(points);
+  }
+  std::unordered_map<LatticeMotionKey, int, LatticeMotionKeyHash> lattice_of;
+  std::vector<Lattice> lattice_t;  // per value, on the lattice route
+  auto intern_on_lattice = [&](int rotation, const Lattice& t) {
+    const auto [it, added] = lattice_of.emplace(LatticeMotionKey{rotation, t}, static_cast<int>(values.size()));
+    if (added) {
+      values.push_back({rotation, Vec3()});  // its rationals at the end
+      lattice_t.push_back(t);
+    }
+    return it->second;
+  };
+  auto rotate_on_lattice = [&](int r, const Lattice& v) {
+    const Rotation& rot = rotations[size_t(r)];
+    Lattice out;
+    for (int i = 0; i < 3; ++i) out[size_t(i)] = rot.sign[size_t(i)] > 0 ? v[size_t(rot.axis[size_t(i)])] : -v[size_t(rot.axis[size_t(i)])];
+    return out;
+  };
+  auto plus = [](Lattice a, const Lattice& b) {
+    for (int c = 0; c < 3; ++c) a[size_t(c)] += b[size_t(c)];
+    return a;
+  };
   std::vector<int> file_temp;
-  for (const RigidMotion& m : d.motions) file_temp.push_back(intern(intern_rotation(m.R), m.t));
+  for (size_t m = 0; m < d.motions.size(); ++m) {
+    const int r = intern_rotation(d.motions[m].R);
+    if (lattice) {
+      const auto& x = lattice->scaled[m];
+      file_temp.push_back(intern_on_lattice(r, {x[0], x[1], x[2]}));
+    } else {
+      file_temp.push_back(intern(r, d.motions[m].t));
+    }
+  }
   struct Entry {
     int motion;  // temporary id, then final
     int image, slot;
@@ -245,6 +284,31 @@ void expand_compact_fo(Decomposition& d) {
   for (const TileClass& k : d.classes) {
     if (!expand[size_t(k.id)]) continue;
     const size_t order = k.stabilizer.size();
+    if (lattice) {
+      std::vector<std::pair<int, Lattice>> Cg;  // C_j g, by slot
+      for (int j : k.instances) {
+        const int C = file_temp[size_t(d.instances[size_t(j)].canonical)];
+        for (int g : k.stabilizer) {
+          const int G = file_temp[size_t(g)];
+          const int rc = values[size_t(C)].rotation;
+          Cg.emplace_back(times(rc, values[size_t(G)].rotation), plus(rotate_on_lattice(rc, lattice_t[size_t(G)]), lattice_t[size_t(C)]));
+        }
+      }
+      for (int i : k.instances) {
+        // C_i^-1 = (R^T, -R^T t).
+        const int C = file_temp[size_t(d.instances[size_t(i)].canonical)];
+        const int inverse_rotation = intern_rotation(d.motions[size_t(d.instances[size_t(i)].canonical)].inverse().R);
+        Lattice minus_t = lattice_t[size_t(C)];
+        for (__int128& c : minus_t) c = -c;
+        const Lattice inverse_t = rotate_on_lattice(inverse_rotation, minus_t);
+        auto& e = entries[size_t(i)];
+        e.reserve(Cg.size());
+        for (size_t s = 0; s < Cg.size(); ++s)  // (C_j g) C_i^-1
+          e.push_back({intern_on_lattice(times(Cg[s].first, inverse_rotation), plus(rotate_on_lattice(Cg[s].first, inverse_t), Cg[s].second)),
+                       k.instances[s / order], static_cast<int>(s)});
+      }
+      continue;
+    }
     std::vector<Interned> Cg;  // C_j g, by slot
     for (int j : k.instances) {
       const Interned& C = values[size_t(file_temp[size_t(d.instances[size_t(j)].canonical)])];
@@ -279,8 +343,15 @@ void expand_compact_fo(Decomposition& d) {
     if ((a == identity) != (b == identity)) return a == identity;
     const Interned &x = values[size_t(a)], &y = values[size_t(b)];
     if (x.rotation != y.rotation) return rotation_rank[size_t(x.rotation)] < rotation_rank[size_t(y.rotation)];
+    if (lattice) return lattice_t[size_t(a)] < lattice_t[size_t(b)];  // D > 0: the order of t
     return x.t < y.t;
   });
+  if (lattice)
+    for (size_t v = 0; v < values.size(); ++v)
+      for (int c = 0; c < 3; ++c) {
+        values[v].t[c] = Rational(int128_to_mpz(lattice_t[v][size_t(c)]), lattice->D);
+        values[v].t[c].canonicalize();
+      }
   std::vector<int> final_of(values.size());
   for (size_t r = 0; r < by_value.size(); ++r) final_of[size_t(by_value[r])] = static_cast<int>(r);
   auto renumbered = [&](int file_id) { return final_of[size_t(file_temp[size_t(file_id)])]; };

@@ -30,7 +30,10 @@ std::string check_compact_fo(const Decomposition& d);
 // came without them, and the docking images of the adjacencies that name a carrier. The motions
 // then become the identity and the union of every F_o sorted (as the engine numbers them), the
 // ids of the compact form renumbered with them. Throws std::invalid_argument on an inconsistent
-// compact form (a damaged file), naming what.
-void expand_compact_fo(Decomposition& d);
+// compact form (a damaged file), naming what, and when the lists would hold more than
+// `max_entries` entries (the reader's bound on what a few bytes of file may ask for).
+constexpr long double kReaderMaxFoEntries = 1e8;  // ~2 GB of lists
+constexpr long double kUnboundedFoEntries = 1e300;
+void expand_compact_fo(Decomposition& d, long double max_entries = kReaderMaxFoEntries);
 
 }  // namespace microtiles

@@ -347,6 +347,7 @@ void parse_stats(const json& j, Decomposition& d) {
     get("frames", d.stats.frames);
     get("candidates", d.stats.candidates);
     get("motions", d.stats.motions);
+    get("copied_parts", d.stats.copied_parts);
   }
 }
 

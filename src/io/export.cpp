@@ -443,6 +443,7 @@ void write_json(const Decomposition& d, std::ostream& out, const WriteOptions& w
   st["tiles"] = d.instances.size();
   st["classes"] = d.classes.size();
   if (d.method == "voxel") st["cubes"] = s.cubes;
+  if (s.copied_parts > 0) st["copied_parts"] = s.copied_parts;
   if (d.method == "exact") {
     st["windows"] = {{"eroded", s.windows_eroded}, {"covered", s.windows_covered}};
     st["cells"] = {{"computed", s.cells_computed}, {"carried", s.cells_carried}};

@@ -3,6 +3,7 @@
 #include "microtiles/decompose.hpp"
 
 #include "pipeline/engine.hpp"
+#include "pipeline/parts.hpp"
 
 #include "util/core_sandbox.hpp"
 
@@ -87,6 +88,8 @@ void Engine::find_candidates(Decomposition& D) {
 
 Decomposition decompose(const Scene& scene, const Options& options, const Routes& routes) {
   CoreSandbox sandbox;  // CORE's diagnostics file, for library callers too
+  if (routes.congruent_parts)
+    if (std::optional<Decomposition> d = pipeline::decompose_by_parts(scene, options, routes)) return std::move(*d);
   pipeline::Engine e(scene, options, routes);
   return e.run();
 }

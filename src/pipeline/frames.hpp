@@ -218,18 +218,8 @@ struct Builder {
   mpz_class anchor_den = 1;
   std::vector<std::array<int64_t, 3>> anchor_D;  // per frame
   std::vector<std::optional<IntegerRotation>> int_rotation;  // per rotation_table entry
-  struct IntKey {
-    int rotation;
-    std::array<__int128, 3> t;  // q D t
-    bool operator==(const IntKey& o) const { return rotation == o.rotation && t == o.t; }
-  };
-  struct IntKeyHash {
-    size_t operator()(const IntKey& k) const {
-      uint64_t h = splitmix64(static_cast<uint64_t>(k.rotation));
-      for (const __int128 c : k.t) h = splitmix64(h ^ static_cast<uint64_t>(c) ^ splitmix64(static_cast<uint64_t>(c >> 64)));
-      return static_cast<size_t>(h);
-    }
-  };
+  using IntKey = LatticeMotionKey;  // t = q D t
+  using IntKeyHash = LatticeMotionKeyHash;
   // (rotation, q D t) -> source frames, open addressing with the keys in the slots: one cache
   // line per lookup where a node map costs two (the pairs are tens of millions on 64 copies).
   struct IntFound {
@@ -274,14 +264,6 @@ struct Builder {
       anchor_D = std::move(lattice->scaled);
     }
   }
-  static mpz_class to_mpz(__int128 x) {
-    const bool negative = x < 0;
-    const unsigned __int128 u = negative ? -static_cast<unsigned __int128>(x) : static_cast<unsigned __int128>(x);
-    mpz_class z(static_cast<unsigned long>(u >> 64));
-    z <<= 64;
-    z += mpz_class(static_cast<unsigned long>(u & ~0UL));
-    return negative ? mpz_class(-z) : z;
-  }
   // The integer route's motions as rationals, joined to those found on the rational route.
   void settle_found() {
     for (size_t e = 0; e < found_int.keys.size(); ++e) {
@@ -290,7 +272,7 @@ struct Builder {
       const mpz_class den = int_rotation[size_t(k.rotation)]->q * anchor_den;
       Vec3 t;
       for (int c = 0; c < 3; ++c) {
-        t[c] = Rational(to_mpz(k.t[c]), den);
+        t[c] = Rational(int128_to_mpz(k.t[c]), den);
         t[c].canonicalize();
       }
       auto [into, fresh] = found.try_emplace({k.rotation, std::move(t)});

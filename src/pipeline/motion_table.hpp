@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "microtiles/motion.hpp"
+#include "util/splitmix64.hpp"
 
 namespace microtiles {
 
@@ -33,6 +34,29 @@ struct IntegerLattice {
   std::vector<std::array<int64_t, 3>> scaled;
 };
 std::optional<IntegerLattice> integer_lattice(const std::vector<const Vec3*>& points);
+// A motion on those routes: a rotation id and its translation as a 128-bit lattice vector, with a
+// hash that needs no GMP.
+struct LatticeMotionKey {
+  int rotation;
+  std::array<__int128, 3> t;
+  bool operator==(const LatticeMotionKey& o) const { return rotation == o.rotation && t == o.t; }
+};
+struct LatticeMotionKeyHash {
+  size_t operator()(const LatticeMotionKey& k) const {
+    uint64_t h = splitmix64(static_cast<uint64_t>(k.rotation));
+    for (const __int128 c : k.t) h = splitmix64(h ^ static_cast<uint64_t>(c) ^ splitmix64(static_cast<uint64_t>(c >> 64)));
+    return static_cast<size_t>(h);
+  }
+};
+// A 128-bit integer of those routes back in GMP.
+inline mpz_class int128_to_mpz(__int128 x) {
+  const bool negative = x < 0;
+  const unsigned __int128 u = negative ? -static_cast<unsigned __int128>(x) : static_cast<unsigned __int128>(x);
+  mpz_class z(static_cast<unsigned long>(u >> 64));
+  z <<= 64;
+  z += mpz_class(static_cast<unsigned long>(u & ~0UL));
+  return negative ? mpz_class(-z) : z;
+}
 
 class MotionTable {
  public:

@@ -1,6 +1,7 @@
 // Switches between two exact routes to one answer, for the tests that compare them (CGAL's model:
 // tests that compare two algorithms). Not user settings: every default is the fast route, and
-// every route gives the same decomposition.json.
+// every route gives the same decomposition.json (congruent_parts: the same up to the numbering of
+// instances, classes and motions, and the work counted in "stats").
 #pragma once
 #include "microtiles/decompose.hpp"
 
@@ -16,6 +17,9 @@ struct Routes {
   // Compose candidate motions on integers (exactly, in 128 bits) when their translations lie on a
   // common lattice Z^3 / D (MotionTable); off: on rationals.
   bool integer_products = true;
+  // Decompose one copy of each part of S that recurs apart from the others and move the result to
+  // its copies (pipeline/parts.hpp); off: the whole scene at once.
+  bool congruent_parts = true;
 };
 
 // decompose() along the given routes.
