@@ -79,10 +79,13 @@ struct Copy {
 };
 
 // A proper rational motion mapping part A's triangles onto part B's (under `oriented` with their
-// windings): A's first triangle onto each triangle of B in each vertex order, checked on all.
+// windings): A's first triangle onto each triangle of B in each vertex order, checked on all. A
+// self-similar part (a fine grid) could make that quadratic: past a budget of triangle lookups
+// the parts count as different (the whole scene's route for them: slower, the same result).
 std::optional<Copy> copy_onto(const Scene& scene, const std::vector<int>& A, const std::vector<int>& B, int b_part,
                               bool oriented) {
   if (A.size() != B.size()) return std::nullopt;
+  long long budget = 64 * static_cast<long long>(A.size()) + 4096;
   std::map<Triangle, int> index;
   for (int t : B) index.emplace(triangle_key(triangle_of(scene, t), oriented), t);
   const Triangle a = triangle_of(scene, A[0]);
@@ -97,6 +100,7 @@ std::optional<Copy> copy_onto(const Scene& scene, const std::vector<int>& A, con
         Copy copy{b_part, std::move(*R), {}};
         copy.U.t = c[0] - copy.U.rotate(a[0]);
         for (int k : A) {
+          if (--budget < 0) return std::nullopt;
           Triangle x = triangle_of(scene, k);
           for (Vec3& p : x) p = copy.U.apply(p);
           const auto hit = index.find(triangle_key(std::move(x), oriented));
@@ -370,8 +374,10 @@ std::optional<Decomposition> decompose_by_parts(const Scene& scene, const Option
     rep_of_part.assign(parts.size(), -1);
     for (int p = 0; p < static_cast<int>(parts.size()); ++p) {
       std::vector<int>& reps = reps_by_signature[signature(scene, parts[size_t(p)])];
-      for (int q : reps)
-        if (auto c = copy_onto(scene, parts[size_t(q)], parts[size_t(p)], p, options.oriented)) {
+      // A few representatives per signature are tried (more would be quadratic in the parts).
+      constexpr size_t kTried = 8;
+      for (size_t r = 0; r < reps.size() && r < kTried; ++r)
+        if (const int q = reps[r]; auto c = copy_onto(scene, parts[size_t(q)], parts[size_t(p)], p, options.oriented)) {
           rep_of_part[size_t(p)] = q;
           copies.push_back(std::move(*c));
           break;
