@@ -45,8 +45,9 @@ struct TileInstance {
   std::vector<int> motions;        // F_o as indices into Decomposition::motions (discrete only)
   std::vector<int> images;         // images[k]: the instance motions[k] maps this one onto (-1: not found)
   // F_o in compact form (SPEC §4, microtiles/2): a motion of F_o(τ_0) mapping the class's
-  // representative τ_0 onto this instance (the least id; the identity for τ_0), or -1 when the
-  // class has no compact form (voxel classes need not be orbits).
+  // representative τ_0 onto this instance (the least id, or U C_τ on a copy U(τ) of a separated
+  // part; the identity for τ_0), or -1 when the class has no compact form (voxel classes need
+  // not be orbits).
   int canonical = -1;
   std::optional<Vec3> direction;   // extrusion only
   double area = 0;
