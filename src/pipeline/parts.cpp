@@ -154,15 +154,20 @@ class Replication {
     std::vector<std::vector<int>> copies_of_part(parts_.size());
     for (size_t c = 0; c < copies_.size(); ++c) copies_of_part[size_t(rep_part(c))].push_back(static_cast<int>(c));
     std::vector<std::vector<int>> on_part(parts_.size());
-    for (const TileInstance& t : R.instances) on_part[size_t(part_of[size_t(t.id)])].push_back(t.id);
+    index_on_part_.assign(R.instances.size(), -1);
+    for (const TileInstance& t : R.instances) {
+      std::vector<int>& on = on_part[size_t(part_of[size_t(t.id)])];
+      index_on_part_[size_t(t.id)] = static_cast<int>(on.size());
+      on.push_back(t.id);
+    }
 
     // Ids: R's instances keep theirs (each class's representative stays first), then each copy's
     // instances in copy order, in R's order within a copy (so adjacency pairs keep a < b).
     Decomposition D;
-    full_of_.assign(copies_.size(), std::vector<int>(R.instances.size(), -1));
+    full_of_.assign(copies_.size(), {});
     int next = static_cast<int>(R.instances.size());
     for (size_t c = 0; c < copies_.size(); ++c)
-      for (int i : on_part[size_t(rep_part(c))]) full_of_[c][size_t(i)] = next++;
+      for (size_t k = 0; k < on_part[size_t(rep_part(c))].size(); ++k) full_of_[c].push_back(next++);
     D.instances.resize(size_t(next));
 
     // Motions: R's (their ids kept), then the canonical motions of the copies.
@@ -179,7 +184,7 @@ class Replication {
       TileInstance& own = D.instances[size_t(t.id)] = moved_instance(t, -1, t.id, part_of[size_t(t.id)]);
       own.canonical = t.canonical;
       for (int c : copies_of_part[size_t(part_of[size_t(t.id)])]) {
-        const int id = full_of_[size_t(c)][size_t(t.id)];
+        const int id = full_id(c, t.id);
         TileInstance& copy = D.instances[size_t(id)] = moved_instance(t, c, id, part_of[size_t(t.id)]);
         if (t.canonical >= 0) copy.canonical = intern(copies_[size_t(c)].U * R.motions[size_t(t.canonical)]);
       }
@@ -188,11 +193,11 @@ class Replication {
     for (const TileClass& k : R.classes) {
       if (k.kind == TileKind::Discrete && k.representative < 0) throw NotCopyable{"a class without compact form"};
       TileClass out = k;
-      std::vector<std::pair<int, int>> members;  // (copy or -1, R's instance), in full id order
-      for (int i : k.instances) members.emplace_back(-1, i);
-      for (size_t c = 0; c < copies_.size(); ++c)
-        for (int i : k.instances)
-          if (part_of[size_t(i)] == rep_part(c)) members.emplace_back(static_cast<int>(c), i);
+      std::vector<std::pair<int, int>> members;  // (copy or -1, R's instance)
+      for (int i : k.instances) {
+        members.emplace_back(-1, i);
+        for (int c : copies_of_part[size_t(part_of[size_t(i)])]) members.emplace_back(c, i);
+      }
       out.instances.clear();
       for (const auto& [c, i] : members) out.instances.push_back(full_id(c, i));
       std::sort(out.instances.begin(), out.instances.end());
@@ -246,16 +251,19 @@ class Replication {
     std::sort(D.adjacency.begin(), D.adjacency.end(),
               [](const TileAdjacency& x, const TileAdjacency& y) { return std::tie(x.a, x.b) < std::tie(y.a, y.b); });
 
-    for (const ExactPiece& p : R.boundaries) {
+    std::vector<std::vector<int>> boundaries_on(parts_.size());
+    for (size_t b = 0; b < R.boundaries.size(); ++b) {
+      const ExactPiece& p = R.boundaries[b];
       const int part = part_of[size_t(p.instance)];
+      boundaries_on[size_t(part)].push_back(static_cast<int>(b));
       ExactPiece own = p;
       own.plane = full_plane(-1, p.plane, part);
       D.boundaries.push_back(std::move(own));
     }
     for (size_t c = 0; c < copies_.size(); ++c)
-      for (const ExactPiece& p : R.boundaries) {
-        const int part = part_of[size_t(p.instance)];
-        if (part != rep_part(c)) continue;
+      for (int b : boundaries_on[size_t(rep_part(c))]) {
+        const ExactPiece& p = R.boundaries[size_t(b)];
+        const int part = rep_part(c);
         ExactPiece m = p;
         m.instance = full_id(static_cast<int>(c), p.instance);
         m.plane = full_plane(static_cast<int>(c), p.plane, part);
@@ -287,7 +295,7 @@ class Replication {
 
  private:
   int rep_part(size_t c) const { return rep_part_of_copy_[c]; }
-  int full_id(int c, int i) const { return c < 0 ? i : full_of_[size_t(c)][size_t(i)]; }
+  int full_id(int c, int i) const { return c < 0 ? i : full_of_[size_t(c)][size_t(index_on_part_[size_t(i)])]; }
 
   // The whole scene's triangle for R's triangle f (on copy c, or where it is for c = -1).
   int full_face(int c, int f) const {
@@ -350,7 +358,8 @@ class Replication {
   std::vector<int> part_of_triangle_, position_in_part_;
   std::map<std::pair<int, int>, int> face_on_plane_;  // (part, R's plane) -> a face of R there
   std::vector<std::pair<std::array<double, 9>, std::array<double, 3>>> doubles_;  // U per copy, for display
-  std::vector<std::vector<int>> full_of_;  // per copy: R's instance -> its copy's id (-1: another part)
+  std::vector<int> index_on_part_;         // R's instance -> its index among the instances of its part
+  std::vector<std::vector<int>> full_of_;  // per copy: that index -> the copy's instance id
 };
 
 }  // namespace
