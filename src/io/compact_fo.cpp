@@ -246,15 +246,12 @@ void expand_compact_fo(Decomposition& d, long double max_entries) {
     for (const RigidMotion& m : d.motions) points.push_back(&m.t);
     lattice = integer_lattice(points);
   }
-  std::unordered_map<LatticeMotionKey, int, LatticeMotionKeyHash> lattice_of;
-  std::vector<Lattice> lattice_t;  // per value, on the lattice route
+  LatticeMotionIndex lattice_of;  // its keys: the values' D t, on the lattice route
+  auto lattice_t = [&](size_t v) -> const Lattice& { return lattice_of.keys()[v].t; };
   auto intern_on_lattice = [&](int rotation, const Lattice& t) {
-    const auto [it, added] = lattice_of.emplace(LatticeMotionKey{rotation, t}, static_cast<int>(values.size()));
-    if (added) {
-      values.push_back({rotation, Vec3()});  // its rationals at the end
-      lattice_t.push_back(t);
-    }
-    return it->second;
+    const auto [id, added] = lattice_of.insert({rotation, t});
+    if (added) values.push_back({rotation, Vec3()});  // its rationals at the end
+    return id;
   };
   auto rotate_on_lattice = [&](int r, const Lattice& v) {
     const Rotation& rot = rotations[size_t(r)];
@@ -291,14 +288,14 @@ void expand_compact_fo(Decomposition& d, long double max_entries) {
         for (int g : k.stabilizer) {
           const int G = file_temp[size_t(g)];
           const int rc = values[size_t(C)].rotation;
-          Cg.emplace_back(times(rc, values[size_t(G)].rotation), plus(rotate_on_lattice(rc, lattice_t[size_t(G)]), lattice_t[size_t(C)]));
+          Cg.emplace_back(times(rc, values[size_t(G)].rotation), plus(rotate_on_lattice(rc, lattice_t(size_t(G))), lattice_t(size_t(C))));
         }
       }
       for (int i : k.instances) {
         // C_i^-1 = (R^T, -R^T t).
         const int C = file_temp[size_t(d.instances[size_t(i)].canonical)];
         const int inverse_rotation = intern_rotation(d.motions[size_t(d.instances[size_t(i)].canonical)].inverse().R);
-        Lattice minus_t = lattice_t[size_t(C)];
+        Lattice minus_t = lattice_t(size_t(C));
         for (__int128& c : minus_t) c = -c;
         const Lattice inverse_t = rotate_on_lattice(inverse_rotation, minus_t);
         auto& e = entries[size_t(i)];
@@ -343,13 +340,13 @@ void expand_compact_fo(Decomposition& d, long double max_entries) {
     if ((a == identity) != (b == identity)) return a == identity;
     const Interned &x = values[size_t(a)], &y = values[size_t(b)];
     if (x.rotation != y.rotation) return rotation_rank[size_t(x.rotation)] < rotation_rank[size_t(y.rotation)];
-    if (lattice) return lattice_t[size_t(a)] < lattice_t[size_t(b)];  // D > 0: the order of t
+    if (lattice) return lattice_t(size_t(a)) < lattice_t(size_t(b));  // D > 0: the order of t
     return x.t < y.t;
   });
   if (lattice)
     for (size_t v = 0; v < values.size(); ++v)
       for (int c = 0; c < 3; ++c) {
-        values[v].t[c] = Rational(int128_to_mpz(lattice_t[v][size_t(c)]), lattice->D);
+        values[v].t[c] = Rational(int128_to_mpz(lattice_t(v)[size_t(c)]), lattice->D);
         values[v].t[c].canonicalize();
       }
   std::vector<int> final_of(values.size());

@@ -219,38 +219,14 @@ struct Builder {
   std::vector<std::array<int64_t, 3>> anchor_D;  // per frame
   std::vector<std::optional<IntegerRotation>> int_rotation;  // per rotation_table entry
   using IntKey = LatticeMotionKey;  // t = q D t
-  using IntKeyHash = LatticeMotionKeyHash;
-  // (rotation, q D t) -> source frames, open addressing with the keys in the slots: one cache
-  // line per lookup where a node map costs two (the pairs are tens of millions on 64 copies).
+  // (rotation, q D t) -> source frames.
   struct IntFound {
-    struct Slot {
-      IntKey key;
-      int list = -1;  // into lists; -1: empty
-    };
-    std::vector<Slot> slots;
-    size_t mask = 0;
-    std::vector<IntKey> keys;  // per list
-    std::vector<std::vector<int>> lists;
+    LatticeMotionIndex index;
+    std::vector<std::vector<int>> lists;  // per key
     std::vector<int>& operator[](const IntKey& k) {
-      if (2 * (lists.size() + 1) > slots.size()) grow();
-      size_t h = IntKeyHash{}(k) & mask;
-      for (; slots[h].list >= 0; h = (h + 1) & mask)
-        if (slots[h].key == k) return lists[size_t(slots[h].list)];
-      slots[h] = {k, static_cast<int>(lists.size())};
-      keys.push_back(k);
-      lists.emplace_back();
-      return lists.back();
-    }
-    void grow() {
-      std::vector<Slot> old = std::move(slots);
-      slots.assign(std::max<size_t>(1024, 2 * old.size()), Slot{});
-      mask = slots.size() - 1;
-      for (const Slot& o : old)
-        if (o.list >= 0) {
-          size_t h = IntKeyHash{}(o.key) & mask;
-          while (slots[h].list >= 0) h = (h + 1) & mask;
-          slots[h] = o;
-        }
+      const auto [id, added] = index.insert(k);
+      if (added) lists.emplace_back();
+      return lists[size_t(id)];
     }
   } found_int;
 
@@ -266,8 +242,8 @@ struct Builder {
   }
   // The integer route's motions as rationals, joined to those found on the rational route.
   void settle_found() {
-    for (size_t e = 0; e < found_int.keys.size(); ++e) {
-      const IntKey& k = found_int.keys[e];
+    for (size_t e = 0; e < found_int.index.keys().size(); ++e) {
+      const IntKey& k = found_int.index.keys()[e];
       std::vector<int>& sources = found_int.lists[e];
       const mpz_class den = int_rotation[size_t(k.rotation)]->q * anchor_den;
       Vec3 t;

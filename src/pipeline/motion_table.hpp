@@ -9,6 +9,7 @@
 // - with more rotations, whole motions are multiplied and found in a hash of all candidates.
 // Immutable after construction: safe to share between threads.
 #pragma once
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <optional>
@@ -48,6 +49,44 @@ struct LatticeMotionKeyHash {
     return static_cast<size_t>(h);
   }
 };
+// Distinct LatticeMotionKeys numbered in the order they come: open addressing with the keys in
+// the slots, one cache line per lookup where a node map costs two (the candidates' alignments and
+// the compact form's products are tens of millions on 64 copies of a part).
+class LatticeMotionIndex {
+ public:
+  // k's number, and whether k is new.
+  std::pair<int, bool> insert(const LatticeMotionKey& k) {
+    if (2 * (keys_.size() + 1) > slots_.size()) grow();
+    size_t h = LatticeMotionKeyHash{}(k) & mask_;
+    for (; slots_[h].id >= 0; h = (h + 1) & mask_)
+      if (slots_[h].key == k) return {slots_[h].id, false};
+    slots_[h] = {k, static_cast<int>(keys_.size())};
+    keys_.push_back(k);
+    return {slots_[h].id, true};
+  }
+  const std::vector<LatticeMotionKey>& keys() const { return keys_; }
+
+ private:
+  struct Slot {
+    LatticeMotionKey key;
+    int id = -1;  // into keys_; -1: empty
+  };
+  void grow() {
+    std::vector<Slot> old = std::move(slots_);
+    slots_.assign(std::max<size_t>(1024, 2 * old.size()), Slot{});
+    mask_ = slots_.size() - 1;
+    for (const Slot& o : old)
+      if (o.id >= 0) {
+        size_t h = LatticeMotionKeyHash{}(o.key) & mask_;
+        while (slots_[h].id >= 0) h = (h + 1) & mask_;
+        slots_[h] = o;
+      }
+  }
+  std::vector<Slot> slots_;
+  size_t mask_ = 0;
+  std::vector<LatticeMotionKey> keys_;
+};
+
 // A 128-bit integer of those routes back in GMP.
 inline mpz_class int128_to_mpz(__int128 x) {
   const bool negative = x < 0;
