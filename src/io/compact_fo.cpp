@@ -246,12 +246,18 @@ void expand_compact_fo(Decomposition& d, long double max_entries) {
     for (const RigidMotion& m : d.motions) points.push_back(&m.t);
     lattice = integer_lattice(points);
   }
-  LatticeMotionIndex lattice_of;  // its keys: the values' D t, on the lattice route
-  auto lattice_t = [&](size_t v) -> const Lattice& { return lattice_of.keys()[v].t; };
+  // A node map, not LatticeMotionIndex: its slots (64-byte keys at half load) would cost more
+  // memory than the nodes here (64 keeps: 0.63 M keys, ~100 MB more at the peak).
+  std::unordered_map<LatticeMotionKey, int, LatticeMotionKeyHash> lattice_of;
+  std::vector<Lattice> lattice_values;  // per value, on the lattice route
+  auto lattice_t = [&](size_t v) -> const Lattice& { return lattice_values[v]; };
   auto intern_on_lattice = [&](int rotation, const Lattice& t) {
-    const auto [id, added] = lattice_of.insert({rotation, t});
-    if (added) values.push_back({rotation, Vec3()});  // its rationals at the end
-    return id;
+    const auto [it, added] = lattice_of.emplace(LatticeMotionKey{rotation, t}, static_cast<int>(values.size()));
+    if (added) {
+      values.push_back({rotation, Vec3()});  // its rationals at the end
+      lattice_values.push_back(t);
+    }
+    return it->second;
   };
   auto rotate_on_lattice = [&](int r, const Lattice& v) {
     const Rotation& rot = rotations[size_t(r)];
@@ -324,6 +330,7 @@ void expand_compact_fo(Decomposition& d, long double max_entries) {
                      k.instances[s / order], static_cast<int>(s)});
     }
   }
+  lattice_of = {};  // every value is known: its memory back before the motions are made
   // The final numbering: the identity, then by value.
   std::vector<int> by_value(values.size());
   std::iota(by_value.begin(), by_value.end(), 0);

@@ -50,8 +50,8 @@ struct LatticeMotionKeyHash {
   }
 };
 // Distinct LatticeMotionKeys numbered in the order they come: open addressing with the keys in
-// the slots, one cache line per lookup where a node map costs two (the candidates' alignments and
-// the compact form's products are tens of millions on 64 copies of a part).
+// the slots, one cache line per lookup where a node map costs two (the candidates' alignments are
+// tens of millions on 64 copies of a part, most of them repeats).
 class LatticeMotionIndex {
  public:
   // k's number, and whether k is new.
