@@ -8,6 +8,7 @@
 #include <numeric>
 #include <optional>
 #include <stdexcept>
+#include <type_traits>
 #include <unordered_map>
 
 namespace microtiles {
@@ -15,6 +16,19 @@ namespace microtiles {
 namespace {
 
 [[noreturn]] void bad(const std::string& what) { throw std::invalid_argument(what); }
+
+// A translation on the lattice route of expand_compact_fo: D t in 128-bit integers.
+struct LatticeVector {
+  std::array<__int128, 3> x;
+};
+LatticeVector operator+(LatticeVector a, const LatticeVector& b) {
+  for (int c = 0; c < 3; ++c) a.x[size_t(c)] += b.x[size_t(c)];
+  return a;
+}
+LatticeVector operator-(LatticeVector a) {
+  for (__int128& c : a.x) c = -c;
+  return a;
+}
 
 // The compact fields of every class that has them, checked against each other (not against
 // geometry): representative first, stabiliser sorted and holding the identity, one canonical
@@ -238,7 +252,6 @@ void expand_compact_fo(Decomposition& d, long double max_entries) {
   // The lattice route: when every rotation is a signed permutation and the translations lie on
   // Z^3 / D with 62-bit numerators (decimal input), every product stays on that lattice and is
   // found as a 128-bit vector D t (GMP only for the distinct ones, at the end).
-  using Lattice = std::array<__int128, 3>;
   for (const RigidMotion& m : d.motions) intern_rotation(m.R);
   std::optional<IntegerLattice> lattice;
   if (std::all_of(rotations.begin(), rotations.end(), [](const Rotation& r) { return r.permutation; })) {
@@ -249,32 +262,27 @@ void expand_compact_fo(Decomposition& d, long double max_entries) {
   // A node map, not LatticeMotionIndex: its slots (64-byte keys at half load) would cost more
   // memory than the nodes here (64 keeps: 0.63 M keys, ~100 MB more at the peak).
   std::unordered_map<LatticeMotionKey, int, LatticeMotionKeyHash> lattice_of;
-  std::vector<Lattice> lattice_values;  // per value, on the lattice route
-  auto lattice_t = [&](size_t v) -> const Lattice& { return lattice_values[v]; };
-  auto intern_on_lattice = [&](int rotation, const Lattice& t) {
-    const auto [it, added] = lattice_of.emplace(LatticeMotionKey{rotation, t}, static_cast<int>(values.size()));
+  std::vector<LatticeVector> lattice_values;  // per value, on the lattice route
+  auto intern_on_lattice = [&](int rotation, const LatticeVector& t) {
+    const auto [it, added] = lattice_of.emplace(LatticeMotionKey{rotation, t.x}, static_cast<int>(values.size()));
     if (added) {
       values.push_back({rotation, Vec3()});  // its rationals at the end
       lattice_values.push_back(t);
     }
     return it->second;
   };
-  auto rotate_on_lattice = [&](int r, const Lattice& v) {
+  auto rotate_on_lattice = [&](int r, const LatticeVector& v) {
     const Rotation& rot = rotations[size_t(r)];
-    Lattice out;
-    for (int i = 0; i < 3; ++i) out[size_t(i)] = rot.sign[size_t(i)] > 0 ? v[size_t(rot.axis[size_t(i)])] : -v[size_t(rot.axis[size_t(i)])];
+    LatticeVector out;
+    for (int i = 0; i < 3; ++i) out.x[size_t(i)] = rot.sign[size_t(i)] > 0 ? v.x[size_t(rot.axis[size_t(i)])] : -v.x[size_t(rot.axis[size_t(i)])];
     return out;
-  };
-  auto plus = [](Lattice a, const Lattice& b) {
-    for (int c = 0; c < 3; ++c) a[size_t(c)] += b[size_t(c)];
-    return a;
   };
   std::vector<int> file_temp;
   for (size_t m = 0; m < d.motions.size(); ++m) {
     const int r = intern_rotation(d.motions[m].R);
     if (lattice) {
       const auto& x = lattice->scaled[m];
-      file_temp.push_back(intern_on_lattice(r, {x[0], x[1], x[2]}));
+      file_temp.push_back(intern_on_lattice(r, {{x[0], x[1], x[2]}}));
     } else {
       file_temp.push_back(intern(r, d.motions[m].t));
     }
@@ -284,52 +292,39 @@ void expand_compact_fo(Decomposition& d, long double max_entries) {
     int image, slot;
   };
   std::vector<std::vector<Entry>> entries(d.instances.size());
-  for (const TileClass& k : d.classes) {
-    if (!expand[size_t(k.id)]) continue;
-    const size_t order = k.stabilizer.size();
-    if (lattice) {
-      std::vector<std::pair<int, Lattice>> Cg;  // C_j g, by slot
+  // (C_j g) C_i^-1 for every slot (j, g) and instance i of the classes to expand, with C_i^-1 =
+  // (R^T, -R^T t); translations of type T (Vec3, or LatticeVector on the lattice route), value v's
+  // being translation(v), moved by rotate(r, t) and interned by intern_value(r, t).
+  auto expand_classes = [&](auto translation, auto rotate_by, auto intern_value) {
+    using T = std::decay_t<decltype(translation(0))>;
+    for (const TileClass& k : d.classes) {
+      if (!expand[size_t(k.id)]) continue;
+      const size_t order = k.stabilizer.size();
+      std::vector<std::pair<int, T>> Cg;  // C_j g, by slot
       for (int j : k.instances) {
         const int C = file_temp[size_t(d.instances[size_t(j)].canonical)];
+        const int rc = values[size_t(C)].rotation;
         for (int g : k.stabilizer) {
           const int G = file_temp[size_t(g)];
-          const int rc = values[size_t(C)].rotation;
-          Cg.emplace_back(times(rc, values[size_t(G)].rotation), plus(rotate_on_lattice(rc, lattice_t(size_t(G))), lattice_t(size_t(C))));
+          Cg.emplace_back(times(rc, values[size_t(G)].rotation), rotate_by(rc, translation(G)) + translation(C));
         }
       }
       for (int i : k.instances) {
-        // C_i^-1 = (R^T, -R^T t).
         const int C = file_temp[size_t(d.instances[size_t(i)].canonical)];
         const int inverse_rotation = intern_rotation(d.motions[size_t(d.instances[size_t(i)].canonical)].inverse().R);
-        Lattice minus_t = lattice_t(size_t(C));
-        for (__int128& c : minus_t) c = -c;
-        const Lattice inverse_t = rotate_on_lattice(inverse_rotation, minus_t);
+        const T inverse_t = rotate_by(inverse_rotation, -translation(C));
         auto& e = entries[size_t(i)];
         e.reserve(Cg.size());
-        for (size_t s = 0; s < Cg.size(); ++s)  // (C_j g) C_i^-1
-          e.push_back({intern_on_lattice(times(Cg[s].first, inverse_rotation), plus(rotate_on_lattice(Cg[s].first, inverse_t), Cg[s].second)),
+        for (size_t s = 0; s < Cg.size(); ++s)
+          e.push_back({intern_value(times(Cg[s].first, inverse_rotation), rotate_by(Cg[s].first, inverse_t) + Cg[s].second),
                        k.instances[s / order], static_cast<int>(s)});
       }
-      continue;
     }
-    std::vector<Interned> Cg;  // C_j g, by slot
-    for (int j : k.instances) {
-      const Interned& C = values[size_t(file_temp[size_t(d.instances[size_t(j)].canonical)])];
-      for (int g : k.stabilizer) {
-        const Interned& G = values[size_t(file_temp[size_t(g)])];
-        Cg.push_back({times(C.rotation, G.rotation), rotate(C.rotation, G.t) + C.t});
-      }
-    }
-    for (int i : k.instances) {
-      const RigidMotion inverse = d.motions[size_t(d.instances[size_t(i)].canonical)].inverse();
-      const int inverse_rotation = intern_rotation(inverse.R);
-      auto& e = entries[size_t(i)];
-      e.reserve(Cg.size());
-      for (size_t s = 0; s < Cg.size(); ++s)  // (C_j g) C_i^-1
-        e.push_back({intern(times(Cg[s].rotation, inverse_rotation), rotate(Cg[s].rotation, inverse.t) + Cg[s].t),
-                     k.instances[s / order], static_cast<int>(s)});
-    }
-  }
+  };
+  if (lattice)
+    expand_classes([&](int v) { return lattice_values[size_t(v)]; }, rotate_on_lattice, intern_on_lattice);
+  else
+    expand_classes([&](int v) { return values[size_t(v)].t; }, rotate, intern);
   lattice_of = {};  // every value is known: its memory back before the motions are made
   // The final numbering: the identity, then by value.
   std::vector<int> by_value(values.size());
@@ -347,13 +342,13 @@ void expand_compact_fo(Decomposition& d, long double max_entries) {
     if ((a == identity) != (b == identity)) return a == identity;
     const Interned &x = values[size_t(a)], &y = values[size_t(b)];
     if (x.rotation != y.rotation) return rotation_rank[size_t(x.rotation)] < rotation_rank[size_t(y.rotation)];
-    if (lattice) return lattice_t(size_t(a)) < lattice_t(size_t(b));  // D > 0: the order of t
+    if (lattice) return lattice_values[size_t(a)].x < lattice_values[size_t(b)].x;  // D > 0: the order of t
     return x.t < y.t;
   });
   if (lattice)
     for (size_t v = 0; v < values.size(); ++v)
       for (int c = 0; c < 3; ++c) {
-        values[v].t[c] = Rational(int128_to_mpz(lattice_t(v)[size_t(c)]), lattice->D);
+        values[v].t[c] = Rational(int128_to_mpz(lattice_values[v].x[size_t(c)]), lattice->D);
         values[v].t[c].canonicalize();
       }
   std::vector<int> final_of(values.size());

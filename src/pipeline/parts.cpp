@@ -367,11 +367,6 @@ class Replication {
 std::optional<Decomposition> decompose_by_parts(const Scene& scene, const Options& options, const Routes& routes) {
   const auto t_start = Clock::now();
   if (sgn(options.r2) <= 0 || scene.triangles().empty()) return std::nullopt;  // the engine says why
-  // The whole scene's input checks, as the engine makes them (a part of a valid scene passes them).
-  const Features F = extract_features(scene);
-  if (options.oriented) check_orientable(scene, F);
-  check_precision(scene, F, options.r2);
-
   std::vector<std::vector<int>> parts;
   std::vector<int> rep_of_part;
   std::vector<Copy> copies;
@@ -397,8 +392,12 @@ std::optional<Decomposition> decompose_by_parts(const Scene& scene, const Option
       }
     }
   }
-  if (copies.empty()) return std::nullopt;
+  if (copies.empty()) return std::nullopt;  // the engine on the whole scene, features and checks included
   progress_detail(std::to_string(parts.size()) + " parts, " + std::to_string(copies.size()) + " of them copies");
+  // The whole scene's input checks, as the engine makes them (a part of a valid scene passes them).
+  const Features F = extract_features(scene);
+  if (options.oriented) check_orientable(scene, F);
+  check_precision(scene, F, options.r2);
 
   // The representatives' scene: their triangles in the whole scene's order.
   std::vector<int> rep_triangles;
