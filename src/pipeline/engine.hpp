@@ -494,10 +494,10 @@ class Engine {
     return out;
   }
 
-  // Per extrusion instance (its pieces, its direction d): the d-parallel feature lines within r
-  // of it (see Profile).
   // A box holding the given pieces (their outer boxes in space); nullopt when all are empty.
   std::optional<Box3> pieces_box(const std::vector<Piece>& P, const std::vector<int>& pieces) const;  // instances.cpp
+  // Per extrusion instance (its pieces, its direction d): the d-parallel feature lines within r
+  // of it (see Profile).
   std::vector<Profile> extrusion_profiles(const std::vector<Piece>& P, const LineBorders& on_lines,
                                           const std::vector<std::vector<int>>& pieces, const std::vector<Vec3>& dirs);
   std::vector<Rational> sheet_configuration(const std::vector<Piece>& P, const std::vector<int>& pieces);
