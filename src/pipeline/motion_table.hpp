@@ -49,38 +49,46 @@ struct LatticeMotionKeyHash {
     return static_cast<size_t>(h);
   }
 };
-// Distinct LatticeMotionKeys numbered in the order they come: open addressing with the keys in
-// the slots, one cache line per lookup where a node map costs two (the candidates' alignments are
+// Distinct LatticeMotionKeys numbered in the order they come: open addressing over 8-byte slots
+// (an id and 32 bits of the hash), the keys themselves in one array, so a lookup touches a slot
+// and, on a tag match, its key (the candidates' alignments and the compact form's products are
 // tens of millions on 64 copies of a part, most of them repeats).
 class LatticeMotionIndex {
  public:
   // k's number, and whether k is new.
   std::pair<int, bool> insert(const LatticeMotionKey& k) {
     if (2 * (keys_.size() + 1) > slots_.size()) grow();
-    size_t h = LatticeMotionKeyHash{}(k) & mask_;
+    const size_t hash = LatticeMotionKeyHash{}(k);
+    const uint32_t tag = static_cast<uint32_t>(hash >> 32);
+    size_t h = hash & mask_;
     for (; slots_[h].id >= 0; h = (h + 1) & mask_)
-      if (slots_[h].key == k) return {slots_[h].id, false};
-    slots_[h] = {k, static_cast<int>(keys_.size())};
+      if (slots_[h].tag == tag && keys_[size_t(slots_[h].id)] == k) return {slots_[h].id, false};
+    slots_[h] = {static_cast<int>(keys_.size()), tag};
     keys_.push_back(k);
     return {slots_[h].id, true};
   }
   const std::vector<LatticeMotionKey>& keys() const { return keys_; }
+  // The keys, the index emptied (its memory freed first).
+  std::vector<LatticeMotionKey> release_keys() {
+    std::vector<Slot>().swap(slots_);
+    mask_ = 0;
+    return std::move(keys_);
+  }
 
  private:
   struct Slot {
-    LatticeMotionKey key;
     int id = -1;  // into keys_; -1: empty
+    uint32_t tag = 0;
   };
   void grow() {
-    std::vector<Slot> old = std::move(slots_);
-    slots_.assign(std::max<size_t>(1024, 2 * old.size()), Slot{});
+    slots_.assign(std::max<size_t>(1024, 2 * slots_.size()), Slot{});
     mask_ = slots_.size() - 1;
-    for (const Slot& o : old)
-      if (o.id >= 0) {
-        size_t h = LatticeMotionKeyHash{}(o.key) & mask_;
-        while (slots_[h].id >= 0) h = (h + 1) & mask_;
-        slots_[h] = o;
-      }
+    for (size_t id = 0; id < keys_.size(); ++id) {
+      const size_t hash = LatticeMotionKeyHash{}(keys_[id]);
+      size_t h = hash & mask_;
+      while (slots_[h].id >= 0) h = (h + 1) & mask_;
+      slots_[h] = {static_cast<int>(id), static_cast<uint32_t>(hash >> 32)};
+    }
   }
   std::vector<Slot> slots_;
   size_t mask_ = 0;
