@@ -72,6 +72,7 @@ int cmd_decompose(const DecomposeArgs& a) {
   o.tolerance = a.tolerance;
   o.exact_boundaries = a.exact_boundaries;
   o.carry_congruent_cells = a.carry;
+  o.fo_lists = a.fo_lists || a.view;  // else the compact form only: linear in repetition
   Decomposition d = decompose(s, o);
   check_stop();
   std::vector<std::pair<std::string, std::string>> extra;

@@ -598,6 +598,18 @@ void bind_decomposition(py::module_& m) {
       .def_property_readonly(
           "r2", [](const PyDecomposition& p) { return fraction(p.d.options.r2); }, "r squared, exact")
       .def_property_readonly("oriented", [](const PyDecomposition& p) { return p.d.options.oriented; })
+      .def_property_readonly(
+          "fo_lists", [](const PyDecomposition& p) { return p.d.options.fo_lists; },
+          "every instance's F_o listed (False: the compact form only; see expand_fo_lists)")
+      .def(
+          "expand_fo_lists",
+          [](PyDecomposition& p) {
+            run_long([&] {
+              expand_fo_lists(p.d);
+              return 0;
+            });
+          },
+          "make every F_o list, its images and the docking images from the compact form (quadratic in repetition)")
       .def_property_readonly("reflections", [](const PyDecomposition& p) { return p.d.options.reflections; })
       .def_property_readonly(
           "classes", [](const PyDecomposition& p) -> const auto& { return p.d.classes; })
@@ -686,12 +698,13 @@ void bind_decomposition(py::module_& m) {
   m.def(
       "_decompose",
       [](const Scene& scene, const std::string& r, const std::string& r_rel, bool oriented, bool reflections,
-         int threads) {
-        const Options o = make_options(scene, r, r_rel, oriented, reflections, threads, "");
+         int threads, bool fo_lists) {
+        Options o = make_options(scene, r, r_rel, oriented, reflections, threads, "");
+        o.fo_lists = fo_lists;
         return wrap(run_long([&] { return decompose(scene, o); }));
       },
       py::arg("scene"), py::arg("r"), py::arg("r_rel"), py::arg("oriented"), py::arg("reflections"),
-      py::arg("threads"));
+      py::arg("threads"), py::arg("fo_lists"));
 
   m.def(
       "read_decomposition",

@@ -203,9 +203,9 @@ void check_properties(const Case& c) {
   if (d.irrational_unresolved == 0) CHECK(d.complete);
 }
 
-std::string json_without_seconds(const Decomposition& d) {
+std::string json_without_seconds(const Decomposition& d, bool fo_lists = false) {
   std::ostringstream os;
-  microtiles::write_json(d, os);
+  microtiles::write_json(d, os, microtiles::WriteOptions{fo_lists});
   nlohmann::json j = nlohmann::json::parse(os.str());
   REQUIRE(j.contains("stats"));
   REQUIRE(j["stats"].contains("seconds"));
@@ -507,6 +507,46 @@ TEST_CASE("parts moved to their copies agree with the whole scene: turned and re
                             box_mesh(2, 3, 5, QuadSplit::Diagonal, 4, Vec3(20, -20, 0)),
                             box_mesh(2, 3, 5, QuadSplit::Flipped, 4, Vec3(40, -20, 0))}),
                     2);
+}
+
+// Options::fo_lists off against on, both routes, every convention: the compact form alone
+// writes the same decomposition.json, counts the same |{id} ∪ ⋃ F_o|, and expand_fo_lists()
+// gives back the same lists (the --fo-lists output byte for byte). Queries that need the lists
+// refuse the compact form instead of answering from empty lists.
+TEST_CASE("the compact form alone is the decomposition with lists", "[properties][parts][compact]") {
+  const Mesh keep = mesh_of(Scene::load(data_path("keep.off")));
+  const std::vector<std::pair<std::string, Scene>> scenes = {
+      {"2 keeps (copies)", to_scene(merged({keep, shifted(keep, Vec3(6, 0, 0))}))},
+      {"L prism (whole)", Scene::load(data_path("l_prism.off"))},
+      {"mirror pair (whole)", Scene::load(data_path("mirror_pair.off"))},
+  };
+  for (const auto& [name, scene] : scenes)
+    for (const Convention& conv : kConventions) {
+      DYNAMIC_SECTION(name << ", " << conv.name) {
+        const Options opt = in_convention(options("1/4"), conv);
+        Options lean = opt;
+        lean.fo_lists = false;
+        const Decomposition listed = decompose(scene, opt);
+        Decomposition compact = decompose(scene, lean);
+        CHECK(compact.stats.copied_parts == listed.stats.copied_parts);
+        CHECK(compact.stats.fo_motions == static_cast<long long>(listed.motions.size()));
+        CHECK(compact.motions.size() < listed.motions.size());  // some F_o has more than its named motions
+        for (const TileInstance& t : compact.instances) CHECK(t.motions.empty());
+        CHECK(json_without_seconds(compact) == json_without_seconds(listed));
+        CHECK_THROWS_AS(class_motions(compact, 0), microtiles::InputError);
+        CHECK_THROWS_AS(assembly_rules(compact), microtiles::InputError);
+        std::ostringstream os;
+        CHECK_THROWS_AS(microtiles::write_json(compact, os, microtiles::WriteOptions{true}), microtiles::InputError);
+        const std::vector<microtiles::ClassGroup> lean_groups = permutation_groups(compact), groups = permutation_groups(listed);
+        REQUIRE(lean_groups.size() == groups.size());
+        for (size_t g = 0; g < groups.size(); ++g) {
+          CHECK(lean_groups[g].order == groups[g].order);
+          CHECK(lean_groups[g].self_generators.size() == groups[g].self_generators.size());
+        }
+        expand_fo_lists(compact);
+        CHECK(json_without_seconds(compact, true) == json_without_seconds(listed, true));
+      }
+    }
 }
 
 // Bundled scenes of several parts, none a copy of another: the whole-scene route.

@@ -23,6 +23,12 @@ struct Options {
   // congruent parts of later sheets are not computed again; off (--no-carry): every cell computed
   // where it is (the same result, slower).
   bool carry_congruent_cells = true;
+  // Every discrete instance's F_o list, its images and the docking images per motion (n |G_τ|
+  // entries per instance of a class of n: quadratic in repetition). Off (the CLI's default), the
+  // result holds F_o in compact form only (TileClass, TileInstance::canonical) and
+  // expand_fo_lists() makes the lists when they are wanted; the partition, classes and every F_o
+  // are the same.
+  bool fo_lists = true;
 };
 
 // Unassigned: surface a voxel decomposition could not put into a class (tiles of at most the class
@@ -109,6 +115,9 @@ struct Stats {
   int triangles = 0, vertices = 0, planes = 0, feature_edges = 0, feature_lines = 0;
   long long frames = 0, candidates = 0;
   int motions = 0;  // distinct motions tested (exact engine: the candidates, tiles or not)
+  // |{id} ∪ ⋃ F_o| (exact engine; the voxel method: its motions after pruning), also when only the
+  // compact form is held and Decomposition::motions has fewer.
+  long long fo_motions = 0;
   // Window erosions Disc ∩ W \ (Δ ⊕ B_r) that were built with conics, and those found empty
   // from their generators (the generator-covering route, src/pipeline/routes.hpp).
   long long windows_eroded = 0, windows_covered = 0;
@@ -134,8 +143,9 @@ struct Decomposition {
   long long irrational_unresolved = 0;  // of those, not excluded by exact tests: complete = (0)
   int dropped_degenerate = 0;
   int dropped_duplicate = 0;  // repeated triangles (S is a set)
-  // motions[0] is the identity. Exact engine: the motions in some instance's F_o (the transforms
-  // of decomposition.json). Voxel method: its generated motions left after pruning.
+  // motions[0] is the identity. Exact engine: the motions in some instance's F_o, or with
+  // Options::fo_lists off those the compact form names (the transforms of decomposition.json).
+  // Voxel method: its generated motions left after pruning.
   std::vector<RigidMotion> motions;
   std::vector<TileInstance> instances;
   std::vector<TileClass> classes;
@@ -151,6 +161,11 @@ struct Decomposition {
 // private temporary one (src/util/core_sandbox.hpp), removed afterwards. Other threads of the caller
 // must not rely on relative paths during the call.
 Decomposition decompose(const Scene& scene, const Options& options);
+
+// The F_o lists, their images and the docking images of a decomposition made with
+// Options::fo_lists off (nothing to do otherwise): every query of queries.hpp, verify and compare
+// need them. Quadratic in repetition, like the lists themselves.
+void expand_fo_lists(Decomposition& d);
 
 // r given as text: "0.25", "1/4" (absolute) or relative to the bounding-box diagonal.
 // Returns r^2 exactly; throws InputError when r is not a positive rational.

@@ -47,6 +47,7 @@ struct ClassGroup {
   // to; generator_motions[g][i] is the motion (index into Decomposition::motions, an element of
   // F_o(instances[i])) applied to instances[i] (-1 if no such motion is recorded);
   // generator_kinds[g] is "transposition", "cycle" or "self" (an element of G_τ acting on τ only).
+  // Empty when the decomposition holds F_o in compact form only (expand_fo_lists makes them).
   std::vector<std::vector<int>> generators;
   std::vector<std::vector<int>> generator_motions;
   std::vector<std::string> generator_kinds;

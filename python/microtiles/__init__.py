@@ -163,16 +163,19 @@ def _print_progress(stage, done, total, finished):
     sys.stderr.flush()
 
 
-def decompose(scene, r=None, r_rel=None, oriented=False, reflections=False, threads=0):
+def decompose(scene, r=None, r_rel=None, oriented=False, reflections=False, threads=0, fo_lists=True):
     """The exact microtile decomposition of `scene` (a Scene or a mesh path).
 
     r: the radius (exact: "1/4", "0.25", Fraction(1, 4), 1); or r_rel: relative to the bounding-box
     diagonal (default "0.016", as the CLI). oriented: neighbourhoods carry the outward side;
     reflections: admit improper motions. threads: worker threads, 0 = every core (the result does
-    not depend on it). The GIL is released while it runs; Ctrl-C raises KeyboardInterrupt.
+    not depend on it). fo_lists=False keeps F_o in compact form only (linear in repetition; the
+    queries then need expand_fo_lists() first). The GIL is released while it runs; Ctrl-C raises
+    KeyboardInterrupt.
     """
     r_text, rel_text = _radius(r, r_rel)
-    return _microtiles._decompose(_scene(scene), r_text, rel_text, bool(oriented), bool(reflections), int(threads))
+    return _microtiles._decompose(_scene(scene), r_text, rel_text, bool(oriented), bool(reflections), int(threads),
+                                  bool(fo_lists))
 
 
 def similar(a, b, r=None, r_rel=None, oriented=False, reflections=False, threads=0):

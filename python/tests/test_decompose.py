@@ -96,6 +96,23 @@ def test_compact_form_and_fo_lists(cube, cli_decomposition, scratch):
     assert [i.motions for i in back.instances] == [i.motions for i in cube.instances]
 
 
+def test_compact_form_only(cube):
+    # fo_lists=False: the cube's 8 corners keep G (3 motions) and a canonical motion each, no lists;
+    # the named motions are the identity, the two turns of G and the 7 other corners' canonical
+    # motions at most (10 < 24 of the lists); the same JSON; queries ask for expand_fo_lists().
+    lean = microtiles.decompose(CUBE, r="1/4", fo_lists=False)
+    assert not lean.fo_lists and cube.fo_lists
+    assert all(i.motions == [] for i in lean.instances)
+    assert len(lean.motions) <= 10 < len(cube.motions)
+    assert without_seconds(lean.to_json()) == without_seconds(cube.to_json())
+    with pytest.raises(ValueError, match="expand_fo_lists"):
+        lean.class_motions(0)
+    lean.expand_fo_lists()
+    assert lean.fo_lists
+    assert [i.motions for i in lean.instances] == [i.motions for i in cube.instances]
+    assert lean.motions == cube.motions
+
+
 def test_threads_do_not_change_the_result(box):
     two = microtiles.decompose(BOX, r="1/4", threads=2)
     every = microtiles.decompose(BOX, r="1/4", threads=0)

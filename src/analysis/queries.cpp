@@ -33,6 +33,8 @@
 // the per-class groups.
 #include "microtiles/queries.hpp"
 
+#include "io/compact_fo.hpp"
+
 #include <gmpxx.h>
 
 #include <algorithm>
@@ -84,6 +86,7 @@ const TileInstance& checked_discrete(const Decomposition& d, int id) {
 }  // namespace
 
 QueryResult partial_symmetries(const Decomposition& d, const std::vector<int>& instances) {
+  require_fo_lists(d, "partial_symmetries");
   if (instances.empty()) throw InputError("no instances given");
   QueryResult q;
   q.instances = instances;
@@ -109,6 +112,7 @@ QueryResult partial_symmetries(const Decomposition& d, const std::vector<int>& i
 }
 
 std::vector<int> class_motions(const Decomposition& d, int cls) {
+  require_fo_lists(d, "class_motions");
   if (cls < 0 || cls >= static_cast<int>(d.classes.size()))
     throw InputError("unknown class id " + std::to_string(cls) + " (the decomposition has " +
                      std::to_string(d.classes.size()) + " classes)");
@@ -285,19 +289,23 @@ std::vector<ClassGroup> permutation_groups(const Decomposition& d) {
     g.n = static_cast<int>(c.instances.size());
     g.representative = c.instances[0];
     const TileInstance& tau = d.instances[g.representative];
+    // The compact form only (Options::fo_lists off): G_τ is the stabiliser, the images are
+    // consistent by construction; the tile-swap generators need motions not held.
+    const bool compact_only = tau.motions.empty() && c.representative >= 0;
+    if (compact_only) g.self_motions = c.stabilizer;
     for (size_t k = 0; k < tau.motions.size(); ++k) {
       const int img = k < tau.images.size() ? tau.images[k] : -1;
       if (img == tau.id) g.self_motions.push_back(tau.motions[k]);
       if (img < 0) ++g.unknown_images;
     }
-    check_images(d, c, motions, g);
+    if (!compact_only) check_images(d, c, motions, g);
     find_self_generators(d, g);
     // |G_τ|^n · n!
     mpz_class order = 1, base = static_cast<unsigned long>(g.self_motions.size());
     for (int i = 0; i < g.n; ++i) order *= base;
     for (int i = 2; i <= g.n; ++i) order *= i;
     g.order = order.get_str();
-    find_generators(d, motions, g);
+    if (!compact_only) find_generators(d, motions, g);
     out.push_back(std::move(g));
   }
   return out;
@@ -317,6 +325,7 @@ std::vector<ClassGroup> permutation_groups(const Decomposition& d) {
 // The relation is closed under composition and inverses of such motions in exact arithmetic;
 // union-find over the occurrences gives the rules.
 AssemblyRules assembly_rules(const Decomposition& d) {
+  require_fo_lists(d, "assembly_rules");
   if (!d.adjacency_known)
     throw InputError("the decomposition has no \"adjacency\" (written by an older microtiles): run 'microtiles decompose' again");
   AssemblyRules out;

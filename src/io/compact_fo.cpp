@@ -149,15 +149,22 @@ std::string check_compact_fo(const Decomposition& d) {
   return "";
 }
 
-void expand_compact_fo(Decomposition& d, long double max_entries) {
-  check_structure(d);
-  // The classes to expand: compact ones with an instance or a docking site lacking its list.
-  std::vector<char> expand(d.classes.size(), 0);
+namespace {
+
+// The compact classes whose lists are to be made (an instance or a docking site lacks them), and
+// per discrete instance the adjacencies naming a carrier of its class.
+struct MissingLists {
+  std::vector<char> expand;               // per class
+  std::vector<std::vector<int>> docked;   // per instance
+  bool any() const { return std::find(expand.begin(), expand.end(), 1) != expand.end(); }
+};
+
+MissingLists missing_lists(const Decomposition& d) {
+  MissingLists out{std::vector<char>(d.classes.size(), 0), std::vector<std::vector<int>>(d.instances.size())};
   for (const TileClass& k : d.classes)
     if (k.representative >= 0)
       for (int i : k.instances)
-        if (d.instances[size_t(i)].motions.empty()) expand[size_t(k.id)] = 1;
-  std::vector<std::vector<int>> docked(d.instances.size());  // per discrete instance: adjacencies naming a carrier
+        if (d.instances[size_t(i)].motions.empty()) out.expand[size_t(k.id)] = 1;
   for (size_t a = 0; a < d.adjacency.size(); ++a) {
     const TileAdjacency& adj = d.adjacency[a];
     if (adj.carrier < 0) continue;
@@ -167,37 +174,137 @@ void expand_compact_fo(Decomposition& d, long double max_entries) {
     if (adj.carrier >= static_cast<int>(k.docking.size()))
       bad("adjacency " + std::to_string(a) + " names carrier " + std::to_string(adj.carrier) + " of class " + std::to_string(k.id) +
           " (it has " + std::to_string(k.docking.size()) + ")");
-    docked[size_t(tau->id)].push_back(static_cast<int>(a));
-    if (adj.images.empty()) expand[size_t(k.id)] = 1;
+    out.docked[size_t(tau->id)].push_back(static_cast<int>(a));
+    if (adj.images.empty()) out.expand[size_t(k.id)] = 1;
   }
-  if (std::find(expand.begin(), expand.end(), 1) == expand.end()) return;
-  // A few bytes of file stand for n |G| entries per instance: the expansion is bounded before
-  // it starts (a hostile file must not make the reader run for hours).
-  long double entries_total = 0;
-  for (const TileClass& k : d.classes)
-    if (expand[size_t(k.id)]) entries_total += static_cast<long double>(k.instances.size()) * k.instances.size() * k.stabilizer.size();
-  for (size_t i = 0; i < docked.size(); ++i)
-    if (!docked[i].empty() && expand[size_t(d.instances[i].cls)]) {
-      const TileClass& k = d.classes[size_t(d.instances[i].cls)];
-      entries_total += static_cast<long double>(docked[i].size()) * k.instances.size() * k.stabilizer.size();
-    }
-  if (entries_total > max_entries)
-    bad("its compact F_o expands to " + std::to_string(static_cast<long long>(entries_total)) +
-        " list entries, more than the reader's limit of " + std::to_string(static_cast<long long>(max_entries)));
+  return out;
+}
 
-  // Every motion once, as (rotation, translation): the file's, then the products. Rotations are
-  // few (interned, their products tabled); a product is then R_a t_b + t_a, without GMP for
-  // signed permutations (axis-parallel scenes).
+// Every motion once, as a value (rotation, translation): d.motions' first, then the products
+// C_j g C_i⁻¹ of compact classes. Rotations are few (interned, their products tabled); a product
+// is then R_a t_b + t_a, without GMP for signed permutations: when every rotation is one
+// (axis-parallel scenes) and the translations lie on Z^3 / D with 62-bit numerators (decimal
+// input), every product stays on that lattice and is found as a 128-bit vector D t (GMP only for
+// the distinct ones, at the end).
+class MotionProducts {
+ public:
+  explicit MotionProducts(const Decomposition& d) : d_(d) {
+    for (const RigidMotion& m : d.motions) intern_rotation(m.R);
+    if (std::all_of(rotations_.begin(), rotations_.end(), [](const Rotation& r) { return r.permutation; })) {
+      std::vector<const Vec3*> points;
+      for (const RigidMotion& m : d.motions) points.push_back(&m.t);
+      lattice_ = integer_lattice(points);
+    }
+    for (size_t m = 0; m < d.motions.size(); ++m) {
+      const int r = intern_rotation(d.motions[m].R);
+      if (lattice_) {
+        const auto& x = lattice_->scaled[m];
+        of_motion_.push_back(intern_on_lattice(r, {{x[0], x[1], x[2]}}));
+      } else {
+        of_motion_.push_back(intern(r, d.motions[m].t));
+      }
+    }
+  }
+  size_t size() const { return lattice_ ? lattice_index_.keys().size() : values_.size(); }
+  int of_motion(int m) const { return of_motion_[size_t(m)]; }  // d.motions[m]'s value
+
+  // f(i, s, v) for every instance τ_i of k, in k's order, and slot s = j |G| + g: v is the value
+  // of C_j g C_i⁻¹, with C_i⁻¹ = (R^T, -R^T t).
+  template <class F>
+  void for_each_product(const TileClass& k, F&& f) {
+    if (lattice_)
+      products(k, f, [&](int v) { return LatticeVector{lattice_index_.keys()[size_t(v)].t}; },
+               [&](int r, const LatticeVector& t) { return rotate_on_lattice(r, t); },
+               [&](int r, const LatticeVector& t) { return intern_on_lattice(r, t); });
+    else
+      products(k, f, [&](int v) { return values_[size_t(v)].t; }, [&](int r, const Vec3& t) { return rotate(r, t); },
+               [&](int r, const Vec3& t) { return intern(r, t); });
+  }
+
+  // The values as motions, the identity first, then in RigidMotion's order (by R, then t);
+  // rank[v] is value v's place. Ends the interning (its index is freed first).
+  std::vector<RigidMotion> ordered(std::vector<int>& rank) {
+    std::vector<LatticeMotionKey> lattice_keys = lattice_index_.release_keys();
+    temp_of_ = {};
+    if (lattice_) values_.resize(lattice_keys.size());
+    for (size_t v = 0; v < lattice_keys.size(); ++v) values_[v].rotation = lattice_keys[v].rotation;
+    std::vector<int> by_value(values_.size());
+    std::iota(by_value.begin(), by_value.end(), 0);
+    const int identity = of_motion_.empty() ? -1 : of_motion_[0];
+    std::vector<int> rotation_rank(rotations_.size());  // rotations ranked once
+    {
+      std::vector<int> by_R(rotations_.size());
+      std::iota(by_R.begin(), by_R.end(), 0);
+      std::sort(by_R.begin(), by_R.end(), [&](int a, int b) { return rotations_[size_t(a)].M.R < rotations_[size_t(b)].M.R; });
+      for (size_t r = 0; r < by_R.size(); ++r) rotation_rank[size_t(by_R[r])] = static_cast<int>(r);
+    }
+    std::sort(by_value.begin(), by_value.end(), [&](int a, int b) {
+      if ((a == identity) != (b == identity)) return a == identity;
+      const Value &x = values_[size_t(a)], &y = values_[size_t(b)];
+      if (x.rotation != y.rotation) return rotation_rank[size_t(x.rotation)] < rotation_rank[size_t(y.rotation)];
+      if (lattice_) return lattice_keys[size_t(a)].t < lattice_keys[size_t(b)].t;  // D > 0: the order of t
+      return x.t < y.t;
+    });
+    if (lattice_)
+      for (size_t v = 0; v < values_.size(); ++v)
+        for (int c = 0; c < 3; ++c) {
+          values_[v].t[c] = Rational(int128_to_mpz(lattice_keys[v].t[size_t(c)]), lattice_->D);
+          values_[v].t[c].canonicalize();
+        }
+    rank.assign(values_.size(), 0);
+    for (size_t r = 0; r < by_value.size(); ++r) rank[size_t(by_value[r])] = static_cast<int>(r);
+    std::vector<RigidMotion> motions(values_.size());  // sized first: mpq_class's move may throw
+    for (size_t r = 0; r < by_value.size(); ++r) {
+      Value& v = values_[size_t(by_value[r])];
+      motions[r].R = rotations_[size_t(v.rotation)].M.R;
+      motions[r].t = std::move(v.t);
+    }
+    return motions;
+  }
+
+ private:
   struct Rotation {
     RigidMotion M;              // the rotation (t = 0)
     std::array<int, 3> axis{};  // a signed permutation: (R v)_i = sign_i v_axis_i
     std::array<int, 3> sign{};
     bool permutation = false;
   };
-  std::vector<Rotation> rotations;
-  std::map<std::array<Rational, 9>, int> rotation_id;
-  auto intern_rotation = [&](const std::array<Rational, 9>& R) {
-    const auto [it, added] = rotation_id.emplace(R, static_cast<int>(rotations.size()));
+  struct Value {
+    int rotation;
+    Vec3 t;
+  };
+  struct ValueHash {
+    size_t operator()(const std::pair<int, Vec3>& k) const {
+      RigidMotion m;  // the hash of the translation, salted by the rotation
+      m.t = k.second;
+      return RigidMotionHash{}(m) ^ (static_cast<size_t>(k.first) * 0x9e3779b97f4a7c15ULL);
+    }
+  };
+
+  template <class F, class Translation, class Rotate, class Intern>
+  void products(const TileClass& k, F& f, Translation translation, Rotate rotate_by, Intern intern_value) {
+    using T = std::decay_t<decltype(translation(0))>;
+    std::vector<std::pair<int, T>> Cg;  // C_j g, by slot
+    for (int j : k.instances) {
+      const int C = of_motion(d_.instances[size_t(j)].canonical);
+      const int rc = rotation_of(C);
+      for (int g : k.stabilizer) {
+        const int G = of_motion(g);
+        Cg.emplace_back(times(rc, rotation_of(G)), rotate_by(rc, translation(G)) + translation(C));
+      }
+    }
+    for (int i : k.instances) {
+      const int C = of_motion(d_.instances[size_t(i)].canonical);
+      const int inverse_rotation = intern_rotation(d_.motions[size_t(d_.instances[size_t(i)].canonical)].inverse().R);
+      const T inverse_t = rotate_by(inverse_rotation, -translation(C));
+      for (size_t s = 0; s < Cg.size(); ++s)
+        f(i, static_cast<int>(s), intern_value(times(Cg[s].first, inverse_rotation), rotate_by(Cg[s].first, inverse_t) + Cg[s].second));
+    }
+  }
+
+  int rotation_of(int v) const { return lattice_ ? lattice_index_.keys()[size_t(v)].rotation : values_[size_t(v)].rotation; }
+  int intern_rotation(const std::array<Rational, 9>& R) {
+    const auto [it, added] = rotation_id_.emplace(R, static_cast<int>(rotations_.size()));
     if (added) {
       Rotation r{RigidMotion::identity(), {}, {}, true};
       r.M.R = R;
@@ -212,148 +319,88 @@ void expand_compact_fo(Decomposition& d, long double max_entries) {
           }
         if (nonzero != 1) r.permutation = false;
       }
-      rotations.push_back(std::move(r));
+      rotations_.push_back(std::move(r));
     }
     return it->second;
-  };
-  auto rotate = [&](int r, const Vec3& v) {
-    const Rotation& rot = rotations[size_t(r)];
+  }
+  int times(int a, int b) {  // R_a R_b, interned
+    const auto it = rotation_product_.find({a, b});
+    if (it != rotation_product_.end()) return it->second;
+    const int id = intern_rotation((rotations_[size_t(a)].M * rotations_[size_t(b)].M).R);
+    rotation_product_.emplace(std::make_pair(a, b), id);
+    return id;
+  }
+  Vec3 rotate(int r, const Vec3& v) const {
+    const Rotation& rot = rotations_[size_t(r)];
     if (!rot.permutation) return rot.M.rotate(v);
     Vec3 out;
     for (int i = 0; i < 3; ++i) out[i] = rot.sign[i] > 0 ? v[rot.axis[i]] : Rational(-v[rot.axis[i]]);
     return out;
-  };
-  std::map<std::pair<int, int>, int> rotation_product;
-  auto times = [&](int a, int b) {  // R_a R_b, interned
-    const auto it = rotation_product.find({a, b});
-    if (it != rotation_product.end()) return it->second;
-    const int id = intern_rotation((rotations[size_t(a)].M * rotations[size_t(b)].M).R);
-    rotation_product.emplace(std::make_pair(a, b), id);
-    return id;
-  };
-  struct Interned {
-    int rotation;
-    Vec3 t;
-  };
-  struct InternedHash {
-    size_t operator()(const std::pair<int, Vec3>& k) const {
-      RigidMotion m;  // the hash of the translation, salted by the rotation
-      m.t = k.second;
-      return RigidMotionHash{}(m) ^ (static_cast<size_t>(k.first) * 0x9e3779b97f4a7c15ULL);
-    }
-  };
-  std::unordered_map<std::pair<int, Vec3>, int, InternedHash> temp_of;
-  std::vector<Interned> values;
-  auto intern = [&](int rotation, Vec3 t) {
-    const auto [it, added] = temp_of.emplace(std::make_pair(rotation, t), static_cast<int>(values.size()));
-    if (added) values.push_back({rotation, std::move(t)});
-    return it->second;
-  };
-  // The lattice route: when every rotation is a signed permutation and the translations lie on
-  // Z^3 / D with 62-bit numerators (decimal input), every product stays on that lattice and is
-  // found as a 128-bit vector D t (GMP only for the distinct ones, at the end).
-  for (const RigidMotion& m : d.motions) intern_rotation(m.R);
-  std::optional<IntegerLattice> lattice;
-  if (std::all_of(rotations.begin(), rotations.end(), [](const Rotation& r) { return r.permutation; })) {
-    std::vector<const Vec3*> points;
-    for (const RigidMotion& m : d.motions) points.push_back(&m.t);
-    lattice = integer_lattice(points);
   }
-  // A node map, not LatticeMotionIndex: its slots (64-byte keys at half load) would cost more
-  // memory than the nodes here (64 keeps: 0.63 M keys, ~100 MB more at the peak).
-  std::unordered_map<LatticeMotionKey, int, LatticeMotionKeyHash> lattice_of;
-  std::vector<LatticeVector> lattice_values;  // per value, on the lattice route
-  auto intern_on_lattice = [&](int rotation, const LatticeVector& t) {
-    const auto [it, added] = lattice_of.emplace(LatticeMotionKey{rotation, t.x}, static_cast<int>(values.size()));
-    if (added) {
-      values.push_back({rotation, Vec3()});  // its rationals at the end
-      lattice_values.push_back(t);
-    }
-    return it->second;
-  };
-  auto rotate_on_lattice = [&](int r, const LatticeVector& v) {
-    const Rotation& rot = rotations[size_t(r)];
+  LatticeVector rotate_on_lattice(int r, const LatticeVector& v) const {
+    const Rotation& rot = rotations_[size_t(r)];
     LatticeVector out;
     for (int i = 0; i < 3; ++i) out.x[size_t(i)] = rot.sign[size_t(i)] > 0 ? v.x[size_t(rot.axis[size_t(i)])] : -v.x[size_t(rot.axis[size_t(i)])];
     return out;
-  };
-  std::vector<int> file_temp;
-  for (size_t m = 0; m < d.motions.size(); ++m) {
-    const int r = intern_rotation(d.motions[m].R);
-    if (lattice) {
-      const auto& x = lattice->scaled[m];
-      file_temp.push_back(intern_on_lattice(r, {{x[0], x[1], x[2]}}));
-    } else {
-      file_temp.push_back(intern(r, d.motions[m].t));
-    }
   }
+  int intern(int rotation, const Vec3& t) {
+    const auto [it, added] = temp_of_.emplace(std::make_pair(rotation, t), static_cast<int>(values_.size()));
+    if (added) values_.push_back({rotation, t});
+    return it->second;
+  }
+  int intern_on_lattice(int rotation, const LatticeVector& t) {
+    return lattice_index_.insert(LatticeMotionKey{rotation, t.x}).first;
+  }
+
+  const Decomposition& d_;
+  std::vector<Rotation> rotations_;
+  std::map<std::array<Rational, 9>, int> rotation_id_;
+  std::map<std::pair<int, int>, int> rotation_product_;
+  std::optional<IntegerLattice> lattice_;
+  std::vector<Value> values_;  // off the lattice route; on it, made by ordered()
+  std::unordered_map<std::pair<int, Vec3>, int, ValueHash> temp_of_;
+  LatticeMotionIndex lattice_index_;  // the values on the lattice route
+  std::vector<int> of_motion_;
+};
+
+}  // namespace
+
+void expand_compact_fo(Decomposition& d, long double max_entries) {
+  check_structure(d);
+  const MissingLists missing = missing_lists(d);
+  if (!missing.any()) return;
+  const std::vector<char>& expand = missing.expand;
+  // A few bytes of file stand for n |G| entries per instance: the expansion is bounded before
+  // it starts (a hostile file must not make the reader run for hours).
+  long double entries_total = 0;
+  for (const TileClass& k : d.classes)
+    if (expand[size_t(k.id)]) entries_total += static_cast<long double>(k.instances.size()) * k.instances.size() * k.stabilizer.size();
+  for (size_t i = 0; i < missing.docked.size(); ++i)
+    if (!missing.docked[i].empty() && expand[size_t(d.instances[i].cls)]) {
+      const TileClass& k = d.classes[size_t(d.instances[i].cls)];
+      entries_total += static_cast<long double>(missing.docked[i].size()) * k.instances.size() * k.stabilizer.size();
+    }
+  if (entries_total > max_entries)
+    bad("its compact F_o expands to " + std::to_string(static_cast<long long>(entries_total)) +
+        " list entries, more than the reader's limit of " + std::to_string(static_cast<long long>(max_entries)));
+
   struct Entry {
-    int motion;  // temporary id, then final
+    int motion;  // a value of `products`, then a final id
     int image, slot;
   };
   std::vector<std::vector<Entry>> entries(d.instances.size());
-  // (C_j g) C_i^-1 for every slot (j, g) and instance i of the classes to expand, with C_i^-1 =
-  // (R^T, -R^T t); translations of type T (Vec3, or LatticeVector on the lattice route), value v's
-  // being translation(v), moved by rotate(r, t) and interned by intern_value(r, t).
-  auto expand_classes = [&](auto translation, auto rotate_by, auto intern_value) {
-    using T = std::decay_t<decltype(translation(0))>;
-    for (const TileClass& k : d.classes) {
-      if (!expand[size_t(k.id)]) continue;
-      const size_t order = k.stabilizer.size();
-      std::vector<std::pair<int, T>> Cg;  // C_j g, by slot
-      for (int j : k.instances) {
-        const int C = file_temp[size_t(d.instances[size_t(j)].canonical)];
-        const int rc = values[size_t(C)].rotation;
-        for (int g : k.stabilizer) {
-          const int G = file_temp[size_t(g)];
-          Cg.emplace_back(times(rc, values[size_t(G)].rotation), rotate_by(rc, translation(G)) + translation(C));
-        }
-      }
-      for (int i : k.instances) {
-        const int C = file_temp[size_t(d.instances[size_t(i)].canonical)];
-        const int inverse_rotation = intern_rotation(d.motions[size_t(d.instances[size_t(i)].canonical)].inverse().R);
-        const T inverse_t = rotate_by(inverse_rotation, -translation(C));
-        auto& e = entries[size_t(i)];
-        e.reserve(Cg.size());
-        for (size_t s = 0; s < Cg.size(); ++s)
-          e.push_back({intern_value(times(Cg[s].first, inverse_rotation), rotate_by(Cg[s].first, inverse_t) + Cg[s].second),
-                       k.instances[s / order], static_cast<int>(s)});
-      }
-    }
-  };
-  if (lattice)
-    expand_classes([&](int v) { return lattice_values[size_t(v)]; }, rotate_on_lattice, intern_on_lattice);
-  else
-    expand_classes([&](int v) { return values[size_t(v)].t; }, rotate, intern);
-  lattice_of = {};  // every value is known: its memory back before the motions are made
-  // The final numbering: the identity, then by value.
-  std::vector<int> by_value(values.size());
-  std::iota(by_value.begin(), by_value.end(), 0);
-  const int identity = file_temp[0];
-  // RigidMotion's order: by R, then by t; rotations ranked once.
-  std::vector<int> rotation_rank(rotations.size());
-  {
-    std::vector<int> by_R(rotations.size());
-    std::iota(by_R.begin(), by_R.end(), 0);
-    std::sort(by_R.begin(), by_R.end(), [&](int a, int b) { return rotations[size_t(a)].M.R < rotations[size_t(b)].M.R; });
-    for (size_t r = 0; r < by_R.size(); ++r) rotation_rank[size_t(by_R[r])] = static_cast<int>(r);
+  MotionProducts products(d);
+  for (const TileClass& k : d.classes) {
+    if (!expand[size_t(k.id)]) continue;
+    const size_t order = k.stabilizer.size();
+    for (int i : k.instances) entries[size_t(i)].reserve(k.instances.size() * order);
+    products.for_each_product(k, [&](int i, int s, int v) {
+      entries[size_t(i)].push_back({v, k.instances[size_t(s) / order], s});
+    });
   }
-  std::sort(by_value.begin(), by_value.end(), [&](int a, int b) {
-    if ((a == identity) != (b == identity)) return a == identity;
-    const Interned &x = values[size_t(a)], &y = values[size_t(b)];
-    if (x.rotation != y.rotation) return rotation_rank[size_t(x.rotation)] < rotation_rank[size_t(y.rotation)];
-    if (lattice) return lattice_values[size_t(a)].x < lattice_values[size_t(b)].x;  // D > 0: the order of t
-    return x.t < y.t;
-  });
-  if (lattice)
-    for (size_t v = 0; v < values.size(); ++v)
-      for (int c = 0; c < 3; ++c) {
-        values[v].t[c] = Rational(int128_to_mpz(lattice_values[v].x[size_t(c)]), lattice->D);
-        values[v].t[c].canonicalize();
-      }
-  std::vector<int> final_of(values.size());
-  for (size_t r = 0; r < by_value.size(); ++r) final_of[size_t(by_value[r])] = static_cast<int>(r);
-  auto renumbered = [&](int file_id) { return final_of[size_t(file_temp[size_t(file_id)])]; };
+  std::vector<int> final_of;
+  std::vector<RigidMotion> motions = products.ordered(final_of);
+  auto renumbered = [&](int file_id) { return final_of[size_t(products.of_motion(file_id))]; };
 
   for (TileClass& k : d.classes) {
     if (k.representative < 0) continue;
@@ -407,18 +454,12 @@ void expand_compact_fo(Decomposition& d, long double max_entries) {
       t.images.push_back(x.image);
     }
   }
-  std::vector<RigidMotion> motions(values.size());  // sized first: mpq_class's move may throw
-  for (size_t r = 0; r < by_value.size(); ++r) {
-    Interned& v = values[size_t(by_value[r])];
-    motions[r].R = rotations[size_t(v.rotation)].M.R;
-    motions[r].t = std::move(v.t);
-  }
   d.motions = std::move(motions);
   // Docking images from the tables (the identity docks at the other end).
   for (const TileInstance& t : d.instances) {
-    if (docked[size_t(t.id)].empty() || !expand[size_t(t.cls)]) continue;
+    if (missing.docked[size_t(t.id)].empty() || !expand[size_t(t.cls)]) continue;
     const auto& e = entries[size_t(t.id)];
-    for (int a : docked[size_t(t.id)]) {
+    for (int a : missing.docked[size_t(t.id)]) {
       TileAdjacency& adj = d.adjacency[size_t(a)];
       const auto& table = d.classes[size_t(t.cls)].docking[size_t(adj.carrier)];
       std::vector<int> images;
@@ -428,6 +469,74 @@ void expand_compact_fo(Decomposition& d, long double max_entries) {
       adj.images = std::move(images);
     }
   }
+}
+
+
+long long count_fo_motions(const Decomposition& d) {
+  check_structure(d);
+  const MissingLists missing = missing_lists(d);
+  if (!missing.any()) return static_cast<long long>(d.motions.size());
+  MotionProducts products(d);
+  std::vector<int> last_instance;  // per value: the last instance whose F_o gave it
+  for (const TileClass& k : d.classes) {
+    if (!missing.expand[size_t(k.id)]) continue;
+    products.for_each_product(k, [&](int i, int, int v) {
+      if (size_t(v) >= last_instance.size()) last_instance.resize(std::max<size_t>(2 * last_instance.size(), size_t(v) + 1), -1);
+      if (last_instance[size_t(v)] == i) bad("instance " + std::to_string(i) + ": its compact form gives one motion twice");
+      last_instance[size_t(v)] = i;
+    });
+  }
+  return static_cast<long long>(products.size());
+}
+
+void keep_named_motions(Decomposition& d) {
+  std::vector<char> named(d.motions.size(), 0);
+  if (!d.motions.empty()) named[0] = 1;
+  for (const TileInstance& t : d.instances) {
+    for (int m : t.motions) named[size_t(m)] = 1;
+    if (t.canonical >= 0) named[size_t(t.canonical)] = 1;
+  }
+  for (const TileClass& k : d.classes)
+    for (int m : k.stabilizer) named[size_t(m)] = 1;
+  std::vector<int> kept;  // old ids, the identity first, then by value (as the engine numbers)
+  for (size_t m = 0; m < d.motions.size(); ++m)
+    if (named[m]) kept.push_back(static_cast<int>(m));
+  auto before = [&](int a, int b) { return a != b && (a == 0 || (b != 0 && d.motions[size_t(a)] < d.motions[size_t(b)])); };
+  if (!std::is_sorted(kept.begin(), kept.end(), before)) std::sort(kept.begin(), kept.end(), before);
+  std::vector<int> renumber(d.motions.size(), -1);
+  for (size_t r = 0; r < kept.size(); ++r) renumber[size_t(kept[r])] = static_cast<int>(r);
+  std::vector<RigidMotion> motions(kept.size());  // sized first: mpq_class's move may throw
+  for (size_t r = 0; r < kept.size(); ++r) motions[r] = std::move(d.motions[size_t(kept[r])]);
+  // Lists and stabilisers come sorted by value (the engine's, and a copy's canonical motions added
+  // to them), so the map keeps them sorted and the docking slots in place: checked.
+  auto renumbered_sorted = [&](std::vector<int>& ids, const char* what) {
+    for (int& m : ids) m = renumber[size_t(m)];
+    if (!std::is_sorted(ids.begin(), ids.end())) throw std::logic_error(std::string("keep_named_motions: a ") + what + " not in motion order");
+  };
+  for (TileInstance& t : d.instances) {
+    renumbered_sorted(t.motions, "list");
+    if (t.canonical >= 0) t.canonical = renumber[size_t(t.canonical)];
+  }
+  for (TileClass& k : d.classes) renumbered_sorted(k.stabilizer, "stabilizer");
+  d.motions = std::move(motions);
+}
+
+void keep_compact_form_only(Decomposition& d) {
+  check_structure(d);
+  for (TileInstance& t : d.instances)
+    if (t.canonical >= 0) {
+      std::vector<int>().swap(t.motions);
+      std::vector<int>().swap(t.images);
+    }
+  for (TileAdjacency& a : d.adjacency)
+    if (a.carrier >= 0) std::vector<int>().swap(a.images);
+  keep_named_motions(d);
+  d.options.fo_lists = false;
+}
+
+void require_fo_lists(const Decomposition& d, const std::string& what) {
+  if (!d.options.fo_lists)
+    throw InputError(what + " needs every F_o listed, and the decomposition holds the compact form only (expand_fo_lists)");
 }
 
 }  // namespace microtiles

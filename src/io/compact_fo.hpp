@@ -36,4 +36,22 @@ constexpr long double kReaderMaxFoEntries = 1e8;  // ~2 GB of lists
 constexpr long double kUnboundedFoEntries = 1e300;
 void expand_compact_fo(Decomposition& d, long double max_entries = kReaderMaxFoEntries);
 
+// |{id} ∪ ⋃ F_o|, the products C_j g C_i⁻¹ of the classes lacking lists counted, not listed
+// (quadratic time, memory linear in the distinct motions). d.motions must hold only the identity
+// and motions of some F_o, as the engine's do. Throws std::invalid_argument where
+// expand_compact_fo would on a damaged compact form.
+long long count_fo_motions(const Decomposition& d);
+
+// d.motions reduced to the identity and the motions a list, a canonical motion or a stabiliser
+// names, the identity first and then by value (as the engine numbers them); every list and
+// stabiliser must stay sorted under that map (std::logic_error otherwise).
+void keep_named_motions(Decomposition& d);
+
+// The compact form only (Options::fo_lists off): the lists of compact classes' instances and the
+// docking images of adjacencies naming a carrier are dropped, then keep_named_motions.
+void keep_compact_form_only(Decomposition& d);
+
+// Throws InputError naming `what` when d holds the compact form only (expand_fo_lists first).
+void require_fo_lists(const Decomposition& d, const std::string& what);
+
 }  // namespace microtiles

@@ -387,6 +387,7 @@ void expand(Decomposition& d) {
     bad(e.what());
   }
   check_docking_images(d);
+  d.stats.fo_motions = static_cast<long long>(d.motions.size());
 }
 
 }  // namespace

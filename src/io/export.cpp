@@ -2,6 +2,8 @@
 // Everything here is deterministic: the same Decomposition gives byte-identical text.
 #include "microtiles/export.hpp"
 
+#include "io/compact_fo.hpp"
+
 #include <CGAL/Constrained_Delaunay_triangulation_2.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Triangulation_face_base_with_info_2.h>
@@ -334,6 +336,12 @@ struct KindCounts {
 // -----------------------------------------------------------------------------------------------
 
 namespace {
+// The identity and every motion of some F_o (exact engine; the voxel method: its motions): all of
+// d.motions while the lists are held, else counted by the engine.
+long long fo_motion_count(const Decomposition& d) {
+  return d.options.fo_lists ? static_cast<long long>(d.motions.size()) : d.stats.fo_motions;
+}
+
 ojson group_json(const ClassGroup& g) {
   ojson o;
   o["self_order"] = g.self_motions.size();
@@ -346,6 +354,7 @@ ojson group_json(const ClassGroup& g) {
 }  // namespace
 
 void write_json(const Decomposition& d, std::ostream& out, const WriteOptions& w) {
+  if (w.fo_lists) require_fo_lists(d, "--fo-lists");
   ojson j;
   j["format"] = "microtiles/2";
   j["input"] = d.input;
@@ -439,7 +448,7 @@ void write_json(const Decomposition& d, std::ostream& out, const WriteOptions& w
   st["frames"] = s.frames;
   st["candidates"] = s.candidates;
   st["motions"] = s.motions;
-  st["fo_motions"] = d.motions.size();  // the identity and every motion of some F_o (exact engine)
+  st["fo_motions"] = fo_motion_count(d);
   st["tiles"] = d.instances.size();
   st["classes"] = d.classes.size();
   if (d.method == "voxel") st["cubes"] = s.cubes;
@@ -536,8 +545,8 @@ void write_summary(const Decomposition& d, std::ostream& out) {
   s += "r:           " + d.options.r_text + "  (r^2 = " + to_string(d.options.r2) + ")\n";
   s += std::string("convention:  ") + (d.options.oriented ? "oriented" : "unoriented (paper)") +
        (d.options.reflections ? ", reflections admitted" : ", proper motions only") + "\n";
-  s += "motions:     " + std::to_string(d.motions.size()) +
-       (d.stats.motions > static_cast<int>(d.motions.size()) ? "  (of " + std::to_string(d.stats.motions) + " tested)" : "") + "\n";
+  s += "motions:     " + std::to_string(fo_motion_count(d)) +
+       (d.stats.motions > fo_motion_count(d) ? "  (of " + std::to_string(d.stats.motions) + " tested)" : "") + "\n";
   s += "classes:     " + std::to_string(d.classes.size()) + "  (planar " + std::to_string(cc.planar) +
        ", extrusion " + std::to_string(cc.extrusion) + ", discrete " + std::to_string(cc.discrete) +
        (cc.unassigned ? ", unassigned " + std::to_string(cc.unassigned) : std::string()) + ")\n";
@@ -584,7 +593,7 @@ void write_summary_json(const Decomposition& d, std::ostream& out) {
   j["frames"] = d.stats.frames;
   j["candidates"] = d.stats.candidates;
   j["motions"] = d.stats.motions;
-  j["transforms"] = d.motions.size();
+  j["transforms"] = fo_motion_count(d);
   j["tiles"] = d.instances.size();
   j["classes"] = d.classes.size();
   j["classes_by_kind"] = ojson{{"planar", cc.planar}, {"extrusion", cc.extrusion}, {"discrete", cc.discrete}};

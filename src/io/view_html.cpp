@@ -18,6 +18,7 @@
 #include <unordered_map>
 
 #include "io/colours.hpp"
+#include "io/compact_fo.hpp"
 #include "io/view_assets.hpp"
 #include "microtiles/export.hpp"
 #include "microtiles/features.hpp"
@@ -272,6 +273,7 @@ std::string page(const ojson& data) {
 std::string view_three_version() { return "r" + std::string(view_assets::three_revision); }
 
 std::string view_html(const Decomposition& d, const Scene& scene) {
+  require_fo_lists(d, "view_html");
   const TriangleSoup soup = tile_soup(d);  // the triangles of tiles.ply
   const std::vector<Segment> lines = feature_segments(extract_features(scene));
   return page(page_data(d, soup, &lines, ""));

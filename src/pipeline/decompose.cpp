@@ -2,6 +2,7 @@
 // overlay -> instances -> classes. Geometry lives in conic_regions / polygon_sets.
 #include "microtiles/decompose.hpp"
 
+#include "io/compact_fo.hpp"
 #include "pipeline/engine.hpp"
 #include "pipeline/parts.hpp"
 
@@ -58,7 +59,11 @@ Decomposition Engine::run() {
   D.stats.seconds.classes = since(t_instances);
 
   fill_scene_stats(D, scene_, F_, std::move(C_));
-  keep_tile_motions(D);
+  // Only the identity and the motions of some F_o stay (D.stats.motions still counts every one
+  // tested): the others passed the candidates' box filters, which depend on the scene's
+  // orientation, but carve no tile.
+  keep_named_motions(D);
+  D.stats.fo_motions = static_cast<long long>(D.motions.size());
   D.stats.seconds.total = since(t_start);
   return D;
 }
@@ -88,12 +93,19 @@ void Engine::find_candidates(Decomposition& D) {
 
 Decomposition decompose(const Scene& scene, const Options& options, const Routes& routes) {
   CoreSandbox sandbox;  // CORE's diagnostics file, for library callers too
-  if (routes.congruent_parts)
-    if (std::optional<Decomposition> d = pipeline::decompose_by_parts(scene, options, routes)) return std::move(*d);
-  pipeline::Engine e(scene, options, routes);
-  return e.run();
+  std::optional<Decomposition> d;
+  if (routes.congruent_parts) d = pipeline::decompose_by_parts(scene, options, routes);
+  if (!d) d = pipeline::Engine(scene, options, routes).run();
+  if (!options.fo_lists) keep_compact_form_only(*d);
+  return std::move(*d);
 }
 
 Decomposition decompose(const Scene& scene, const Options& options) { return decompose(scene, options, Routes{}); }
+
+void expand_fo_lists(Decomposition& d) {
+  if (d.options.fo_lists) return;
+  expand_compact_fo(d, kUnboundedFoEntries);
+  d.options.fo_lists = true;
+}
 
 }  // namespace microtiles

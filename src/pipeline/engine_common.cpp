@@ -31,6 +31,7 @@ void fill_scene_stats(Decomposition& D, const Scene& scene, const Features& F, C
   D.stats.candidates = C.alignments;
   D.stats.motions = static_cast<int>(C.motions.size());
   D.motions = std::move(C.motions);
+  D.stats.fo_motions = static_cast<long long>(D.motions.size());
 }
 
 // Exact congruence of two cross-section profiles under isometries of the plane perpendicular to
@@ -151,29 +152,6 @@ void check_precision(const Scene& scene, const Features& F, const Rational& r2) 
       }
     }
   }
-}
-
-void keep_tile_motions(Decomposition& D) {
-  std::vector<int> renumber(D.motions.size(), -1);
-  renumber[0] = 0;
-  for (const TileInstance& inst : D.instances)
-    for (int m : inst.motions) renumber[m] = 0;
-  std::vector<RigidMotion> kept;
-  // Reserved: growth would copy every rational (mpq_class's move may throw).
-  kept.reserve(std::count(renumber.begin(), renumber.end(), 0));
-  for (size_t m = 0; m < D.motions.size(); ++m)
-    if (renumber[m] == 0) {
-      renumber[m] = static_cast<int>(kept.size());
-      kept.push_back(std::move(D.motions[m]));
-    }
-  // The map is increasing, so every F_o stays sorted (and its images in step).
-  for (TileInstance& inst : D.instances) {
-    for (int& m : inst.motions) m = renumber[m];
-    if (inst.canonical >= 0) inst.canonical = renumber[inst.canonical];
-  }
-  for (TileClass& k : D.classes)
-    for (int& m : k.stabilizer) m = renumber[m];
-  D.motions = std::move(kept);
 }
 
 void record_irrational_alignments(Decomposition& D, const CandidateSet& C) {

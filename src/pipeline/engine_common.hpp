@@ -35,12 +35,6 @@ void check_orientable(const Scene& scene, const Features& F);
 // of the bounding-box diagonal: the exact arrangements are not supported at that scale ratio.
 void check_precision(const Scene& scene, const Features& F, const Rational& r2);
 
-// Keeps in D.motions only the identity and the motions in some instance's F_o, renumbered in
-// order (D.stats.motions still counts every motion tested). The others passed the candidate
-// filters but carve no tile; those filters are box tests, so how many pass depends on the
-// scene's orientation, while the motions of the tiles do not.
-void keep_tile_motions(Decomposition& D);
-
 // The irrational alignment counts of C in D; D is incomplete (with a warning on stderr) when some
 // of them pass every exact necessary test (SPEC §3).
 void record_irrational_alignments(Decomposition& D, const CandidateSet& C);

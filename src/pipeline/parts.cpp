@@ -286,7 +286,12 @@ class Replication {
     D.stats.feature_lines = static_cast<int>(F_.lines.size());
     D.stats.copied_parts = static_cast<int>(copies_.size());
     try {
-      expand_compact_fo(D, kUnboundedFoEntries);  // the lists and docking images of every copy
+      if (D.options.fo_lists) {
+        expand_compact_fo(D, kUnboundedFoEntries);  // the lists and docking images of every copy
+        D.stats.fo_motions = static_cast<long long>(D.motions.size());
+      } else {
+        D.stats.fo_motions = count_fo_motions(D);  // decompose() keeps the compact form only
+      }
     } catch (const std::invalid_argument& e) {
       throw NotCopyable{e.what()};
     }
