@@ -346,7 +346,7 @@ inline void check_same_summaries(const Decomposition& ref, const Decomposition& 
     CHECK(a.fo_sizes == b.fo_sizes);
     CHECK(max_area_diff(a.areas, b.areas) <= 1e-9);
   }
-  CHECK(ref.motions.size() == d.motions.size());  // the motions of the tiles (keep_tile_motions)
+  CHECK(ref.motions.size() == d.motions.size());  // the motions of the tiles (keep_named_motions)
 }
 
 // Two routes to the decomposition of one scene, compared without their numbering (the order of a
