@@ -28,6 +28,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <map>
@@ -470,8 +471,8 @@ Mesh mesh_of(const Scene& s) { return {s.vertices(), s.triangles()}; }
 namespace {
 // Two routes to a scene of separated copies of parts (Routes::congruent_parts): one copy of each
 // part decomposed and the result moved to the others, against the whole scene at once, in every
-// convention; `copies` counted by hand.
-void check_parts_route(const Mesh& mesh, int copies) {
+// convention; `copies` counted by hand, `mirrored` more of them where reflections are admitted.
+void check_parts_route(const Mesh& mesh, int copies, int mirrored = 0) {
   const Scene scene = to_scene(mesh);
   Routes whole;
   whole.congruent_parts = false;
@@ -479,7 +480,7 @@ void check_parts_route(const Mesh& mesh, int copies) {
     DYNAMIC_SECTION(conv.name) {
       const Options opt = in_convention(options("1/4"), conv);
       const Decomposition by_parts = decompose(scene, opt), at_once = decompose(scene, opt, whole);
-      CHECK(by_parts.stats.copied_parts == copies);
+      CHECK(by_parts.stats.copied_parts == copies + (conv.reflections ? mirrored : 0));
       CHECK(at_once.stats.copied_parts == 0);
       check_same_as_sets(at_once, by_parts);
       CHECK(check_compact_fo(by_parts) == "");
@@ -518,7 +519,7 @@ TEST_CASE("the compact form alone is the decomposition with lists", "[properties
   const std::vector<std::pair<std::string, Scene>> scenes = {
       {"2 keeps (copies)", to_scene(merged({keep, shifted(keep, Vec3(6, 0, 0))}))},
       {"L prism (whole)", Scene::load(data_path("l_prism.off"))},
-      {"mirror pair (whole)", Scene::load(data_path("mirror_pair.off"))},
+      {"mirror pair (a copy under --reflections)", Scene::load(data_path("mirror_pair.off"))},
   };
   for (const auto& [name, scene] : scenes)
     for (const Convention& conv : kConventions) {
@@ -549,7 +550,30 @@ TEST_CASE("the compact form alone is the decomposition with lists", "[properties
     }
 }
 
-// Bundled scenes of several parts, none a copy of another: the whole-scene route.
+// The mirror pair's chiral tetracube S1 (test_engine.cpp) and its exact mirror image under
+// x -> 5 - x, windings reversed so that outward stays outward: a copy only where reflections are
+// admitted. (The bundled file triangulates its mirror image on its own: not the same triangles.)
+TEST_CASE("parts moved to their copies agree with the whole scene: a mirror image", "[properties][parts]") {
+  const Mesh pair = mesh_of(Scene::load(data_path("mirror_pair.off")));
+  Mesh s1;
+  std::map<int, int> kept;
+  for (const auto& t : pair.t) {
+    if (std::any_of(t.begin(), t.end(), [&](int v) { return pair.v[size_t(v)][0] > 2; })) continue;
+    std::array<int, 3> u;
+    for (int k = 0; k < 3; ++k) {
+      const auto it = kept.emplace(t[size_t(k)], static_cast<int>(s1.v.size())).first;
+      if (it->second == static_cast<int>(s1.v.size())) s1.v.push_back(pair.v[size_t(t[size_t(k)])]);
+      u[size_t(k)] = it->second;
+    }
+    s1.t.push_back(u);
+  }
+  REQUIRE(s1.t.size() == 36);  // 18 unit squares
+  Mesh s2 = transformed(s1, make_motion({-1, 0, 0, 0, 1, 0, 0, 0, 1}, Vec3(5, 0, 0)));
+  for (auto& t : s2.t) std::swap(t[1], t[2]);
+  check_parts_route(merged({s1, s2}), 0, 1);
+}
+
+// Bundled scenes of several parts, none a proper copy of another: the whole-scene route.
 TEST_CASE("scenes without separated copies are decomposed whole", "[properties][parts]") {
   for (const char* name : {"sculptures.off", "seven_boxes.off", "mirror_pair.off"})
     CHECK(decompose(Scene::load(data_path(name)), options("1/4")).stats.copied_parts == 0);

@@ -70,46 +70,51 @@ std::vector<std::array<Rational, 3>> signature(const Scene& scene, const std::ve
   return out;
 }
 
-// A copy of a part: the proper motion U onto it, and per triangle of the part (in its order)
-// U's image triangle.
+// A copy of a part: the motion U onto it, and per triangle of the part (in its order) U's image
+// triangle.
 struct Copy {
   int part = -1;
   RigidMotion U;
   std::vector<int> triangles;
 };
 
-// A proper rational motion mapping part A's triangles onto part B's (under `oriented` with their
-// windings): A's first triangle onto each triangle of B in each vertex order, checked on all. A
-// self-similar part (a fine grid) could make that quadratic: past a budget of triangle lookups
-// the parts count as different (the whole scene's route for them: slower, the same result).
+// A rational motion mapping part A's triangles onto part B's: proper, or improper too under
+// `reflections` (F_o(U y) = F_o(y) U^-1 needs U in the admitted group), and under `oriented` with
+// their windings (an improper U reverses them: the image of (a, b, c) is then (Ua, Uc, Ub)). A's
+// first triangle onto each triangle of B in each vertex order, checked on all. A self-similar part
+// (a fine grid) could make that quadratic: past a budget of triangle lookups the parts count as
+// different (the whole scene's route for them: slower, the same result).
 std::optional<Copy> copy_onto(const Scene& scene, const std::vector<int>& A, const std::vector<int>& B, int b_part,
-                              bool oriented) {
+                              bool oriented, bool reflections) {
   if (A.size() != B.size()) return std::nullopt;
   long long budget = 64 * static_cast<long long>(A.size()) + 4096;
   std::map<Triangle, int> index;
   for (int t : B) index.emplace(triangle_key(triangle_of(scene, t), oriented), t);
   const Triangle a = triangle_of(scene, A[0]);
-  for (int t : B) {
-    const Triangle b = triangle_of(scene, t);
-    for (int first = 0; first < 3; ++first)
-      for (int reversed = 0; reversed < (oriented ? 1 : 2); ++reversed) {
-        Triangle c{b[size_t(first)], b[size_t((first + 1) % 3)], b[size_t((first + 2) % 3)]};
-        if (reversed) std::swap(c[1], c[2]);
-        auto R = rotation_mapping(a[1] - a[0], a[2] - a[0], c[1] - c[0], c[2] - c[0], true);
-        if (!R) continue;
-        Copy copy{b_part, std::move(*R), {}};
-        copy.U.t = c[0] - copy.U.rotate(a[0]);
-        for (int k : A) {
-          if (--budget < 0) return std::nullopt;
-          Triangle x = triangle_of(scene, k);
-          for (Vec3& p : x) p = copy.U.apply(p);
-          const auto hit = index.find(triangle_key(std::move(x), oriented));
-          if (hit == index.end()) break;
-          copy.triangles.push_back(hit->second);
+  for (const bool proper : {true, false})  // a proper copy first, when there is one
+    for (int t : B) {
+      const Triangle b = triangle_of(scene, t);
+      for (int first = 0; first < 3; ++first)
+        for (int reversed = 0; reversed < 2; ++reversed) {
+          if ((!proper && !reflections) || (oriented && reversed == proper)) continue;
+          Triangle c{b[size_t(first)], b[size_t((first + 1) % 3)], b[size_t((first + 2) % 3)]};
+          if (reversed) std::swap(c[1], c[2]);
+          auto R = rotation_mapping(a[1] - a[0], a[2] - a[0], c[1] - c[0], c[2] - c[0], proper);
+          if (!R) continue;
+          Copy copy{b_part, std::move(*R), {}};
+          copy.U.t = c[0] - copy.U.rotate(a[0]);
+          for (int k : A) {
+            if (--budget < 0) return std::nullopt;
+            Triangle x = triangle_of(scene, k);
+            for (Vec3& p : x) p = copy.U.apply(p);
+            if (!proper && oriented) std::swap(x[1], x[2]);
+            const auto hit = index.find(triangle_key(std::move(x), oriented));
+            if (hit == index.end()) break;
+            copy.triangles.push_back(hit->second);
+          }
+          if (copy.triangles.size() == A.size()) return copy;
         }
-        if (copy.triangles.size() == A.size()) return copy;
-      }
-  }
+    }
   return std::nullopt;
 }
 
@@ -138,6 +143,7 @@ class Replication {
     for (int f = 0; f < static_cast<int>(rep_scene.triangles().size()); ++f)
       face_on_plane_.emplace(std::make_pair(part_of_triangle_[size_t(rep_to_full[size_t(f)])], F_rep_.face_plane[size_t(f)]), f);
     for (const Copy& c : copies) {
+      improper_.push_back(sgn(c.U.det()) < 0);
       std::array<double, 9> R;
       for (int k = 0; k < 9; ++k) R[size_t(k)] = c.U.R[size_t(k)].get_d();
       doubles_.push_back({R, c.U.t.to_double()});
@@ -347,7 +353,11 @@ class Replication {
       TilePiece m;
       m.plane = full_plane(c, p.plane, part);
       m.convex = p.convex;
-      for (const auto& loop : p.loops) m.loops.push_back(c < 0 ? loop : moved_points(loop, c));
+      for (const auto& loop : p.loops) {
+        m.loops.push_back(c < 0 ? loop : moved_points(loop, c));
+        // A mirror image reverses the loops' sense about the moved normal: reversed back.
+        if (c >= 0 && improper_[size_t(c)]) std::reverse(m.loops.back().begin(), m.loops.back().end());
+      }
       out.pieces.push_back(std::move(m));
     }
     return out;
@@ -363,6 +373,7 @@ class Replication {
   std::vector<int> part_of_triangle_, position_in_part_;
   std::map<std::pair<int, int>, int> face_on_plane_;  // (part, R's plane) -> a face of R there
   std::vector<std::pair<std::array<double, 9>, std::array<double, 3>>> doubles_;  // U per copy, for display
+  std::vector<char> improper_;  // per copy: U reflects
   std::vector<int> index_on_part_;         // R's instance -> its index among the instances of its part
   std::vector<std::vector<int>> full_of_;  // per copy: that index -> the copy's instance id
 };
@@ -386,7 +397,7 @@ std::optional<Decomposition> decompose_by_parts(const Scene& scene, const Option
       // A few representatives per signature are tried (more would be quadratic in the parts).
       constexpr size_t kTried = 8;
       for (size_t r = 0; r < reps.size() && r < kTried; ++r)
-        if (const int q = reps[r]; auto c = copy_onto(scene, parts[size_t(q)], parts[size_t(p)], p, options.oriented)) {
+        if (const int q = reps[r]; auto c = copy_onto(scene, parts[size_t(q)], parts[size_t(p)], p, options.oriented, options.reflections)) {
           rep_of_part[size_t(p)] = q;
           copies.push_back(std::move(*c));
           break;
