@@ -485,6 +485,10 @@ void check_parts_route(const Mesh& mesh, int copies, int mirrored = 0) {
       check_same_as_sets(at_once, by_parts);
       CHECK(check_compact_fo(by_parts) == "");
       CHECK(check_fo_algebra(by_parts) == "");
+      // The compact form alone counts the motions from the representatives' lists and the copies.
+      Options lean = opt;
+      lean.fo_lists = false;
+      CHECK(decompose(scene, lean).stats.fo_motions == static_cast<long long>(at_once.motions.size()));
     }
   }
 }

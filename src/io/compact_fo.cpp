@@ -188,37 +188,49 @@ MissingLists missing_lists(const Decomposition& d) {
 // the distinct ones, at the end).
 class MotionProducts {
  public:
-  explicit MotionProducts(const Decomposition& d) : d_(d) {
-    for (const RigidMotion& m : d.motions) intern_rotation(m.R);
+  explicit MotionProducts(const std::vector<RigidMotion>& motions) {
+    for (const RigidMotion& m : motions) intern_rotation(m.R);
     if (std::all_of(rotations_.begin(), rotations_.end(), [](const Rotation& r) { return r.permutation; })) {
       std::vector<const Vec3*> points;
-      for (const RigidMotion& m : d.motions) points.push_back(&m.t);
+      for (const RigidMotion& m : motions) points.push_back(&m.t);
       lattice_ = integer_lattice(points);
     }
-    for (size_t m = 0; m < d.motions.size(); ++m) {
-      const int r = intern_rotation(d.motions[m].R);
+    for (size_t m = 0; m < motions.size(); ++m) {
+      const int r = intern_rotation(motions[m].R);
       if (lattice_) {
         const auto& x = lattice_->scaled[m];
         of_motion_.push_back(intern_on_lattice(r, {{x[0], x[1], x[2]}}));
       } else {
-        of_motion_.push_back(intern(r, d.motions[m].t));
+        of_motion_.push_back(intern(r, motions[m].t));
       }
     }
   }
   size_t size() const { return lattice_ ? lattice_index_.keys().size() : values_.size(); }
-  int of_motion(int m) const { return of_motion_[size_t(m)]; }  // d.motions[m]'s value
+  int of_motion(int m) const { return of_motion_[size_t(m)]; }  // motions[m]'s value
 
-  // f(i, s, v) for every instance τ_i of k, in k's order, and slot s = j |G| + g: v is the value
-  // of C_j g C_i⁻¹, with C_i⁻¹ = (R^T, -R^T t).
+  // f(i, s, v) for every instance τ_i of k (a class of d, whose motions these are), in k's
+  // order, and slot s = j |G| + g: v is the value of C_j g C_i⁻¹, with C_i⁻¹ = (R^T, -R^T t).
   template <class F>
-  void for_each_product(const TileClass& k, F&& f) {
+  void for_each_product(const Decomposition& d, const TileClass& k, F&& f) {
     if (lattice_)
-      products(k, f, [&](int v) { return LatticeVector{lattice_index_.keys()[size_t(v)].t}; },
+      products(d, k, f, [&](int v) { return lattice_t(v); },
                [&](int r, const LatticeVector& t) { return rotate_on_lattice(r, t); },
                [&](int r, const LatticeVector& t) { return intern_on_lattice(r, t); });
     else
-      products(k, f, [&](int v) { return values_[size_t(v)].t; }, [&](int r, const Vec3& t) { return rotate(r, t); },
+      products(d, k, f, [&](int v) { return values_[size_t(v)].t; }, [&](int r, const Vec3& t) { return rotate(r, t); },
                [&](int r, const Vec3& t) { return intern(r, t); });
+  }
+
+  // The values of a b and of a⁻¹ = (R^T, -R^T t).
+  int compose(int a, int b) {
+    const int ra = rotation_of(a), r = times(ra, rotation_of(b));
+    if (lattice_) return intern_on_lattice(r, rotate_on_lattice(ra, lattice_t(b)) + lattice_t(a));
+    return intern(r, rotate(ra, values_[size_t(b)].t) + values_[size_t(a)].t);
+  }
+  int inverse(int a) {
+    const int r = intern_rotation(rotations_[size_t(rotation_of(a))].M.inverse().R);
+    if (lattice_) return intern_on_lattice(r, rotate_on_lattice(r, -lattice_t(a)));
+    return intern(r, rotate(r, -values_[size_t(a)].t));
   }
 
   // The values as motions, the identity first, then in RigidMotion's order (by R, then t);
@@ -282,11 +294,11 @@ class MotionProducts {
   };
 
   template <class F, class Translation, class Rotate, class Intern>
-  void products(const TileClass& k, F& f, Translation translation, Rotate rotate_by, Intern intern_value) {
+  void products(const Decomposition& d, const TileClass& k, F& f, Translation translation, Rotate rotate_by, Intern intern_value) {
     using T = std::decay_t<decltype(translation(0))>;
     std::vector<std::pair<int, T>> Cg;  // C_j g, by slot
     for (int j : k.instances) {
-      const int C = of_motion(d_.instances[size_t(j)].canonical);
+      const int C = of_motion(d.instances[size_t(j)].canonical);
       const int rc = rotation_of(C);
       for (int g : k.stabilizer) {
         const int G = of_motion(g);
@@ -294,14 +306,15 @@ class MotionProducts {
       }
     }
     for (int i : k.instances) {
-      const int C = of_motion(d_.instances[size_t(i)].canonical);
-      const int inverse_rotation = intern_rotation(d_.motions[size_t(d_.instances[size_t(i)].canonical)].inverse().R);
+      const int C = of_motion(d.instances[size_t(i)].canonical);
+      const int inverse_rotation = intern_rotation(d.motions[size_t(d.instances[size_t(i)].canonical)].inverse().R);
       const T inverse_t = rotate_by(inverse_rotation, -translation(C));
       for (size_t s = 0; s < Cg.size(); ++s)
         f(i, static_cast<int>(s), intern_value(times(Cg[s].first, inverse_rotation), rotate_by(Cg[s].first, inverse_t) + Cg[s].second));
     }
   }
 
+  LatticeVector lattice_t(int v) const { return LatticeVector{lattice_index_.keys()[size_t(v)].t}; }
   int rotation_of(int v) const { return lattice_ ? lattice_index_.keys()[size_t(v)].rotation : values_[size_t(v)].rotation; }
   int intern_rotation(const std::array<Rational, 9>& R) {
     const auto [it, added] = rotation_id_.emplace(R, static_cast<int>(rotations_.size()));
@@ -352,7 +365,6 @@ class MotionProducts {
     return lattice_index_.insert(LatticeMotionKey{rotation, t.x}).first;
   }
 
-  const Decomposition& d_;
   std::vector<Rotation> rotations_;
   std::map<std::array<Rational, 9>, int> rotation_id_;
   std::map<std::pair<int, int>, int> rotation_product_;
@@ -389,12 +401,12 @@ void expand_compact_fo(Decomposition& d, long double max_entries) {
     int image, slot;
   };
   std::vector<std::vector<Entry>> entries(d.instances.size());
-  MotionProducts products(d);
+  MotionProducts products(d.motions);
   for (const TileClass& k : d.classes) {
     if (!expand[size_t(k.id)]) continue;
     const size_t order = k.stabilizer.size();
     for (int i : k.instances) entries[size_t(i)].reserve(k.instances.size() * order);
-    products.for_each_product(k, [&](int i, int s, int v) {
+    products.for_each_product(d, k, [&](int i, int s, int v) {
       entries[size_t(i)].push_back({v, k.instances[size_t(s) / order], s});
     });
   }
@@ -476,15 +488,53 @@ long long count_fo_motions(const Decomposition& d) {
   check_structure(d);
   const MissingLists missing = missing_lists(d);
   if (!missing.any()) return static_cast<long long>(d.motions.size());
-  MotionProducts products(d);
+  MotionProducts products(d.motions);
   std::vector<int> last_instance;  // per value: the last instance whose F_o gave it
   for (const TileClass& k : d.classes) {
     if (!missing.expand[size_t(k.id)]) continue;
-    products.for_each_product(k, [&](int i, int, int v) {
+    products.for_each_product(d, k, [&](int i, int, int v) {
       if (size_t(v) >= last_instance.size()) last_instance.resize(std::max<size_t>(2 * last_instance.size(), size_t(v) + 1), -1);
       if (last_instance[size_t(v)] == i) bad("instance " + std::to_string(i) + ": its compact form gives one motion twice");
       last_instance[size_t(v)] = i;
     });
+  }
+  return static_cast<long long>(products.size());
+}
+
+long long count_copied_fo_motions(const Decomposition& R, const std::vector<std::vector<RigidMotion>>& moves,
+                                  const std::vector<int>& part_of) {
+  // R's motions from an instance on part b onto one on part a, once per (a, b).
+  std::map<std::pair<int, int>, std::vector<int>> landing;
+  for (const TileInstance& t : R.instances) {
+    if (t.kind != TileKind::Discrete) continue;
+    if (t.images.size() != t.motions.size()) bad("instance " + std::to_string(t.id) + " has no images");
+    for (size_t k = 0; k < t.motions.size(); ++k) {
+      const int a = t.images[k];
+      if (a < 0) bad("instance " + std::to_string(t.id) + " has an unknown image");
+      landing[{part_of[size_t(a)], part_of[size_t(t.id)]}].push_back(t.motions[k]);
+    }
+  }
+  std::vector<RigidMotion> motions = R.motions;
+  std::vector<size_t> first_move;
+  for (const auto& U : moves) {
+    first_move.push_back(motions.size());
+    motions.insert(motions.end(), U.begin(), U.end());
+  }
+  MotionProducts products(motions);
+  std::vector<std::vector<int>> inverse(moves.size());
+  for (size_t p = 0; p < moves.size(); ++p)
+    for (size_t c = 0; c < moves[p].size(); ++c) inverse[p].push_back(products.inverse(products.of_motion(static_cast<int>(first_move[p] + c))));
+  for (auto& [parts, ms] : landing) {
+    std::sort(ms.begin(), ms.end());
+    ms.erase(std::unique(ms.begin(), ms.end()), ms.end());
+    const auto [a, b] = parts;
+    for (size_t c = 0; c < moves[size_t(a)].size(); ++c) {
+      const int U = products.of_motion(static_cast<int>(first_move[size_t(a)] + c));
+      for (int m : ms) {
+        const int UM = products.compose(U, products.of_motion(m));
+        for (int V_inverse : inverse[size_t(b)]) products.compose(UM, V_inverse);
+      }
+    }
   }
   return static_cast<long long>(products.size());
 }

@@ -42,6 +42,15 @@ void expand_compact_fo(Decomposition& d, long double max_entries = kReaderMaxFoE
 // expand_compact_fo would on a damaged compact form.
 long long count_fo_motions(const Decomposition& d);
 
+// The same count for a scene of separated copies of parts (pipeline/parts.hpp) from R, the
+// decomposition of one copy of each part, which holds its lists: a motion M of F_o^R from an
+// instance on part b onto one on part a becomes U M V⁻¹ on the whole scene, for U the identity or
+// a motion of a onto one of its copies and V likewise for b (moves[p]: the identity and those of
+// part p; part_of[i]: R's instance i's part). |moves|² products per distinct (M, a, b), where
+// count_fo_motions makes one per instance pair of every class (64 keeps: 0.6 M against 8 M).
+long long count_copied_fo_motions(const Decomposition& R, const std::vector<std::vector<RigidMotion>>& moves,
+                                  const std::vector<int>& part_of);
+
 // d.motions reduced to the identity and the motions a list, a canonical motion or a stabiliser
 // names, the identity first and then by value (as the engine numbers them); every list and
 // stabiliser must stay sorted under that map (std::logic_error otherwise).

@@ -296,7 +296,16 @@ class Replication {
         expand_compact_fo(D, kUnboundedFoEntries);  // the lists and docking images of every copy
         D.stats.fo_motions = static_cast<long long>(D.motions.size());
       } else {
-        D.stats.fo_motions = count_fo_motions(D);  // decompose() keeps the compact form only
+        // decompose() keeps the compact form only; the count from R's lists and the copies' motions.
+        std::vector<std::vector<RigidMotion>> moves(parts_.size());
+        for (size_t p = 0; p < parts_.size(); ++p) {
+          if (copies_of_part[p].empty()) continue;
+          moves[p].push_back(RigidMotion::identity());
+          for (int c : copies_of_part[p]) moves[p].push_back(copies_[size_t(c)].U);
+        }
+        for (int p : part_of)
+          if (moves[size_t(p)].empty()) moves[size_t(p)].push_back(RigidMotion::identity());
+        D.stats.fo_motions = count_copied_fo_motions(R, moves, part_of);
       }
     } catch (const std::invalid_argument& e) {
       throw NotCopyable{e.what()};
