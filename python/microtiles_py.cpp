@@ -643,6 +643,9 @@ void bind_decomposition(py::module_& m) {
           "write",
           [](PyDecomposition& p, const py::object& dir, bool fo_lists) {
             const std::string d = fspath(dir);
+            // Before as_os_error: a compact-only decomposition is bad input (ValueError), not a bad target.
+            if (fo_lists && !p.d.options.fo_lists)
+              throw InputError("write(fo_lists=True) needs every F_o listed: call expand_fo_lists() first");
             as_os_error([&] {
               return run_long([&] {
                 write_decomposition_files(p.d, d, {}, WriteOptions{fo_lists});

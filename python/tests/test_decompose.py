@@ -96,7 +96,7 @@ def test_compact_form_and_fo_lists(cube, cli_decomposition, scratch):
     assert [i.motions for i in back.instances] == [i.motions for i in cube.instances]
 
 
-def test_compact_form_only(cube):
+def test_compact_form_only(cube, scratch):
     # fo_lists=False: the cube's 8 corners keep G (3 motions) and a canonical motion each, no lists;
     # the named motions are the identity, the two turns of G and the 7 other corners' canonical
     # motions at most (10 < 24 of the lists); the same JSON; queries ask for expand_fo_lists().
@@ -107,6 +107,8 @@ def test_compact_form_only(cube):
     assert without_seconds(lean.to_json()) == without_seconds(cube.to_json())
     with pytest.raises(ValueError, match="expand_fo_lists"):
         lean.class_motions(0)
+    with pytest.raises(ValueError, match="expand_fo_lists"):
+        lean.write(scratch / "lean-lists", fo_lists=True)
     lean.expand_fo_lists()
     assert lean.fo_lists
     assert [i.motions for i in lean.instances] == [i.motions for i in cube.instances]
