@@ -549,6 +549,7 @@ TEST_CASE("the compact form alone is the decomposition with lists", "[properties
           CHECK(lean_groups[g].self_generators.size() == groups[g].self_generators.size());
         }
         expand_fo_lists(compact);
+        CHECK(compact.stats.fo_motions == static_cast<long long>(compact.motions.size()));
         CHECK(json_without_seconds(compact, true) == json_without_seconds(listed, true));
       }
     }

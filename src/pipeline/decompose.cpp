@@ -106,6 +106,7 @@ void expand_fo_lists(Decomposition& d) {
   if (d.options.fo_lists) return;
   expand_compact_fo(d, kUnboundedFoEntries);
   d.options.fo_lists = true;
+  d.stats.fo_motions = static_cast<long long>(d.motions.size());  // as the engine counted it
 }
 
 }  // namespace microtiles
