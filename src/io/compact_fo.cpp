@@ -8,7 +8,6 @@
 #include <numeric>
 #include <optional>
 #include <stdexcept>
-#include <type_traits>
 #include <unordered_map>
 
 namespace microtiles {
@@ -209,16 +208,17 @@ class MotionProducts {
   int of_motion(int m) const { return of_motion_[size_t(m)]; }  // motions[m]'s value
 
   // f(i, s, v) for every instance τ_i of k (a class of d, whose motions these are), in k's
-  // order, and slot s = j |G| + g: v is the value of C_j g C_i⁻¹, with C_i⁻¹ = (R^T, -R^T t).
+  // order, and slot s = j |G| + g: v is the value of (C_j g) C_i⁻¹. C_j g and C_i⁻¹ are such
+  // products themselves (i = 0, and j = 0 with g = 1: check_structure), so no other value arises.
   template <class F>
   void for_each_product(const Decomposition& d, const TileClass& k, F&& f) {
-    if (lattice_)
-      products(d, k, f, [&](int v) { return lattice_t(v); },
-               [&](int r, const LatticeVector& t) { return rotate_on_lattice(r, t); },
-               [&](int r, const LatticeVector& t) { return intern_on_lattice(r, t); });
-    else
-      products(d, k, f, [&](int v) { return values_[size_t(v)].t; }, [&](int r, const Vec3& t) { return rotate(r, t); },
-               [&](int r, const Vec3& t) { return intern(r, t); });
+    std::vector<int> Cg;  // by slot
+    for (int j : k.instances)
+      for (int g : k.stabilizer) Cg.push_back(compose(of_motion(d.instances[size_t(j)].canonical), of_motion(g)));
+    for (int i : k.instances) {
+      const int C_inverse = inverse(of_motion(d.instances[size_t(i)].canonical));
+      for (size_t s = 0; s < Cg.size(); ++s) f(i, static_cast<int>(s), compose(Cg[s], C_inverse));
+    }
   }
 
   // The values of a b and of a⁻¹ = (R^T, -R^T t).
@@ -292,27 +292,6 @@ class MotionProducts {
       return RigidMotionHash{}(m) ^ (static_cast<size_t>(k.first) * 0x9e3779b97f4a7c15ULL);
     }
   };
-
-  template <class F, class Translation, class Rotate, class Intern>
-  void products(const Decomposition& d, const TileClass& k, F& f, Translation translation, Rotate rotate_by, Intern intern_value) {
-    using T = std::decay_t<decltype(translation(0))>;
-    std::vector<std::pair<int, T>> Cg;  // C_j g, by slot
-    for (int j : k.instances) {
-      const int C = of_motion(d.instances[size_t(j)].canonical);
-      const int rc = rotation_of(C);
-      for (int g : k.stabilizer) {
-        const int G = of_motion(g);
-        Cg.emplace_back(times(rc, rotation_of(G)), rotate_by(rc, translation(G)) + translation(C));
-      }
-    }
-    for (int i : k.instances) {
-      const int C = of_motion(d.instances[size_t(i)].canonical);
-      const int inverse_rotation = intern_rotation(d.motions[size_t(d.instances[size_t(i)].canonical)].inverse().R);
-      const T inverse_t = rotate_by(inverse_rotation, -translation(C));
-      for (size_t s = 0; s < Cg.size(); ++s)
-        f(i, static_cast<int>(s), intern_value(times(Cg[s].first, inverse_rotation), rotate_by(Cg[s].first, inverse_t) + Cg[s].second));
-    }
-  }
 
   LatticeVector lattice_t(int v) const { return LatticeVector{lattice_index_.keys()[size_t(v)].t}; }
   int rotation_of(int v) const { return lattice_ ? lattice_index_.keys()[size_t(v)].rotation : values_[size_t(v)].rotation; }
@@ -483,23 +462,6 @@ void expand_compact_fo(Decomposition& d, long double max_entries) {
   }
 }
 
-
-long long count_fo_motions(const Decomposition& d) {
-  check_structure(d);
-  const MissingLists missing = missing_lists(d);
-  if (!missing.any()) return static_cast<long long>(d.motions.size());
-  MotionProducts products(d.motions);
-  std::vector<int> last_instance;  // per value: the last instance whose F_o gave it
-  for (const TileClass& k : d.classes) {
-    if (!missing.expand[size_t(k.id)]) continue;
-    products.for_each_product(d, k, [&](int i, int, int v) {
-      if (size_t(v) >= last_instance.size()) last_instance.resize(std::max<size_t>(2 * last_instance.size(), size_t(v) + 1), -1);
-      if (last_instance[size_t(v)] == i) bad("instance " + std::to_string(i) + ": its compact form gives one motion twice");
-      last_instance[size_t(v)] = i;
-    });
-  }
-  return static_cast<long long>(products.size());
-}
 
 long long count_copied_fo_motions(const Decomposition& R, const std::vector<std::vector<RigidMotion>>& moves,
                                   const std::vector<int>& part_of) {

@@ -36,18 +36,13 @@ constexpr long double kReaderMaxFoEntries = 1e8;  // ~2 GB of lists
 constexpr long double kUnboundedFoEntries = 1e300;
 void expand_compact_fo(Decomposition& d, long double max_entries = kReaderMaxFoEntries);
 
-// |{id} ∪ ⋃ F_o|, the products C_j g C_i⁻¹ of the classes lacking lists counted, not listed
-// (quadratic time, memory linear in the distinct motions). d.motions must hold only the identity
-// and motions of some F_o, as the engine's do. Throws std::invalid_argument where
-// expand_compact_fo would on a damaged compact form.
-long long count_fo_motions(const Decomposition& d);
-
-// The same count for a scene of separated copies of parts (pipeline/parts.hpp) from R, the
-// decomposition of one copy of each part, which holds its lists: a motion M of F_o^R from an
-// instance on part b onto one on part a becomes U M V⁻¹ on the whole scene, for U the identity or
-// a motion of a onto one of its copies and V likewise for b (moves[p]: the identity and those of
-// part p; part_of[i]: R's instance i's part). |moves|² products per distinct (M, a, b), where
-// count_fo_motions makes one per instance pair of every class (64 keeps: 0.6 M against 8 M).
+// |{id} ∪ ⋃ F_o| of a scene of separated copies of parts (pipeline/parts.hpp), counted, not
+// listed, from R, the decomposition of one copy of each part, which holds its lists: a motion M
+// of F_o^R from an instance on part b onto one on part a becomes U M V⁻¹ on the whole scene, for
+// U the identity or a motion of a onto one of its copies and V likewise for b (moves[p]: the
+// identity and those of part p; part_of[i]: R's instance i's part). |moves|² products per
+// distinct (M, a, b), not one per instance pair of every class (64 keeps: 0.6 M against 8 M).
+// Throws std::invalid_argument when an image of R's lists is unknown.
 long long count_copied_fo_motions(const Decomposition& R, const std::vector<std::vector<RigidMotion>>& moves,
                                   const std::vector<int>& part_of);
 

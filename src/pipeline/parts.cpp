@@ -298,13 +298,11 @@ class Replication {
       } else {
         // decompose() keeps the compact form only; the count from R's lists and the copies' motions.
         std::vector<std::vector<RigidMotion>> moves(parts_.size());
-        for (size_t p = 0; p < parts_.size(); ++p) {
-          if (copies_of_part[p].empty()) continue;
-          moves[p].push_back(RigidMotion::identity());
-          for (int c : copies_of_part[p]) moves[p].push_back(copies_[size_t(c)].U);
-        }
         for (int p : part_of)
-          if (moves[size_t(p)].empty()) moves[size_t(p)].push_back(RigidMotion::identity());
+          if (moves[size_t(p)].empty()) {
+            moves[size_t(p)].push_back(RigidMotion::identity());
+            for (int c : copies_of_part[size_t(p)]) moves[size_t(p)].push_back(copies_[size_t(c)].U);
+          }
         D.stats.fo_motions = count_copied_fo_motions(R, moves, part_of);
       }
     } catch (const std::invalid_argument& e) {
